@@ -1,0 +1,67 @@
+"""The ``flightsim`` command line: sub-commands live in :mod:`flightsim.commands`, one module each."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+
+import flightsim.commands
+from flightsim.errors import UserError
+
+
+def _command_modules():
+    for info in sorted(pkgutil.iter_modules(flightsim.commands.__path__), key=lambda m: m.name):
+        if info.name.startswith("_"):
+            continue
+        yield importlib.import_module(f"flightsim.commands.{info.name}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from flightsim import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="flightsim",
+        description="Flight scenarios for FM-CW radar altimeters with antenna arrays, on Earth and Mars.",
+    )
+    parser.add_argument("--version", action="version", version=f"flightsim {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for module in _command_modules():
+        p = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
+        module.add_arguments(p)
+        p.set_defaults(_run=module.run)
+    return parser
+
+
+def _user_error_types() -> tuple[type[BaseException], ...]:
+    from radar.errors import ConfigError
+    from terrain.errors import TerrainError
+
+    types: list[type[BaseException]] = [UserError, ConfigError, TerrainError]
+    try:
+        from pydantic import ValidationError
+
+        types.append(ValidationError)
+    except ImportError:  # pragma: no cover - pydantic is a dependency
+        pass
+    return tuple(types)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._run(args) or 0)
+    except _user_error_types() as err:
+        message = " ".join(str(err).split())
+        print(f"flightsim {args.command}: error: {message}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"flightsim {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
