@@ -1,0 +1,1 @@
+"""Recording: telemetry (Arrow stream, compacted to Parquet) and Rerun (.rrd, live viewer)."""
