@@ -1,0 +1,381 @@
+"""Beat (IF) signal synthesis from a :class:`radar.paths.PathSet`, exact and fast.
+
+Signal model
+------------
+The transmitted phase, in cycles, is the integral of the piecewise-linear sweep (landing paper eq. 6):
+within ramp ``i`` (start frequency ``f_i = params.ramp_start_hz(i)``, signed slope
+``s_i = params.ramp_slope_hz_per_s(i)``, local time ``u`` from the ramp's start)
+``Xi(t) = C_i + f_i u + s_i u^2 / 2``, with ``C_i - C_{i-1} = f_c T_r`` for both shapes. The mixer output
+after the low-pass filter (eqs. 10-12) is kept as the complex IF
+
+    IF(t) = sum_k a_k exp(j 2 pi phi_k(t)),   phi_k(t) = Xi(t) - Xi(t - tau_k(t)),
+
+the transmit copy times the conjugate of the echo (``tx(t) conj(rx(t))``). A real-sampled IF is
+``sqrt(2) Re IF(t)`` (variance sum |a_k|^2, the PathSet amplitude convention). The delay of path k evolves
+linearly from the frame's reference time ``t0_s``: ``tau_k(t) = tau_k + tau_dot_k (t - t0_s)``, where
+``tau_k`` is the PathSet delay plus ``params.installation_delay_s`` (cables and circuits). Paths of
+target class ``"coupling"`` (the transmitter-to-receiver leak, :func:`radar.channel.coupling_paths`) carry
+their total delay already and get no installation delay.
+
+Ramp ``r`` of the returned array is the absolute ramp ``first_ramp + r`` and starts at
+``t0_s + r T_r``; its samples are at ``params.sample_times_s`` from the ramp's start.
+
+Beat phase within one ramp (derived from the definition above, both instants in the same ramp)
+----------------------------------------------------------------------------------------------
+With ``tau_r = tau_k + tau_dot_k r T_r`` the delay at the start of ramp r and ``tau = tau_r + tau_dot u``:
+
+    phi(u) = [f_i tau_r - s_i tau_r^2 / 2] + [s_i tau_r (1 - tau_dot) + f_i tau_dot] u
+             + [s_i tau_dot (1 - tau_dot / 2)] u^2,
+
+exactly (a quadratic in u, no approximation once the delay is linear in time). The linear coefficient is the
+beat: ``s_i tau + f_i tau_dot``; with ``f_d = -f_c tau_dot`` (closing: ``tau_dot < 0``, ``f_d > 0``) an up
+ramp (``s_i = +S``) beats at ``f_b - f_d`` and a down ramp (``s_i = -S``) at ``-(f_b + f_d)``, the DESIGN's
+f_b1 and f_b2 (``f_i`` differs from f_c by B/2, a relative 2% Doppler-scale error at 4.3 GHz that the exact
+phase carries too). Note the sign of the ``tau_dot`` terms: the form sometimes quoted,
+``(s tau - f_start tau_dot) u - s tau_dot u^2``, belongs to the opposite delay-rate sign convention.
+
+**Sign of the I/Q beat on down ramps**: negative (``-(f_b + f_d)``), as a quadrature mixer with this
+``tx conj(rx)`` convention delivers it; an up-ramp beat is positive. Detectors take the magnitude on down
+ramps (``|f_b2| = f_b + f_d``). Real sampling folds both to positive frequencies.
+
+Blanking
+--------
+The first ``params.blanking_s`` of every ramp (the largest designed-for delay) is not sampled: every kept
+sample has ``t - tau(t)`` in the same ramp, so the quadratic above is exact there. The exact method
+nevertheless evaluates the sweep integral over ``[t - tau(t), t]`` across the ramp boundary (the previous
+ramp's frequencies), so it stays right for a delay longer than the blanking; the fast method refuses such
+paths (ConfigError) instead of getting them wrong.
+
+Methods
+-------
+- ``"exact"``: the reference. For every path and sample, ``phi = int_{t-tau(t)}^{t} f_tx(t') dt'``
+  evaluated in closed form piece by piece (the current and the previous ramp), in cycles, reduced mod 1,
+  then summed: O(K N) per ramp, vectorized in chunks of paths.
+- ``"fast"``: per element and ramp, the quadratic above about the window's centre ``u_c`` with
+  ``u = u_c + m / f_s`` (m = -N/2 ... N/2 - 1): path k is a tone at ``x_k = 2 pi (c1 + 2 c2 u_c) / f_s`` with
+  weight ``a_k exp(j 2 pi (c0 + c1 u_c + c2 u_c^2))`` times the chirp ``exp(j 2 pi Q_k mu^2)``,
+  ``mu = m / (N/2)``, ``Q_k = c2 (N / 2 f_s)^2``. The chirp is expanded in its Taylor series,
+  ``sum_p (j 2 pi Q_k)^p mu^{2p} / p!``, with at least 3 terms and as many as needed for a truncation error
+  below ``1e-10`` (``Q`` is ~1e-3 cycles for the landing and Mars settings, so 3-4 terms); every term is one
+  type-1 NUFFT (finufft, all terms batched with ``n_trans``): O(K + N log N) per element and ramp.
+
+Precision
+---------
+Phases are computed in cycles in float64 and reduced mod 1 before multiplying by 2 pi: ``f_i tau`` is
+~3e3 cycles at 4.3 GHz and 100 m and ~5e5 at 24 GHz and 3 km, so its absolute rounding error stays near
+1e-10 cycles. The NUFFT tolerance (``nufft_eps``, default 1e-9) is relative to sum_k |a_k|.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+
+import finufft
+import numpy as np
+
+from radar.errors import ConfigError
+from radar.paths import PathSet, target_class_index
+from radar.waveform import FMCWParams
+
+_COUPLING = target_class_index("coupling")
+_METHODS = ("fast", "exact")
+_TAYLOR_TOL = 1e-10
+_TAYLOR_MIN_TERMS = 3
+_TAYLOR_MAX_TERMS = 60
+_EXACT_CHUNK = 1 << 22  # complex samples per chunk of the exact sum (64 MiB)
+
+
+def _frac(x: np.ndarray) -> np.ndarray:
+    """x mod 1 in [0, 1), cycles."""
+    return x - np.floor(x)
+
+
+def total_delays_s(params: FMCWParams, paths: PathSet) -> np.ndarray:
+    """(K,) float, s: PathSet delay plus the installation delay (none for ``"coupling"`` paths)."""
+    extra = np.where(paths.target_class == _COUPLING, 0.0, params.installation_delay_s)
+    return paths.delay_s + extra
+
+
+def ramp_coefficients(params: FMCWParams, ramp_index: int, tau_r: np.ndarray, tau_dot: np.ndarray):
+    """Polynomial phase of each path within one ramp, in cycles: phi(u) = c0 + c1 u + c2 u^2.
+
+    Parameters
+    ----------
+    params : FMCWParams
+    ramp_index : int
+        Absolute ramp index (sets the start frequency and the slope's sign).
+    tau_r : (K,) float, s
+        Total delay of each path at the ramp's start.
+    tau_dot : (K,) float, s/s
+        Delay rate.
+
+    Returns
+    -------
+    c0 : (K,) float, cycles
+    c1 : (K,) float, Hz
+        Beat frequency at the ramp's start, ``s tau_r (1 - tau_dot) + f_start tau_dot``.
+    c2 : (K,) float, Hz/s
+        ``s tau_dot (1 - tau_dot/2)``.
+    """
+    f0 = params.ramp_start_hz(ramp_index)
+    s = params.ramp_slope_hz_per_s(ramp_index)
+    c0 = f0 * tau_r - 0.5 * s * tau_r * tau_r
+    c1 = s * tau_r * (1.0 - tau_dot) + f0 * tau_dot
+    c2 = s * tau_dot * (1.0 - 0.5 * tau_dot)
+    return c0, c1, c2
+
+
+def beat_frequencies_hz(params: FMCWParams, paths: PathSet, *, n_ramps: int = 1, first_ramp: int = 0,
+                        u_s: float | None = None) -> np.ndarray:
+    """Instantaneous (signed) beat frequency of every path on every ramp.
+
+    Parameters
+    ----------
+    u_s : float, optional
+        Time from the ramp's start at which to evaluate, s; default the centre of the sample window.
+
+    Returns
+    -------
+    (n_ramps, K) float, Hz
+        ``c1 + 2 c2 u``: ``s tau(t) + f_start tau_dot`` to first order; negative on a triangle's down ramps.
+    """
+    if u_s is None:
+        u_s = params.blanking_s + (params.n_samples // 2) / params.sample_rate_hz
+    tau = total_delays_s(params, paths)
+    out = np.empty((n_ramps, paths.n_paths))
+    for r in range(n_ramps):
+        tau_r = tau + paths.delay_rate * (r * params.ramp_duration_s)
+        _, c1, c2 = ramp_coefficients(params, first_ramp + r, tau_r, paths.delay_rate)
+        out[r] = c1 + 2.0 * c2 * u_s
+    return out
+
+
+def _check(params: FMCWParams, paths: PathSet, n_ramps: int, first_ramp: int, method: str) -> None:
+    if not isinstance(params, FMCWParams):
+        raise ConfigError(f"params: expected FMCWParams, got {type(params).__name__}")
+    if not isinstance(paths, PathSet):
+        raise ConfigError(f"paths: expected PathSet, got {type(paths).__name__}")
+    if not isinstance(n_ramps, int | np.integer) or n_ramps < 1:
+        raise ConfigError(f"n_ramps: must be a positive integer, got {n_ramps!r}")
+    if not isinstance(first_ramp, int | np.integer) or first_ramp < 0:
+        raise ConfigError(f"first_ramp: must be a non-negative integer, got {first_ramp!r}")
+    if method not in _METHODS:
+        raise ConfigError(f"method: must be one of {', '.join(_METHODS)}, got {method!r}")
+    if paths.n_paths and not np.all(np.isfinite(paths.delay_rate)):
+        raise ConfigError("delay_rate: must be finite")
+    if paths.n_paths and np.any(np.abs(paths.delay_rate) >= 1e-3):
+        raise ConfigError("delay_rate: |d tau/dt| >= 1e-3 (300 km/s): not a radar altimeter's geometry")
+
+
+def _delay_span(params: FMCWParams, paths: PathSet, n_ramps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Smallest and largest total delay of each path over the sampled instants of the frame, s."""
+    tau = total_delays_s(params, paths)
+    t_first = params.sample_times_s[0]
+    t_last = (n_ramps - 1) * params.ramp_duration_s + params.sample_times_s[-1]
+    a = tau + paths.delay_rate * t_first
+    b = tau + paths.delay_rate * t_last
+    return np.minimum(a, b), np.maximum(a, b)
+
+
+def beat_signal(params: FMCWParams, paths: PathSet, *, n_ramps: int = 1, first_ramp: int = 0,
+                t0_s: float = 0.0, method: str = "fast", nufft_eps: float = 1e-9,
+                if_response: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
+    """Noise-free beat signal of every receive element, ramp by ramp.
+
+    Parameters
+    ----------
+    params : FMCWParams
+        Sweep and sampling (start frequency and signed slope per ramp, blanking, sample instants).
+    paths : PathSet
+        Paths of the frame; delays at ``t0_s``; amplitudes in sqrt(W).
+    n_ramps : int
+        Number of consecutive ramps to synthesize.
+    first_ramp : int
+        Absolute index of the first ramp (even: an up ramp of a triangle).
+    t0_s : float
+        Start time of ramp ``first_ramp`` and the reference time of the PathSet's delays, s. The signal
+        depends on time only through the delays, so it enters only as that reference.
+    method : {"fast", "exact"}
+        NUFFT synthesis or the O(K N) reference (module docstring).
+    nufft_eps : float
+        finufft tolerance of the fast method.
+    if_response : callable, optional
+        Linear time-invariant IF response ``H(f_hz) -> complex gain`` (e.g. the receiver's high-pass),
+        applied to each path as a tone at its beat frequency (steady state; the chirp of the beat within
+        a ramp, ``2 c2 u``, is a few Hz and ignored). ``H`` must be Hermitian (a real filter) so that a real
+        IF is filtered consistently.
+
+    Returns
+    -------
+    (n_elements, n_ramps, n_samples) complex128 for ``params.sampling == "iq"``, float64 for ``"real"``
+        IF samples in sqrt(W) (|.|^2 in W); real samples are ``sqrt(2) Re`` of the complex IF.
+    """
+    _check(params, paths, n_ramps, first_ramp, method)
+    if not math.isfinite(t0_s):
+        raise ConfigError(f"t0_s: must be finite, got {t0_s!r}")
+    n, n_el = params.n_samples, paths.n_elements
+    out = np.zeros((n_el, n_ramps, n), dtype=np.complex128)
+    if paths.n_paths:
+        lo, hi = _delay_span(params, paths, n_ramps)
+        if np.any(lo < 0):
+            raise ConfigError("delay_rate: a path's delay becomes negative within the frame")
+        if method == "fast" and np.any(hi > params.sample_times_s[0]):
+            raise ConfigError(
+                f"delay_s: a path's delay ({hi.max():.6g} s) exceeds the blanking interval "
+                f"({params.sample_times_s[0]:.6g} s) within the frame; raise max_range_m or use method='exact'"
+            )
+        order = np.argsort(paths.element, kind="stable")
+        bounds = np.searchsorted(paths.element[order], np.arange(n_el + 1))
+        synth = _fast_element if method == "fast" else _exact_element
+        tau_all = total_delays_s(params, paths)
+        for e in range(n_el):
+            idx = order[bounds[e]:bounds[e + 1]]
+            if idx.size:
+                out[e] = synth(params, tau_all[idx], paths.delay_rate[idx], paths.amplitude[idx],
+                               n_ramps, first_ramp, nufft_eps, if_response)
+    if params.sampling == "real":
+        return np.sqrt(2.0) * out.real
+    return out
+
+
+def _taylor_terms(q_max: float) -> int:
+    """Terms p = 0..P-1 of exp(z), |z| <= 2 pi q_max, for a remainder below the tolerance."""
+    z = 2.0 * math.pi * q_max
+    if z > 20.0:
+        raise ConfigError(
+            f"delay_rate: the beat chirps by {q_max:.3g} cycles over the window; too much for the fast "
+            "synthesis's Taylor series, use method='exact'"
+        )
+    p, term = _TAYLOR_MIN_TERMS, z ** _TAYLOR_MIN_TERMS / math.factorial(_TAYLOR_MIN_TERMS)
+    while term * math.exp(z) > _TAYLOR_TOL and p < _TAYLOR_MAX_TERMS:
+        p += 1
+        term *= z / p
+    return p
+
+
+def _fast_element(params, tau, tau_dot, amp, n_ramps, first_ramp, eps, if_response) -> np.ndarray:
+    """(n_ramps, N) complex: one element's IF by type-1 NUFFTs (module docstring)."""
+    n, fs = params.n_samples, params.sample_rate_hz
+    half = n // 2
+    m = np.arange(n) - half  # finufft's mode order for modeord=0
+    mu2 = (m / max(half, 1)) ** 2
+    u_c = params.blanking_s + half / fs
+    out = np.empty((n_ramps, n), dtype=np.complex128)
+    for r in range(n_ramps):
+        tau_r = tau + tau_dot * (r * params.ramp_duration_s)
+        c0, c1, c2 = ramp_coefficients(params, first_ramp + r, tau_r, tau_dot)
+        f_c = c1 + 2.0 * c2 * u_c  # Hz at the window centre
+        phase0 = _frac(_frac(c0) + _frac(c1 * u_c) + c2 * u_c * u_c)
+        x = 2.0 * np.pi * (_frac(f_c / fs + 0.5) - 0.5)
+        w = amp * np.exp(2j * np.pi * phase0)
+        if if_response is not None:
+            w = w * np.asarray(if_response(f_c), dtype=np.complex128)
+        q = c2 * (half / fs) ** 2  # cycles at mu = +-1
+        n_terms = _taylor_terms(float(np.max(np.abs(q))))
+        z = 2j * np.pi * q
+        weights = np.empty((n_terms, w.size), dtype=np.complex128)
+        weights[0] = w
+        for p in range(1, n_terms):
+            weights[p] = weights[p - 1] * z / p
+        f = finufft.nufft1d1(x, weights, n, eps=eps, isign=1, nthreads=1)
+        powers = mu2[None, :] ** np.arange(n_terms)[:, None]
+        out[r] = np.sum(f * powers, axis=0)
+    return out
+
+
+def sweep_phase_integral_cycles(params: FMCWParams, ramp_index: int, u_s: np.ndarray,
+                                tau_s: np.ndarray) -> np.ndarray:
+    """Integral of the transmitted frequency over [t - tau, t], cycles (landing paper eq. 6 differenced).
+
+    Parameters
+    ----------
+    ramp_index : int
+        Absolute ramp holding t.
+    u_s : array, s
+        Time of t from the ramp's start, 0 <= u < T_r.
+    tau_s : array broadcastable with ``u_s``, s
+        Delay, 0 <= tau < T_r; the part beyond u lies in the previous ramp.
+
+    Returns
+    -------
+    array, cycles
+        ``L1 (f_i + s_i (u - L1/2)) + L2 (f_{i-1} + s_{i-1} (T_r - L2/2))``, ``L1 = min(tau, u)``,
+        ``L2 = tau - L1``: the exact area under the piecewise-linear sweep (midpoint rule is exact).
+    """
+    f0, s = params.ramp_start_hz(ramp_index), params.ramp_slope_hz_per_s(ramp_index)
+    f0p, sp = params.ramp_start_hz(ramp_index - 1), params.ramp_slope_hz_per_s(ramp_index - 1)
+    l1 = np.minimum(tau_s, u_s)
+    l2 = tau_s - l1
+    return l1 * (f0 + s * (u_s - 0.5 * l1)) + l2 * (f0p + sp * (params.ramp_duration_s - 0.5 * l2))
+
+
+def _exact_element(params, tau, tau_dot, amp, n_ramps, first_ramp, eps, if_response) -> np.ndarray:
+    """(n_ramps, N) complex: one element's IF summed path by path from the exact phase."""
+    del eps
+    n = params.n_samples
+    u = params.sample_times_s
+    out = np.zeros((n_ramps, n), dtype=np.complex128)
+    chunk = max(1, _EXACT_CHUNK // n)
+    for r in range(n_ramps):
+        idx = first_ramp + r
+        s, f0 = params.ramp_slope_hz_per_s(idx), params.ramp_start_hz(idx)
+        for k0 in range(0, tau.size, chunk):
+            sl = slice(k0, k0 + chunk)
+            td = tau_dot[sl, None]
+            tau_t = tau[sl, None] + td * (r * params.ramp_duration_s + u[None, :])  # (k, N)
+            phi = _frac(sweep_phase_integral_cycles(params, idx, u[None, :], tau_t))
+            a = amp[sl, None]
+            if if_response is not None:
+                # instantaneous beat d(phi)/dt = s tau(t) + (f0 + s (u - tau(t))) tau_dot (same ramp)
+                f_inst = s * tau_t + (f0 + s * (u[None, :] - tau_t)) * td
+                a = a * np.asarray(if_response(f_inst), dtype=np.complex128)
+            out[r] += np.sum(a * np.exp(2j * np.pi * phi), axis=0)
+    return out
+
+
+def benchmark_synthesis(n_paths: int = 10000, n_elements: int = 8, n_samples: int = 1024,
+                        repeats: int = 3, *, seed: int = 0) -> dict:
+    """Wall-clock times of the fast and exact synthesis and of one FFT of the same output.
+
+    The case: landing-paper sweep (4.3 GHz, B 200 MHz, f_m 300 Hz, f_s 1 MS/s, I/Q), ``n_paths`` paths per
+    element at ranges 50-150 m closing at up to 3 m/s, one ramp of ``n_samples`` samples.
+
+    Returns
+    -------
+    dict
+        ``fast_s``, ``exact_s``, ``fft_s`` (best of ``repeats``, s), ``synthesis_speedup`` (exact/fast),
+        ``synthesis_vs_fft`` (fast/fft), ``max_rel_diff`` (fast vs exact, RMS-relative), and the case sizes.
+    """
+    rng = np.random.default_rng(seed)
+    params = FMCWParams(carrier_hz=4.3e9, sweep_bandwidth_hz=200e6, modulation_hz=300.0,
+                        sample_rate_hz=1e6, sampling="iq", samples_per_ramp=n_samples)
+    k = n_paths * n_elements
+    c = 299_792_458.0
+    paths = PathSet(
+        n_elements=n_elements,
+        element=np.repeat(np.arange(n_elements), n_paths),
+        delay_s=2.0 * rng.uniform(50.0, 150.0, k) / c,
+        delay_rate=-2.0 * rng.uniform(0.0, 3.0, k) / c,
+        amplitude=(rng.standard_normal(k) + 1j * rng.standard_normal(k)) * 1e-6,
+    )
+
+    def best(fn):
+        times, result = [], None
+        for _ in range(repeats):
+            t = time.perf_counter()
+            result = fn()
+            times.append(time.perf_counter() - t)
+        return min(times), result
+
+    fast_s, fast = best(lambda: beat_signal(params, paths, method="fast"))
+    exact_s, exact = best(lambda: beat_signal(params, paths, method="exact"))
+    fft_s, _ = best(lambda: np.fft.fft(fast, axis=-1))
+    rel = float(np.sqrt(np.mean(np.abs(fast - exact) ** 2) / np.mean(np.abs(exact) ** 2)))
+    return {
+        "n_paths": n_paths, "n_elements": n_elements, "n_samples": n_samples, "repeats": repeats,
+        "fast_s": fast_s, "exact_s": exact_s, "fft_s": fft_s,
+        "synthesis_speedup": exact_s / fast_s, "synthesis_vs_fft": fast_s / fft_s,
+        "max_rel_diff": rel,
+    }
