@@ -30,9 +30,10 @@ With ``tau_r = tau_k + tau_dot_k r T_r`` the delay at the start of ramp r and ``
 exactly (a quadratic in u, no approximation once the delay is linear in time). The linear coefficient is the
 beat: ``s_i tau + f_i tau_dot``; with ``f_d = -f_c tau_dot`` (closing: ``tau_dot < 0``, ``f_d > 0``) an up
 ramp (``s_i = +S``) beats at ``f_b - f_d`` and a down ramp (``s_i = -S``) at ``-(f_b + f_d)``, the DESIGN's
-f_b1 and f_b2 (``f_i`` differs from f_c by B/2, a relative 2% Doppler-scale error at 4.3 GHz that the exact
-phase carries too). Note the sign of the ``tau_dot`` terms: the form sometimes quoted,
-``(s tau - f_start tau_dot) u - s tau_dot u^2``, belongs to the opposite delay-rate sign convention.
+f_b1 and f_b2. The Doppler part, ``f_i tau_dot`` plus the ``s tau_dot u`` of the quadratic term, is
+``tau_dot`` times the transmitted frequency at the sample, f_c at the centre of a ramp. Note the sign of
+the ``tau_dot`` terms: the form sometimes quoted, ``(s tau - f_start tau_dot) u - s tau_dot u^2``, has
+them the other way round, which would put a closing target's up-ramp beat above the static beat.
 
 **Sign of the I/Q beat on down ramps**: negative (``-(f_b + f_d)``), as a quadrature mixer with this
 ``tx conj(rx)`` convention delivers it; an up-ramp beat is positive. Detectors take the magnitude on down

@@ -1,0 +1,213 @@
+"""Beat-signal synthesis: fast (NUFFT) against exact, beat frequencies, power and Doppler signs."""
+
+import numpy as np
+import pytest
+
+from radar import ConfigError, FMCWParams
+from radar.constants import SPEED_OF_LIGHT_M_S as C
+from radar.paths import PathSet
+from radar.synthesis import beat_signal, benchmark_synthesis, sweep_phase_integral_cycles
+
+LANDING = dict(carrier_hz=4.3e9, sweep_bandwidth_hz=200e6, modulation_hz=300.0, sample_rate_hz=1e6)
+MARS = dict(carrier_hz=24.15e9, sweep_bandwidth_hz=72.6e6, modulation_hz=66.7, sample_rate_hz=400e3,
+            samples_per_ramp=1024)
+MARS_20HZ = dict(MARS, modulation_hz=20.0)
+
+
+def rel_rms(a, b):
+    return float(np.sqrt(np.mean(np.abs(a - b) ** 2) / np.mean(np.abs(b) ** 2)))
+
+
+def ten_paths(rng, range_m, speed_m_s, n_elements=1):
+    k = 10
+    return PathSet(
+        n_elements=n_elements,
+        element=rng.integers(0, n_elements, k),
+        delay_s=2.0 * (range_m + rng.uniform(-20.0, 20.0, k)) / C,
+        delay_rate=-2.0 * speed_m_s * rng.uniform(0.5, 1.0, k) / C,
+        amplitude=rng.standard_normal(k) + 1j * rng.standard_normal(k),
+    )
+
+
+@pytest.mark.parametrize("settings, range_m, speed", [
+    (LANDING, 100.0, 2.0), (MARS, 3000.0, 10.0), (MARS_20HZ, 3000.0, 10.0)])
+@pytest.mark.parametrize("sampling", ["iq", "real"])
+def test_fast_matches_exact(settings, range_m, speed, sampling):
+    # The issue's acceptance: 1e-3 relative RMS on the blanked samples, 10 paths, up and down ramps.
+    rng = np.random.default_rng(7)
+    params = FMCWParams(sampling=sampling, installation_delay_s=5e-9, **settings)
+    paths = ten_paths(rng, range_m, speed, n_elements=2)
+    exact = beat_signal(params, paths, n_ramps=4, first_ramp=3, method="exact")
+    fast = beat_signal(params, paths, n_ramps=4, first_ramp=3, method="fast")
+    assert fast.shape == exact.shape == (2, 4, params.n_samples)
+    assert fast.dtype == (np.complex128 if sampling == "iq" else np.float64)
+    assert rel_rms(fast, exact) < 1e-3
+    # what it actually achieves (NUFFT tolerance 1e-9): a regression guard far below the bar
+    assert rel_rms(fast, exact) < 1e-7
+
+
+def absolute_sweep_phase(params, t):
+    """Transmit phase in cycles at absolute times t >= 0 (ramp 0 starts at 0), summed ramp by ramp."""
+    tr = params.ramp_duration_s
+    i = np.floor(t / tr).astype(int)
+    u = t - i * tr
+    f0 = np.where(i % 2 == 1, params.ramp_start_hz(1), params.ramp_start_hz(0))
+    s = np.where(i % 2 == 1, params.ramp_slope_hz_per_s(1), params.ramp_slope_hz_per_s(0))
+    return i * params.carrier_hz * tr + f0 * u + 0.5 * s * u * u
+
+
+def test_phase_integral_against_absolute_sweep_phase():
+    # The closed form, across the ramp boundary (u < tau), against Xi(t) - Xi(t - tau) from eq. (6).
+    params = FMCWParams(**LANDING)
+    rng = np.random.default_rng(1)
+    for ramp in (1, 2, 5):
+        u = rng.uniform(0.0, params.ramp_duration_s, 200)
+        tau = rng.uniform(0.0, 4e-6, 200)
+        u[:50] = tau[:50] * rng.uniform(0, 1, 50)  # the sample lies in the previous ramp's echo
+        t = ramp * params.ramp_duration_s + u
+        ref = absolute_sweep_phase(params, t) - absolute_sweep_phase(params, t - tau)
+        got = sweep_phase_integral_cycles(params, ramp, u, tau)
+        np.testing.assert_allclose(got, ref, rtol=0, atol=2e-5)  # absolute phases ~1e7 cycles: 1e-9 rel
+
+
+def test_exact_against_absolute_reference_with_moving_paths():
+    # Over three ramps, with the delay changing between and within ramps (tau(t) = tau + tau_dot t).
+    params = FMCWParams(sampling="iq", **LANDING)
+    rng = np.random.default_rng(3)
+    paths = ten_paths(rng, 100.0, 30.0)
+    got = beat_signal(params, paths, n_ramps=3, method="exact")[0]
+    t = np.arange(3)[:, None] * params.ramp_duration_s + params.sample_times_s[None, :]
+    tau_t = paths.delay_s[:, None, None] + paths.delay_rate[:, None, None] * t[None]
+    phi = absolute_sweep_phase(params, t[None]) - absolute_sweep_phase(params, t[None] - tau_t)
+    ref = np.sum(paths.amplitude[:, None, None] * np.exp(2j * np.pi * phi), axis=0)
+    assert rel_rms(got, ref) < 1e-6
+
+
+def phase_slope_hz(x, fs):
+    """Frequency of a noise-free complex tone from its unwrapped phase, Hz."""
+    phase = np.unwrap(np.angle(x))
+    return np.polyfit(np.arange(x.size) / fs, phase, 1)[0] / (2 * np.pi)
+
+
+@pytest.mark.parametrize("method", ["fast", "exact"])
+def test_static_beat_and_power(method):
+    params = FMCWParams(sampling="iq", installation_delay_s=10e-9, **LANDING)
+    a = 3e-4 * np.exp(0.7j)
+    paths = PathSet.single_element(2 * 100.0 / C, a)
+    x = beat_signal(params, paths, n_ramps=1, method=method)[0, 0]
+    assert phase_slope_hz(x, params.sample_rate_hz) == pytest.approx(params.beat_hz(100.0), rel=1e-9)
+    assert params.beat_hz(100.0) == pytest.approx(800.5 * 100 + 1.2e11 * 10e-9, rel=1e-3)
+    assert np.mean(np.abs(x) ** 2) == pytest.approx(abs(a) ** 2, rel=1e-12)
+
+    real = FMCWParams(sampling="real", installation_delay_s=10e-9, **LANDING)
+    y = beat_signal(real, paths, method=method)[0, 0]
+    assert np.var(y) == pytest.approx(abs(a) ** 2, rel=2e-3)  # sqrt(2) Re: variance |a|^2
+    nfft = 1 << 18
+    spec = np.abs(np.fft.rfft(y, nfft))
+    peak_hz = np.argmax(spec) * real.sample_rate_hz / nfft
+    assert peak_hz == pytest.approx(real.beat_hz(100.0), abs=real.fft_bin_hz / 20)
+
+
+@pytest.mark.parametrize("method", ["fast", "exact"])
+def test_doppler_signs_on_a_triangle(method):
+    # Closing at 2 m/s (tau_dot < 0): up ramp f_b - f_d, down ramp -(f_b + f_d), f_d = 2 v f_c / c.
+    params = FMCWParams(sampling="iq", **LANDING)
+    v = 2.0
+    paths = PathSet.single_element(2 * 100.0 / C, 1.0, delay_rate=-2 * v / C)
+    x = beat_signal(params, paths, n_ramps=2, method=method)[0]
+    f_d = params.doppler_hz(v)
+    assert f_d == pytest.approx(57.37, abs=0.01)
+    fs, tr = params.sample_rate_hz, params.ramp_duration_s
+    t_mid = params.sample_times_s.mean()
+    for r, sign in ((0, +1), (1, -1)):
+        static_hz = params.slope_hz_per_s * (paths.delay_s[0] + paths.delay_rate[0] * (r * tr + t_mid))
+        f = phase_slope_hz(x[r], fs)
+        assert np.sign(f) == sign  # I/Q beat negative on the down ramp
+        shift = abs(f) - static_hz
+        # the Doppler term is -tau_dot times the transmitted frequency at the window's centre
+        tau_mid = paths.delay_s[0] + paths.delay_rate[0] * (r * tr + t_mid)
+        f_tx = params.ramp_start_hz(r) + params.ramp_slope_hz_per_s(r) * (t_mid - tau_mid)
+        assert shift == pytest.approx(sign * paths.delay_rate[0] * f_tx, rel=1e-4)
+        assert shift == pytest.approx(-sign * f_d, rel=0.01)
+    f_b1, f_b2 = phase_slope_hz(x[0], fs), -phase_slope_hz(x[1], fs)
+    # the down ramp comes T_r later, when the static beat has dropped by S |tau_dot| T_r (2.7 Hz)
+    assert (f_b2 - f_b1) / 2 == pytest.approx(f_d + params.slope_hz_per_s * paths.delay_rate[0] * tr / 2,
+                                              rel=1e-4)
+
+
+def test_sawtooth_ramps_all_beat_below_for_a_closing_target():
+    params = FMCWParams(sampling="iq", shape="sawtooth", **LANDING)
+    v = 5.0
+    paths = PathSet.single_element(2 * 50.0 / C, 1.0, delay_rate=-2 * v / C)
+    x = beat_signal(params, paths, n_ramps=2)[0]
+    t_mid = params.sample_times_s.mean()
+    for r in range(2):
+        static_hz = params.slope_hz_per_s * (paths.delay_s[0] + paths.delay_rate[0] * (
+            r * params.ramp_duration_s + t_mid))
+        shift = phase_slope_hz(x[r], params.sample_rate_hz) - static_hz
+        assert shift == pytest.approx(-params.doppler_hz(v), rel=0.03)
+
+
+def test_elements_get_their_own_paths():
+    params = FMCWParams(sampling="iq", **LANDING)
+    paths = PathSet(n_elements=3, element=[2, 0, 2], delay_s=np.array([60.0, 80.0, 90.0]) * 2 / C,
+                    delay_rate=0.0, amplitude=[1.0, 2.0, 3.0])
+    x = beat_signal(params, paths)
+    assert np.all(x[1] == 0)
+    only0 = beat_signal(params, PathSet.single_element(80.0 * 2 / C, 2.0))
+    np.testing.assert_allclose(x[0], only0[0], atol=1e-9)
+    assert np.mean(np.abs(x[2]) ** 2) == pytest.approx(1 + 9, rel=0.01)
+
+
+def test_coupling_paths_get_no_installation_delay():
+    params = FMCWParams(sampling="iq", installation_delay_s=15e-9, **LANDING)
+    coupling = PathSet.single_element(10e-9, 1.0, target_class=np.array([6]))  # "coupling"
+    x = beat_signal(params, coupling)[0, 0]
+    assert phase_slope_hz(x, params.sample_rate_hz) == pytest.approx(params.slope_hz_per_s * 10e-9, rel=1e-6)
+
+
+def test_if_response_agrees_between_methods():
+    params = FMCWParams(sampling="real", **LANDING)
+    rng = np.random.default_rng(5)
+    paths = ten_paths(rng, 30.0, 10.0)
+
+    def h(f):
+        return 1.0 / (1.0 + 1j * 20e3 / np.asarray(f))  # a first-order high-pass, Hermitian
+
+    fast = beat_signal(params, paths, n_ramps=2, if_response=h)
+    exact = beat_signal(params, paths, n_ramps=2, method="exact", if_response=h)
+    # fast: H at the window-centre beat; exact: H at each sample's instantaneous beat (it chirps by
+    # 2 c2 u ~ 13 Hz over the ramp at 10 m/s), so they differ by |dH/df| 13 Hz ~ 3e-4
+    assert rel_rms(fast, exact) < 1e-3
+    plain = beat_signal(params, paths, n_ramps=2)
+    assert np.mean(fast ** 2) < 0.9 * np.mean(plain ** 2)
+
+
+def test_bad_input():
+    params = FMCWParams(**LANDING)  # blanking: the 625 m Nyquist range
+    paths = PathSet.single_element(2 * 100.0 / C, 1.0)
+    with pytest.raises(ConfigError, match=r"^method"):
+        beat_signal(params, paths, method="slow")
+    with pytest.raises(ConfigError, match=r"^n_ramps"):
+        beat_signal(params, paths, n_ramps=0)
+    far = PathSet.single_element(2 * 700.0 / C, 1.0)
+    with pytest.raises(ConfigError, match=r"^delay_s"):
+        beat_signal(params, far)
+    beat_signal(params, far, method="exact")  # the reference models the previous ramp instead
+    with pytest.raises(ConfigError, match=r"^delay_rate"):
+        beat_signal(params, PathSet.single_element(1e-7, 1.0, delay_rate=-1e-4), n_ramps=4)
+
+
+def test_no_paths_gives_zeros():
+    params = FMCWParams(sampling="iq", **LANDING)
+    empty = PathSet(n_elements=2, element=np.zeros(0, int), delay_s=np.zeros(0), delay_rate=np.zeros(0),
+                    amplitude=np.zeros(0))
+    x = beat_signal(params, empty, n_ramps=2)
+    assert x.shape == (2, 2, params.n_samples) and not np.any(x)
+
+
+def test_benchmark_keys():
+    out = benchmark_synthesis(n_paths=50, n_elements=2, n_samples=256, repeats=1)
+    for key in ("fast_s", "exact_s", "fft_s", "synthesis_speedup", "synthesis_vs_fft"):
+        assert np.isfinite(out[key]) and out[key] > 0
+    assert out["max_rel_diff"] < 1e-6
