@@ -10,8 +10,9 @@ sum_k a_k exp(j phi_k(t)); a real-sampled IF is sqrt(2) Re(...) so that its vari
 Noise of variance k T_sys B_noise is added on the same scale, so SNR is the per-sample IF SNR of DESIGN.md.
 
 Delay is the total propagation delay tx -> ... -> element at the frame's reference time t0 (the installation
-delay is added by the synthesis, not here); ``delay_rate`` is d(tau)/dt, dimensionless, negative when the
-path shortens (closing), so the Doppler shift is f_d = -f_c * delay_rate.
+delay is added by the synthesis, not here, except to paths of class ``"coupling"``, whose delay is total);
+``delay_rate`` is d(tau)/dt, dimensionless, negative when the path shortens (closing), so the Doppler shift
+is f_d = -f_c * delay_rate.
 """
 
 from __future__ import annotations

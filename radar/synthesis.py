@@ -216,12 +216,19 @@ def beat_signal(params: FMCWParams, paths: PathSet, *, n_ramps: int = 1, first_r
     _check(params, paths, n_ramps, first_ramp, method)
     if not math.isfinite(t0_s):
         raise ConfigError(f"t0_s: must be finite, got {t0_s!r}")
+    if not (isinstance(nufft_eps, float) and 1e-15 <= nufft_eps <= 1e-2):
+        raise ConfigError(f"nufft_eps: must be a float in [1e-15, 1e-2], got {nufft_eps!r}")
     n, n_el = params.n_samples, paths.n_elements
     out = np.zeros((n_el, n_ramps, n), dtype=np.complex128)
     if paths.n_paths:
         lo, hi = _delay_span(params, paths, n_ramps)
         if np.any(lo < 0):
             raise ConfigError("delay_rate: a path's delay becomes negative within the frame")
+        if np.any(hi >= params.ramp_duration_s):
+            raise ConfigError(
+                f"delay_s: a path's delay ({hi.max():.6g} s) reaches a whole ramp "
+                f"({params.ramp_duration_s:.6g} s) within the frame"
+            )
         if method == "fast" and np.any(hi > params.sample_times_s[0]):
             raise ConfigError(
                 f"delay_s: a path's delay ({hi.max():.6g} s) exceeds the blanking interval "

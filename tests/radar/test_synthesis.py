@@ -194,8 +194,21 @@ def test_bad_input():
     with pytest.raises(ConfigError, match=r"^delay_s"):
         beat_signal(params, far)
     beat_signal(params, far, method="exact")  # the reference models the previous ramp instead
+    with pytest.raises(ConfigError, match=r"^delay_s"):
+        beat_signal(params, PathSet.single_element(params.ramp_duration_s, 1.0), method="exact")
+    with pytest.raises(ConfigError, match=r"^nufft_eps"):
+        beat_signal(params, paths, nufft_eps=0.5)
     with pytest.raises(ConfigError, match=r"^delay_rate"):
         beat_signal(params, PathSet.single_element(1e-7, 1.0, delay_rate=-1e-4), n_ramps=4)
+
+
+def test_first_ramp_sets_the_ramp_and_t0_is_only_a_reference():
+    params = FMCWParams(sampling="iq", **LANDING)
+    paths = PathSet.single_element(2 * 80.0 / C, 1.0)  # static
+    two = beat_signal(params, paths, n_ramps=2, first_ramp=0)
+    down = beat_signal(params, paths, n_ramps=1, first_ramp=1, t0_s=12.5)
+    np.testing.assert_allclose(down[0, 0], two[0, 1], atol=1e-9)
+    assert np.max(np.abs(two[0, 0] - two[0, 1])) > 1.0  # up and down ramps differ
 
 
 def test_no_paths_gives_zeros():
