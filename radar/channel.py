@@ -72,7 +72,8 @@ class ReceiverParams:
     highpass_hz : float, optional
         Cut-off (-3 dB) of the IF high-pass filter, Hz; ``None`` for no filter.
     highpass_order : int
-        Butterworth order of the high-pass filter.
+        Butterworth order of the high-pass filter (the Mars paper gives only the 15 kHz cut-off; 4 is
+        an assumption).
     adc_full_scale : float, optional
         ADC full scale (peak, per real channel) in the IF's sqrt(W) units; ``None`` for automatic gain.
     agc_crest_factor : float

@@ -59,6 +59,9 @@ Methods
   ``sum_p (j 2 pi Q_k)^p mu^{2p} / p!``, with at least 3 terms and as many as needed for a truncation error
   below ``1e-10`` (``Q`` is ~1e-3 cycles for the landing and Mars settings, so 3-4 terms); every term is one
   type-1 NUFFT (finufft, all terms batched with ``n_trans``): O(K + N log N) per element and ramp.
+- An optional LTI IF response ``H(f)`` (the receiver's high-pass) multiplies each path as a tone in steady
+  state: at its beat at the window's centre (fast) or at each sample's instantaneous beat (exact); the two
+  differ by |dH/df| times the beat's chirp over the window (a few Hz), ~1e-4 relative.
 
 Precision
 ---------
