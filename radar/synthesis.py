@@ -356,7 +356,7 @@ def benchmark_synthesis(n_paths: int = 10000, n_elements: int = 8, n_samples: in
     Returns
     -------
     dict
-        ``fast_s``, ``exact_s``, ``fft_s`` (best of ``repeats``, s), ``synthesis_speedup`` (exact/fast),
+        ``fast_s``, ``exact_s``, ``fft_s`` (median of ``repeats`` after one warm-up run, s), ``synthesis_speedup`` (exact/fast),
         ``synthesis_vs_fft`` (fast/fft), ``max_rel_diff`` (fast vs exact, RMS-relative), and the case sizes.
     """
     rng = np.random.default_rng(seed)
@@ -372,17 +372,18 @@ def benchmark_synthesis(n_paths: int = 10000, n_elements: int = 8, n_samples: in
         amplitude=(rng.standard_normal(k) + 1j * rng.standard_normal(k)) * 1e-6,
     )
 
-    def best(fn):
-        times, result = [], None
+    def timed(fn):
+        result = fn()  # warm-up: FFT plans, NUFFT set-up, caches
+        times = []
         for _ in range(repeats):
             t = time.perf_counter()
             result = fn()
             times.append(time.perf_counter() - t)
-        return min(times), result
+        return float(np.median(times)), result
 
-    fast_s, fast = best(lambda: beat_signal(params, paths, method="fast"))
-    exact_s, exact = best(lambda: beat_signal(params, paths, method="exact"))
-    fft_s, _ = best(lambda: np.fft.fft(fast, axis=-1))
+    fast_s, fast = timed(lambda: beat_signal(params, paths, method="fast"))
+    exact_s, exact = timed(lambda: beat_signal(params, paths, method="exact"))
+    fft_s, _ = timed(lambda: np.fft.fft(fast, axis=-1))
     rel = float(np.sqrt(np.mean(np.abs(fast - exact) ** 2) / np.mean(np.abs(exact) ** 2)))
     return {
         "n_paths": n_paths, "n_elements": n_elements, "n_samples": n_samples, "repeats": repeats,

@@ -91,7 +91,7 @@ class FrameLog:
     beat_spectrum_db: np.ndarray | None = None  # (n_bins,)
     beat_range_axis_m: np.ndarray | None = None  # (n_bins,)
     doa_spectrum: np.ndarray | None = None  # (n_el, n_az) image
-    range_time_row: np.ndarray | None = None  # (n_bins,) a column of the range-time image
+    range_time_row: np.ndarray | None = None  # (n_bins,) dB, a row of the range-time image
     events: Sequence[tuple[str, str]] = ()  # (level, text)
 
 
@@ -112,7 +112,11 @@ class RerunRecorder:
     scalar_batch : int
         Frames of scalar series buffered before one ``send_columns`` call.
     range_time_rows : int
-        Rows kept in the range-time image.
+        Rows (frames) kept in the range-time image, newest last; it is logged as an 8-bit image over the
+        top 60 dB of what it holds.
+    slow_every : int
+        The trail and the range-time image grow with the run: they are re-logged every ``slow_every``
+        frames (and on the last), not every frame, so logging stays O(1) per frame.
     """
 
     def __init__(
@@ -124,7 +128,8 @@ class RerunRecorder:
         spawn: bool = False,
         connect_url: str | None = None,
         scalar_batch: int = 64,
-        range_time_rows: int = 256,
+        range_time_rows: int = 128,
+        slow_every: int = 10,
     ):
         import rerun as rr
 
@@ -144,6 +149,7 @@ class RerunRecorder:
         self._trail: list[np.ndarray] = []
         self._range_time: list[np.ndarray] = []
         self._range_time_rows = range_time_rows
+        self._slow_every = max(1, int(slow_every))
         self.frames = 0
 
     # --- static ---------------------------------------------------------------------------------------
@@ -180,7 +186,9 @@ class RerunRecorder:
         quat = Rotation.from_matrix(np.asarray(f.rotation_body_to_scene, dtype=float)).as_quat()  # x, y, z, w
         rec.log(ENTITY_PATHS["aircraft"], rr.Transform3D(translation=f.position_m, quaternion=quat))
         self._trail.append(np.asarray(f.position_m, dtype=np.float32))
-        rec.log(ENTITY_PATHS["trail"], rr.LineStrips3D([np.stack(self._trail)], colors=[80, 160, 255]))
+        slow = self.frames % self._slow_every == 0
+        if slow:
+            self._log_trail()
         if f.rays_los is not None:
             rec.log(ENTITY_PATHS["rays_los"], rr.LineStrips3D(np.asarray(f.rays_los, np.float32), colors=[0, 200, 0]))
         if f.rays_nlos is not None:
@@ -203,7 +211,8 @@ class RerunRecorder:
         if f.range_time_row is not None:
             self._range_time.append(np.asarray(f.range_time_row, np.float32))
             self._range_time = self._range_time[-self._range_time_rows :]
-            rec.log(ENTITY_PATHS["range_time"], rr.Tensor(np.stack(self._range_time)))
+            if slow:
+                self._log_range_time()
         for level, text in f.events:
             rec.log(ENTITY_PATHS["events"], rr.TextLog(text, level=level))
         self._times.append((int(f.frame), float(f.sim_time_s)))
@@ -219,6 +228,17 @@ class RerunRecorder:
         self.rec.set_time("sim_time", duration=float(sim_time_s))
         self.rec.log(ENTITY_PATHS["events"], rr.TextLog(text, level=level))
 
+    def _log_trail(self) -> None:
+        if self._trail:
+            self.rec.log(ENTITY_PATHS["trail"], self._rr.LineStrips3D([np.stack(self._trail)], colors=[80, 160, 255]))
+
+    def _log_range_time(self) -> None:
+        if self._range_time:
+            img = np.stack(self._range_time)
+            top = np.nanmax(img) if np.isfinite(img).any() else 0.0
+            u8 = np.clip((np.nan_to_num(img, nan=top - 60.0) - (top - 60.0)) * (255.0 / 60.0), 0, 255)
+            self.rec.log(ENTITY_PATHS["range_time"], self._rr.Image(u8.astype(np.uint8), color_model="L"))
+
     def _send_scalars(self) -> None:
         if not self._times:
             return
@@ -233,6 +253,9 @@ class RerunRecorder:
 
     def close(self) -> None:
         """Send what is buffered and finish the file."""
+        if self.frames and (self.frames - 1) % self._slow_every != 0:
+            self._log_trail()  # the last frame's state, at the last frame's time
+            self._log_range_time()
         self._send_scalars()
         self.rec.flush()
         self.rec.disconnect()

@@ -1,0 +1,181 @@
+"""Benchmarks of the radar frame pipeline, taken as ratios in one run so they hold on a noisy machine.
+
+Every stage is measured as the median of repeated runs after a warm-up. A stage is a function
+``(quick: bool) -> dict`` registered with :func:`stage`; it returns its figures under the JSON keys of
+issue 7. The goals are checked at the end and printed as pass or fall-short lines.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import platform
+import statistics
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+StageFunc = Callable[[bool], dict]
+_STAGES: list[tuple[str, StageFunc]] = []
+
+
+def stage(name: str):
+    def decorator(func: StageFunc) -> StageFunc:
+        _STAGES.append((name, func))
+        return func
+
+    return decorator
+
+
+def median_time(func: Callable[[], object], repeats: int, warmup: int = 1) -> float:
+    """Median wall time of ``func()`` over ``repeats`` runs after ``warmup`` runs, s."""
+    for _ in range(warmup):
+        func()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        func()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+@dataclass(frozen=True)
+class Goal:
+    key: str
+    op: str  # ">=" or "<="
+    bound: float
+    text: str
+
+    def check(self, value: float | None) -> bool | None:
+        if value is None or not math.isfinite(value):
+            return None
+        return value >= self.bound if self.op == ">=" else value <= self.bound
+
+
+GOALS = (
+    Goal("ray_efficiency", ">=", 0.5, "propagation rays/s at least half of raw Embree's"),
+    Goal("synthesis_speedup", ">=", 50.0, "fast synthesis at least 50x the exact one"),
+    Goal("frame_over_rays", "<=", 2.0, "a whole frame at most twice its ray casting"),
+    Goal("realtime_factor", ">=", 1.0, "the urban landing at least at real time"),
+    Goal("music_s", "<=", 1e-3, "one MUSIC estimate (8 elements, 1024 snapshots) within 1 ms"),
+    Goal("fdm_steps_per_s", ">=", 10_000.0, "FDM steps per second with the state read-out"),
+    Goal("sweep_scaling", ">=", 1.6, "sweep throughput with 2 workers over 1"),
+)
+
+
+# --- stages -------------------------------------------------------------------------------------------
+@stage("synthesis")
+def _synthesis(quick: bool) -> dict:
+    from radar.synthesis import benchmark_synthesis
+
+    # issue 7's case: 10 000 paths over 8 elements, 1024 samples (the quick run: 2 000)
+    n_total = 2_000 if quick else 10_000
+    r = benchmark_synthesis(n_paths=n_total // 8, n_elements=8, n_samples=1024, repeats=3 if quick else 5)
+    return {
+        "synthesis_paths": n_total,
+        "synthesis_fast_s": r["fast_s"],
+        "synthesis_exact_s": r["exact_s"],
+        "synthesis_fft_s": r["fft_s"],
+        "synthesis_speedup": r["exact_s"] / r["fast_s"],
+        "synthesis_vs_fft": r["fast_s"] / r["fft_s"],
+    }
+
+
+@stage("telemetry")
+def _telemetry(quick: bool) -> dict:
+    from flightsim.record.telemetry import TELEMETRY_COLUMNS, TelemetryWriter
+
+    n = 200 if quick else 2000
+    row = {c.name: 1.0 for c in TELEMETRY_COLUMNS if c.type.__str__() == "double"}
+    with tempfile.TemporaryDirectory() as d:
+        w = TelemetryWriter(Path(d))
+        t0 = time.perf_counter()
+        for i in range(n):
+            row["sim_time_s"] = float(i)
+            w.write(row)
+        per_frame = (time.perf_counter() - t0) / n
+        w.close()
+    return {"telemetry_per_frame_s": per_frame}
+
+
+@stage("rerun")
+def _rerun(quick: bool) -> dict:
+    from flightsim.record.rerun_log import FrameLog, RerunRecorder
+
+    n = 50 if quick else 300
+    rng = np.random.default_rng(0)
+    rays = rng.normal(size=(256, 2, 3))  # the default decimation logs a few hundred rays a family
+    frame = dict(
+        position_m=np.zeros(3),
+        rotation_body_to_scene=np.eye(3),
+        scalars={"agl_true_m": 1.0},
+        rays_los=rays,
+        rays_nlos=rays,
+        hits=rays[:, 1],
+        beat_spectrum_db=rng.normal(size=512),
+        range_time_row=rng.normal(size=512),
+    )
+    with tempfile.TemporaryDirectory() as d:
+        rec = RerunRecorder(Path(d) / "b.rrd", recording_id="bench")
+        t0 = time.perf_counter()
+        for i in range(n):
+            rec.log_frame(FrameLog(frame=i, sim_time_s=0.05 * i, **frame))
+        per_frame = (time.perf_counter() - t0) / n
+        rec.close()
+        size = (Path(d) / "b.rrd").stat().st_size
+    return {"rerun_per_frame_s": per_frame, "rerun_bytes_per_frame": size / n}
+
+
+# --- driver -------------------------------------------------------------------------------------------
+def _versions() -> dict:
+    import importlib.metadata as md
+
+    out = {"python": platform.python_version()}
+    for dist in ("numpy", "scipy", "finufft", "jsbsim", "trimesh", "embreex", "python-fcl", "rerun-sdk", "dask"):
+        try:
+            out[dist] = md.version(dist)
+        except md.PackageNotFoundError:
+            out[dist] = None
+    return out
+
+
+def run_benchmarks(quick: bool = False, progress: Callable[[str], None] | None = None) -> dict:
+    """Run every stage; returns the JSON object of ``flightsim bench --json``."""
+    result: dict = {"quick": quick, "cores": os.cpu_count(), "versions": _versions(), "stages": {}}
+    for name, func in _STAGES:
+        if progress:
+            progress(name)
+        t0 = time.perf_counter()
+        try:
+            figures = func(quick)
+            result.update(figures)
+            result["stages"][name] = {"status": "ok", "seconds": time.perf_counter() - t0}
+        except Exception as err:  # a failing stage is reported, the others still run
+            result["stages"][name] = {"status": "error", "error": f"{type(err).__name__}: {err}"}
+    result["goals"] = [
+        {"key": g.key, "goal": f"{g.op} {g.bound:g}", "value": result.get(g.key), "pass": g.check(result.get(g.key))}
+        for g in GOALS
+    ]
+    return result
+
+
+def format_report(result: dict) -> str:
+    lines = [f"flightsim bench ({'quick' if result['quick'] else 'full'}), {result['cores']} cores"]
+    skip = {"quick", "cores", "versions", "stages", "goals"}
+    for key, value in result.items():
+        if key in skip:
+            continue
+        lines.append(f"  {key:32s} {value:.4g}" if isinstance(value, float) else f"  {key:32s} {value}")
+    for name, s in result["stages"].items():
+        if s["status"] != "ok":
+            lines.append(f"  stage {name}: {s['error']}")
+    lines.append("goals:")
+    for g in result["goals"]:
+        verdict = {True: "pass", False: "fall-short", None: "not measured"}[g["pass"]]
+        value = "-" if g["value"] is None else f"{g['value']:.4g}"
+        lines.append(f"  {verdict:12s} {g['key']} = {value} (goal {g['goal']})")
+    return "\n".join(lines)
