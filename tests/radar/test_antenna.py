@@ -1,0 +1,81 @@
+import math
+
+import numpy as np
+import pytest
+
+from radar.antenna import (
+    CosinePowerPattern,
+    GaussianBeam,
+    IsotropicElement,
+    gaussian_beamwidth_from_gain,
+    gaussian_gain_from_beamwidth,
+    half_power_beamwidth_rad,
+    kraus_gain_from_beamwidth,
+    off_boresight_rad,
+    two_way_half_angle_rad,
+)
+from radar.errors import ConfigError
+
+
+def test_gaussian_beam_half_power_and_two_way_angles():
+    beam = GaussianBeam(32.0, math.radians(5.1))
+    assert beam.peak_gain == pytest.approx(10**3.2)
+    assert beam.gain(math.radians(2.55)) == pytest.approx(beam.peak_gain / 2, rel=1e-12)
+    assert half_power_beamwidth_rad(beam) == pytest.approx(math.radians(5.1), rel=1e-9)
+    # two-way: G^2 halves where G is -1.5 dB, at Phi / (2 sqrt 2)
+    psi2 = two_way_half_angle_rad(beam)
+    assert psi2 == pytest.approx(math.radians(5.1) / (2 * math.sqrt(2)), rel=1e-9)
+    assert beam.two_way_half_angle_rad == pytest.approx(psi2, rel=1e-9)
+    assert (beam.gain(psi2) / beam.peak_gain) ** 2 == pytest.approx(0.5, rel=1e-9)
+    assert beam.gain(2.0) == 0.0  # nothing behind the antenna
+
+
+def test_gaussian_gain_from_beamwidth_matches_integrated_directivity():
+    phi = math.radians(5.1)
+    beam = GaussianBeam.from_beamwidth(phi)
+    # directivity = 4 pi / integral of the normalized pattern over the sphere
+    psi = np.linspace(0, math.pi / 2, 200001)
+    omega = np.trapezoid(beam.gain(psi) / beam.peak_gain * 2 * math.pi * np.sin(psi), psi)
+    assert 4 * math.pi / omega == pytest.approx(beam.peak_gain, rel=2e-3)
+    # Table II: 5.1 deg is 32.0 dBi by Kraus, 31.5 dBi as a Gaussian beam; the paper prints 32 dBi
+    assert 10 * math.log10(kraus_gain_from_beamwidth(phi)) == pytest.approx(32.0, abs=0.05)
+    assert 10 * math.log10(gaussian_gain_from_beamwidth(phi)) == pytest.approx(31.46, abs=0.05)
+    assert gaussian_beamwidth_from_gain(gaussian_gain_from_beamwidth(phi)) == pytest.approx(phi)
+
+
+def test_cos_n_pattern():
+    pat = CosinePowerPattern(4.0)
+    assert pat.peak_gain == pytest.approx(10.0)  # 2 (n + 1): radiates into the front hemisphere
+    psi = np.linspace(0, math.pi / 2, 100001)
+    total = np.trapezoid(pat.gain(psi) * 2 * math.pi * np.sin(psi), psi)
+    assert total == pytest.approx(4 * math.pi, rel=1e-6)
+    hp = math.acos(2 ** (-1 / 4))
+    assert pat.half_power_beamwidth_rad == pytest.approx(2 * hp)
+    assert half_power_beamwidth_rad(pat) == pytest.approx(2 * hp, rel=1e-9)
+    assert two_way_half_angle_rad(pat) == pytest.approx(pat.two_way_half_angle_rad, rel=1e-9)
+    p2 = CosinePowerPattern.from_beamwidth(math.radians(40.0))
+    assert p2.half_power_beamwidth_rad == pytest.approx(math.radians(40.0))
+
+
+def test_direction_input_and_boresight():
+    beam = GaussianBeam(20.0, math.radians(10.0))
+    dirs = np.array([[0, 0, 1.0], [math.sin(0.05), 0, math.cos(0.05)], [0, 1.0, 0]])
+    psi = off_boresight_rad(dirs)
+    np.testing.assert_allclose(psi, [0, 0.05, math.pi / 2], atol=1e-12)
+    np.testing.assert_allclose(beam.gain_direction(dirs * 3.0), beam.gain(psi))
+    fwd = GaussianBeam(20.0, math.radians(10.0), boresight=(1.0, 0.0, 0.0))
+    assert fwd.gain_direction([1.0, 0, 0]) == pytest.approx(100.0)
+    # shapes are kept
+    assert beam.gain(np.zeros((2, 3))).shape == (2, 3)
+    assert beam.gain_direction(np.ones((4, 5, 3))).shape == (4, 5)
+
+
+def test_isotropic_and_bad_input():
+    iso = IsotropicElement()
+    np.testing.assert_allclose(iso.gain(np.array([0.0, 1.0, 3.0])), 1.0)
+    with pytest.raises(ConfigError, match=r"^beamwidth_rad"):
+        GaussianBeam(10.0, 0.0)
+    with pytest.raises(ConfigError, match=r"^exponent"):
+        CosinePowerPattern(-1.0)
+    with pytest.raises(ConfigError, match=r"^boresight"):
+        GaussianBeam(10.0, 0.1, boresight=(0, 0, 0))

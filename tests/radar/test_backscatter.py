@@ -1,0 +1,55 @@
+import math
+
+import numpy as np
+import pytest
+
+from radar.backscatter import (
+    ConstantGamma,
+    Hagfors,
+    Muhleman,
+    mars_estimate,
+    model_names,
+    sigma0_model,
+)
+from radar.errors import ConfigError
+
+
+def test_mars_estimate_follows_the_papers_text():
+    m = mars_estimate()
+    db = m.sigma0_db(np.radians([0.0, 3.0, 39.0, 60.0, 75.0]))
+    np.testing.assert_allclose(db, [-5.0, -5.0, -12.5, -16.875, -20.0], atol=1e-9)
+    assert m.includes_quasi_specular
+    theta = np.radians(np.linspace(0, 90, 91))
+    assert np.all(np.diff(m.sigma0_db(theta)) <= 1e-12)  # monotone
+
+
+def test_closed_forms():
+    t = np.radians([0.0, 30.0, 60.0])
+    np.testing.assert_allclose(ConstantGamma(-10.0).sigma0(t), 0.1 * np.cos(t))
+    mu = Muhleman()
+    assert mu.sigma0(0.0) == pytest.approx(0.0188 / 0.111**3)
+    assert mu.sigma0(math.radians(45)) == pytest.approx(0.0188 * math.cos(math.pi / 4) / (math.sin(math.pi / 4)
+                                                        + 0.111 * math.cos(math.pi / 4)) ** 3)
+    h = Hagfors(0.07, 100.0)
+    assert h.sigma0(0.0) == pytest.approx(0.07 * 100 / 2)  # rho0 C / 2 at nadir: 5.4 dB
+    # the drop at twice the rms slope follows the (cos^4 + C sin^2)^(-3/2) law
+    assert h.sigma0_db(0.0) - h.sigma0_db(2 * math.atan(0.1)) == pytest.approx(10 * 1.5 * math.log10(
+        math.cos(2 * math.atan(0.1)) ** 4 + 100 * math.sin(2 * math.atan(0.1)) ** 2), rel=1e-9)
+    assert mu.includes_quasi_specular and h.includes_quasi_specular
+    assert not ConstantGamma(-10).includes_quasi_specular
+
+
+def test_registry_by_name():
+    assert set(model_names()) >= {"constant", "constant_gamma", "muhleman", "hagfors", "table", "mars_estimate"}
+    c = sigma0_model("constant", sigma0_db=-20.0)
+    np.testing.assert_allclose(c.sigma0(np.zeros(3)), 0.01)
+    assert not c.includes_quasi_specular
+    tab = sigma0_model("table", theta_deg=[0, 30, 60], sigma0_db=[-5, -11, -17])
+    assert tab.sigma0_db(math.radians(45)) == pytest.approx(-14.0)
+    assert tab.sigma0_db(math.radians(80)) == pytest.approx(-17.0)  # held outside
+    with pytest.raises(ConfigError, match="unknown 'lambert'"):
+        sigma0_model("lambert")
+    with pytest.raises(ConfigError, match=r"^sigma0\b"):
+        sigma0_model("muhleman", sigma0=1.0)
+    with pytest.raises(ConfigError, match=r"^theta"):
+        sigma0_model("table", theta_deg=[10, 5], sigma0_db=[0, 0])
