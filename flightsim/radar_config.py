@@ -1,0 +1,157 @@
+"""The ``[radar]`` table of a scenario file (or a file given to ``flightsim budget --radar``).
+
+Every key carries its unit (``_hz``, ``_m``, ``_deg``, ``_dbm``, ``_dbi``, ``_db``, ``_k``, ``_s``); counts
+(``samples_per_ramp``, ``fft_points``, ``adc_bits``), ``time_window`` (a fraction of T) and the names
+(``preset``, ``shape``, ``sampling``, ``pattern``) have none. ``preset = "name"`` starts from a preset of
+:mod:`radar.presets`; any other key overrides it. Without a preset, the waveform keys
+(``carrier_hz``, ``sweep_bandwidth_hz``, ``modulation_hz``, ``sample_rate_hz``) and ``tx_power_dbm``,
+``tx_gain_dbi``, ``beamwidth_deg`` are required. Example::
+
+    [radar]
+    preset = "mars_20hz"
+    tx_power_dbm = 20.0
+    max_range_m = 8000.0
+
+A typo is an error (``extra="forbid"``). Errors are one line: the file, the field path, the reason.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from pathlib import Path
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from flightsim.errors import UserError
+from radar import presets
+from radar.budget import LinkBudget
+from radar.constants import SPEED_OF_LIGHT_M_S
+from radar.errors import ConfigError
+from radar.presets import RadarPreset
+from radar.waveform import FMCWParams
+
+_FMCW_KEYS = ("carrier_hz", "sweep_bandwidth_hz", "modulation_hz", "sample_rate_hz", "shape", "sampling",
+              "samples_per_ramp", "time_window", "max_range_m", "noise_bandwidth_hz", "adc_bits",
+              "installation_delay_s")
+_BUDGET_KEYS = ("tx_power_dbm", "tx_gain_dbi", "rx_gain_dbi", "feeder_loss_db", "noise_figure_db", "temperature_k",
+                "antenna_temperature_k", "eq9_bandwidth_hz", "highpass_hz", "fft_points", "pattern")
+_REQUIRED_WITHOUT_PRESET = ("carrier_hz", "sweep_bandwidth_hz", "modulation_hz", "sample_rate_hz", "tx_power_dbm",
+                            "tx_gain_dbi", "beamwidth_deg")
+
+
+class RadarConfig(BaseModel):
+    """The ``[radar]`` table. Every field is optional; see the module docstring for what is required."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    preset: str | None = Field(None, description="start from this preset of radar.presets")
+    # waveform (radar.waveform.FMCWParams)
+    carrier_hz: float | None = Field(None, gt=0)
+    sweep_bandwidth_hz: float | None = Field(None, gt=0, description="peak-to-peak sweep B")
+    modulation_hz: float | None = Field(None, gt=0, description="f_m; T = 1/f_m")
+    sample_rate_hz: float | None = Field(None, gt=0)
+    shape: Literal["triangle", "sawtooth"] | None = None
+    sampling: Literal["real", "iq"] | None = None
+    samples_per_ramp: int | None = Field(None, ge=2)
+    time_window: float | None = Field(None, gt=0, description="fraction of T")
+    max_range_m: float | None = Field(None, gt=0)
+    noise_bandwidth_hz: float | None = Field(None, gt=0)
+    adc_bits: int | None = Field(None, ge=1, le=32)
+    installation_delay_s: float | None = Field(None, ge=0)
+    installation_delay_m: float | None = Field(None, ge=0, description="one-way equivalent length: 2 L / c")
+    # link budget (radar.budget.LinkBudget)
+    tx_power_dbm: float | None = None
+    tx_gain_dbi: float | None = None
+    rx_gain_dbi: float | None = Field(None, description="default: tx_gain_dbi")
+    beamwidth_deg: float | None = Field(None, gt=0, lt=180)
+    feeder_loss_db: float | None = Field(None, ge=0)
+    noise_figure_db: float | None = Field(None, ge=0)
+    temperature_k: float | None = Field(None, ge=0, description="T of the Mars paper's eq. (9)")
+    antenna_temperature_k: float | None = Field(None, ge=0, description="T_ant of T_sys")
+    eq9_bandwidth_hz: float | None = Field(None, gt=0, description="B of eq. (9) as printed")
+    highpass_hz: float | None = Field(None, gt=0)
+    fft_points: int | None = Field(None, ge=2, description="N of eq. (8)")
+    pattern: Literal["gaussian", "cos_n"] | None = None
+
+
+def _given(cfg: RadarConfig) -> dict:
+    return {k: v for k, v in cfg.model_dump().items() if v is not None}
+
+
+def radar_from_config(cfg: RadarConfig, where: str = "radar") -> RadarPreset:
+    """Build the radar of a validated ``[radar]`` table. ``where`` prefixes the field path in errors
+    (e.g. ``"scenario.toml: radar"``). Raises UserError."""
+    given = _given(cfg)
+    if "installation_delay_s" in given and "installation_delay_m" in given:
+        raise UserError(f"{where}.installation_delay_m: give installation_delay_s or installation_delay_m, not both")
+    if "installation_delay_m" in given:
+        given["installation_delay_s"] = 2.0 * given.pop("installation_delay_m") / SPEED_OF_LIGHT_M_S
+    name = given.pop("preset", None)
+    try:
+        if name is not None:
+            if name not in presets.names():
+                raise UserError(f"{where}.preset: unknown radar {name!r}; known: {', '.join(presets.names())}")
+            base = presets.get(name)
+            fmcw_kw = {f.name: getattr(base.fmcw, f.name) for f in dataclasses.fields(base.fmcw) if f.init}
+            budget_kw = dataclasses.asdict(base.budget)
+            description, notes = base.description, base.notes
+        else:
+            missing = [k for k in _REQUIRED_WITHOUT_PRESET if k not in given]
+            if missing:
+                raise UserError(f"{where}.{missing[0]}: required when no preset is given")
+            fmcw_kw, budget_kw = {}, {}
+            description, notes = "radar from a [radar] table", ()
+        fmcw_over = {k: given[k] for k in _FMCW_KEYS if k in given}
+        if "samples_per_ramp" in fmcw_over:
+            fmcw_kw.pop("time_window", None)
+        if "time_window" in fmcw_over:
+            fmcw_kw.pop("samples_per_ramp", None)
+        fmcw_kw.update(fmcw_over)
+        budget_kw.update({k: given[k] for k in _BUDGET_KEYS if k in given})
+        if "beamwidth_deg" in given:
+            budget_kw["beamwidth_rad"] = math.radians(given["beamwidth_deg"])
+        if "tx_gain_dbi" in given and "rx_gain_dbi" not in given:
+            budget_kw["rx_gain_dbi"] = given["tx_gain_dbi"]  # one antenna design for both
+        fmcw = FMCWParams(**fmcw_kw)
+        budget = LinkBudget(**budget_kw)
+    except ConfigError as err:
+        raise UserError(f"{where}.{err}") from None
+    label = "custom" if name is None else (f"{name} (with overrides)" if given else name)
+    return RadarPreset(label, description, fmcw, budget, tuple(notes))
+
+
+def _pydantic_message(err: ValidationError, where: str) -> str:
+    first = err.errors()[0]
+    path = ".".join(str(p) for p in first["loc"])
+    return f"{where}.{path}: {first['msg']}" if path else f"{where}: {first['msg']}"
+
+
+def radar_config_from_table(table: dict, where: str = "radar") -> RadarConfig:
+    """Validate a ``[radar]`` table (a dict). Raises UserError with the field path and the reason."""
+    if not isinstance(table, dict):
+        raise UserError(f"{where}: must be a table, got {type(table).__name__}")
+    try:
+        return RadarConfig.model_validate(table)
+    except ValidationError as err:
+        raise UserError(_pydantic_message(err, where)) from None
+
+
+def load_radar_file(path: str | Path) -> RadarPreset:
+    """The radar of the ``[radar]`` table of a TOML file (a scenario or a radar file). Raises UserError."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise UserError(f"{path}: no such file") from None
+    except tomllib.TOMLDecodeError as err:
+        raise UserError(f"{path}: not valid TOML: {err}") from None
+    except OSError as err:
+        raise UserError(f"{path}: cannot read: {err.strerror}") from None
+    if "radar" not in data:
+        raise UserError(f"{path}: radar: no [radar] table in the file")
+    where = f"{path}: radar"
+    return radar_from_config(radar_config_from_table(data["radar"], where), where)
