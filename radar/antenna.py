@@ -215,8 +215,12 @@ class IsotropicElement(_Pattern):
         return math.pi
 
 
-def _angle_of_level(pattern, fraction: float) -> float:
-    """Smallest psi in (0, pi] where gain(psi) = fraction * gain(0) (gain assumed to fall from boresight)."""
+def level_angle_rad(pattern, fraction: float) -> float:
+    """Smallest off-boresight angle psi in (0, pi] where ``pattern.gain(psi) = fraction * pattern.gain(0)``.
+
+    Found on a 4097-point grid, then refined by Brent's method; pi if the gain never falls that low (an
+    isotropic element). Any object with a vectorized ``gain(psi)`` will do.
+    """
     g0 = float(pattern.gain(0.0))
     f = lambda psi: float(pattern.gain(psi)) - fraction * g0  # noqa: E731
     grid = np.linspace(0.0, math.pi, 4097)
@@ -230,7 +234,7 @@ def _angle_of_level(pattern, fraction: float) -> float:
 
 def half_power_beamwidth_rad(pattern) -> float:
     """Full -3 dB one-way beamwidth of a rotationally symmetric pattern, radians (2 pi if none)."""
-    return 2.0 * _angle_of_level(pattern, 0.5)
+    return 2.0 * level_angle_rad(pattern, 0.5)
 
 
 def two_way_half_angle_rad(pattern, rx_pattern=None) -> float:
@@ -240,13 +244,13 @@ def two_way_half_angle_rad(pattern, rx_pattern=None) -> float:
     is the beam of the ``nearest_in_beam_m`` truth (DESIGN.md).
     """
     if rx_pattern is None:
-        return _angle_of_level(pattern, 1.0 / math.sqrt(2.0))
+        return level_angle_rad(pattern, 1.0 / math.sqrt(2.0))
 
     class _Product:
         def gain(self, psi):
             return pattern.gain(psi) * rx_pattern.gain(psi)
 
-    return _angle_of_level(_Product(), 0.5)
+    return level_angle_rad(_Product(), 0.5)
 
 
 def gaussian_gain_from_beamwidth(beamwidth_rad: float) -> float:

@@ -30,13 +30,14 @@ round-trip delay tau = 2 h / c (landing paper eq. 8).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
-from radar.antenna import CosinePowerPattern, GaussianBeam, _angle_of_level
+from radar.antenna import CosinePowerPattern, GaussianBeam, level_angle_rad
 from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.errors import ConfigError
 from radar.noise import db_to_linear, linear_to_db, noise_power_eq9_w, noise_power_w, system_temperature_k
@@ -90,7 +91,15 @@ def _support_half_angle(tx_pattern, rx_pattern, level: float = 1e-9) -> float:
         def gain(self, psi):
             return tx_pattern.gain(psi) * rx_pattern.gain(psi)
 
-    return _angle_of_level(_Two(), level)
+    return level_angle_rad(_Two(), level)
+
+
+@functools.lru_cache(maxsize=16)
+def _gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    x, w = np.polynomial.legendre.leggauss(n)
+    x.setflags(write=False)
+    w.setflags(write=False)
+    return x, w
 
 
 def _sigma0_of(sigma0_model):
@@ -132,8 +141,8 @@ def footprint_integral(tx_pattern, rx_pattern, sigma0_model, tilt_rad: float = 0
         phi_hi = math.asin(min(1.0, math.sin(psi_max) / math.sin(tilt)))
     else:
         phi_hi = math.pi
-    xt, wt = np.polynomial.legendre.leggauss(n_theta)
-    xp, wp = np.polynomial.legendre.leggauss(n_phi)
+    xt, wt = _gauss_legendre(int(n_theta))
+    xp, wp = _gauss_legendre(int(n_phi))
     theta = 0.5 * (th_hi - th_lo) * (xt + 1.0) + th_lo
     w_theta = 0.5 * (th_hi - th_lo) * wt
     phi = 0.5 * phi_hi * (xp + 1.0)  # [0, phi_hi]; the pattern is symmetric in phi: double it

@@ -151,3 +151,20 @@ def test_link_budget_validation():
         LinkBudget(20, 10, 10, 0.5, feeder_loss_db=-1)
     with pytest.raises(ConfigError, match=r"^form"):
         snr_footprint_db(LinkBudget(20, 10, 10, 0.5), 0.07, 1e6, 100.0, 0.1, form="kTB")
+
+
+def test_peaked_sigma0_under_a_wide_pattern_matches_quad():
+    from scipy.integrate import quad
+
+    from radar.backscatter import Hagfors
+
+    h = Hagfors(0.07, 1000.0)  # rms slope 1.8 deg: a sharp near-nadir peak
+    iso = IsotropicElement()
+    ref = 2 * math.pi * quad(lambda t: float(h.sigma0(t)) * math.sin(t) * math.cos(t), 0, math.pi / 2,
+                             points=[0.01, 0.03, 0.1], limit=200)[0]
+    assert footprint_integral(iso, iso, h) == pytest.approx(ref, rel=1e-4)
+    # a cos^n pattern slanted by 20 deg: symmetric in the sign of the slant, below the nadir value
+    pat = CosinePowerPattern.from_beamwidth(math.radians(40.0))
+    j0 = footprint_integral(pat, pat, h, 0.0)
+    jp, jn = footprint_integral(pat, pat, h, 0.35), footprint_integral(pat, pat, h, -0.35)
+    assert jp == pytest.approx(jn, rel=1e-12) and jp < j0
