@@ -45,7 +45,7 @@ _REQUIRED_WITHOUT_PRESET = ("carrier_hz", "sweep_bandwidth_hz", "modulation_hz",
 class RadarConfig(BaseModel):
     """The ``[radar]`` table. Every field is optional; see the module docstring for what is required."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
     preset: str | None = Field(None, description="start from this preset of radar.presets")
     # waveform (radar.waveform.FMCWParams)

@@ -100,3 +100,32 @@ def test_radar_config_model_for_the_scenario_schema():
     with pytest.raises(UserError, match=r"^scen.toml: radar.installation_delay_m"):
         radar_from_config(RadarConfig(preset="mars_bench", installation_delay_s=1e-8, installation_delay_m=1.0),
                           "scen.toml: radar")
+
+
+def test_random_overrides_build_or_fail_with_one_line_user_error():
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    keys = {
+        "modulation_hz": st.floats(-10, 2000), "sample_rate_hz": st.floats(-1e3, 5e6),
+        "max_range_m": st.floats(-1, 2e4), "samples_per_ramp": st.integers(-5, 5000),
+        "tx_power_dbm": st.floats(allow_nan=True, allow_infinity=True), "beamwidth_deg": st.floats(-10, 200),
+        "fft_points": st.integers(-3, 4096), "installation_delay_m": st.floats(-1, 1e6),
+        "carrier_hz": st.floats(1.0, 1e11), "noise_figure_db": st.floats(-5, 30),
+    }
+
+    @settings(max_examples=60, deadline=None, derandomize=True)
+    @given(preset=st.sampled_from(["mars_table2", "landing_paper", "mars_bench"]),
+           over=st.dictionaries(st.sampled_from(sorted(keys)), st.none(), max_size=4).flatmap(
+               lambda d: st.fixed_dictionaries({k: keys[k] for k in d})))
+    def check(preset, over):
+        try:
+            radar = radar_from_config(radar_config_from_table({"preset": preset, **over}, "f.toml: radar"),
+                                      "f.toml: radar")
+        except UserError as err:
+            msg = str(err)
+            assert "\n" not in msg and msg.startswith("f.toml: radar"), msg
+        else:
+            assert radar.fmcw.modulation_hz > 0
+
+    check()
