@@ -56,7 +56,9 @@ def illuminated_area_eq10_m2(range_m, beamwidth_rad: float):
 def received_power_point_w(tx_power_w, tx_gain, rx_gain, wavelength_m, rcs_m2, range_m, loss_db=0.0):
     """Point-target radar equation P_t G_t G_r lambda^2 sigma / ((4 pi)^3 R^4 L), W (arrays broadcast).
 
-    Gains linear, ``rcs_m2`` m^2, ``range_m`` m, ``loss_db`` the feeder loss L_s in dB (Mars eq. 9).
+    Gains linear, ``rcs_m2`` m^2, ``range_m`` m, ``loss_db`` the feeder loss L_s in dB (Mars eq. 9). A surface
+    facet of area A seen at incidence theta is a point target of sigma = sigma0(theta) A: summed incoherently
+    over facets this converges to :func:`received_power_footprint_w`.
     """
     r = np.asarray(range_m, dtype=float)
     return (tx_power_w * tx_gain * rx_gain * wavelength_m**2 * np.asarray(rcs_m2, dtype=float)
@@ -121,6 +123,8 @@ def footprint_integral(tx_pattern, rx_pattern, sigma0_model, tilt_rad: float = 0
     Parameters
     ----------
     tx_pattern, rx_pattern : patterns of :mod:`radar.antenna` (rotationally symmetric about boresight)
+        Only their ``gain(psi)`` is used: psi is measured from a boresight ``tilt_rad`` from the vertical,
+        whatever the patterns' own ``boresight`` says.
     sigma0_model : a model of :mod:`radar.backscatter`, a callable sigma0(theta_rad), or a linear number
     tilt_rad : float
         Angle of the boresight from the vertical (the slant angle of the Mars paper's Fig. 13), radians.
