@@ -356,7 +356,8 @@ def benchmark_synthesis(n_paths: int = 10000, n_elements: int = 8, n_samples: in
     Returns
     -------
     dict
-        ``fast_s``, ``exact_s``, ``fft_s`` (median of ``repeats`` after one warm-up run, s), ``synthesis_speedup`` (exact/fast),
+        ``fast_s``, ``exact_s``, ``fft_s`` (median of ``repeats`` after one warm-up run, s),
+        ``synthesis_speedup`` (exact/fast),
         ``synthesis_vs_fft`` (fast/fft), ``max_rel_diff`` (fast vs exact, RMS-relative), and the case sizes.
     """
     rng = np.random.default_rng(seed)
