@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 from radar.antenna import gaussian_beamwidth_from_gain, gaussian_gain_from_beamwidth
 from radar.budget import LinkBudget
+from radar.channel import ReceiverParams
 from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.errors import ConfigError
 from radar.waveform import FMCWParams
@@ -56,6 +57,18 @@ class RadarPreset:
     @property
     def highpass_hz(self) -> float | None:
         return self.budget.highpass_hz
+
+    def receiver(self, **overrides) -> ReceiverParams:
+        """The receive chain of this radar for the IF synthesis: the link budget's noise figure, antenna
+        temperature, feeder loss and high-pass (``overrides`` set the rest, e.g. a coupling path)."""
+        fields = dict(
+            noise_figure_db=self.budget.noise_figure_db,
+            antenna_temperature_k=self.budget.antenna_temperature_k,
+            loss_db=self.budget.feeder_loss_db,
+            highpass_hz=self.budget.highpass_hz,
+        )
+        fields.update(overrides)
+        return ReceiverParams(**fields)
 
 
 def _landing_paper() -> RadarPreset:

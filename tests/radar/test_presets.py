@@ -61,3 +61,15 @@ def test_itu_altimeter():
     assert math.degrees(p.budget.beamwidth_rad) == 40.0
     assert p.fmcw.modulation_hz == 143.0 and p.fmcw.sweep_bandwidth_hz == 150e6
     assert p.fmcw.beat_hz(1676.0) < p.fmcw.nyquist_hz
+
+
+def test_preset_receiver_carries_the_link_budget_noise_and_filter():
+    from radar.presets import get
+
+    bench = get("mars_bench")
+    rx = bench.receiver(coupling_range_m=1.5, coupling_power_w=1e-9)
+    assert rx.highpass_hz == 15e3 and rx.coupling_range_m == 1.5
+    table2 = get("mars_table2").receiver()
+    assert table2.loss_db == 1.0 and table2.highpass_hz is None
+    # T_sys of Table II: 210 K + 290 K (10^0.6 - 1) = 1074.5 K, the same as the link budget's
+    assert table2.system_temperature_k == pytest.approx(get("mars_table2").budget.system_temperature_k, rel=1e-12)
