@@ -1,0 +1,259 @@
+<?xml version="1.0"?>
+<!--
+  Aerodynamics of the Mars airplane (4.2 kg, b = 2.4 m, S = 1.0 m^2, AR = 5.76, c = 0.417 m).
+  Our own estimates, documented in docs/aircraft.md:
+  - lift slope from Helmbold's low-aspect-ratio formula, 2 pi AR / (2 + sqrt(AR^2 + 4)) = 4.47 /rad, reduced
+    by 6 % for the thick laminar boundary layer at Re ~ 2e4: 4.2 /rad; CL0 = 0.35 of a cambered
+    low-Reynolds section; CLmax 1.30 at 14 deg (low-Re airfoils near Re 2e4 to 5e4 stall softly near there);
+  - drag polar CD = CD0 + K CL^2 with CD0 = 0.035 (section profile drag ~0.025 at Re 2e4 plus tail and
+    fuselage), K = 1 / (pi e AR), e = 0.80: K = 0.069; post-stall drag rising to flat-plate values;
+  - static margin 17 % (Cm_alpha = -0.7 /rad), Cm_q = -12, Cm_alphadot = -4 from tail volume 0.43;
+  - lateral derivatives of a conventional high-wing glider with dihedral (Roskam-class values).
+  The dynamic pressure is scaled by flightsim/rho-factor, which the wrapper sets to the ratio of the
+  NASA Glenn Mars density to JSBSim 1.3.3's FGMars density at the current altitude (1 on Earth).
+-->
+<aerodynamics>
+  <function name="aero/qbar-eff-psf">
+    <description>Dynamic pressure with the wrapper's density correction</description>
+    <product>
+      <property>aero/qbar-psf</property>
+      <property>flightsim/rho-factor</property>
+    </product>
+  </function>
+  <function name="aero/qbarS-eff-lbs">
+    <product>
+      <property>aero/qbar-eff-psf</property>
+      <property>metrics/Sw-sqft</property>
+    </product>
+  </function>
+
+  <axis name="LIFT">
+    <function name="aero/force/lift_alpha">
+      <description>Lift due to alpha, with stall</description>
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <table>
+          <independentVar lookup="row">aero/alpha-rad</independentVar>
+          <tableData>
+            -1.57  0.00
+            -0.60 -0.45
+            -0.35 -0.45
+            -0.26 -0.60
+            -0.20 -0.49
+             0.00  0.35
+             0.10  0.77
+             0.20  1.19
+             0.24  1.30
+             0.28  1.22
+             0.35  1.00
+             0.60  0.85
+             1.57  0.00
+          </tableData>
+        </table>
+      </product>
+    </function>
+    <function name="aero/force/lift_q">
+      <description>Lift due to pitch rate</description>
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <property>aero/ci2vel</property>
+        <property>velocities/q-aero-rad_sec</property>
+        <value>5.0</value>
+      </product>
+    </function>
+    <function name="aero/force/lift_elevator">
+      <description>Lift due to elevator</description>
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <property>fcs/elevator-pos-rad</property>
+        <value>0.40</value>
+      </product>
+    </function>
+  </axis>
+
+  <axis name="DRAG">
+    <function name="aero/force/drag_polar">
+      <description>Parabolic polar CD0 + K CL^2</description>
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <sum>
+          <value>0.035</value>
+          <product>
+            <value>0.069</value>
+            <property>aero/cl-squared</property>
+          </product>
+        </sum>
+      </product>
+    </function>
+    <function name="aero/force/drag_stall">
+      <description>Separated-flow drag beyond stall</description>
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <table>
+          <independentVar lookup="row">aero/alpha-rad</independentVar>
+          <tableData>
+            -1.57 1.20
+            -1.00 1.00
+            -0.35 0.12
+            -0.26 0.00
+             0.24 0.00
+             0.35 0.15
+             1.00 1.00
+             1.57 1.20
+          </tableData>
+        </table>
+      </product>
+    </function>
+    <function name="aero/force/drag_beta">
+      <description>Drag due to sideslip</description>
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <property>aero/mag-beta-rad</property>
+        <property>aero/mag-beta-rad</property>
+        <value>0.30</value>
+      </product>
+    </function>
+  </axis>
+
+  <axis name="SIDE">
+    <function name="aero/force/side_beta">
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <property>aero/beta-rad</property>
+        <value>-0.35</value>
+      </product>
+    </function>
+    <function name="aero/force/side_rudder">
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <property>fcs/rudder-pos-rad</property>
+        <value>0.12</value>
+      </product>
+    </function>
+  </axis>
+
+  <axis name="ROLL">
+    <function name="aero/moment/roll_beta">
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <property>metrics/bw-ft</property>
+        <property>aero/beta-rad</property>
+        <value>-0.06</value>
+      </product>
+    </function>
+    <function name="aero/moment/roll_p">
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <property>metrics/bw-ft</property>
+        <property>aero/bi2vel</property>
+        <property>velocities/p-aero-rad_sec</property>
+        <value>-0.45</value>
+      </product>
+    </function>
+    <function name="aero/moment/roll_r">
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <property>metrics/bw-ft</property>
+        <property>aero/bi2vel</property>
+        <property>velocities/r-aero-rad_sec</property>
+        <value>0.12</value>
+      </product>
+    </function>
+    <function name="aero/moment/roll_aileron">
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <property>metrics/bw-ft</property>
+        <property>fcs/left-aileron-pos-rad</property>
+        <value>0.18</value>
+      </product>
+    </function>
+  </axis>
+
+  <axis name="PITCH">
+    <function name="aero/moment/pitch_basic">
+      <description>Cm0 + Cm_alpha alpha</description>
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <property>metrics/cbarw-ft</property>
+        <sum>
+          <value>0.06</value>
+          <product>
+            <value>-0.70</value>
+            <property>aero/alpha-rad</property>
+          </product>
+        </sum>
+      </product>
+    </function>
+    <function name="aero/moment/pitch_q">
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <property>metrics/cbarw-ft</property>
+        <property>aero/ci2vel</property>
+        <property>velocities/q-aero-rad_sec</property>
+        <value>-12.0</value>
+      </product>
+    </function>
+    <function name="aero/moment/pitch_alphadot">
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <property>metrics/cbarw-ft</property>
+        <property>aero/ci2vel</property>
+        <property>aero/alphadot-rad_sec</property>
+        <value>-4.0</value>
+      </product>
+    </function>
+    <function name="aero/moment/pitch_elevator">
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <property>metrics/cbarw-ft</property>
+        <property>fcs/elevator-pos-rad</property>
+        <value>-1.2</value>
+      </product>
+    </function>
+  </axis>
+
+  <axis name="YAW">
+    <function name="aero/moment/yaw_beta">
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <property>metrics/bw-ft</property>
+        <property>aero/beta-rad</property>
+        <value>0.07</value>
+      </product>
+    </function>
+    <function name="aero/moment/yaw_r">
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <property>metrics/bw-ft</property>
+        <property>aero/bi2vel</property>
+        <property>velocities/r-aero-rad_sec</property>
+        <value>-0.09</value>
+      </product>
+    </function>
+    <function name="aero/moment/yaw_p">
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <property>metrics/bw-ft</property>
+        <property>aero/bi2vel</property>
+        <property>velocities/p-aero-rad_sec</property>
+        <value>-0.03</value>
+      </product>
+    </function>
+    <function name="aero/moment/yaw_rudder">
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <property>metrics/bw-ft</property>
+        <property>fcs/rudder-pos-rad</property>
+        <value>-0.07</value>
+      </product>
+    </function>
+    <function name="aero/moment/yaw_aileron">
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <property>metrics/bw-ft</property>
+        <property>fcs/left-aileron-pos-rad</property>
+        <value>-0.008</value>
+      </product>
+    </function>
+  </axis>
+</aerodynamics>

@@ -1,0 +1,367 @@
+"""Autopilots and flight plans.
+
+A plan is a list of segments (plain frozen dataclasses; the scenario schema maps TOML tables onto them).
+Fixed wings: :class:`Cruise` (altitude, airspeed and heading hold), :class:`Climb` (vertical rate),
+:class:`PitchStep` and :class:`BankStep` (commanded attitude for Doppler studies), :class:`Approach`
+(glide slope and flare). Multirotors: :class:`Hover`, :class:`Translate`, :class:`VerticalDescent`.
+
+The control laws are classical cascades, written out where they run:
+- pitch: elevator = -s (Kp (theta_c - theta) + Ki integral - Kq q), s = qbar_ref / qbar (gain schedule);
+- vertical speed: theta_c = asin(w_c / V) + Kvs (w_c - w) + Kvi integral(w_c - w), the integral starting
+  at the current angle of attack (it becomes the trim angle of attack);
+- altitude: w_c = clip(Kh (h_c - h), +/- w_max);
+- airspeed: throttle = throttle_0 + Kv (V_c - V) + Ki integral (the wrapper rate-limits the throttle);
+- heading: phi_c = clip(Kpsi wrap(psi_c - psi), +/- phi_max); aileron = s (Kp (phi_c - phi + 0.3 integral) - Kp' p);
+  rudder = s Kr r_hp (washed-out yaw rate damper);
+- multirotor: desired acceleration from position/velocity loops, tilt = atan(a_h / g), thrust =
+  m (g + a_z) / (cos(roll) cos(pitch)), attitude by a PD law on the angular acceleration, I * alpha
+  mixed into the four rotor thrusts of an X layout.
+The altitude the fixed-wing holds comes from ``altitude_source(state)`` (scene altitude, the truth, by
+default; an altimeter's estimate later).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from flightsim.errors import UserError
+from flightsim.fdm.jsbsim_fdm import FDM, FlightState
+
+
+def truth_altitude(state: FlightState) -> float:
+    """Scene altitude of the CG (ENU up), metres: the default altitude source."""
+    return float(state.position_enu_m[2])
+
+
+def truth_agl(state: FlightState) -> float:
+    """Height of the CG above the terrain under it, metres."""
+    return state.height_agl_m
+
+
+AltitudeSource = Callable[[FlightState], float]
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _clip(x: float, lo: float, hi: float) -> float:
+    return lo if x < lo else hi if x > hi else x
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Segments
+# ---------------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Cruise:
+    """Hold altitude (m, from the altitude source), airspeed (m/s) and heading (rad) for ``duration_s``.
+    ``heading_rad`` None keeps the heading at the segment's start."""
+
+    duration_s: float
+    altitude_m: float
+    airspeed_m_s: float
+    heading_rad: float | None = None
+
+
+@dataclass(frozen=True)
+class Climb:
+    """Climb (or descend, negative) at ``vertical_speed_m_s`` until ``altitude_m`` or ``duration_s``."""
+
+    vertical_speed_m_s: float
+    airspeed_m_s: float
+    altitude_m: float | None = None
+    duration_s: float = 600.0
+    heading_rad: float | None = None
+
+
+@dataclass(frozen=True)
+class PitchStep:
+    """Hold pitch ``pitch_rad`` and wings level for ``duration_s`` (speed held by throttle)."""
+
+    duration_s: float
+    pitch_rad: float
+    airspeed_m_s: float
+
+
+@dataclass(frozen=True)
+class BankStep:
+    """Hold bank ``bank_rad`` for ``duration_s`` while holding altitude and airspeed."""
+
+    duration_s: float
+    bank_rad: float
+    altitude_m: float
+    airspeed_m_s: float
+
+
+@dataclass(frozen=True)
+class Approach:
+    """Fly a glide slope to a touchdown point and flare.
+
+    The path passes through ``touchdown_enu_m`` (on the ground) descending at ``slope_rad`` along
+    ``heading_rad``; below ``flare_height_m`` AGL the sink rate command becomes -h / ``flare_tau_s``
+    (exponential flare) and the throttle idles. Ends at weight on wheels or after ``duration_s``.
+    """
+
+    touchdown_enu_m: tuple[float, float, float]
+    heading_rad: float
+    slope_rad: float
+    airspeed_m_s: float
+    flare_height_m: float = 3.0
+    flare_tau_s: float = 1.5
+    duration_s: float = 600.0
+
+
+@dataclass(frozen=True)
+class Hover:
+    """Multirotor: hold ``position_enu_m`` (None: where the segment starts) for ``duration_s``."""
+
+    duration_s: float
+    position_enu_m: tuple[float, float, float] | None = None
+    yaw_rad: float = 0.0
+
+
+@dataclass(frozen=True)
+class Translate:
+    """Multirotor: fly to ``target_enu_m`` at up to ``speed_m_s``; ends within ``tolerance_m``."""
+
+    target_enu_m: tuple[float, float, float]
+    speed_m_s: float
+    tolerance_m: float = 0.5
+    duration_s: float = 600.0
+    yaw_rad: float = 0.0
+
+
+@dataclass(frozen=True)
+class VerticalDescent:
+    """Multirotor: descend at ``rate_m_s`` (> 0) over the point where it starts, until touchdown."""
+
+    rate_m_s: float
+    duration_s: float = 600.0
+    yaw_rad: float = 0.0
+
+
+Segment = Cruise | Climb | PitchStep | BankStep | Approach | Hover | Translate | VerticalDescent
+FIXED_WING_SEGMENTS = (Cruise, Climb, PitchStep, BankStep, Approach)
+MULTIROTOR_SEGMENTS = (Hover, Translate, VerticalDescent)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Fixed wing
+# ---------------------------------------------------------------------------------------------------------
+
+
+class FixedWingAutopilot:
+    """Altitude, vertical-speed, airspeed, heading, attitude and glide-slope control of a fixed wing."""
+
+    def __init__(self, fdm: FDM, altitude_source: AltitudeSource = truth_altitude):
+        if fdm.spec.fixed_wing_gains is None:
+            raise UserError(f"aircraft: {fdm.spec.name!r} is not a fixed wing")
+        self.fdm = fdm
+        self.g = fdm.spec.fixed_wing_gains
+        self.altitude_source = altitude_source
+        self.reset(fdm.state())
+
+    def reset(self, s: FlightState) -> None:
+        self._i_pitch = 0.0
+        self._i_roll = 0.0
+        self._i_speed = 0.0
+        v = max(s.airspeed_m_s, 1.0)
+        self._pitch_bias = s.pitch_rad - math.asin(_clip(s.vertical_speed_m_s / v, -0.5, 0.5))
+        self._r_lp = s.body_rates_rad_s[2]
+        self._thr0 = self.fdm.throttle
+        self._heading_hold = s.yaw_rad
+
+    def _schedule(self, s: FlightState) -> float:
+        return self.g.qbar_ref_pa / max(s.qbar_pa, 0.25 * self.g.qbar_ref_pa)
+
+    def control(self, s: FlightState, dt: float, *, pitch_c: float | None = None, vs_c: float | None = None,
+                airspeed_c: float | None = None, throttle_c: float | None = None, bank_c: float | None = None,
+                heading_c: float | None = None) -> None:
+        """One control step: give a pitch or a vertical speed, an airspeed or a throttle, a bank or a
+        heading (radians, m/s). Writes the surfaces and throttle to the FDM."""
+        g = self.g
+        sched = self._schedule(s)
+        v = max(s.airspeed_m_s, 1.0)
+        self._r_lp += (dt / 2.0) * (s.body_rates_rad_s[2] - self._r_lp)
+        # longitudinal
+        if pitch_c is None:
+            vs_c = 0.0 if vs_c is None else vs_c
+            err_vs = vs_c - s.vertical_speed_m_s
+            pitch_c = self._pitch_bias + math.asin(_clip(vs_c / v, -0.5, 0.5)) + g.vs_kp * err_vs
+            if g.pitch_min_rad < pitch_c < g.pitch_max_rad:
+                self._pitch_bias += g.vs_ki * err_vs * dt
+            pitch_c = _clip(pitch_c, g.pitch_min_rad, g.pitch_max_rad)
+        err_p = pitch_c - s.pitch_rad
+        elev = -sched * (g.pitch_kp * err_p + g.pitch_ki * self._i_pitch - g.pitch_kq * s.body_rates_rad_s[1])
+        if abs(elev) < 1.0:
+            self._i_pitch += err_p * dt
+        # lateral
+        if bank_c is None:
+            hc = self._heading_hold if heading_c is None else heading_c
+            bank_c = _clip(g.heading_kp * _wrap(hc - s.yaw_rad), -g.bank_max_rad, g.bank_max_rad)
+        err_r = bank_c - s.roll_rad
+        ail = sched * (g.roll_kp * (err_r + 0.3 * self._i_roll) - g.roll_kpr * s.body_rates_rad_s[0])
+        if abs(ail) < 1.0:
+            self._i_roll += err_r * dt
+        rud = sched * g.yaw_damper * (s.body_rates_rad_s[2] - self._r_lp)
+        self.fdm.set_surfaces(elev, ail, rud)
+        # speed
+        if self.fdm.spec.kind == "glider":
+            return
+        if throttle_c is None:
+            err_v = (airspeed_c if airspeed_c is not None else v) - s.airspeed_m_s
+            thr = self._thr0 + g.speed_kp * err_v + g.speed_ki * self._i_speed
+            if 0.0 < thr < 1.0:
+                self._i_speed += err_v * dt
+            throttle_c = thr
+        self.fdm.set_throttle(throttle_c)
+
+    def segment_step(self, seg: Segment, s: FlightState, dt: float, t_seg: float) -> bool:
+        """Fly one step of a segment; True when the segment is over."""
+        g = self.g
+        if isinstance(seg, Cruise):
+            h = self.altitude_source(s)
+            vs_c = _clip(g.alt_to_vs * (seg.altitude_m - h), -g.vs_max_m_s, g.vs_max_m_s)
+            self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, heading_c=seg.heading_rad)
+            return t_seg >= seg.duration_s
+        if isinstance(seg, Climb):
+            h = self.altitude_source(s)
+            vs_c = seg.vertical_speed_m_s
+            done = False
+            if seg.altitude_m is not None:
+                vs_c = math.copysign(min(abs(vs_c), abs(g.alt_to_vs * (seg.altitude_m - h))), vs_c)
+                done = abs(seg.altitude_m - h) < 1.0
+            self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, heading_c=seg.heading_rad)
+            return done or t_seg >= seg.duration_s
+        if isinstance(seg, PitchStep):
+            self.control(s, dt, pitch_c=seg.pitch_rad, airspeed_c=seg.airspeed_m_s, bank_c=0.0)
+            return t_seg >= seg.duration_s
+        if isinstance(seg, BankStep):
+            h = self.altitude_source(s)
+            vs_c = _clip(g.alt_to_vs * (seg.altitude_m - h), -g.vs_max_m_s, g.vs_max_m_s)
+            self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, bank_c=seg.bank_rad)
+            return t_seg >= seg.duration_s
+        if isinstance(seg, Approach):
+            return self._approach_step(seg, s, dt, t_seg)
+        raise UserError(f"plan: segment {type(seg).__name__} is not for a fixed wing")
+
+    def _approach_step(self, seg: Approach, s: FlightState, dt: float, t_seg: float) -> bool:
+        g = self.g
+        td = np.asarray(seg.touchdown_enu_m, float)
+        ch, sh = math.cos(seg.heading_rad), math.sin(seg.heading_rad)
+        rel = s.position_enu_m - td
+        along = rel[0] * sh + rel[1] * ch  # metres past the touchdown point along the approach course
+        cross = rel[0] * ch - rel[1] * sh  # metres right of the course
+        agl = s.height_agl_m
+        v = max(s.airspeed_m_s, 1.0)
+        if agl > seg.flare_height_m:
+            h_path = td[2] - along * math.tan(seg.slope_rad)
+            vs_c = -v * math.sin(seg.slope_rad) + g.alt_to_vs * (h_path - s.position_enu_m[2])
+            thr = None
+        else:
+            vs_c = -max(agl, 0.0) / seg.flare_tau_s
+            thr = 0.0
+        heading_c = seg.heading_rad - _clip(0.02 * cross, -0.5, 0.5)
+        self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, throttle_c=thr, heading_c=heading_c)
+        return s.wow or t_seg >= seg.duration_s
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Multirotor
+# ---------------------------------------------------------------------------------------------------------
+
+
+class MultirotorAutopilot:
+    """Hover, translate and vertical descent of an X-layout multirotor (rotors 1 front-right, 2 aft-left,
+    3 front-left, 4 aft-right; 1 and 2 spin counter-clockwise seen from above)."""
+
+    def __init__(self, fdm: FDM, gravity_m_s2: float | None = None):
+        spec = fdm.spec
+        if spec.multirotor_gains is None:
+            raise UserError(f"aircraft: {spec.name!r} is not a multirotor")
+        self.fdm = fdm
+        self.g = spec.multirotor_gains
+        self.gravity = gravity_m_s2 if gravity_m_s2 is not None else fdm.gravity_m_s2()
+        a = spec.rotor_arm_m / math.sqrt(2.0)
+        kq = spec.rotor_yaw_torque_per_n_m
+        # rows: total thrust, roll moment, pitch moment, yaw moment as functions of the 4 rotor thrusts
+        # (body x forward, y right, z down; thrust along -z; rotor i at (x_i, y_i))
+        xy = np.array([[a, a], [-a, -a], [a, -a], [-a, a]])
+        spin = np.array([-1.0, -1.0, 1.0, 1.0])  # yaw reaction torque sign per rotor
+        mix = np.vstack([np.ones(4), -xy[:, 1], xy[:, 0], kq * spin])
+        self._unmix = np.linalg.inv(mix)
+        self._vi = np.zeros(3)
+        self._hold: np.ndarray | None = None
+
+    def reset(self, s: FlightState) -> None:
+        self._vi = np.zeros(3)
+        self._hold = s.position_enu_m.copy()
+
+    def control(self, s: FlightState, dt: float, vel_c: np.ndarray, yaw_c: float) -> None:
+        """Track a velocity command (3,) ENU m/s and a yaw (rad, from north towards east)."""
+        g, spec = self.g, self.fdm.spec
+        err = vel_c - s.velocity_enu_m_s
+        self._vi += err * dt
+        self._vi = np.clip(self._vi, -2.0, 2.0)
+        # horizontal: acceleration command -> tilt (ENU east/north)
+        a_e = g.vel_kp * 9.81 * err[0] + g.vel_ki * 9.81 * self._vi[0]
+        a_n = g.vel_kp * 9.81 * err[1] + g.vel_ki * 9.81 * self._vi[1]
+        a_z = g.vz_kp * err[2] + g.vz_ki * self._vi[2]
+        cy, sy = math.cos(s.yaw_rad), math.sin(s.yaw_rad)
+        a_fwd = a_n * cy + a_e * sy
+        a_right = -a_n * sy + a_e * cy
+        tmax = g.tilt_max_rad
+        pitch_c = _clip(-math.atan2(a_fwd, self.gravity), -tmax, tmax)  # nose down accelerates forward
+        roll_c = _clip(math.atan2(a_right, self.gravity), -tmax, tmax)
+        p, q, r = s.body_rates_rad_s
+        ixx, iyy, izz = spec.inertia_kg_m2
+        m_roll = ixx * (g.att_kp * (roll_c - s.roll_rad) - g.att_kd * p)
+        m_pitch = iyy * (g.att_kp * (pitch_c - s.pitch_rad) - g.att_kd * q)
+        m_yaw = izz * (g.yaw_kp * _wrap(yaw_c - s.yaw_rad) - g.yaw_kd * r)
+        tilt = max(math.cos(s.roll_rad) * math.cos(s.pitch_rad), 0.5)
+        thrust = spec.mass_kg * (self.gravity + a_z) / tilt
+        f = self._unmix @ np.array([thrust, m_roll, m_pitch, m_yaw])
+        self.fdm.set_rotor_commands(f / spec.rotor_max_thrust_n)
+
+    def segment_step(self, seg: Segment, s: FlightState, dt: float, t_seg: float) -> bool:
+        g = self.g
+        if self._hold is None:
+            self._hold = s.position_enu_m.copy()
+        if isinstance(seg, Hover):
+            target = self._hold if seg.position_enu_m is None else np.asarray(seg.position_enu_m, float)
+            vel_c = g.pos_kp * (target - s.position_enu_m)
+            vel_c = np.clip(vel_c, -g.speed_max_m_s, g.speed_max_m_s)
+            self.control(s, dt, vel_c, seg.yaw_rad)
+            return t_seg >= seg.duration_s
+        if isinstance(seg, Translate):
+            target = np.asarray(seg.target_enu_m, float)
+            d = target - s.position_enu_m
+            dist = float(np.linalg.norm(d))
+            speed = min(seg.speed_m_s, g.pos_kp * dist)
+            vel_c = d / max(dist, 1e-9) * speed
+            self.control(s, dt, vel_c, seg.yaw_rad)
+            if dist < seg.tolerance_m:
+                self._hold = target.copy()
+                return True
+            return t_seg >= seg.duration_s
+        if isinstance(seg, VerticalDescent):
+            if seg.rate_m_s <= 0.0:
+                raise UserError(f"plan.rate_m_s: vertical descent rate must be > 0, got {seg.rate_m_s}")
+            vel_c = g.pos_kp * (self._hold - s.position_enu_m)
+            vel_c[2] = -seg.rate_m_s
+            self.control(s, dt, vel_c, seg.yaw_rad)
+            return s.wow or t_seg >= seg.duration_s
+        raise UserError(f"plan: segment {type(seg).__name__} is not for a multirotor")
+
+
+def make_autopilot(fdm: FDM, altitude_source: AltitudeSource = truth_altitude):
+    """The autopilot for the FDM's aircraft kind."""
+    if fdm.spec.kind == "multirotor":
+        return MultirotorAutopilot(fdm)
+    return FixedWingAutopilot(fdm, altitude_source)
