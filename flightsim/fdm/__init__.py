@@ -1,6 +1,7 @@
 """Flight dynamics: JSBSim flies the aircraft of every scenario, on Earth or on Mars, over the scene."""
 
 from flightsim.fdm.aircraft import AIRCRAFT, AircraftSpec, aircraft_spec
+from flightsim.fdm.bench import benchmark_fdm
 from flightsim.fdm.jsbsim_fdm import FDM, DivergedError, FlightState, InitialState, data_root, flat_terrain
 from flightsim.fdm.planet import EARTH, MARS, Planet, SceneFrame
 
@@ -16,6 +17,7 @@ __all__ = [
     "Planet",
     "SceneFrame",
     "aircraft_spec",
+    "benchmark_fdm",
     "data_root",
     "flat_terrain",
 ]

@@ -104,8 +104,8 @@ class Approach:
     """Fly a glide slope to a touchdown point and flare.
 
     The path passes through ``touchdown_enu_m`` (on the ground) descending at ``slope_rad`` along
-    ``heading_rad``; below ``flare_height_m`` AGL the sink rate command becomes -h / ``flare_tau_s``
-    (exponential flare) and the throttle idles. Ends at weight on wheels or after ``duration_s``.
+    ``heading_rad``; below ``flare_height_m`` (wheels above the ground) the sink rate command becomes
+    -min(V sin(slope), h / ``flare_tau_s``) - 0.1 m/s (exponential flare) and the throttle idles. Ends at weight on wheels or after ``duration_s``.
     """
 
     touchdown_enu_m: tuple[float, float, float]
@@ -165,6 +165,8 @@ class FixedWingAutopilot:
         self.fdm = fdm
         self.g = fdm.spec.fixed_wing_gains
         self.altitude_source = altitude_source
+        gear = fdm.gear_points_body()
+        self._gear_h = float(gear[:, 2].max()) if len(gear) else 0.0
         self.reset(fdm.state())
 
     def reset(self, s: FlightState) -> None:
@@ -258,14 +260,14 @@ class FixedWingAutopilot:
         rel = s.position_enu_m - td
         along = rel[0] * sh + rel[1] * ch  # metres past the touchdown point along the approach course
         cross = rel[0] * ch - rel[1] * sh  # metres right of the course
-        agl = s.height_agl_m
+        agl = s.height_agl_m - self._gear_h  # height of the wheels
         v = max(s.airspeed_m_s, 1.0)
         if agl > seg.flare_height_m:
             h_path = td[2] - along * math.tan(seg.slope_rad)
             vs_c = -v * math.sin(seg.slope_rad) + g.alt_to_vs * (h_path - s.position_enu_m[2])
             thr = None
         else:
-            vs_c = -max(agl, 0.0) / seg.flare_tau_s
+            vs_c = -min(v * math.sin(seg.slope_rad), max(agl, 0.0) / seg.flare_tau_s) - 0.1
             thr = 0.0
         heading_c = seg.heading_rad - _clip(0.02 * cross, -0.5, 0.5)
         self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, throttle_c=thr, heading_c=heading_c)

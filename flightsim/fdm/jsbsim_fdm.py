@@ -487,7 +487,9 @@ class FDM:
             roll_rad=roll,
             pitch_rad=pitch,
             yaw_rad=yaw,
-            body_rates_rad_s=np.array([f["velocities/p-rad_sec"], f["velocities/q-rad_sec"], f["velocities/r-rad_sec"]]),
+            body_rates_rad_s=np.array(
+                [f["velocities/p-rad_sec"], f["velocities/q-rad_sec"], f["velocities/r-rad_sec"]]
+            ),
             airspeed_m_s=vt,
             mach=mach,
             alpha_rad=f["aero/alpha-rad"],
