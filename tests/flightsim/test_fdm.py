@@ -1,0 +1,108 @@
+"""The JSBSim wrapper: scene frame on a curved planet, AGL, JSBSim's own NEU track, divergence, bad input."""
+
+import math
+
+import numpy as np
+import pytest
+import trimesh
+
+from flightsim.errors import UserError
+from flightsim.fdm import EARTH, FDM, MARS, DivergedError, InitialState, SceneFrame, benchmark_fdm
+from flightsim.fdm.autopilot import BankStep, Cruise
+from flightsim.fdm.flight import fly
+
+FRAME = SceneFrame(MARS, math.radians(18.4), math.radians(77.5), 0.0)
+
+
+def _flat_mesh(half_m: float = 100e3) -> trimesh.Trimesh:
+    v = np.array([[-half_m, -half_m, 0.0], [half_m, -half_m, 0.0], [half_m, half_m, 0.0], [-half_m, half_m, 0.0]])
+    return trimesh.Trimesh(v, np.array([[0, 1, 2], [0, 2, 3]]), process=False)
+
+
+def test_geodesy_round_trip():
+    enu = np.array([[50e3, -20e3, 3000.0], [0.0, 0.0, 0.0], [-1e3, 7e3, -50.0]])
+    lat, lon, h = FRAME.enu_to_geodetic(enu)
+    assert np.allclose(FRAME.geodetic_to_enu(lat, lon, h), enu, atol=1e-6)
+
+
+@pytest.mark.parametrize("d_m", [12e3, 50e3])
+def test_raycast_agl_equals_jsbsim_agl_far_from_the_origin(d_m):
+    """50 km out on Mars the tangent plane is 368 m above the ellipsoid: the written terrain carries it."""
+    mesh = _flat_mesh()
+    az = math.radians(60.0)
+    start = (d_m * math.sin(az), d_m * math.cos(az), 3000.0)
+    fdm = FDM("mars_airplane", FRAME)
+    fdm.initialize(InitialState(start, heading_rad=az, airspeed_m_s=58.0))
+    agl_jsb, agl_ray, drop = [], [], []
+
+    def check(s):
+        if round(s.time_s * 120) % 60:
+            return
+        loc, _, _ = mesh.ray.intersects_location([s.position_enu_m], [[0.0, 0.0, -1.0]])
+        agl_ray.append(s.position_enu_m[2] - loc[0, 2])
+        agl_jsb.append(s.height_agl_m)
+        # geodetic height of the scene ground under the aircraft, computed independently
+        _, _, h0 = FRAME.enu_to_geodetic([s.position_enu_m[0], s.position_enu_m[1], 0.0])
+        drop.append((s.terrain_elevation_m, float(h0), math.hypot(*s.position_enu_m[:2])))
+
+    fly(fdm, [Cruise(10.0, 3000.0, 58.0, az)], on_step=check, record_every=120)
+    assert np.max(np.abs(np.array(agl_jsb) - np.array(agl_ray))) < 0.5
+    terr, h0, dist = np.array(drop).T
+    # the written elevation makes JSBSim's AGL (along the local normal) the scene's (along the scene's up):
+    # it differs from the ground point's own geodetic height by H (1 - cos(d/R)) ~ H d^2 / 2R^2 (0.34 m here)
+    tilt = dist / 3390e3
+    assert np.allclose(h0 - terr, 3000.0 * tilt**2 / 2, atol=0.05)
+    r = 3390e3  # local radius of curvature near 18 N, within 0.3 %
+    assert terr == pytest.approx(dist**2 / (2 * r), rel=0.01)
+
+
+def test_enu_matches_jsbsim_from_start_neu_after_120_s():
+    fdm = FDM("mars_airplane", FRAME)
+    fdm.initialize(InitialState((0.0, 0.0, 3000.0), heading_rad=math.radians(30), airspeed_m_s=58.0))
+    fly(fdm, [Cruise(40.0, 3000.0, 58.0, math.radians(30)), BankStep(40.0, 0.3, 3050.0, 58.0),
+              Cruise(40.0, 3100.0, 60.0, math.radians(200))], record_every=120)
+    s = fdm.state()
+    assert s.time_s == pytest.approx(120.0, abs=0.02)
+    neu = fdm.from_start_neu_m()
+    enu = s.position_enu_m
+    assert math.hypot(*enu[:2]) > 3000.0  # it went somewhere
+    assert np.allclose([neu[1], neu[0], neu[2]], enu, atol=1.0)
+
+
+def test_attitude_goes_to_the_scene_frame_through_ecef():
+    """50 km north, flying level in the scene: JSBSim's local frame is tilted by d/R against the scene's."""
+    fdm = FDM("mars_airplane", FRAME)
+    s = fdm.initialize(InitialState((0.0, 50e3, 3000.0), heading_rad=0.0, airspeed_m_s=58.0))
+    local_pitch = fdm["attitude/theta-rad"]
+    tilt = 50e3 / 3390e3
+    assert s.pitch_rad - local_pitch == pytest.approx(-tilt, rel=0.02)
+    # the initial velocity is horizontal in the scene, so it climbs by d/R in JSBSim's local frame
+    assert abs(s.velocity_enu_m_s[2]) < 1e-6
+    assert fdm["flight-path/gamma-rad"] == pytest.approx(tilt, rel=0.02)
+
+
+def test_divergence_raises_a_dedicated_error():
+    fdm = FDM("earth_quad", SceneFrame(EARTH, 0.8, 0.1, 0.0))
+    fdm.initialize(InitialState((0.0, 0.0, 100.0)))
+    fdm.set_rotor_commands([1.0, 1.0, 0.0, 0.0])  # yaw torque and no opposition: spins up
+    with pytest.raises(DivergedError) as e:
+        fdm.run(30.0)
+    assert "body rate" in e.value.reason and e.value.time_s < 30.0
+
+
+def test_bad_input_names_the_field():
+    with pytest.raises(UserError, match="^aircraft:"):
+        FDM("no_such_plane", FRAME)
+    with pytest.raises(UserError, match="^dt_s:"):
+        FDM("mars_airplane", FRAME, dt_s=0.5)
+    fdm = FDM("mars_airplane", FRAME)
+    with pytest.raises(UserError, match="^position_enu_m:"):
+        fdm.initialize(InitialState((0.0, float("nan"), 10.0)))
+    with pytest.raises(UserError, match="^initial_state:"):
+        fdm.step()
+
+
+def test_benchmark_reports_steps_per_second():
+    out = benchmark_fdm(seconds=0.2)
+    assert out["fdm_steps_per_s"] > 2000.0  # 10 000+ on an idle core; loose here, the CI shares cores
+    assert out["realtime_factor"] == pytest.approx(out["fdm_steps_per_s"] * out["dt_s"])
