@@ -105,7 +105,8 @@ class Approach:
 
     The path passes through ``touchdown_enu_m`` (on the ground) descending at ``slope_rad`` along
     ``heading_rad``; below ``flare_height_m`` (wheels above the ground) the sink rate command becomes
-    -min(V sin(slope), h / ``flare_tau_s``) - 0.1 m/s (exponential flare) and the throttle idles. Ends at weight on wheels or after ``duration_s``.
+    -min(V sin(slope), h / ``flare_tau_s``) - 0.1 m/s (exponential flare) and the throttle idles.
+    Ends at weight on wheels or after ``duration_s``.
     """
 
     touchdown_enu_m: tuple[float, float, float]

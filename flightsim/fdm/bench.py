@@ -12,8 +12,9 @@ from flightsim.fdm.planet import EARTH, MARS, SceneFrame
 def benchmark_fdm(seconds: float = 2.0, aircraft: str = "mars_airplane") -> dict:
     """Step an aircraft in level flight for about ``seconds`` of wall-clock time.
 
-    Open loop (no autopilot). Every step writes the terrain elevation (with the curvature drop) and density factor, runs JSBSim,
-    checks for divergence, and reads the full :class:`flightsim.fdm.FlightState` back in SI units.
+    Open loop (no autopilot). Every step sets the density factor, runs JSBSim, writes the terrain elevation
+    (with the curvature drop), checks for divergence, and reads the full :class:`flightsim.fdm.FlightState`
+    back in SI units.
 
     Returns
     -------

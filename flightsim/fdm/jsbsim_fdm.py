@@ -6,10 +6,10 @@ reference point (:class:`flightsim.fdm.planet.SceneFrame`) whose terrain height 
 ``(east_m, north_m) -> up_m``.
 
 Curvature. JSBSim's planet is an ellipsoid; the scene is its tangent plane, which rises above the
-ellipsoid by about d^2 / 2R at distance d (21 m 12 km away on Mars). Before every ``run()`` the wrapper
-writes ``position/terrain-elevation-asl-ft`` as the geodetic height of the scene surface under the
-aircraft, h_terrain = h_geodetic(aircraft) - (u_aircraft - h_scene(e, n)): that carries the drop, so
-JSBSim's AGL equals the scene's AGL (measured along the scene's up). Positions and velocities come back
+ellipsoid by about d^2 / 2R at distance d (21 m 12 km away on Mars). After every ``run()`` (so before the
+next) the wrapper writes ``position/terrain-elevation-asl-ft`` for the new position as the geodetic height
+of the scene surface under the aircraft, h_terrain = h_geodetic(aircraft) - (u_aircraft - h_scene(e, n)):
+that carries the drop, so JSBSim's AGL equals the scene's AGL (measured along the scene's up). Positions and velocities come back
 through ECEF into the scene frame, attitudes through the rotation from the aircraft's local NED frame to
 the scene's NED axes (the local vertical tilts d/R from the scene's up: 0.8 deg 50 km away on Mars).
 
@@ -366,7 +366,7 @@ class FDM:
     # ----------------------------------------------------------------------------------------------------
 
     def step(self, n: int = 1) -> None:
-        """Advance ``n`` integration steps: terrain and density factor first, then ``run()``, then checks.
+        """Advance ``n`` integration steps: density factor, ``run()``, terrain under the new position, checks.
 
         Raises
         ------
@@ -382,10 +382,10 @@ class FDM:
             if self._throttle != self._throttle_cmd:
                 self._throttle += min(dthr, max(-dthr, self._throttle_cmd - self._throttle))
                 f["fcs/throttle-cmd-norm"] = self._throttle
-            self._write_terrain()
             if self._mars:
                 self._update_atmosphere_factor()
             f.run()
+            self._write_terrain()  # for the new position: the read-out's AGL and the next step's contacts
             vt = f["velocities/vt-fps"]
             p, q, r = f["velocities/p-rad_sec"], f["velocities/q-rad_sec"], f["velocities/r-rad_sec"]
             if not (math.isfinite(vt) and math.isfinite(p) and math.isfinite(q) and math.isfinite(r)):

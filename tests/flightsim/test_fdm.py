@@ -91,14 +91,14 @@ def test_divergence_raises_a_dedicated_error():
 
 
 def test_bad_input_names_the_field():
-    with pytest.raises(UserError, match="^aircraft:"):
+    with pytest.raises(UserError, match=r"^aircraft:"):
         FDM("no_such_plane", FRAME)
-    with pytest.raises(UserError, match="^dt_s:"):
+    with pytest.raises(UserError, match=r"^dt_s:"):
         FDM("mars_airplane", FRAME, dt_s=0.5)
     fdm = FDM("mars_airplane", FRAME)
-    with pytest.raises(UserError, match="^position_enu_m:"):
+    with pytest.raises(UserError, match=r"^position_enu_m:"):
         fdm.initialize(InitialState((0.0, float("nan"), 10.0)))
-    with pytest.raises(UserError, match="^initial_state:"):
+    with pytest.raises(UserError, match=r"^initial_state:"):
         fdm.step()
 
 
