@@ -11,7 +11,8 @@ next) the wrapper writes ``position/terrain-elevation-asl-ft`` for the new posit
 of the scene surface under the aircraft, h_terrain = h_geodetic(aircraft) - (u_aircraft - h_scene(e, n)):
 that carries the drop, so JSBSim's AGL equals the scene's AGL (measured along the scene's up). Positions
 and velocities come back through ECEF into the scene frame, attitudes through the rotation from the
-aircraft's local NED frame to the scene's NED axes (the local vertical tilts d/R from the scene's up: 0.8 deg 50 km away on Mars).
+aircraft's local NED frame to the scene's NED axes (the local vertical tilts d/R from the scene's up:
+0.8 deg 50 km away on Mars).
 
 Where JSBSim's contact model stops being right: JSBSim's ground is one level plane at the terrain
 elevation under the centre of gravity, so on slopes, roof edges and walls its gear forces are wrong; which
