@@ -163,7 +163,7 @@ AIRCRAFT: dict[str, AircraftSpec] = {
         cruise_airspeed_m_s=58.0,
         cl0=0.35,
         cl_alpha_per_rad=4.2,
-        cruise_throttle=0.22,
+        cruise_throttle=0.41,
         fixed_wing_gains=_MARS_GAINS,
         notes="4.2 kg, 2.4 m span, 300 W electric tractor propeller",
     ),

@@ -2,6 +2,7 @@
 
 A plan is a list of segments (plain frozen dataclasses; the scenario schema maps TOML tables onto them).
 Fixed wings: :class:`Cruise` (altitude, airspeed and heading hold), :class:`Climb` (vertical rate),
+:class:`Glide` (airspeed held with pitch, engine idle: the glider's mode),
 :class:`PitchStep` and :class:`BankStep` (commanded attitude for Doppler studies), :class:`Approach`
 (glide slope and flare). Multirotors: :class:`Hover`, :class:`Translate`, :class:`VerticalDescent`.
 
@@ -11,6 +12,8 @@ The control laws are classical cascades, written out where they run:
   at the current angle of attack (it becomes the trim angle of attack);
 - altitude: w_c = clip(Kh (h_c - h), +/- w_max);
 - airspeed: throttle = throttle_0 + Kv (V_c - V) + Ki integral (the wrapper rate-limits the throttle);
+  gliding, pitch holds it: theta_c = bias - 0.03 (V_c - V) + 0.15 dV/dt (phugoid damping, dV/dt low-passed
+  at 0.5 s), the bias integrating -0.004 (V_c - V);
 - heading: phi_c = clip(Kpsi wrap(psi_c - psi), +/- phi_max); aileron = s (Kp (phi_c - phi + 0.3 integral) - Kp' p);
   rudder = s Kr r_hp (washed-out yaw rate damper);
 - multirotor: desired acceleration from position/velocity loops, tilt = atan(a_h / g), thrust =
@@ -81,6 +84,15 @@ class Climb:
 
 
 @dataclass(frozen=True)
+class Glide:
+    """Unpowered glide: hold ``airspeed_m_s`` with pitch (throttle idle) and a heading, for ``duration_s``."""
+
+    duration_s: float
+    airspeed_m_s: float
+    heading_rad: float | None = None
+
+
+@dataclass(frozen=True)
 class PitchStep:
     """Hold pitch ``pitch_rad`` and wings level for ``duration_s`` (speed held by throttle)."""
 
@@ -147,8 +159,8 @@ class VerticalDescent:
     yaw_rad: float = 0.0
 
 
-Segment = Cruise | Climb | PitchStep | BankStep | Approach | Hover | Translate | VerticalDescent
-FIXED_WING_SEGMENTS = (Cruise, Climb, PitchStep, BankStep, Approach)
+Segment = Cruise | Climb | Glide | PitchStep | BankStep | Approach | Hover | Translate | VerticalDescent
+FIXED_WING_SEGMENTS = (Cruise, Climb, Glide, PitchStep, BankStep, Approach)
 MULTIROTOR_SEGMENTS = (Hover, Translate, VerticalDescent)
 
 
@@ -173,6 +185,8 @@ class FixedWingAutopilot:
     def reset(self, s: FlightState) -> None:
         self._i_pitch = 0.0
         self._i_roll = 0.0
+        self._v_prev: float | None = None
+        self._vdot_lp = 0.0
         self._i_speed = 0.0
         v = max(s.airspeed_m_s, 1.0)
         self._pitch_bias = s.pitch_rad - math.asin(_clip(s.vertical_speed_m_s / v, -0.5, 0.5))
@@ -242,6 +256,17 @@ class FixedWingAutopilot:
                 done = abs(seg.altitude_m - h) < 1.0
             self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, heading_c=seg.heading_rad)
             return done or t_seg >= seg.duration_s
+        if isinstance(seg, Glide):
+            # airspeed by pitch: nose up when too fast; the bias integrates to the trim pitch
+            err_v = seg.airspeed_m_s - s.airspeed_m_s
+            if self._v_prev is not None:
+                self._vdot_lp += (dt / 0.5) * ((s.airspeed_m_s - self._v_prev) / dt - self._vdot_lp)
+            self._v_prev = s.airspeed_m_s
+            pitch_c = self._pitch_bias - 0.03 * err_v + 0.15 * self._vdot_lp
+            self._pitch_bias -= 0.004 * err_v * dt
+            pitch_c = _clip(pitch_c, g.pitch_min_rad, g.pitch_max_rad)
+            self.control(s, dt, pitch_c=pitch_c, throttle_c=0.0, heading_c=seg.heading_rad)
+            return t_seg >= seg.duration_s
         if isinstance(seg, PitchStep):
             self.control(s, dt, pitch_c=seg.pitch_rad, airspeed_c=seg.airspeed_m_s, bank_c=0.0)
             return t_seg >= seg.duration_s

@@ -106,3 +106,21 @@ def test_benchmark_reports_steps_per_second():
     out = benchmark_fdm(seconds=0.2)
     assert out["fdm_steps_per_s"] > 2000.0  # 10 000+ on an idle core; loose here, the CI shares cores
     assert out["realtime_factor"] == pytest.approx(out["fdm_steps_per_s"] * out["dt_s"])
+
+
+def test_electric_throttle_step_is_ramped_by_the_wrapper():
+    """JSBSim 1.3.3 integrates the propeller with P / omega: full throttle from 0 rpm blows up at once."""
+    raw = FDM("mars_airplane", FRAME)
+    raw.initialize(InitialState((0.0, 0.0, 3000.0), airspeed_m_s=58.0, trim=False))
+    raw.exec["fcs/throttle-cmd-norm"] = 1.0
+    with pytest.raises(DivergedError) as e:
+        raw.run(5.0)
+    assert e.value.time_s < 1.0
+    fdm = FDM("mars_airplane", FRAME)
+    fdm.initialize(InitialState((0.0, 0.0, 3000.0), airspeed_m_s=58.0, trim=False))
+    fdm.set_throttle(1.0)
+    fdm.run(1.0)
+    assert fdm.throttle == pytest.approx(0.5, abs=0.01)  # 0.5 per second
+    fdm.run(9.0)
+    assert fdm.throttle == 1.0
+    assert 3000.0 < fdm["propulsion/engine/propeller-rpm"] < 8000.0

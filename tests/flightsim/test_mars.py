@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from flightsim.fdm import FDM, MARS, InitialState, SceneFrame
-from flightsim.fdm.autopilot import Cruise
+from flightsim.fdm.autopilot import Cruise, Glide
 from flightsim.fdm.flight import fly
 from flightsim.fdm.jsbsim_fdm import FT_M, LBF_N
 from flightsim.fdm.planet import (
@@ -96,15 +96,15 @@ def test_mars_airplane_holds_3_km_for_120_s():
 
 def test_mars_glider_glides_at_its_polar_sink_rate():
     fdm = FDM("mars_glider", FRAME)
-    fdm.initialize(InitialState((0.0, 0.0, 3000.0), airspeed_m_s=56.0, flight_path_rad=-0.09))
-    from flightsim.fdm.autopilot import PitchStep
-
-    log = fly(fdm, [PitchStep(40.0, -0.02, 56.0)], record_every=12)
-    late = log["time_s"] > 25.0
+    fdm.initialize(InitialState((0.0, 0.0, 3000.0), airspeed_m_s=56.0, flight_path_rad=-0.1))
+    log = fly(fdm, [Glide(60.0, 56.0, 0.0)], record_every=12)
+    late = log["time_s"] > 40.0
     v = np.mean(log["airspeed_m_s"][late])
+    assert v == pytest.approx(56.0, rel=0.02)
     sink = -np.mean(log["v_up_m_s"][late])
-    # L/D of CD = 0.035 + 0.069 CL^2 near CL 0.8: about 10; sink = V / (L/D)
-    qbar = 0.5 * float(mars_glenn_atmosphere(2900.0)[2]) * v**2
+    # polar CD = 0.035 + 0.069 CL^2 at the glide's CL (about 0.75): L/D about 10, sink = V / (L/D)
+    qbar = np.mean(log["qbar_pa"][late])
     cl = 4.0 * 3.71 / qbar
     ld = cl / (0.035 + 0.069 * cl**2)
-    assert sink == pytest.approx(v / ld, rel=0.25)
+    assert 8.0 < ld < 12.0
+    assert sink == pytest.approx(v / ld, rel=0.08)

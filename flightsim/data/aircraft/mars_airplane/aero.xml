@@ -27,46 +27,46 @@
     </product>
   </function>
 
-  <axis name="LIFT">
-    <function name="aero/force/lift_alpha">
-      <description>Lift due to alpha, with stall</description>
+  <function name="aero/cl-total">
+    <description>Lift coefficient: CL(alpha) with stall, plus pitch-rate and elevator terms (JSBSim 1.3.3's
+      aero/cl-squared stays 0 here, so the induced drag uses this coefficient)</description>
+    <sum>
+      <table>
+      <independentVar lookup="row">aero/alpha-rad</independentVar>
+      <tableData>
+        -1.57  0.00
+        -0.60 -0.45
+        -0.35 -0.45
+        -0.26 -0.60
+        -0.20 -0.49
+         0.00  0.35
+         0.10  0.77
+         0.20  1.19
+         0.24  1.30
+         0.28  1.22
+         0.35  1.00
+         0.60  0.85
+         1.57  0.00
+      </tableData>
+      </table>
       <product>
-        <property>aero/qbarS-eff-lbs</property>
-        <table>
-          <independentVar lookup="row">aero/alpha-rad</independentVar>
-          <tableData>
-            -1.57  0.00
-            -0.60 -0.45
-            -0.35 -0.45
-            -0.26 -0.60
-            -0.20 -0.49
-             0.00  0.35
-             0.10  0.77
-             0.20  1.19
-             0.24  1.30
-             0.28  1.22
-             0.35  1.00
-             0.60  0.85
-             1.57  0.00
-          </tableData>
-        </table>
-      </product>
-    </function>
-    <function name="aero/force/lift_q">
-      <description>Lift due to pitch rate</description>
-      <product>
-        <property>aero/qbarS-eff-lbs</property>
         <property>aero/ci2vel</property>
         <property>velocities/q-aero-rad_sec</property>
         <value>5.0</value>
       </product>
-    </function>
-    <function name="aero/force/lift_elevator">
-      <description>Lift due to elevator</description>
       <product>
-        <property>aero/qbarS-eff-lbs</property>
         <property>fcs/elevator-pos-rad</property>
         <value>0.40</value>
+      </product>
+    </sum>
+  </function>
+
+  <axis name="LIFT">
+    <function name="aero/force/lift">
+      <description>Lift: dynamic pressure x area x aero/cl-total</description>
+      <product>
+        <property>aero/qbarS-eff-lbs</property>
+        <property>aero/cl-total</property>
       </product>
     </function>
   </axis>
@@ -80,7 +80,10 @@
           <value>0.035</value>
           <product>
             <value>0.069</value>
-            <property>aero/cl-squared</property>
+            <pow>
+              <property>aero/cl-total</property>
+              <value>2.0</value>
+            </pow>
           </product>
         </sum>
       </product>
