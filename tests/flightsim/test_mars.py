@@ -108,3 +108,17 @@ def test_mars_glider_glides_at_its_polar_sink_rate():
     ld = cl / (0.035 + 0.069 * cl**2)
     assert 8.0 < ld < 12.0
     assert sink == pytest.approx(v / ld, rel=0.08)
+
+
+@pytest.mark.parametrize(("h_m", "v_m_s"), [(200.0, 50.0), (10000.0, 78.0)])
+def test_mars_airplane_cruises_across_the_band(h_m, v_m_s):
+    """The paper's UAV cruises at 0.2 to 10 km: the airplane holds both ends with CL below 1.2."""
+    fdm = FDM("mars_airplane", FRAME)
+    fdm.initialize(InitialState((0.0, 0.0, h_m), airspeed_m_s=v_m_s))
+    log = fly(fdm, [Cruise(15.0, h_m, v_m_s, 0.0), Cruise(45.0, h_m, v_m_s, 0.0)], record_every=12)
+    hold = log["segment"] == 1
+    assert np.max(np.abs(log["up_m"][hold] - h_m)) < 20.0
+    assert np.max(np.abs(log["airspeed_m_s"][hold] / v_m_s - 1.0)) < 0.05
+    s = fdm.state()
+    assert abs(fdm["forces/fwz-aero-lbs"]) * LBF_N / s.qbar_pa < 1.2
+    assert fdm["propulsion/engine/power-hp"] * 745.7 < 300.0
