@@ -85,7 +85,15 @@ class AircraftSpec:
     cl0, cl_alpha_per_rad : float
         Lift at zero angle of attack and lift slope of the aero tables (initial angle of attack estimate).
     cruise_throttle : float
-        Throttle near level cruise, where the autopilot's speed loop starts.
+        Throttle near level cruise, where the autopilot's speed loop starts (multirotors with a collective
+        throttle: the hover throttle).
+    data : str
+        ``"flightsim"``: the aircraft ships in ``flightsim/data``; ``"jsbsim"``: it is loaded at run time from
+        the installed jsbsim package's own aircraft data (JSBSim's F450 example), if that is there.
+    control : str
+        Multirotors: ``"rotors"`` (one thrust command per rotor, ``fcs/rotor-<i>-cmd-norm``) or
+        ``"collective_rates"`` (``fcs/throttle-cmd-norm`` and body-rate commands through
+        ``fcs/{aileron,elevator,rudder}-cmd-norm``, ``rate_per_cmd_rad_s`` per unit, as the F450's FCS takes).
     """
 
     name: str
@@ -106,6 +114,9 @@ class AircraftSpec:
     cl0: float = 0.0
     cl_alpha_per_rad: float = 0.0
     cruise_throttle: float = 0.0
+    data: str = "flightsim"
+    control: str = "rotors"
+    rate_per_cmd_rad_s: float = 0.0
     fixed_wing_gains: FixedWingGains | None = None
     multirotor_gains: MultirotorGains | None = None
     notes: str = field(default="")
@@ -226,6 +237,38 @@ AIRCRAFT: dict[str, AircraftSpec] = {
             alt_kp=0.8,
         ),
         notes="1.5 kg quadrotor, X layout, 4 x 9 N rotors (hover throttle 0.41)",
+    ),
+    "F450": AircraftSpec(
+        name="F450",
+        kind="multirotor",
+        planet="earth",
+        mass_kg=1.4,
+        wing_area_m2=0.016,
+        span_m=0.47,
+        chord_m=0.127,
+        cruise_airspeed_m_s=0.0,
+        max_body_rate_rad_s=30.0,
+        rotor_count=4,
+        inertia_kg_m2=(0.019, 0.019, 0.0252),
+        cruise_throttle=0.41,
+        data="jsbsim",
+        control="collective_rates",
+        rate_per_cmd_rad_s=0.75,
+        multirotor_gains=MultirotorGains(
+            att_kp=4.0,  # here: body-rate command per rad of attitude error, 1/s
+            att_kd=0.0,
+            yaw_kp=1.0,
+            yaw_kd=0.0,
+            pos_kp=0.6,
+            vel_kp=0.25,
+            vel_ki=0.05,
+            tilt_max_rad=0.3,
+            speed_max_m_s=6.0,
+            vz_kp=0.08,  # here: throttle per m/s of vertical-speed error
+            vz_ki=0.04,
+            alt_kp=0.8,
+        ),
+        notes="JSBSim's own F450 example quadrotor, from the installed jsbsim package (not shipped here)",
     ),
 }
 

@@ -316,8 +316,8 @@ class MultirotorAutopilot:
         self.fdm = fdm
         self.g = spec.multirotor_gains
         self.gravity = gravity_m_s2 if gravity_m_s2 is not None else fdm.gravity_m_s2()
-        a = spec.rotor_arm_m / math.sqrt(2.0)
-        kq = spec.rotor_yaw_torque_per_n_m
+        a = max(spec.rotor_arm_m, 1e-3) / math.sqrt(2.0)
+        kq = max(spec.rotor_yaw_torque_per_n_m, 1e-3)
         # rows: total thrust, roll moment, pitch moment, yaw moment as functions of the 4 rotor thrusts
         # (body x forward, y right, z down; thrust along -z; rotor i at (x_i, y_i))
         xy = np.array([[a, a], [-a, -a], [a, -a], [-a, a]])
@@ -353,6 +353,16 @@ class MultirotorAutopilot:
         m_pitch = iyy * (g.att_kp * (pitch_c - s.pitch_rad) - g.att_kd * q)
         m_yaw = izz * (g.yaw_kp * _wrap(yaw_c - s.yaw_rad) - g.yaw_kd * r)
         tilt = max(math.cos(s.roll_rad) * math.cos(s.pitch_rad), 0.5)
+        if spec.control == "collective_rates":
+            # the aircraft's own rate loops: send body-rate commands and a collective throttle
+            rates = np.array([
+                g.att_kp * (roll_c - s.roll_rad),
+                g.att_kp * (pitch_c - s.pitch_rad),
+                g.yaw_kp * _wrap(yaw_c - s.yaw_rad),
+            ])
+            thr = (spec.cruise_throttle + g.vz_kp * err[2] + g.vz_ki * self._vi[2]) / math.sqrt(tilt)
+            self.fdm.set_collective_rates(thr, rates)
+            return
         thrust = spec.mass_kg * (self.gravity + a_z) / tilt
         f = self._unmix @ np.array([thrust, m_roll, m_pitch, m_yaw])
         self.fdm.set_rotor_commands(f / spec.rotor_max_thrust_n)

@@ -217,8 +217,13 @@ class FDM:
         self.dt_s = float(dt_s)
         self._mars = frame.planet.name == "mars"
         root = data_root()
+        aircraft_root = root
+        if self.spec.data == "jsbsim":
+            aircraft_root = Path(jsbsim.get_default_root_dir())
+            if not (aircraft_root / "aircraft" / self.spec.name / f"{self.spec.name}.xml").is_file():
+                raise UserError(f"aircraft: {self.spec.name!r} is not in the installed jsbsim package's data")
         jsbsim.FGJSBBase().debug_lvl = 0
-        fdm = jsbsim.FGFDMExec(str(root))
+        fdm = jsbsim.FGFDMExec(str(aircraft_root))
         fdm.set_debug_level(0)
         if not fdm.load_model(self.spec.name):
             raise UserError(f"aircraft: JSBSim could not load {self.spec.name!r}")
@@ -233,7 +238,7 @@ class FDM:
         self._throttle = 0.0
         self._throttle_cmd = 0.0
         self._initialized = False
-        self._gear = _gear_points_body(root / "aircraft" / self.spec.name / f"{self.spec.name}.xml")
+        self._gear = _gear_points_body(aircraft_root / "aircraft" / self.spec.name / f"{self.spec.name}.xml")
 
     # ----------------------------------------------------------------------------------------------------
     # properties
@@ -308,8 +313,11 @@ class FDM:
         self._update_atmosphere_factor()
         self._write_terrain()
         self._throttle = 0.0
-        self._throttle_cmd = self.spec.cruise_throttle if init.trim else 0.0
+        fixed_wing = self.spec.kind != "multirotor"
+        self._throttle_cmd = self.spec.cruise_throttle if (init.trim and fixed_wing) else 0.0
         f["fcs/throttle-cmd-norm"] = 0.0
+        if self.spec.control == "collective_rates":
+            f["fcs/ScasEngage"] = 1.0  # the F450's rate loops
         self._initialized = True
         return self.state()
 
@@ -357,10 +365,20 @@ class FDM:
         return self._throttle
 
     def set_rotor_commands(self, commands) -> None:
-        """Multirotor: normalized thrust command of each rotor, (rotor_count,) in [0, 1]."""
+        """Multirotor with ``control = "rotors"``: thrust command of each rotor, (rotor_count,) in [0, 1]."""
         f = self._fdm
         for i, c in enumerate(commands):
             f[f"fcs/rotor-{i + 1}-cmd-norm"] = min(1.0, max(0.0, float(c)))
+
+    def set_collective_rates(self, throttle: float, rates_rad_s) -> None:
+        """Multirotor with ``control = "collective_rates"``: collective throttle in [0, 1] and body-rate
+        commands (3,) rad/s, p, q, r, sent as normalized stick commands to the aircraft's rate loops."""
+        f = self._fdm
+        k = 1.0 / self.spec.rate_per_cmd_rad_s
+        f["fcs/throttle-cmd-norm"] = min(1.0, max(0.0, throttle))
+        f["fcs/aileron-cmd-norm"] = min(1.0, max(-1.0, rates_rad_s[0] * k))
+        f["fcs/elevator-cmd-norm"] = min(1.0, max(-1.0, rates_rad_s[1] * k))
+        f["fcs/rudder-cmd-norm"] = min(1.0, max(-1.0, rates_rad_s[2] * k))
 
     # ----------------------------------------------------------------------------------------------------
     # stepping
@@ -477,8 +495,10 @@ class FDM:
             mach = vt / float(speed_of_sound_m_s(self.frame.planet, t_k))
         else:
             mach = f["velocities/mach"]
-        if self.spec.kind == "multirotor":
+        if self.spec.kind == "multirotor" and self.spec.control == "rotors":
             thr = float(np.mean([f[f"fcs/rotor-{i + 1}-cmd-norm"] for i in range(self.spec.rotor_count)]))
+        elif self.spec.kind == "multirotor":
+            thr = float(np.mean([f[f"fcs/throttle-pos-norm[{i}]"] for i in range(self.spec.rotor_count)]))
         else:
             thr = self._throttle
         return FlightState(
@@ -516,18 +536,31 @@ class FDM:
         ) * FT_M
 
 
+def _section(root: ET.Element, tag: str, directory: Path) -> ET.Element | None:
+    """A section of an aircraft file, following a ``file=`` reference to a separate file."""
+    el = root.find(tag)
+    if el is not None and el.get("file"):
+        name = el.get("file")
+        path = directory / (name if name.endswith(".xml") else name + ".xml")
+        return ET.parse(path).getroot()
+    return el
+
+
 def _gear_points_body(path: Path) -> np.ndarray:
     """Contact points of an aircraft file in the body frame (x fwd, y right, z down) from the CG, (n, 3) m."""
     root = ET.parse(path).getroot()
-    cg = root.find("mass_balance/location[@name='CG']")
+    mass = _section(root, "mass_balance", path.parent)
+    gear = _section(root, "ground_reactions", path.parent)
     scale = {"M": 1.0, "IN": 0.0254, "FT": FT_M}
 
     def xyz(el) -> np.ndarray:
         s = scale[el.get("unit", "IN").upper()]
         return np.array([float(el.find(k).text) for k in ("x", "y", "z")]) * s
 
-    c = xyz(cg)
-    pts = [xyz(loc) - c for loc in root.findall("ground_reactions/contact/location")]
+    if mass is None or gear is None:
+        return np.zeros((0, 3))
+    c = xyz(mass.find("location[@name='CG']"))
+    pts = [xyz(loc) - c for loc in gear.findall("contact/location")]
     if not pts:
         return np.zeros((0, 3))
     s = np.array(pts)

@@ -1,8 +1,10 @@
 """Autopilots: multirotor descent and touchdown (FCL on a slope), fixed-wing steps, altitude source, approach."""
 
 import math
+from pathlib import Path
 
 import fcl
+import jsbsim
 import numpy as np
 import pytest
 import trimesh
@@ -17,8 +19,17 @@ EARTH_FRAME = SceneFrame(EARTH, math.radians(45.0), math.radians(7.0), 0.0)
 MARS_FRAME = SceneFrame(MARS, math.radians(18.4), math.radians(77.5), 0.0)
 
 
-def test_multirotor_descends_from_100_m_and_touches_down_at_the_commanded_rate():
-    fdm = FDM("earth_quad", EARTH_FRAME)
+def _has_jsbsim_f450() -> bool:
+    return (Path(jsbsim.get_default_root_dir()) / "aircraft" / "F450" / "F450.xml").is_file()
+
+
+@pytest.mark.parametrize(
+    "aircraft",
+    ["earth_quad", pytest.param("F450", marks=pytest.mark.skipif(not _has_jsbsim_f450(), reason="no F450"))],
+)
+def test_multirotor_descends_from_100_m_and_touches_down_at_the_commanded_rate(aircraft):
+    """Our quadrotor and JSBSim's own F450 example (loaded from the installed jsbsim package)."""
+    fdm = FDM(aircraft, EARTH_FRAME)
     fdm.initialize(InitialState((0.0, 0.0, 100.0)))
     rate = 1.5
     log = fly(fdm, [Hover(2.0), VerticalDescent(rate)])
@@ -26,8 +37,8 @@ def test_multirotor_descends_from_100_m_and_touches_down_at_the_commanded_rate()
     first = int(np.argmax(log["wow"] > 0))
     assert log["up_m"][0] == pytest.approx(100.0)
     assert -log["v_up_m_s"][first] == pytest.approx(rate, rel=0.10)
-    # hover throttle of the 1.5 kg, 4 x 9 N quadrotor: m g / (4 T_max) = 0.41
-    assert log["throttle"][100] == pytest.approx(1.5 * 9.81 / 36.0, rel=0.02)
+    # hover throttle: 1.5 kg on 4 x 9 N, m g / (4 T_max) = 0.41; the F450 example also hovers at 0.41
+    assert log["throttle"][100] == pytest.approx(0.41, rel=0.02)
 
 
 def test_multirotor_translates_and_holds():
