@@ -9,8 +9,8 @@ Sources
 - Earth: WGS-84 (NIMA TR8350.2, 3rd ed., 2000): a = 6378137 m, f = 1/298.257223563,
   GM = 3.986004418e14 m^3/s^2, J2 = 1.08262998905e-3, omega = 7.292115e-5 rad/s.
 - Mars: IAU 2015 reference ellipsoid a = 3396.19 km, b = 3376.20 km (Archinal et al. 2018,
-  Celest. Mech. Dyn. Astr. 130:22), rounded to 3396.2 km as in the issue; GM = 4.2828372e13 m^3/s^2
-  and J2 = 1.9605e-3 (Konopliv et al. 2016, Icarus 274, MRO120D); sidereal rotation 7.0882181e-5 rad/s.
+  Celest. Mech. Dyn. Astr. 130:22), a rounded to 3396.2 km; GM = 4.2828372e13 m^3/s^2 and J2 = 1.9605e-3,
+  rounded from JPL's Mars gravity-field solutions; sidereal rotation 7.0882181e-5 rad/s (88642.66 s).
 - Mars atmosphere: the NASA Glenn Research Center curve fit ("Mars Atmosphere Model - Metric Units",
   Beginner's Guide to Aeronautics), from Mars Global Surveyor data (April 1996).
 - Mars gas: mean molecular weight 43.34 g/mol (NASA Mars fact sheet) so R = 8.31446 / 0.04334

@@ -1,7 +1,8 @@
 <?xml version="1.0"?>
 <!--
-  Mars for JSBSim: IAU/IAG 2015 reference ellipsoid (Archinal et al. 2018, Celest. Mech. Dyn. Astr. 130:22),
-  GM and J2 from the MRO120 gravity field (Konopliv et al. 2016, Icarus 274), sidereal day 88642.663 s.
+  Mars for JSBSim: IAU/IAG 2015 reference ellipsoid radii (Archinal et al. 2018, Celest. Mech. Dyn. Astr.
+  130:22) rounded to 0.1 km; GM and J2 rounded from JPL's Mars gravity-field solutions; rotation from the
+  sidereal day of 88642.66 s.
   The atmosphere is JSBSim's FGMars model (the NASA Glenn curve fit).
 -->
 <planet name="Mars">
