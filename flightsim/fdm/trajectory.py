@@ -21,8 +21,8 @@ from scipy.interpolate import CubicSpline
 from scipy.spatial.transform import Rotation, Slerp
 
 from flightsim.errors import UserError
-from flightsim.fdm.jsbsim_fdm import FlightState, TerrainFn, euler_to_matrix, flat_terrain, matrix_to_euler
-from flightsim.fdm.planet import EARTH, SceneFrame, mars_glenn_atmosphere, speed_of_sound_m_s
+from flightsim.fdm.jsbsim_fdm import FlightState, TerrainFn, flat_terrain, matrix_to_euler
+from flightsim.fdm.planet import EARTH, ENU_TO_NED, SceneFrame, mars_glenn_atmosphere, speed_of_sound_m_s
 
 ENU_COLUMNS = ("time_s", "east_m", "north_m", "up_m", "roll_deg", "pitch_deg", "yaw_deg")
 GEODETIC_COLUMNS = ("time_s", "lat_deg", "lon_deg", "alt_m", "roll_deg", "pitch_deg", "yaw_deg")
@@ -91,14 +91,27 @@ def read_trajectory_csv(path: str | Path, frame: SceneFrame) -> Trajectory:
         lat, lon = np.radians(data[:, 1]), np.radians(data[:, 2])
         pos = frame.geodetic_to_enu(lat, lon, data[:, 3])
         # attitude given against the local NED axes at each point: rotate into the scene's
-        out = np.empty_like(euler)
-        for i in range(len(data)):
-            m = frame.local_ned_to_scene_ned(lat[i], lon[i])
-            out[i] = matrix_to_euler(m @ euler_to_matrix(*euler[i]))
-        euler = out
+        sl, cl, so, co = np.sin(lat), np.cos(lat), np.sin(lon), np.cos(lon)
+        z = np.zeros_like(lat)
+        # columns: local north, east, down unit vectors in ECEF, (n, 3, 3)
+        r_local = np.stack([np.stack([-sl * co, -sl * so, cl], -1), np.stack([-so, co, z], -1),
+                            np.stack([-cl * co, -cl * so, -sl], -1)], axis=-1)
+        m = ENU_TO_NED @ frame.r_enu_to_ecef.T @ r_local
+        euler = _matrices_to_euler(m @ _euler_to_matrices(euler))
     else:
         pos = data[:, 1:4]
     return Trajectory(data[:, 0], pos, euler)
+
+
+def _euler_to_matrices(euler: np.ndarray) -> np.ndarray:
+    """(n, 3) roll, pitch, yaw (rad) to (n, 3, 3) body-to-NED rotations Rz(yaw) Ry(pitch) Rx(roll)."""
+    return Rotation.from_euler("ZYX", np.asarray(euler, float)[:, ::-1]).as_matrix()
+
+
+def _matrices_to_euler(r: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) rotations to (n, 3) roll, pitch, yaw (rad); inverse of :func:`_euler_to_matrices`."""
+    pitch = -np.arcsin(np.clip(r[:, 2, 0], -1.0, 1.0))
+    return np.column_stack([np.arctan2(r[:, 2, 1], r[:, 2, 2]), pitch, np.arctan2(r[:, 1, 0], r[:, 0, 0])])
 
 
 class KinematicFlight:
@@ -122,8 +135,7 @@ class KinematicFlight:
         t = np.asarray(traj.time_s, float)
         self._t0, self._t1 = float(t[0]), float(t[-1])
         self._spline = CubicSpline(t, np.asarray(traj.position_enu_m, float), axis=0, bc_type="not-a-knot")
-        mats = np.array([euler_to_matrix(*e) for e in np.asarray(traj.euler_rad, float)])
-        self._slerp = Slerp(t, Rotation.from_matrix(mats))
+        self._slerp = Slerp(t, Rotation.from_matrix(_euler_to_matrices(np.asarray(traj.euler_rad, float))))
         self._k = 0
 
     @property

@@ -71,8 +71,6 @@
 
   <propulsion>
     <engine file="earth_motor_250w">
-      <location unit="M"> <x> 0.0 </x> <y> 0.0 </y> <z> 0.0 </z> </location>
-      <orient unit="DEG"> <roll> 0 </roll> <pitch> 0 </pitch> <yaw> 0 </yaw> </orient>
       <thruster file="earth_prop_11in">
         <location unit="M"> <x> -0.02 </x> <y> 0.0 </y> <z> 0.0 </z> </location>
         <orient unit="DEG"> <roll> 0 </roll> <pitch> 0 </pitch> <yaw> 0 </yaw> </orient>
