@@ -14,8 +14,9 @@ The control laws are classical cascades, written out where they run:
 - airspeed: throttle = throttle_0 + Kv (V_c - V) + Ki integral (the wrapper rate-limits the throttle);
   gliding, pitch holds it: theta_c = bias - 0.03 (V_c - V) + 0.15 dV/dt (phugoid damping, dV/dt low-passed
   at 0.5 s), the bias integrating -0.004 (V_c - V);
-- heading: phi_c = clip(Kpsi wrap(psi_c - psi), +/- phi_max); aileron = s (Kp (phi_c - phi + 0.3 integral) - Kp' p);
-  rudder = s Kr r_hp (washed-out yaw rate damper);
+- heading: phi_c = clip(Kpsi wrap(psi_c - psi), +/- phi_max);
+  aileron = s (Kp (phi_c - phi + 0.6 integral) - Kp' p), the integral paused while |phi_c - phi| > 0.2;
+  rudder = s (Kr r_hp - 2 beta) (washed-out yaw rate damper and sideslip coordination);
 - multirotor: desired acceleration from position/velocity loops, tilt = atan(a_h / g), thrust =
   m (g + a_z) / (cos(roll) cos(pitch)), attitude by a PD law on the angular acceleration, I * alpha
   mixed into the four rotor thrusts of an X layout.
@@ -191,7 +192,11 @@ class FixedWingAutopilot:
         v = max(s.airspeed_m_s, 1.0)
         self._pitch_bias = s.pitch_rad - math.asin(_clip(s.vertical_speed_m_s / v, -0.5, 0.5))
         self._r_lp = s.body_rates_rad_s[2]
-        self._thr0 = self.fdm.throttle
+        self._thr0 = self.fdm.throttle_command
+        self._heading_hold = s.yaw_rad
+
+    def start_segment(self, s: FlightState) -> None:
+        """A new segment starts: a heading left open is held from here."""
         self._heading_hold = s.yaw_rad
 
     def _schedule(self, s: FlightState) -> float:
@@ -223,10 +228,13 @@ class FixedWingAutopilot:
             hc = self._heading_hold if heading_c is None else heading_c
             bank_c = _clip(g.heading_kp * _wrap(hc - s.yaw_rad), -g.bank_max_rad, g.bank_max_rad)
         err_r = bank_c - s.roll_rad
-        ail = sched * (g.roll_kp * (err_r + 0.3 * self._i_roll) - g.roll_kpr * s.body_rates_rad_s[0])
-        if abs(ail) < 1.0:
+        ail = sched * (g.roll_kp * (err_r + 0.6 * self._i_roll) - g.roll_kpr * s.body_rates_rad_s[0])
+        # the integral carries the aileron trim against the propeller torque; it pauses during large
+        # roll-ins so that it does not wind up
+        if abs(ail) < 1.0 and abs(err_r) < 0.2:
             self._i_roll += err_r * dt
-        rud = sched * g.yaw_damper * (s.body_rates_rad_s[2] - self._r_lp)
+        # yaw damper on the washed-out yaw rate, and turn coordination: nose into the relative wind
+        rud = sched * (g.yaw_damper * (s.body_rates_rad_s[2] - self._r_lp) - 2.0 * s.beta_rad)
         self.fdm.set_surfaces(elev, ail, rud)
         # speed
         if self.fdm.spec.kind == "glider":
@@ -252,7 +260,8 @@ class FixedWingAutopilot:
             vs_c = seg.vertical_speed_m_s
             done = False
             if seg.altitude_m is not None:
-                vs_c = math.copysign(min(abs(vs_c), abs(g.alt_to_vs * (seg.altitude_m - h))), vs_c)
+                w = abs(vs_c)
+                vs_c = _clip(g.alt_to_vs * (seg.altitude_m - h), -w, w)
                 done = abs(seg.altitude_m - h) < 1.0
             self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, heading_c=seg.heading_rad)
             return done or t_seg >= seg.duration_s
@@ -326,10 +335,19 @@ class MultirotorAutopilot:
         self._unmix = np.linalg.inv(mix)
         self._vi = np.zeros(3)
         self._hold: np.ndarray | None = None
+        self._reached_target = False
 
     def reset(self, s: FlightState) -> None:
         self._vi = np.zeros(3)
         self._hold = s.position_enu_m.copy()
+
+    def start_segment(self, s: FlightState) -> None:
+        """A new segment starts: hover and descent hold the point where it starts (the target, right after a
+        translation that reached it)."""
+        if self._reached_target:
+            self._reached_target = False
+        else:
+            self._hold = s.position_enu_m.copy()
 
     def control(self, s: FlightState, dt: float, vel_c: np.ndarray, yaw_c: float) -> None:
         """Track a velocity command (3,) ENU m/s and a yaw (rad, from north towards east)."""
@@ -386,6 +404,7 @@ class MultirotorAutopilot:
             self.control(s, dt, vel_c, seg.yaw_rad)
             if dist < seg.tolerance_m:
                 self._hold = target.copy()
+                self._reached_target = True
                 return True
             return t_seg >= seg.duration_s
         if isinstance(seg, VerticalDescent):

@@ -105,6 +105,7 @@ def fly(
     n = 0
     for k, seg in enumerate(plan):
         t0 = s.time_s
+        ap.start_segment(s)
         while True:
             done = ap.segment_step(seg, s, dt, s.time_s - t0)
             if done:

@@ -362,7 +362,13 @@ class FDM:
 
     @property
     def throttle(self) -> float:
+        """Throttle position now (after the rate limit), 0..1."""
         return self._throttle
+
+    @property
+    def throttle_command(self) -> float:
+        """Throttle the rate limit is moving towards, 0..1."""
+        return self._throttle_cmd
 
     def set_rotor_commands(self, commands) -> None:
         """Multirotor with ``control = "rotors"``: thrust command of each rotor, (rotor_count,) in [0, 1]."""

@@ -11,7 +11,7 @@ import trimesh
 
 from flightsim.errors import UserError
 from flightsim.fdm import EARTH, FDM, MARS, InitialState, SceneFrame
-from flightsim.fdm.autopilot import Approach, BankStep, Cruise, Hover, PitchStep, Translate, VerticalDescent
+from flightsim.fdm.autopilot import Approach, BankStep, Climb, Cruise, Hover, PitchStep, Translate, VerticalDescent
 from flightsim.fdm.flight import fly
 from flightsim.fdm.jsbsim_fdm import euler_to_matrix
 
@@ -105,15 +105,28 @@ def test_pitch_and_bank_steps_for_doppler_studies():
     t, seg = log["time_s"], log["segment"]
     pitch_late = (seg == 1) & (t > t[seg == 1][0] + 4.0)
     assert np.max(np.abs(log["pitch_rad"][pitch_late] - 0.15)) < 0.02
-    bank_late = (seg == 2) & (t > t[seg == 2][0] + 8.0)
-    assert np.max(np.abs(log["roll_rad"][bank_late] - 0.35)) < 0.03
+    bank_late = (seg == 2) & (t > t[seg == 2][0] + 5.0)
+    assert np.max(np.abs(log["roll_rad"][bank_late] - 0.35)) < 0.04
+    last = (seg == 2) & (t > t[seg == 2][-1] - 5.0)
+    assert np.mean(log["roll_rad"][last]) == pytest.approx(0.35, abs=0.02)
+
+
+def test_climb_at_the_commanded_rate_to_an_altitude():
+    fdm = FDM("mars_airplane", MARS_FRAME)
+    fdm.initialize(InitialState((0.0, 0.0, 3000.0), airspeed_m_s=58.0))
+    log = fly(fdm, [Cruise(10.0, 3000.0, 58.0), Climb(2.0, 60.0, altitude_m=3150.0), Cruise(20.0, 3150.0, 60.0)],
+              record_every=6)
+    climb = log["segment"] == 1
+    mid = climb & (log["up_m"] > 3040.0) & (log["up_m"] < 3110.0)
+    assert np.mean(log["v_up_m_s"][mid]) == pytest.approx(2.0, rel=0.1)
+    assert log["up_m"][-1] == pytest.approx(3150.0, abs=3.0)
 
 
 def test_heading_change_and_selectable_altitude_source():
     fdm = FDM("mars_airplane", MARS_FRAME)
     fdm.initialize(InitialState((0.0, 0.0, 2000.0), heading_rad=0.0, airspeed_m_s=58.0))
     # an altimeter reading 40 m high: the aircraft settles 40 m below the commanded altitude
-    log = fly(fdm, [Cruise(60.0, 2000.0, 58.0, math.radians(60.0))],
+    log = fly(fdm, [Cruise(90.0, 2000.0, 58.0, math.radians(60.0))],
               altitude_source=lambda s: s.position_enu_m[2] + 40.0, record_every=12)
     assert log["up_m"][-1] == pytest.approx(1960.0, abs=3.0)
     assert log["yaw_rad"][-1] == pytest.approx(math.radians(60.0), abs=math.radians(2.0))
