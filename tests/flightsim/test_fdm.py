@@ -124,3 +124,27 @@ def test_electric_throttle_step_is_ramped_by_the_wrapper():
     fdm.run(9.0)
     assert fdm.throttle == 1.0
     assert 3000.0 < fdm["propulsion/engine/propeller-rpm"] < 8000.0
+
+
+@pytest.mark.slow
+def test_fly_50_km_over_a_flat_scene_on_mars():
+    """The long version of the AGL check: fly the whole 50 km (860 s of flight) instead of starting there."""
+    mesh = _flat_mesh()
+    fdm = FDM("mars_airplane", FRAME)
+    fdm.initialize(InitialState((0.0, 0.0, 3000.0), heading_rad=math.radians(60.0), airspeed_m_s=58.0))
+    err = []
+
+    def check(s):
+        if round(s.time_s * 120) % 1200:
+            return
+        loc, _, _ = mesh.ray.intersects_location([s.position_enu_m], [[0.0, 0.0, -1.0]])
+        err.append(s.height_agl_m - (s.position_enu_m[2] - loc[0, 2]))
+
+    log = fly(fdm, [Cruise(870.0, 3000.0, 58.0, math.radians(60.0))], on_step=check, record_every=1200)
+    assert math.hypot(log["east_m"][-1], log["north_m"][-1]) > 50e3
+    assert np.max(np.abs(err)) < 0.5
+    assert np.max(np.abs(log["up_m"][log["time_s"] > 20.0] - 3000.0)) < 20.0
+    # the scene's ground is 50 km out 368 m above the ellipsoid: the aircraft holding scene altitude climbs
+    d = math.hypot(log["east_m"][-1], log["north_m"][-1])
+    climb = log["altitude_geodetic_m"][-1] - log["up_m"][-1]
+    assert climb == pytest.approx(d**2 / (2 * 3390e3), rel=0.01)
