@@ -130,6 +130,14 @@ def _rerun(quick: bool) -> dict:
     return {"rerun_per_frame_s": per_frame, "rerun_bytes_per_frame": size / n}
 
 
+@stage("fdm")
+def _fdm(quick: bool) -> dict:
+    from flightsim.fdm.bench import benchmark_fdm
+
+    r = benchmark_fdm(seconds=0.5 if quick else 3.0)
+    return {"fdm_steps_per_s": r["fdm_steps_per_s"], "fdm_realtime_factor": r["realtime_factor"]}
+
+
 # --- driver -------------------------------------------------------------------------------------------
 def _versions() -> dict:
     import importlib.metadata as md
