@@ -28,7 +28,9 @@ atmosphere; electric engines get a throttle rate limit; ``<external_reactions>``
 
 from __future__ import annotations
 
+import contextlib
 import math
+import sys
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -58,6 +60,12 @@ PSF_PA = LBF_N / FT_M**2
 RANKINE_K = 5.0 / 9.0
 
 TerrainFn = Callable[[float, float], float]
+
+
+def _jsbsim_notices_to_stderr():
+    """JSBSim's Python bindings write its C++ notices (e.g. "Failed to tie property ..." on a repeated
+    run_ic) to ``sys.stdout``; send them to stderr so a command's standard output stays its own."""
+    return contextlib.redirect_stdout(sys.stderr)
 
 
 class DivergedError(RuntimeError):
@@ -223,14 +231,16 @@ class FDM:
             if not (aircraft_root / "aircraft" / self.spec.name / f"{self.spec.name}.xml").is_file():
                 raise UserError(f"aircraft: {self.spec.name!r} is not in the installed jsbsim package's data")
         jsbsim.FGJSBBase().debug_lvl = 0
-        fdm = jsbsim.FGFDMExec(str(aircraft_root))
-        fdm.set_debug_level(0)
-        if not fdm.load_model(self.spec.name):
-            raise UserError(f"aircraft: JSBSim could not load {self.spec.name!r}")
         planet = PLANETS[frame.planet.name]
-        if planet.planet_file is not None:
-            if not fdm.load_planet(str(root / planet.planet_file), False):
-                raise UserError(f"planet: JSBSim could not load {planet.planet_file!r}")
+        with _jsbsim_notices_to_stderr():
+            fdm = jsbsim.FGFDMExec(str(aircraft_root))
+            fdm.set_debug_level(0)
+            loaded = fdm.load_model(self.spec.name)
+            planet_ok = planet.planet_file is None or fdm.load_planet(str(root / planet.planet_file), False)
+        if not loaded:
+            raise UserError(f"aircraft: JSBSim could not load {self.spec.name!r}")
+        if not planet_ok:
+            raise UserError(f"planet: JSBSim could not load {planet.planet_file!r}")
         fdm.set_dt(self.dt_s)
         self._fdm = fdm
         self._r_enu_ecef = frame.r_enu_to_ecef  # ecef = R @ enu
@@ -303,7 +313,9 @@ class FDM:
             f["ic/p-rad_sec"] = 0.0
             f["ic/q-rad_sec"] = 0.0
             f["ic/r-rad_sec"] = 0.0
-            if not f.run_ic():
+            with _jsbsim_notices_to_stderr():
+                ic_ok = f.run_ic()
+            if not ic_ok:
                 raise UserError("initial_state: JSBSim rejected the initial conditions")
             err = pos - self._enu_now()
             if float(np.max(np.abs(err))) < 1e-4:
