@@ -1,0 +1,314 @@
+"""Ray casting against a scene: one interface, two backends chosen at run time.
+
+``RayCaster(scene, backend="embree")`` casts first-hit rays with Intel Embree (through trimesh's embreex
+wrapper). Embree works in float32; every hit is refined in float64 on the reported triangle
+(Moller & Trumbore, "Fast, minimum storage ray-triangle intersection", J. Graphics Tools 2(1), 1997)
+before it leaves the backend, so distances over flat ground are exact to float64 rounding.
+
+``backend="fcl"`` is the independent cross-check. python-fcl has no ray primitive, so each ray becomes a
+segment (clipped to the scene's bounding box) and the segments are tested against the scene's BVH all at
+once: every segment is one edge of a thin sliver triangle, the slivers form one BVH model, and a single
+BVH-vs-BVH ``fcl.collide`` call reports every (segment, scene triangle) pair that touches. Each pair is
+then intersected exactly in float64 (the same Moller-Trumbore test, with the barycentric check) and the
+nearest one per ray is kept. A sliver contains its segment, so no crossing is missed; pairs that only
+touch the sliver are rejected by the exact test.
+
+Both return a :class:`RayHits` and satisfy the radar package's ray protocol (``radar.geometry``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+from terrain.errors import TerrainError
+
+BACKENDS = ("embree", "fcl")
+
+
+@dataclass(frozen=True)
+class RayHits:
+    """First hits of n rays.
+
+    Attributes
+    ----------
+    distance : (n,) float, metres
+        Distance along the unit direction; ``inf`` on a miss.
+    point : (n, 3) float, metres
+        Hit point (NaN on a miss).
+    normal : (n, 3) float
+        Unit normal of the hit triangle, facing the ray's origin (NaN on a miss).
+    triangle : (n,) int
+        Index of the hit triangle in the scene mesh; -1 on a miss.
+    material : (n,) int
+        Material id of the hit triangle; -1 on a miss.
+    object : (n,) int
+        Scene object of the hit triangle; -1 on a miss.
+    """
+
+    distance: np.ndarray
+    point: np.ndarray
+    normal: np.ndarray
+    triangle: np.ndarray
+    material: np.ndarray
+    object: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.distance.shape[0])
+
+
+def moller_trumbore(origins, directions, v0, e1, e2):
+    """Ray-triangle intersection in float64 (Moller & Trumbore 1997).
+
+    origins, directions : (n, 3) float (metres; unit directions); v0 : (n, 3) first vertex of each ray's
+    triangle; e1, e2 : (n, 3) edges v1 - v0, v2 - v0. Returns t (n,) metres along the ray, u, v (n,)
+    barycentric coordinates; rays parallel to the plane get t = inf.
+    """
+    p = np.cross(directions, e2)
+    det = np.einsum("ij,ij->i", e1, p)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / det
+        s = origins - v0
+        u = np.einsum("ij,ij->i", s, p) * inv
+        q = np.cross(s, e1)
+        v = np.einsum("ij,ij->i", directions, q) * inv
+        t = np.einsum("ij,ij->i", e2, q) * inv
+    t = np.where(np.isfinite(t), t, np.inf)
+    return t, u, v
+
+
+class RayCaster:
+    """First-hit ray casting and segment occlusion on a scene.
+
+    Parameters
+    ----------
+    scene : terrain.scene.Scene or trimesh.Trimesh
+        A plain mesh gets material and object id 0 on every triangle.
+    backend : {"embree", "fcl"}
+    """
+
+    def __init__(self, scene, backend: str = "embree") -> None:
+        if backend not in BACKENDS:
+            raise TerrainError(f"backend: must be one of {BACKENDS}, got {backend!r}")
+        if isinstance(scene, trimesh.Trimesh):
+            from terrain.scene import check_mesh
+
+            mesh = check_mesh(scene, "mesh")
+            self.triangle_material = np.zeros(len(mesh.faces), dtype=np.int64)
+            self.triangle_object = np.zeros(len(mesh.faces), dtype=np.int64)
+        elif hasattr(scene, "mesh") and hasattr(scene, "triangle_material"):
+            mesh = scene.mesh
+            self.triangle_material = np.asarray(scene.triangle_material, dtype=np.int64)
+            self.triangle_object = np.asarray(scene.triangle_object, dtype=np.int64)
+        else:
+            raise TerrainError(f"scene: expected a terrain Scene or a trimesh.Trimesh, got {type(scene).__name__}")
+        self.backend = backend
+        self.mesh = mesh
+        tri = np.asarray(mesh.triangles, dtype=np.float64)
+        self._v0 = np.ascontiguousarray(tri[:, 0])
+        self._e1 = np.ascontiguousarray(tri[:, 1] - tri[:, 0])
+        self._e2 = np.ascontiguousarray(tri[:, 2] - tri[:, 0])
+        n = np.cross(self._e1, self._e2)
+        norm = np.linalg.norm(n, axis=1)
+        self._normal = n / np.where(norm > 0, norm, 1.0)[:, None]
+        self.bounds = np.asarray(mesh.bounds, dtype=np.float64)
+        self.scale = float(np.linalg.norm(self.bounds[1] - self.bounds[0])) or 1.0
+        #: distance the open segments of :meth:`occluded` leave out at each end (float32 self-hits)
+        self.epsilon_m = 1e-6 * self.scale
+        if backend == "embree":
+            from trimesh.ray.ray_pyembree import RayMeshIntersector
+
+            self._embree = RayMeshIntersector(mesh, scale_to_box=True)._scene
+        else:
+            import fcl
+
+            self._fcl = fcl
+            model = fcl.BVHModel()
+            model.beginModel(len(mesh.vertices), len(mesh.faces))
+            model.addSubModel(np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64))
+            model.endModel()
+            self._fcl_scene = fcl.CollisionObject(model)
+
+    # --------------------------------------------------------------------------------------- public API
+    def cast(self, origins: np.ndarray, directions: np.ndarray, tmin: float | np.ndarray = 0.0) -> RayHits:
+        """First hit of each ray at a distance >= ``tmin``.
+
+        Parameters
+        ----------
+        origins : (n, 3) float, metres
+        directions : (n, 3) float, normalised here
+        tmin : float or (n,) float, metres
+            Hits nearer than this are skipped (use a small value when starting on a surface).
+
+        Returns
+        -------
+        RayHits with n entries.
+        """
+        o, d = self._check_rays(origins, directions)
+        tmin = np.broadcast_to(np.asarray(tmin, dtype=np.float64), (len(o),))
+        if self.backend == "embree":
+            t, tri = self._cast_embree(o, d, tmin)
+        else:
+            t, tri = self._cast_fcl(o, d, tmin, np.full(len(o), np.inf))
+        return self._hits(o, d, t, tri)
+
+    def occluded(self, origins: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        """(n,) bool: True where the open segment origin -> target crosses a surface.
+
+        ``epsilon_m`` (1e-6 of the scene's size) is left out at each end, so a segment that starts or ends
+        on a surface is not blocked by that surface itself.
+        """
+        o = self._check_points(origins, "origins")
+        q = self._check_points(targets, "targets")
+        if o.shape != q.shape:
+            raise TerrainError(f"targets: shape {q.shape} differs from origins {o.shape}")
+        v = q - o
+        length = np.linalg.norm(v, axis=1)
+        d = v / np.where(length > 0, length, 1.0)[:, None]
+        eps = self.epsilon_m
+        live = length > 2 * eps
+        out = np.zeros(len(o), dtype=bool)
+        if not np.any(live):
+            return out
+        ol, dl, ll = o[live], d[live], length[live]
+        if self.backend == "embree":
+            t, _ = self._cast_embree(ol, dl, np.full(len(ol), eps))
+        else:
+            t, _ = self._cast_fcl(ol, dl, np.full(len(ol), eps), ll - eps)
+        out[live] = t < ll - eps
+        return out
+
+    # ---------------------------------------------------------------------------------------- internals
+    def _check_points(self, a, name):
+        a = np.asarray(a, dtype=np.float64)
+        if a.ndim != 2 or a.shape[1] != 3:
+            raise TerrainError(f"{name}: shape {a.shape}, expected (n, 3)")
+        if not np.all(np.isfinite(a)):
+            raise TerrainError(f"{name}: non-finite values")
+        return a
+
+    def _check_rays(self, origins, directions):
+        o = self._check_points(origins, "origins")
+        d = self._check_points(directions, "directions")
+        if o.shape != d.shape:
+            raise TerrainError(f"directions: shape {d.shape} differs from origins {o.shape}")
+        norm = np.linalg.norm(d, axis=1)
+        if np.any(norm == 0):
+            raise TerrainError("directions: zero-length direction")
+        return o, d / norm[:, None]
+
+    def _refine(self, o, d, tri):
+        """Exact float64 distance of rays (n, 3) on their triangles tri (n,) >= 0."""
+        t, u, v = moller_trumbore(o, d, self._v0[tri], self._e1[tri], self._e2[tri])
+        return t, u, v
+
+    def _cast_embree(self, o, d, tmin):
+        n = len(o)
+        t_out = np.full(n, np.inf)
+        tri_out = np.full(n, -1, dtype=np.int64)
+        todo = np.arange(n)
+        shift = tmin.copy()
+        for _ in range(6):
+            start = o[todo] + d[todo] * shift[todo, None]
+            tri = np.asarray(self._embree.run(start, d[todo]), dtype=np.int64)
+            hit = tri >= 0
+            idx = todo[hit]
+            t, _, _ = self._refine(o[idx], d[idx], tri[hit])
+            good = t >= tmin[idx]
+            t_out[idx[good]] = t[good]
+            tri_out[idx[good]] = tri[hit][good]
+            # a float32 hit behind tmin (the start surface itself): step past it and cast again
+            todo = idx[~good]
+            if len(todo) == 0:
+                break
+            shift[todo] = np.maximum(shift[todo] * 2.0, np.maximum(t[~good], 0) + self.epsilon_m)
+        return t_out, tri_out
+
+    def _segment_box(self, o, d, tmax):
+        """Clip rays to the scene's bounding box (slab method): returns t_enter, t_exit (n,)."""
+        lo, hi = self.bounds[0] - 1e-9 * self.scale, self.bounds[1] + 1e-9 * self.scale
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv = 1.0 / d
+            t1 = (lo - o) * inv
+            t2 = (hi - o) * inv
+        t1 = np.where(np.isnan(t1), -np.inf, t1)
+        t2 = np.where(np.isnan(t2), np.inf, t2)
+        t_enter = np.max(np.minimum(t1, t2), axis=1)
+        t_exit = np.min(np.maximum(t1, t2), axis=1)
+        return t_enter, np.minimum(t_exit, tmax)
+
+    def _cast_fcl(self, o, d, tmin, tmax, chunk: int = 50_000):
+        n = len(o)
+        t_out = np.full(n, np.inf)
+        tri_out = np.full(n, -1, dtype=np.int64)
+        t_enter, t_exit = self._segment_box(o, d, tmax)
+        t0 = np.maximum(tmin, np.maximum(t_enter, 0.0))
+        live = np.flatnonzero(t_exit > t0)
+        for start in range(0, len(live), chunk):
+            idx = live[start:start + chunk]
+            ray, tri = self._fcl_pairs(o[idx], d[idx], t0[idx], t_exit[idx])
+            if len(ray) == 0:
+                continue
+            gi = idx[ray]
+            t, u, v = self._refine(o[gi], d[gi], tri)
+            tol = 1e-9
+            ok = (u >= -tol) & (v >= -tol) & (u + v <= 1 + tol) & (t >= tmin[gi]) & (t <= tmax[gi])
+            gi, t, tri = gi[ok], t[ok], tri[ok]
+            # nearest per ray: sort by (ray, t) and keep the first of each ray
+            order = np.lexsort((tri, t, gi))
+            gi, t, tri = gi[order], t[order], tri[order]
+            first = np.ones(len(gi), dtype=bool)
+            first[1:] = gi[1:] != gi[:-1]
+            t_out[gi[first]] = t[first]
+            tri_out[gi[first]] = tri[first]
+        return t_out, tri_out
+
+    def _fcl_pairs(self, o, d, t0, t1):
+        """All (ray, triangle) pairs whose segment sliver touches a scene triangle, in one collide call."""
+        fcl = self._fcl
+        n = len(o)
+        a = o + d * t0[:, None]
+        b = o + d * t1[:, None]
+        ref = np.where(np.abs(d[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+        perp = np.cross(d, ref)
+        perp /= np.linalg.norm(perp, axis=1)[:, None]
+        width = 1e-5 * self.scale
+        verts = np.concatenate([a, b, b + width * perp])
+        faces = np.column_stack([np.arange(n), np.arange(n) + n, np.arange(n) + 2 * n])
+        model = fcl.BVHModel()
+        model.beginModel(len(verts), len(faces))
+        model.addSubModel(verts, faces)
+        model.endModel()
+        segments = fcl.CollisionObject(model)
+        max_contacts = 16 * n + 1024
+        while True:
+            request = fcl.CollisionRequest(num_max_contacts=max_contacts, enable_contact=False)
+            result = fcl.CollisionResult()
+            count = fcl.collide(segments, self._fcl_scene, request, result)
+            if count < max_contacts:
+                break
+            max_contacts *= 4
+        if count == 0:
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        pairs = np.fromiter((x for c in result.contacts for x in (c.b1, c.b2)), dtype=np.int64, count=2 * count)
+        pairs = pairs.reshape(-1, 2)
+        return pairs[:, 0], pairs[:, 1]
+
+    def _hits(self, o, d, t, tri):
+        hit = tri >= 0
+        n = len(o)
+        point = np.full((n, 3), np.nan)
+        normal = np.full((n, 3), np.nan)
+        point[hit] = o[hit] + d[hit] * t[hit, None]
+        nrm = self._normal[tri[hit]]
+        flip = np.einsum("ij,ij->i", nrm, d[hit]) > 0
+        nrm = np.where(flip[:, None], -nrm, nrm)
+        normal[hit] = nrm
+        material = np.full(n, -1, dtype=np.int64)
+        obj = np.full(n, -1, dtype=np.int64)
+        material[hit] = self.triangle_material[tri[hit]]
+        obj[hit] = self.triangle_object[tri[hit]]
+        return RayHits(distance=np.where(hit, t, np.inf), point=point, normal=normal, triangle=tri,
+                       material=material, object=obj)

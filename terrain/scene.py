@@ -1,0 +1,237 @@
+"""A scene: named meshes, each with a material, concatenated into one triangle mesh with per-triangle
+material and object ids; and the truth queries the scoring needs (height below a point, ``agl_true_m``,
+``nearest_in_beam_m``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import trimesh
+
+from terrain.errors import TerrainError
+from terrain.materials import Material, material
+
+#: Upper bound on the triangles of one scene (memory: about 100 bytes per triangle with the BVHs).
+MAX_SCENE_TRIANGLES = 20_000_000
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """One named mesh of a scene and the name of its material."""
+
+    name: str
+    mesh: trimesh.Trimesh
+    material: str
+
+
+def check_mesh(mesh: trimesh.Trimesh, name: str) -> trimesh.Trimesh:
+    """Validate a mesh: triangles present, vertices finite, face indices in range."""
+    if not isinstance(mesh, trimesh.Trimesh):
+        raise TerrainError(f"{name}: not a triangle mesh (got {type(mesh).__name__})")
+    if len(mesh.faces) == 0 or len(mesh.vertices) == 0:
+        raise TerrainError(f"{name}: empty mesh (no triangles)")
+    if not np.all(np.isfinite(mesh.vertices)):
+        raise TerrainError(f"{name}: non-finite vertex coordinates")
+    if mesh.faces.min() < 0 or mesh.faces.max() >= len(mesh.vertices):
+        raise TerrainError(f"{name}: face indices out of range")
+    return mesh
+
+
+class Scene:
+    """Named meshes with materials.
+
+    Parameters
+    ----------
+    seed : int
+        The scene's seed: it fixes the scatterers (positions and phases per facet) that propagation
+        attaches to the terrain, so speckle is a property of the scene.
+
+    Attributes (after :meth:`add`)
+    ------------------------------
+    mesh : trimesh.Trimesh
+        All objects concatenated; triangle i of the scene is ``mesh.faces[i]``.
+    triangle_material : (n_tri,) int
+        Index into :attr:`materials` of each triangle's material.
+    triangle_object : (n_tri,) int
+        Index into :attr:`objects` of each triangle's object.
+    """
+
+    def __init__(self, seed: int = 0) -> None:
+        if not isinstance(seed, int | np.integer) or seed < 0:
+            raise TerrainError(f"scene.seed: must be a non-negative integer, got {seed!r}")
+        self.seed = int(seed)
+        self.objects: list[SceneObject] = []
+        self.materials: list[Material] = []
+
+    # ----------------------------------------------------------------------------------------- building
+    def add(self, name: str, mesh: trimesh.Trimesh, mat: Material | str) -> Scene:
+        """Add a mesh under a unique name with a material (a :class:`Material` or a library name)."""
+        if any(o.name == name for o in self.objects):
+            raise TerrainError(f"scene.objects: duplicate name {name!r}")
+        check_mesh(mesh, f"scene object {name!r}")
+        mat = material(mat) if isinstance(mat, str) else mat
+        known = {m.name: m for m in self.materials}
+        if mat.name in known and known[mat.name] != mat:
+            raise TerrainError(f"scene.materials: two different materials named {mat.name!r}")
+        if mat.name not in known:
+            self.materials.append(mat)
+        n = sum(len(o.mesh.faces) for o in self.objects) + len(mesh.faces)
+        if n > MAX_SCENE_TRIANGLES:
+            raise TerrainError(f"scene: {n} triangles exceed the limit of {MAX_SCENE_TRIANGLES}")
+        self.objects.append(SceneObject(name, mesh, mat.name))
+        for key in ("mesh", "triangle_material", "triangle_object", "_caster"):
+            self.__dict__.pop(key, None)
+        return self
+
+    def material_id(self, name: str) -> int:
+        for i, m in enumerate(self.materials):
+            if m.name == name:
+                return i
+        raise TerrainError(f"scene.materials: no material named {name!r}")
+
+    def object_id(self, name: str) -> int:
+        for i, o in enumerate(self.objects):
+            if o.name == name:
+                return i
+        raise TerrainError(f"scene.objects: no object named {name!r}")
+
+    def _require_objects(self) -> None:
+        if not self.objects:
+            raise TerrainError("scene: no objects (add a mesh first)")
+
+    @cached_property
+    def mesh(self) -> trimesh.Trimesh:
+        self._require_objects()
+        vertices, faces, offset = [], [], 0
+        for o in self.objects:
+            vertices.append(np.asarray(o.mesh.vertices, dtype=np.float64))
+            faces.append(np.asarray(o.mesh.faces, dtype=np.int64) + offset)
+            offset += len(o.mesh.vertices)
+        return trimesh.Trimesh(np.concatenate(vertices), np.concatenate(faces), process=False)
+
+    @cached_property
+    def triangle_object(self) -> np.ndarray:
+        self._require_objects()
+        return np.repeat(np.arange(len(self.objects)), [len(o.mesh.faces) for o in self.objects])
+
+    @cached_property
+    def triangle_material(self) -> np.ndarray:
+        ids = np.array([self.material_id(o.material) for o in self.objects], dtype=np.int64)
+        return ids[self.triangle_object]
+
+    @property
+    def n_triangles(self) -> int:
+        return int(len(self.mesh.faces))
+
+    @cached_property
+    def _caster(self):
+        from terrain.rays import RayCaster
+
+        return RayCaster(self)
+
+    # ------------------------------------------------------------------------------------ truth queries
+    def height_below(self, points: np.ndarray) -> np.ndarray:
+        """Height (scene z, metres) of the first surface straight below each point; NaN where none.
+
+        points : (n, 3) float, metres. Returns (n,) float, metres.
+        """
+        points = _points(points, "points")
+        down = np.broadcast_to([0.0, 0.0, -1.0], points.shape)
+        hits = self._caster.cast(points, down)
+        return np.where(np.isfinite(hits.distance), points[:, 2] - hits.distance, np.nan)
+
+    def terrain_height(self, xy: np.ndarray) -> np.ndarray:
+        """Height of the top-most surface at horizontal positions ``xy`` (n, 2) metres; NaN off the scene."""
+        xy = np.atleast_2d(np.asarray(xy, dtype=float))
+        if xy.shape[1] != 2:
+            raise TerrainError(f"xy: shape {xy.shape}, expected (n, 2)")
+        top = self.mesh.bounds[1, 2] + 1.0 + 1e-6 * self.mesh.scale
+        return self.height_below(np.column_stack([xy, np.full(len(xy), top)]))
+
+    def agl_true_m(self, antenna_positions: np.ndarray) -> np.ndarray:
+        """Vertical distance from each antenna to the first surface directly below (a roof over a roof).
+
+        antenna_positions : (n, 3) float, metres. Returns (n,) float, metres (inf where nothing is below).
+        """
+        points = _points(antenna_positions, "antenna_positions")
+        down = np.broadcast_to([0.0, 0.0, -1.0], points.shape)
+        return self._caster.cast(points, down).distance
+
+    def nearest_in_beam_m(self, antenna_position: np.ndarray, boresight: np.ndarray, half_angle_rad: float,
+                          n_rays: int = 4096) -> float:
+        """Shortest range from the antenna to any surface inside a cone around the boresight.
+
+        The minimum is taken over (i) ``n_rays`` rays filling the cone (a golden-angle spiral, uniform in
+        solid angle) plus its rim, (ii) the mesh's closest point to the antenna when it lies inside the
+        cone and is visible, (iii) visible mesh vertices inside the cone (roof corners). Exact for
+        planar ground; otherwise at most the ray spacing off. ``inf`` when the cone sees nothing.
+
+        antenna_position : (3,) float, metres; boresight : (3,) float (normalised here);
+        half_angle_rad : float, radians, in (0, pi/2].
+        """
+        p = np.asarray(antenna_position, dtype=float).reshape(3)
+        b = np.asarray(boresight, dtype=float).reshape(3)
+        if not np.all(np.isfinite(p)) or not np.all(np.isfinite(b)) or np.linalg.norm(b) == 0:
+            raise TerrainError("antenna_position/boresight: must be finite, boresight non-zero")
+        if not 0.0 < half_angle_rad <= np.pi / 2:
+            raise TerrainError(f"half_angle_rad: must lie in (0, pi/2], got {half_angle_rad}")
+        b = b / np.linalg.norm(b)
+        cos_lim = np.cos(half_angle_rad)
+        dirs = cone_directions(b, half_angle_rad, n_rays)
+        best = float(np.min(self._caster.cast(np.broadcast_to(p, dirs.shape), dirs).distance, initial=np.inf))
+
+        candidates = []
+        closest, _, _ = trimesh.proximity.closest_point(self.mesh, p[None, :])
+        candidates.append(closest[0])
+        verts = self.mesh.vertices
+        rel = verts - p
+        r = np.linalg.norm(rel, axis=1)
+        inside = (r > 0) & (rel @ b >= cos_lim * r) & (r < best)
+        candidates.extend(verts[inside])
+        cand = np.asarray(candidates)
+        rel = cand - p
+        r = np.linalg.norm(rel, axis=1)
+        ok = (r > 0) & (rel @ b >= cos_lim * r * (1 - 1e-12)) & (r < best)
+        if np.any(ok):
+            cand, r = cand[ok], r[ok]
+            # visible: nothing in front of the candidate along the ray
+            hits = self._caster.cast(np.broadcast_to(p, cand.shape), (cand - p) / r[:, None])
+            vis = hits.distance >= r * (1 - 1e-9) - 1e-9
+            if np.any(vis):
+                best = min(best, float(np.min(np.minimum(hits.distance[vis], r[vis]))))
+        return best
+
+
+def cone_directions(boresight: np.ndarray, half_angle_rad: float, n: int) -> np.ndarray:
+    """(n + 65, 3) unit vectors: the axis, a golden-angle spiral filling the cone (uniform in solid angle)
+    and 64 on its rim."""
+    i = np.arange(n) + 0.5
+    cos_t = 1.0 - (i / n) * (1.0 - np.cos(half_angle_rad))
+    phi = i * np.pi * (3.0 - np.sqrt(5.0))
+    rim_phi = np.linspace(0, 2 * np.pi, 64, endpoint=False)
+    cos_t = np.concatenate([[1.0], cos_t, np.full(64, np.cos(half_angle_rad))])
+    phi = np.concatenate([[0.0], phi, rim_phi])
+    sin_t = np.sqrt(np.clip(1 - cos_t**2, 0, None))
+    local = np.column_stack([sin_t * np.cos(phi), sin_t * np.sin(phi), cos_t])
+    return local @ orthonormal_frame(boresight)
+
+
+def orthonormal_frame(axis: np.ndarray) -> np.ndarray:
+    """(3, 3) rows e1, e2, axis: a right-handed orthonormal frame whose third row is ``axis``."""
+    z = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    ref = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(ref, z)
+    x /= np.linalg.norm(x)
+    return np.vstack([x, np.cross(z, x), z])
+
+
+def _points(points, name: str) -> np.ndarray:
+    points = np.atleast_2d(np.asarray(points, dtype=float))
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise TerrainError(f"{name}: shape {points.shape}, expected (n, 3)")
+    if not np.all(np.isfinite(points)):
+        raise TerrainError(f"{name}: non-finite coordinates")
+    return points
