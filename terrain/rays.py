@@ -65,17 +65,29 @@ def moller_trumbore(origins, directions, v0, e1, e2):
     origins, directions : (n, 3) float (metres; unit directions); v0 : (n, 3) first vertex of each ray's
     triangle; e1, e2 : (n, 3) edges v1 - v0, v2 - v0. Returns t (n,) metres along the ray, u, v (n,)
     barycentric coordinates; rays parallel to the plane get t = inf.
+
+    Written component by component on columns (no (n, 3) cross products): this runs on every hit.
     """
-    p = np.cross(directions, e2)
-    det = np.einsum("ij,ij->i", e1, p)
+    ox, oy, oz = origins[:, 0], origins[:, 1], origins[:, 2]
+    dx, dy, dz = directions[:, 0], directions[:, 1], directions[:, 2]
+    ax, ay, az = e1[:, 0], e1[:, 1], e1[:, 2]
+    bx, by, bz = e2[:, 0], e2[:, 1], e2[:, 2]
+    # p = d x e2
+    px = dy * bz - dz * by
+    py = dz * bx - dx * bz
+    pz = dx * by - dy * bx
+    det = ax * px + ay * py + az * pz
+    sx, sy, sz = ox - v0[:, 0], oy - v0[:, 1], oz - v0[:, 2]
+    # q = s x e1
+    qx = sy * az - sz * ay
+    qy = sz * ax - sx * az
+    qz = sx * ay - sy * ax
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = 1.0 / det
-        s = origins - v0
-        u = np.einsum("ij,ij->i", s, p) * inv
-        q = np.cross(s, e1)
-        v = np.einsum("ij,ij->i", directions, q) * inv
-        t = np.einsum("ij,ij->i", e2, q) * inv
-    t = np.where(np.isfinite(t), t, np.inf)
+        u = (sx * px + sy * py + sz * pz) * inv
+        v = (dx * qx + dy * qy + dz * qz) * inv
+        t = (bx * qx + by * qy + bz * qz) * inv
+    t[~np.isfinite(t)] = np.inf
     return t, u, v
 
 
@@ -110,6 +122,7 @@ class RayCaster:
         self._v0 = np.ascontiguousarray(tri[:, 0])
         self._e1 = np.ascontiguousarray(tri[:, 1] - tri[:, 0])
         self._e2 = np.ascontiguousarray(tri[:, 2] - tri[:, 0])
+        self._packed = np.ascontiguousarray(np.hstack([self._v0, self._e1, self._e2]))
         n = np.cross(self._e1, self._e2)
         norm = np.linalg.norm(n, axis=1)
         self._normal = n / np.where(norm > 0, norm, 1.0)[:, None]
@@ -174,7 +187,16 @@ class RayCaster:
             return out
         ol, dl, ll = o[live], d[live], length[live]
         if self.backend == "embree":
-            t, _ = self._cast_embree(ol, dl, np.full(len(ol), eps))
+            # fast any-hit query in float32 on the segment shortened by eps at both ends, then confirm the
+            # candidates with the float64-refined first hit
+            wrap = self._embree
+            start = ((ol + dl * eps) - wrap.origin) * wrap.scale
+            tfar = ((ll - 2.0 * eps) * wrap.scale).astype(np.float32)
+            res = wrap.scene.run(start.astype(np.float32), dl.astype(np.float32), dists=tfar, query="OCCLUDED")
+            maybe = np.flatnonzero(np.asarray(res) != -1)
+            t = np.full(len(ol), np.inf)
+            if len(maybe):
+                t[maybe], _ = self._cast_embree(ol[maybe], dl[maybe], np.full(len(maybe), eps))
         else:
             t, _ = self._cast_fcl(ol, dl, np.full(len(ol), eps), ll - eps)
         out[live] = t < ll - eps
@@ -201,8 +223,8 @@ class RayCaster:
 
     def _refine(self, o, d, tri):
         """Exact float64 distance of rays (n, 3) on their triangles tri (n,) >= 0."""
-        t, u, v = moller_trumbore(o, d, self._v0[tri], self._e1[tri], self._e2[tri])
-        return t, u, v
+        packed = self._packed[tri]
+        return moller_trumbore(o, d, packed[:, 0:3], packed[:, 3:6], packed[:, 6:9])
 
     def _cast_embree(self, o, d, tmin):
         n = len(o)

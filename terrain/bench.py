@@ -1,0 +1,85 @@
+"""Benchmark helpers (for ``flightsim bench``): raw Embree first-hit rays per second on a reference scene,
+and the load time of a large generated scene. The propagation stage's own rays per second is measured by
+:func:`radar.propagation.stage_rays_per_second` on the same scene, so ray_efficiency = stage / raw.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from terrain import generators as g
+from terrain.rays import RayCaster
+from terrain.scene import Scene
+
+
+def reference_scene(seed: int = 0, size_m: float = 1000.0, pixel_m: float = 4.0) -> Scene:
+    """The benchmark scene: a fractal height field (1 m RMS) with city blocks on it."""
+    rng = np.random.default_rng(seed)
+    ground = g.fractal_heightfield(rng, size_m, pixel_m, hurst=0.8, rms_height_m=1.0)
+    s = Scene(seed=seed)
+    s.add("ground", ground.to_mesh(), "medium_dry_ground")
+    s.add("city", g.city_blocks(rng, 0.8 * size_m, ground=ground), "concrete")
+    return s
+
+
+def reference_rays(n: int, seed: int = 0, size_m: float = 1000.0) -> tuple[np.ndarray, np.ndarray]:
+    """n incoherent rays over the reference scene: origins 5-150 m up, directions in the lower hemisphere."""
+    rng = np.random.default_rng(seed)
+    half = 0.4 * size_m
+    o = np.column_stack([rng.uniform(-half, half, n), rng.uniform(-half, half, n), rng.uniform(5.0, 150.0, n)])
+    d = rng.normal(size=(n, 3))
+    d[:, 2] = -np.abs(d[:, 2])
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    return o, d
+
+
+def raw_embree_rays_per_second(caster: RayCaster, n_rays: int = 200_000, repeats: int = 3, seed: int = 0) -> float:
+    """First-hit rays per second of Embree itself (no float64 refinement), best of ``repeats``."""
+    if caster.backend != "embree":
+        raise ValueError("caster: raw Embree throughput needs the embree backend")
+    o, d = reference_rays(n_rays, seed, float(np.max(caster.bounds[1, :2] - caster.bounds[0, :2])))
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        caster._embree.run(o, d)
+        best = min(best, time.perf_counter() - t0)
+    return n_rays / best
+
+
+def refined_rays_per_second(caster: RayCaster, n_rays: int = 200_000, repeats: int = 3, seed: int = 0) -> float:
+    """First-hit rays per second of :meth:`RayCaster.cast` (Embree plus float64 refinement), best of repeats."""
+    o, d = reference_rays(n_rays, seed, float(np.max(caster.bounds[1, :2] - caster.bounds[0, :2])))
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        caster.cast(o, d)
+        best = min(best, time.perf_counter() - t0)
+    return n_rays / best
+
+
+def heightfield_city_load_seconds(n: int = 512, pixel_m: float = 2.0, n_buildings: int = 100, seed: int = 0
+                                  ) -> dict:
+    """Time to build a scene of an n x n fractal height field and about ``n_buildings`` buildings, and to
+    make it ray-castable (Embree BVH) and collidable (FCL BVH). Returns seconds per step and the total."""
+    from terrain.collision import CollisionWorld
+
+    rng = np.random.default_rng(seed)
+    t0 = time.perf_counter()
+    size = (n - 1) * pixel_m
+    ground = g.fractal_heightfield(rng, size, pixel_m, hurst=0.8, rms_height_m=2.0)
+    side = int(np.ceil(np.sqrt(n_buildings / 4)))  # 4 lots per block
+    pitch = 0.9 * size / side
+    city = g.city_blocks(rng, side * pitch, block_m=0.8 * pitch, street_m=0.2 * pitch, occupancy=1.0,
+                         ground=ground)
+    s = Scene(seed=seed)
+    s.add("ground", ground.to_mesh(), "medium_dry_ground")
+    s.add("city", city, "concrete")
+    t1 = time.perf_counter()
+    RayCaster(s).cast(np.array([[0.0, 0.0, 500.0]]), np.array([[0.0, 0.0, -1.0]]))
+    t2 = time.perf_counter()
+    CollisionWorld(s)
+    t3 = time.perf_counter()
+    return {"generate_s": t1 - t0, "embree_bvh_s": t2 - t1, "fcl_bvh_s": t3 - t2, "total_s": t3 - t0,
+            "triangles": s.n_triangles, "buildings": len(city.faces) // 12}
