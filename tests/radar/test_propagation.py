@@ -310,3 +310,28 @@ def test_bad_input():
         PropagationSettings(n_rays=3)
     with pytest.raises(ConfigError, match="rx_patterns"):
         RadarFrontEnd(4.3e9, 0.1, front.tx_pattern, (front.tx_pattern,) * 2, rx_positions_m=np.zeros((3, 3)))
+
+
+def test_dihedral_double_specular_equals_image_path():
+    """Smooth ground and a smooth wall beside the aircraft: tx -> ground -> wall -> rx (and the reverse) by two
+    Fresnel reflections, length |T - E''| = 2 sqrt(d^2 + h^2) (E'' the element mirrored in both planes)."""
+    d_wall, h = 6.0, 12.0
+    s = Scene(seed=2)
+    s.add("ground", g.flat_ground(600.0), "medium_dry_ground")
+    s.add("wall", g.vertical_wall([d_wall, -100.0], [d_wall, 100.0], 40.0), "concrete")
+    eps_g, eps_w = GROUND.permittivity, CONCRETE.permittivity
+    mats = {0: RadioMaterial(ConstantSigma0(-30.0), eps_g, near_nadir="specular"),
+            1: RadioMaterial(ConstantSigma0(-30.0), eps_w, "building", near_nadir="specular")}
+    front, _ = _front("landing_paper")
+    pose = Pose([0.0, 0.0, h])
+    paths = propagate(RayCaster(s), mats, front, pose, 1)
+    corner = (paths.bounces == 2) & (np.abs(paths.point[:, 0] - d_wall) < 1e-9) & (np.abs(paths.point[:, 2]) < 1e-9)
+    assert corner.sum() == 2  # ground first and wall first
+    expected = 2 * math.hypot(d_wall, h)
+    assert np.max(np.abs(paths.delay_s[corner] * C / expected - 1)) < 1e-9
+    cos_g, cos_w = h / math.hypot(d_wall, h), d_wall / math.hypot(d_wall, h)
+    gg = fresnel_coefficients(np.array([cos_g]), eps_g)[0][0]
+    gw = fresnel_coefficients(np.array([cos_w]), eps_w)[0][0]
+    gain = front.tx_pattern.gain(math.atan2(d_wall, h))
+    friis = front.tx_power_w * gain**2 * front.wavelength_m**2 * abs(gg * gw) ** 2 / ((4 * math.pi) ** 2 * expected**2)
+    assert np.abs(paths.amplitude[corner]) ** 2 == pytest.approx([friis, friis], rel=1e-9)
