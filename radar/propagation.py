@@ -400,7 +400,7 @@ def _dot(a, b):
 
 
 def _unit(v):
-    norm = np.linalg.norm(v, axis=-1)
+    norm = np.sqrt(np.einsum("...i,...i->...", v, v))
     return v / np.where(norm > 0, norm, 1.0)[..., None], norm
 
 
@@ -427,7 +427,8 @@ class Scatterers:
     """The scatterers a frame evaluates (flat arrays over scatterers, scene frame).
 
     position (m, 3) metres; normal (m, 3) unit, facing the transmitter; area_m2 (m,); phase_rad (m,);
-    material (m,) int; object (m,) int; triangle (m,) int; foot (m,) bool: on the foot point of its plane.
+    material (m,) int; object (m,) int; triangle (m,) int; foot (m,) bool: on the foot point of its plane;
+    plane_normal (m, 3), plane_offset (m,): the facet plane n . x = offset (canonical sign); cell_m (m,) metres.
     """
 
     position: np.ndarray
@@ -440,6 +441,7 @@ class Scatterers:
     foot: np.ndarray
     plane_normal: np.ndarray
     plane_offset: np.ndarray
+    cell_m: np.ndarray
 
 
 def _hits_object(hits, n):
@@ -540,7 +542,7 @@ def select_scatterers(scene, tx_world: np.ndarray, dirs_world: np.ndarray, solid
     pos = np.where(good[:, None], pos, point[first])
     on_foot &= good
     normal_s = normal_view[first]
-    return Scatterers(pos, normal_s, area_s, phase, mat[first], obj[first], t_s, on_foot, n_s, d_s), hits
+    return Scatterers(pos, normal_s, area_s, phase, mat[first], obj[first], t_s, on_foot, n_s, d_s, cell_s), hits
 
 
 def _plane_groups(normal: np.ndarray, offset: np.ndarray, scale_m: float):
@@ -565,7 +567,7 @@ def _unique_rows(*columns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _empty_scatterers() -> Scatterers:
     z3, z = np.zeros((0, 3)), np.zeros(0)
     zi = np.zeros(0, dtype=np.int64)
-    return Scatterers(z3, z3, z, z, zi, zi, zi, np.zeros(0, dtype=bool), z3, z)
+    return Scatterers(z3, z3, z, z, zi, zi, zi, np.zeros(0, dtype=bool), z3, z, z)
 
 
 @dataclass(frozen=True)
@@ -578,7 +580,9 @@ class _Reflectors:
     hi: np.ndarray
 
 
-def _reflectors(sc: Scatterers, max_reflectors: int, scale_m: float) -> _Reflectors:
+def _reflectors(sc: Scatterers, max_reflectors: int, scale_m: float, weight: np.ndarray) -> _Reflectors:
+    """Reflector planes: coplanar scatterer facets grouped, ranked by the direct power they return
+    (``weight`` per scatterer), the ``max_reflectors`` strongest kept."""
     if len(sc.area_m2) == 0 or max_reflectors == 0:
         z = np.zeros((0, 3))
         return _Reflectors(z, np.zeros(0), np.zeros(0, np.int64), np.zeros(0, np.int64), z, z)
@@ -586,14 +590,16 @@ def _reflectors(sc: Scatterers, max_reflectors: int, scale_m: float) -> _Reflect
     qd = np.rint(sc.plane_offset / (1e-9 * scale_m + 1e-9)).astype(np.int64)
     first, inverse = _unique_rows(qn[:, 0], qn[:, 1], qn[:, 2], qd, sc.material)
     n_groups = len(first)
-    total = np.bincount(inverse, weights=sc.area_m2)
+    total = np.bincount(inverse, weights=weight)
     order = np.argsort(-total, kind="stable")[:max_reflectors]
     lo = np.full((n_groups, 3), np.inf)
     hi = np.full((n_groups, 3), -np.inf)
     np.minimum.at(lo, inverse, sc.position)
     np.maximum.at(hi, inverse, sc.position)
-    margin = 0.25 * np.linalg.norm(hi - lo, axis=1) + 2.0 * np.sqrt(np.bincount(inverse, weights=sc.area_m2)
-                                                                     / np.bincount(inverse))
+    # reflection points are searched within the beam-lit part of the plane, grown by two of its largest cells
+    largest = np.zeros(n_groups)
+    np.maximum.at(largest, inverse, sc.cell_m)
+    margin = 2.0 * largest + 1e-9 * scale_m
     f = first[order]
     return _Reflectors(sc.plane_normal[f], sc.plane_offset[f], sc.material[f], sc.object[f],
                        lo[order] - margin[order, None], hi[order] + margin[order, None])
@@ -640,6 +646,8 @@ def _gain(pattern, vec_scene, rot):
 
 
 def _rx_gain(front: RadarFrontEnd, element: np.ndarray, vec_scene: np.ndarray, rot) -> np.ndarray:
+    if all(p is front.rx_patterns[0] for p in front.rx_patterns):
+        return _gain(front.rx_patterns[0], vec_scene, rot)
     out = np.zeros(len(element))
     for k in np.unique(element):
         sel = element == k
@@ -725,7 +733,7 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
                       point=sc.position[s_idx][keep], is_los=los[keep]))
     vis_se = vis.reshape(m, n_e) if m else np.zeros((0, n_e), dtype=bool)
 
-    refl = _reflectors(sc, settings.max_reflectors, float(np.max(rt, initial=1.0)))
+    refl = _reflectors(sc, settings.max_reflectors, float(np.max(rt, initial=1.0)), g_t * sig * sc.area_m2 / rt**4)
     if len(refl.offset):
         _material_table(materials, refl.material)
     # ------------------------------------------------------------------ near-nadir specular paths

@@ -91,6 +91,27 @@ def moller_trumbore(origins, directions, v0, e1, e2):
     return t, u, v
 
 
+def _mt_columns(o, d, cols):
+    """Moller-Trumbore on columns: o, d (3, n); cols the nine (n,) arrays v0x..v0z, e1x..e1z, e2x..e2z."""
+    v0x, v0y, v0z, ax, ay, az, bx, by, bz = cols
+    dx, dy, dz = d
+    px = dy * bz - dz * by
+    py = dz * bx - dx * bz
+    pz = dx * by - dy * bx
+    det = ax * px + ay * py + az * pz
+    sx, sy, sz = o[0] - v0x, o[1] - v0y, o[2] - v0z
+    qx = sy * az - sz * ay
+    qy = sz * ax - sx * az
+    qz = sx * ay - sy * ax
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / det
+        u = (sx * px + sy * py + sz * pz) * inv
+        v = (dx * qx + dy * qy + dz * qz) * inv
+        t = (bx * qx + by * qy + bz * qz) * inv
+    t[~np.isfinite(t)] = np.inf
+    return t, u, v
+
+
 class RayCaster:
     """First-hit ray casting and segment occlusion on a scene.
 
@@ -122,7 +143,8 @@ class RayCaster:
         self._v0 = np.ascontiguousarray(tri[:, 0])
         self._e1 = np.ascontiguousarray(tri[:, 1] - tri[:, 0])
         self._e2 = np.ascontiguousarray(tri[:, 2] - tri[:, 0])
-        self._packed = np.ascontiguousarray(np.hstack([self._v0, self._e1, self._e2]))
+        # the nine float64 columns v0, e1, e2 of every triangle, contiguous, for the refinement gathers
+        self._cols = tuple(np.ascontiguousarray(a[:, k]) for a in (self._v0, self._e1, self._e2) for k in range(3))
         n = np.cross(self._e1, self._e2)
         norm = np.linalg.norm(n, axis=1)
         self._normal = n / np.where(norm > 0, norm, 1.0)[:, None]
@@ -178,7 +200,7 @@ class RayCaster:
         if o.shape != q.shape:
             raise TerrainError(f"targets: shape {q.shape} differs from origins {o.shape}")
         v = q - o
-        length = np.linalg.norm(v, axis=1)
+        length = np.sqrt(np.einsum("ij,ij->i", v, v))
         d = v / np.where(length > 0, length, 1.0)[:, None]
         eps = self.epsilon_m
         live = length > 2 * eps
@@ -216,36 +238,46 @@ class RayCaster:
         d = self._check_points(directions, "directions")
         if o.shape != d.shape:
             raise TerrainError(f"directions: shape {d.shape} differs from origins {o.shape}")
-        norm = np.linalg.norm(d, axis=1)
+        norm = np.sqrt(np.einsum("ij,ij->i", d, d))
         if np.any(norm == 0):
             raise TerrainError("directions: zero-length direction")
         return o, d / norm[:, None]
 
     def _refine(self, o, d, tri):
-        """Exact float64 distance of rays (n, 3) on their triangles tri (n,) >= 0."""
-        packed = self._packed[tri]
-        return moller_trumbore(o, d, packed[:, 0:3], packed[:, 3:6], packed[:, 6:9])
+        """Exact float64 distance of rays (n, 3) on their triangles tri (n,) >= 0: (t, u, v)."""
+        cols = [np.take(c, tri) for c in self._cols]
+        oc, dc = np.ascontiguousarray(o.T), np.ascontiguousarray(d.T)
+        return _mt_columns(oc, dc, cols)
 
     def _cast_embree(self, o, d, tmin):
-        n = len(o)
-        t_out = np.full(n, np.inf)
-        tri_out = np.full(n, -1, dtype=np.int64)
-        todo = np.arange(n)
-        shift = tmin.copy()
+        """First hits at t >= tmin: Embree (float32) picks the triangle, Moller-Trumbore (float64) the distance."""
+        zero = not np.any(tmin)
+        start = o if zero else o + d * tmin[:, None]
+        tri = np.asarray(self._embree.run(start, d), dtype=np.int64)
+        hit = tri >= 0
+        t, _, _ = self._refine(o, d, np.where(hit, tri, 0))
+        t = np.where(hit, t, np.inf)
+        bad = np.flatnonzero(hit & (t < tmin))
+        if len(bad) == 0:
+            return t, np.where(hit, tri, -1)
+        # a float32 hit behind tmin (the start surface itself): step past it and cast again (few rays)
+        t_out = t.copy()
+        tri_out = np.where(hit, tri, -1)
+        t_out[bad], tri_out[bad] = np.inf, -1
+        todo = bad
+        shift = np.maximum(tmin[todo], np.maximum(t[todo], 0.0)) + self.epsilon_m
         for _ in range(6):
-            start = o[todo] + d[todo] * shift[todo, None]
-            tri = np.asarray(self._embree.run(start, d[todo]), dtype=np.int64)
+            tri = np.asarray(self._embree.run(o[todo] + d[todo] * shift[:, None], d[todo]), dtype=np.int64)
             hit = tri >= 0
-            idx = todo[hit]
-            t, _, _ = self._refine(o[idx], d[idx], tri[hit])
-            good = t >= tmin[idx]
-            t_out[idx[good]] = t[good]
+            idx, sh = todo[hit], shift[hit]
+            tt, _, _ = self._refine(o[idx], d[idx], tri[hit])
+            good = tt >= tmin[idx]
+            t_out[idx[good]] = tt[good]
             tri_out[idx[good]] = tri[hit][good]
-            # a float32 hit behind tmin (the start surface itself): step past it and cast again
             todo = idx[~good]
             if len(todo) == 0:
                 break
-            shift[todo] = np.maximum(shift[todo] * 2.0, np.maximum(t[~good], 0) + self.epsilon_m)
+            shift = np.maximum(sh[~good] * 2.0, np.maximum(tt[~good], 0.0) + self.epsilon_m)
         return t_out, tri_out
 
     def _segment_box(self, o, d, tmax):
@@ -320,17 +352,13 @@ class RayCaster:
 
     def _hits(self, o, d, t, tri):
         hit = tri >= 0
-        n = len(o)
-        point = np.full((n, 3), np.nan)
-        normal = np.full((n, 3), np.nan)
-        point[hit] = o[hit] + d[hit] * t[hit, None]
-        nrm = self._normal[tri[hit]]
-        flip = np.einsum("ij,ij->i", nrm, d[hit]) > 0
-        nrm = np.where(flip[:, None], -nrm, nrm)
-        normal[hit] = nrm
-        material = np.full(n, -1, dtype=np.int64)
-        obj = np.full(n, -1, dtype=np.int64)
-        material[hit] = self.triangle_material[tri[hit]]
-        obj[hit] = self.triangle_object[tri[hit]]
-        return RayHits(distance=np.where(hit, t, np.inf), point=point, normal=normal, triangle=tri,
+        tc = np.where(hit, tri, 0)
+        dist = np.where(hit, t, np.inf)
+        point = o + d * np.where(hit, t, np.nan)[:, None]
+        nrm = self._normal[tc]
+        sign = np.where(np.einsum("ij,ij->i", nrm, d) > 0, -1.0, 1.0)
+        normal = nrm * np.where(hit, sign, np.nan)[:, None]
+        material = np.where(hit, np.take(self.triangle_material, tc), -1)
+        obj = np.where(hit, np.take(self.triangle_object, tc), -1)
+        return RayHits(distance=dist, point=point, normal=normal, triangle=np.where(hit, tri, -1),
                        material=material, object=obj)
