@@ -25,6 +25,9 @@ class RayHits(Protocol):
         Index of the hit triangle; -1 on a miss.
     material : (n,) int
         Material id of the hit triangle; -1 on a miss.
+
+    A scene may also give ``object`` : (n,) int, the scene object of the hit (-1 on a miss); propagation
+    copies it into ``PathSet.object_id`` when present (``terrain.rays`` does), -1 otherwise.
     """
 
     distance: np.ndarray

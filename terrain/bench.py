@@ -70,8 +70,8 @@ def heightfield_city_load_seconds(n: int = 512, pixel_m: float = 2.0, n_building
     size = (n - 1) * pixel_m
     ground = g.fractal_heightfield(rng, size, pixel_m, hurst=0.8, rms_height_m=2.0)
     side = int(np.ceil(np.sqrt(n_buildings / 4)))  # 4 lots per block
-    pitch = 0.9 * size / side
-    city = g.city_blocks(rng, side * pitch, block_m=0.8 * pitch, street_m=0.2 * pitch, occupancy=1.0,
+    pitch = 0.85 * size / (side + 0.5)
+    city = g.city_blocks(rng, (side + 0.5) * pitch, block_m=0.8 * pitch, street_m=0.2 * pitch, occupancy=1.0,
                          ground=ground)
     s = Scene(seed=seed)
     s.add("ground", ground.to_mesh(), "medium_dry_ground")
@@ -79,7 +79,7 @@ def heightfield_city_load_seconds(n: int = 512, pixel_m: float = 2.0, n_building
     t1 = time.perf_counter()
     RayCaster(s).cast(np.array([[0.0, 0.0, 500.0]]), np.array([[0.0, 0.0, -1.0]]))
     t2 = time.perf_counter()
-    CollisionWorld(s)
+    CollisionWorld(s)._scene  # noqa: B018 - builds the FCL BVH
     t3 = time.perf_counter()
     return {"generate_s": t1 - t0, "embree_bvh_s": t2 - t1, "fcl_bvh_s": t3 - t2, "total_s": t3 - t0,
             "triangles": s.n_triangles, "buildings": len(city.faces) // 12}

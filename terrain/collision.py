@@ -13,6 +13,7 @@ Body frame is JSBSim's FRD (x forward, y right, z down); the scene frame is East
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import fcl
 import numpy as np
@@ -138,11 +139,17 @@ class CollisionWorld:
         self._names = names
         self._tri_object = np.asarray(tri_obj)
         self._rays = RayCaster(scene)
+        self._mesh = mesh
+
+    @cached_property
+    def _scene(self):
+        """The scene's FCL BVH, built on the first query (seconds for a million triangles)."""
+        mesh = self._mesh
         model = fcl.BVHModel()
         model.beginModel(len(mesh.vertices), len(mesh.faces))
         model.addSubModel(np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64))
         model.endModel()
-        self._scene = fcl.CollisionObject(model, fcl.Transform())
+        return fcl.CollisionObject(model, fcl.Transform())
 
     def _object_name(self, triangle: int) -> str:
         return self._names[int(self._tri_object[triangle])] if 0 <= triangle < len(self._tri_object) else ""

@@ -165,9 +165,12 @@ class Scene:
         """Shortest range from the antenna to any surface inside a cone around the boresight.
 
         The minimum is taken over (i) ``n_rays`` rays filling the cone (a golden-angle spiral, uniform in
-        solid angle) plus its rim, (ii) the mesh's closest point to the antenna when it lies inside the
-        cone and is visible, (iii) visible mesh vertices inside the cone (roof corners). Exact for
-        planar ground; otherwise at most the ray spacing off. ``inf`` when the cone sees nothing.
+        solid angle), its axis and its rim, (ii) the foot of the perpendicular from the antenna onto the plane
+        of every triangle those rays hit, when it lies on that triangle, inside the cone and in view (the
+        exact nearest point of a facet), (iii) the nearest points of those triangles' edges and the mesh
+        vertices inside the cone, when in view (roof edges and corners). Exact when the nearest point is a
+        facet interior point, an edge point or a vertex of a triangle the rays see; otherwise (the cone's
+        rim cutting a facet) at most the ray spacing off. ``inf`` when the cone sees nothing.
 
         antenna_position : (3,) float, metres; boresight : (3,) float (normalised here);
         half_angle_rad : float, radians, in (0, pi/2].
@@ -180,28 +183,38 @@ class Scene:
             raise TerrainError(f"half_angle_rad: must lie in (0, pi/2], got {half_angle_rad}")
         b = b / np.linalg.norm(b)
         cos_lim = np.cos(half_angle_rad)
+        caster = self._caster
         dirs = cone_directions(b, half_angle_rad, n_rays)
-        best = float(np.min(self._caster.cast(np.broadcast_to(p, dirs.shape), dirs).distance, initial=np.inf))
+        hits = caster.cast(np.broadcast_to(p, dirs.shape), dirs)
+        best = float(np.min(hits.distance, initial=np.inf))
 
-        candidates = []
-        closest, _, _ = trimesh.proximity.closest_point(self.mesh, p[None, :])
-        candidates.append(closest[0])
+        tri = np.unique(hits.triangle[hits.triangle >= 0])
+        n = caster._normal[tri]
+        feet = p[None, :] - np.einsum("ij,ij->i", p[None, :] - caster._v0[tri], n)[:, None] * n
+        # nearest points on the edges of those triangles (roof and wall edges)
+        a = caster._v0[tri]
+        ends = np.stack([a, a + caster._e1[tri], a + caster._e2[tri]], axis=1)  # (k, 3, 3)
+        e0 = ends.reshape(-1, 3)
+        e1 = np.roll(ends, -1, axis=1).reshape(-1, 3)
+        seg = e1 - e0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f = np.clip(np.einsum("ij,ij->i", p[None, :] - e0, seg) / np.einsum("ij,ij->i", seg, seg), 0.0, 1.0)
+        edge_pts = e0 + np.nan_to_num(f)[:, None] * seg
         verts = self.mesh.vertices
         rel = verts - p
         r = np.linalg.norm(rel, axis=1)
-        inside = (r > 0) & (rel @ b >= cos_lim * r) & (r < best)
-        candidates.extend(verts[inside])
-        cand = np.asarray(candidates)
+        corners = verts[(r > 0) & (rel @ b >= cos_lim * r) & (r < best)]
+        cand = np.concatenate([feet, edge_pts, corners])
         rel = cand - p
         r = np.linalg.norm(rel, axis=1)
         ok = (r > 0) & (rel @ b >= cos_lim * r * (1 - 1e-12)) & (r < best)
         if np.any(ok):
             cand, r = cand[ok], r[ok]
-            # visible: nothing in front of the candidate along the ray
-            hits = self._caster.cast(np.broadcast_to(p, cand.shape), (cand - p) / r[:, None])
-            vis = hits.distance >= r * (1 - 1e-9) - 1e-9
-            if np.any(vis):
-                best = min(best, float(np.min(np.minimum(hits.distance[vis], r[vis]))))
+            # in view and on a surface: the first hit towards the candidate is the candidate itself
+            hits = caster.cast(np.broadcast_to(p, cand.shape), (cand - p) / r[:, None])
+            seen = np.abs(hits.distance - r) <= 1e-9 * r + 1e-9
+            if np.any(seen):
+                best = min(best, float(np.min(r[seen])))
         return best
 
 

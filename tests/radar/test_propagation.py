@@ -335,3 +335,14 @@ def test_dihedral_double_specular_equals_image_path():
     gain = front.tx_pattern.gain(math.atan2(d_wall, h))
     friis = front.tx_power_w * gain**2 * front.wavelength_m**2 * abs(gg * gw) ** 2 / ((4 * math.pi) ** 2 * expected**2)
     assert np.abs(paths.amplitude[corner]) ** 2 == pytest.approx([friis, friis], rel=1e-9)
+
+
+def test_stage_benchmark_helper_counts_rays(city):
+    from radar.propagation import stage_rays_per_second
+
+    scene, mats = city
+    front, _ = _front("landing_paper")
+    out = stage_rays_per_second(scene, mats, front, Pose([7.0, -3.0, 60.0]), 3,
+                                PropagationSettings(n_rays=512), repeats=1)
+    assert out["rays"] == out["cast_rays"] + out["occlusion_rays"] > 512
+    assert out["rays_per_s"] > 0
