@@ -30,13 +30,14 @@ round-trip delay tau = 2 h / c (landing paper eq. 8).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
-from radar.antenna import CosinePowerPattern, GaussianBeam, _angle_of_level
+from radar.antenna import CosinePowerPattern, GaussianBeam, level_angle_rad
 from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.errors import ConfigError
 from radar.noise import db_to_linear, linear_to_db, noise_power_eq9_w, noise_power_w, system_temperature_k
@@ -55,7 +56,9 @@ def illuminated_area_eq10_m2(range_m, beamwidth_rad: float):
 def received_power_point_w(tx_power_w, tx_gain, rx_gain, wavelength_m, rcs_m2, range_m, loss_db=0.0):
     """Point-target radar equation P_t G_t G_r lambda^2 sigma / ((4 pi)^3 R^4 L), W (arrays broadcast).
 
-    Gains linear, ``rcs_m2`` m^2, ``range_m`` m, ``loss_db`` the feeder loss L_s in dB (Mars eq. 9).
+    Gains linear, ``rcs_m2`` m^2, ``range_m`` m, ``loss_db`` the feeder loss L_s in dB (Mars eq. 9). A surface
+    facet of area A seen at incidence theta is a point target of sigma = sigma0(theta) A: summed incoherently
+    over facets this converges to :func:`received_power_footprint_w`.
     """
     r = np.asarray(range_m, dtype=float)
     return (tx_power_w * tx_gain * rx_gain * wavelength_m**2 * np.asarray(rcs_m2, dtype=float)
@@ -90,7 +93,15 @@ def _support_half_angle(tx_pattern, rx_pattern, level: float = 1e-9) -> float:
         def gain(self, psi):
             return tx_pattern.gain(psi) * rx_pattern.gain(psi)
 
-    return _angle_of_level(_Two(), level)
+    return level_angle_rad(_Two(), level)
+
+
+@functools.lru_cache(maxsize=16)
+def _gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    x, w = np.polynomial.legendre.leggauss(n)
+    x.setflags(write=False)
+    w.setflags(write=False)
+    return x, w
 
 
 def _sigma0_of(sigma0_model):
@@ -112,6 +123,8 @@ def footprint_integral(tx_pattern, rx_pattern, sigma0_model, tilt_rad: float = 0
     Parameters
     ----------
     tx_pattern, rx_pattern : patterns of :mod:`radar.antenna` (rotationally symmetric about boresight)
+        Only their ``gain(psi)`` is used: psi is measured from a boresight ``tilt_rad`` from the vertical,
+        whatever the patterns' own ``boresight`` says.
     sigma0_model : a model of :mod:`radar.backscatter`, a callable sigma0(theta_rad), or a linear number
     tilt_rad : float
         Angle of the boresight from the vertical (the slant angle of the Mars paper's Fig. 13), radians.
@@ -132,8 +145,8 @@ def footprint_integral(tx_pattern, rx_pattern, sigma0_model, tilt_rad: float = 0
         phi_hi = math.asin(min(1.0, math.sin(psi_max) / math.sin(tilt)))
     else:
         phi_hi = math.pi
-    xt, wt = np.polynomial.legendre.leggauss(n_theta)
-    xp, wp = np.polynomial.legendre.leggauss(n_phi)
+    xt, wt = _gauss_legendre(int(n_theta))
+    xp, wp = _gauss_legendre(int(n_phi))
     theta = 0.5 * (th_hi - th_lo) * (xt + 1.0) + th_lo
     w_theta = 0.5 * (th_hi - th_lo) * wt
     phi = 0.5 * phi_hi * (xp + 1.0)  # [0, phi_hi]; the pattern is symmetric in phi: double it
