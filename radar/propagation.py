@@ -135,6 +135,30 @@ class RadioMaterial:
             raise ConfigError(f"permittivity: need eps' >= 1 and eps'' <= 0 (eps' - j eps''), got {eps}")
         object.__setattr__(self, "permittivity", eps)
 
+    @classmethod
+    def from_spec(cls, spec: Mapping, frequency_hz: float) -> RadioMaterial:
+        """A RadioMaterial from plain data, e.g. a terrain material's fields::
+
+            {"itu_abcd": (a, b, c, d), "backscatter": {"model": "constant", "sigma0_db": -10},
+             "near_nadir": "sigma0", "target_class": "ground"}
+
+        eps_r' = a f_GHz^b and sigma = c f_GHz^d (ITU-R P.2040 eqs. 28-29) evaluated at ``frequency_hz``;
+        the backscatter model is built by :func:`radar.backscatter.sigma0_model`.
+        """
+        from radar.backscatter import sigma0_model
+
+        try:
+            a, b, c, d = (float(v) for v in spec["itu_abcd"])
+            bs = dict(spec["backscatter"])
+        except (KeyError, TypeError, ValueError) as err:
+            raise ConfigError(f"material: need itu_abcd (4 numbers) and backscatter ({err})") from None
+        name = bs.pop("model", None)
+        if not isinstance(name, str):
+            raise ConfigError("backscatter.model: missing model name")
+        f_ghz = frequency_hz / 1e9
+        eps = complex_permittivity(a * f_ghz**b, c * f_ghz**d, frequency_hz)
+        return cls(sigma0_model(name, **bs), eps, spec.get("target_class", "ground"), spec.get("near_nadir", "sigma0"))
+
     def sigma0_of(self, theta_rad: np.ndarray) -> np.ndarray:
         fn = self.sigma0.sigma0 if hasattr(self.sigma0, "sigma0") else self.sigma0
         return np.asarray(fn(np.asarray(theta_rad, dtype=float)), dtype=float)

@@ -346,3 +346,17 @@ def test_stage_benchmark_helper_counts_rays(city):
                                 PropagationSettings(n_rays=512), repeats=1)
     assert out["rays"] == out["cast_rays"] + out["occlusion_rays"] > 512
     assert out["rays_per_s"] > 0
+
+
+def test_radio_material_from_terrain_material_data():
+    from terrain.materials import MATERIALS
+
+    m = MATERIALS["concrete"]
+    spec = {"itu_abcd": m.itu_abcd, "backscatter": dict(m.backscatter), "near_nadir": m.near_nadir,
+            "target_class": m.target_class}
+    rm = RadioMaterial.from_spec(spec, 4.3e9)
+    assert rm.permittivity == pytest.approx(m.complex_permittivity(4.3e9))
+    assert rm.sigma0_of(np.array([0.3]))[0] == pytest.approx(0.1)
+    assert rm.target_class == "building"
+    with pytest.raises(ConfigError, match="backscatter"):
+        RadioMaterial.from_spec({"itu_abcd": (1, 0, 0, 0), "backscatter": {}}, 4.3e9)
