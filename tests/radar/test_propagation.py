@@ -360,3 +360,18 @@ def test_radio_material_from_terrain_material_data():
     assert rm.target_class == "building"
     with pytest.raises(ConfigError, match="backscatter"):
         RadioMaterial.from_spec({"itu_abcd": (1, 0, 0, 0), "backscatter": {}}, 4.3e9)
+
+
+def test_per_element_occlusion():
+    """Element 1 sits inside a closed box: its occlusion rays are all blocked, element 0 still sees the ground."""
+    h = 20.0
+    s = Scene(seed=1)
+    s.add("ground", g.flat_ground(2000.0), "medium_dry_ground")
+    # body y (right) is east = scene +x for a level aircraft heading north
+    s.add("hood", g.boxes(np.array([[3.0, 0.0]]), np.array([[1.0, 1.0]]), np.array([h - 0.5]), np.array([1.0])),
+          "metal")
+    front, _ = _front("mars_table2", rx_positions=np.array([[0.0, 0.0, 0.0], [0.0, 3.0, 0.0]]))
+    mats = {0: GROUND, 1: CONCRETE}
+    paths = propagate(RayCaster(s), mats, front, Pose([0.0, 0.0, h]), 1, PropagationSettings(max_bounces=1))
+    assert np.sum(paths.element == 1) == 0
+    assert np.sum(paths.element == 0) > 1000
