@@ -111,13 +111,15 @@ def city():
     return RayCaster(s), {s.material_id("medium_dry_ground"): GROUND, s.material_id("concrete"): CONCRETE}
 
 
-@pytest.mark.parametrize("where", ["flat", "city"])
+@pytest.mark.parametrize("where", ["flat", "city_60m", "city_120m"])
 def test_power_converges_when_rays_double(where, city):
     front, _ = _front("landing_paper")
     if where == "flat":
         scene, mats, pose = _flat(50.0), {0: GROUND}, Pose([0.0, 0.0, 50.0])
-    else:
+    elif where == "city_60m":
         (scene, mats), pose = city, Pose([7.0, -3.0, 60.0])
+    else:  # the worst pose found over this city: 0.32 dB
+        (scene, mats), pose = city, Pose([-50.0, 10.0, 120.0])
     p1 = _power(propagate(scene, mats, front, pose, 3))
     p2 = _power(propagate(scene, mats, front, pose, 3, PropagationSettings(n_rays=2 * DEFAULT_RAYS)))
     assert abs(10 * math.log10(p2 / p1)) < 0.5
