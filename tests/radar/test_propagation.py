@@ -377,3 +377,16 @@ def test_per_element_occlusion():
     paths = propagate(RayCaster(s), mats, front, Pose([0.0, 0.0, h]), 1, PropagationSettings(max_bounces=1))
     assert np.sum(paths.element == 1) == 0
     assert np.sum(paths.element == 0) > 1000
+
+
+def test_scene_material_specs_feed_propagation():
+    s = Scene(seed=3)
+    s.add("ground", g.flat_ground(4000.0), "mars_regolith")
+    mats = {i: RadioMaterial.from_spec(spec, 24.15e9) for i, spec in s.material_specs().items()}
+    front, pre = _front("mars_table2")
+    paths = propagate(RayCaster(s), mats, front, Pose([0.0, 0.0, 300.0]), s.seed)
+    tx, rx = pre.budget.antenna_patterns()
+    ref = received_power_footprint_w(front.tx_power_w, tx, rx, front.wavelength_m, ConstantSigma0(-10.0), 300.0,
+                                     loss_db=pre.budget.feeder_loss_db)
+    assert abs(10 * math.log10(_power(paths) / ref)) < 0.3
+    assert np.all(paths.object_id == 0)
