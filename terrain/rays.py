@@ -18,8 +18,6 @@ Both return a :class:`RayHits` and satisfy the radar package's ray protocol (``r
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import trimesh
 
@@ -28,7 +26,6 @@ from terrain.errors import TerrainError
 BACKENDS = ("embree", "fcl")
 
 
-@dataclass(frozen=True)
 class RayHits:
     """First hits of n rays.
 
@@ -46,17 +43,53 @@ class RayHits:
         Material id of the hit triangle; -1 on a miss.
     object : (n,) int
         Scene object of the hit triangle; -1 on a miss.
+
+    ``point``, ``normal``, ``material`` and ``object`` are computed on first access (a caller that only
+    needs distances pays for distances only) and then kept; the arrays are read-only.
     """
 
-    distance: np.ndarray
-    point: np.ndarray
-    normal: np.ndarray
-    triangle: np.ndarray
-    material: np.ndarray
-    object: np.ndarray
+    __slots__ = ("_cache", "_d", "_hit", "_o", "_owner", "_tc", "distance", "triangle")
+
+    def __init__(self, owner, origins, directions, t, tri):
+        hit = tri >= 0
+        # origins may be the caller's array: keep a copy, so a later change there cannot move the points
+        self._owner, self._o, self._d, self._hit = owner, origins.copy(), directions, hit
+        self._tc = np.where(hit, tri, 0)
+        self.distance = _frozen(np.where(hit, t, np.inf))
+        self.triangle = _frozen(np.where(hit, tri, -1))
+        self._cache = {}
+
+    def _get(self, name):
+        if name not in self._cache:
+            self._cache[name] = _frozen(getattr(self, "_make_" + name)())
+        return self._cache[name]
+
+    def _make_point(self):
+        return self._o + self._d * np.where(self._hit, self.distance, np.nan)[:, None]
+
+    def _make_normal(self):
+        nrm = self._owner._normal[self._tc]
+        sign = np.where(np.einsum("ij,ij->i", nrm, self._d) > 0, -1.0, 1.0)
+        return nrm * np.where(self._hit, sign, np.nan)[:, None]
+
+    def _make_material(self):
+        return np.where(self._hit, np.take(self._owner.triangle_material, self._tc), -1)
+
+    def _make_object(self):
+        return np.where(self._hit, np.take(self._owner.triangle_object, self._tc), -1)
+
+    point = property(lambda self: self._get("point"))
+    normal = property(lambda self: self._get("normal"))
+    material = property(lambda self: self._get("material"))
+    object = property(lambda self: self._get("object"))
 
     def __len__(self) -> int:
         return int(self.distance.shape[0])
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
 
 
 def moller_trumbore(origins, directions, v0, e1, e2):
@@ -351,14 +384,4 @@ class RayCaster:
         return pairs[:, 0], pairs[:, 1]
 
     def _hits(self, o, d, t, tri):
-        hit = tri >= 0
-        tc = np.where(hit, tri, 0)
-        dist = np.where(hit, t, np.inf)
-        point = o + d * np.where(hit, t, np.nan)[:, None]
-        nrm = self._normal[tc]
-        sign = np.where(np.einsum("ij,ij->i", nrm, d) > 0, -1.0, 1.0)
-        normal = nrm * np.where(hit, sign, np.nan)[:, None]
-        material = np.where(hit, np.take(self.triangle_material, tc), -1)
-        obj = np.where(hit, np.take(self.triangle_object, tc), -1)
-        return RayHits(distance=dist, point=point, normal=normal, triangle=np.where(hit, tri, -1),
-                       material=material, object=obj)
+        return RayHits(self, o, d, t, tri)
