@@ -216,6 +216,7 @@ def test_wall_double_bounce_delays_equal_image_method():
     lengths = np.where(on_wall[None, :], len_wall, len_ground)
     rel = np.abs(paths.delay_s[two] * C / lengths - 1)
     best = np.nanmin(rel, axis=0)
+    print(f"double-bounce delay vs image method: max rel error {np.max(best):.1e} over {two.sum()} paths")
     assert np.max(best) < 1e-9
     # all four kinds of double bounce occur
     which = np.nanargmin(rel, axis=0) + 2 * (~on_wall)
