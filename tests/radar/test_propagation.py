@@ -391,3 +391,19 @@ def test_scene_material_specs_feed_propagation():
                                      loss_db=pre.budget.feeder_loss_db)
     assert abs(10 * math.log10(_power(paths) / ref)) < 0.3
     assert np.all(paths.object_id == 0)
+
+
+def test_speckle_is_fully_developed():
+    """Over scene seeds, the coherent power |sum a|^2 is exponential with mean sum |a|^2 (Rayleigh speckle):
+    mean ratio 1 and coefficient of variation 1, each within 4 standard errors for 300 seeds."""
+    scene = _flat(100.0)
+    front, _ = _front("mars_table2")
+    settings = PropagationSettings(n_rays=256, max_bounces=1)
+    ratio = []
+    for seed in range(300):
+        p = propagate(scene, {0: GROUND}, front, Pose([0.0, 0.0, 100.0]), seed, settings)
+        ratio.append(abs(np.sum(p.amplitude)) ** 2 / np.sum(np.abs(p.amplitude) ** 2))
+    ratio = np.asarray(ratio)
+    se = 1.0 / math.sqrt(len(ratio))
+    assert ratio.mean() == pytest.approx(1.0, abs=4 * se)
+    assert ratio.std() / ratio.mean() == pytest.approx(1.0, abs=4 * 1.1 * se)
