@@ -268,7 +268,15 @@ def estimate_beats(
         mask[-1] = False
     if not mask.any():
         raise ConfigError(f"min_beat_hz: the gate {min_beat_hz:g} Hz .. {max_beat_hz} Hz leaves no FFT bin")
-    k = np.argmax(np.where(mask, power, -1.0), axis=-1)
+    # a peak is a local maximum inside the gate (not the gate's edge on the skirt of a gated-out tone)
+    if real:
+        left = np.concatenate([power[..., :1], power[..., :-1]], axis=-1)
+        right = np.concatenate([power[..., 1:], power[..., -1:]], axis=-1)
+    else:
+        left, right = np.roll(power, 1, axis=-1), np.roll(power, -1, axis=-1)
+    local = (power >= left) & (power >= right) & mask
+    local |= mask & ~local.any(axis=-1, keepdims=True)  # no local maximum: the gated maximum
+    k = np.argmax(np.where(local, power, -1.0), axis=-1)
     if refine == "none":
         return freq[k]
 
@@ -291,7 +299,10 @@ def estimate_beats(
     if real:
         omega0 = np.clip(omega0, 1e-6, np.pi - 1e-6)
     omega = _ml_refine(x, weights, omega0, 2 * np.pi / n, real)
-    return omega * sample_rate_hz / (2 * np.pi)
+    f = omega * sample_rate_hz / (2 * np.pi)
+    if min_beat_hz > 0:  # the refinement stays inside the gate
+        f = np.where(np.abs(f) < min_beat_hz, np.where(f < 0, -min_beat_hz, min_beat_hz), f)
+    return f
 
 
 def _is_boxcar(window) -> bool:
