@@ -98,11 +98,11 @@ def test_estimate_beat_single_signal_and_iq_sign():
 def test_minimum_range_gate_skips_a_strong_low_tone():
     fs, n = 1e6, 1666
     t = np.arange(n) / fs
-    x = 3 * np.cos(2 * np.pi * 900 * t) + np.cos(2 * np.pi * 8000 * t + 1.0)
-    assert estimate_beats(x, fs)[()] == pytest.approx(900, abs=5)
+    x = 3 * np.cos(2 * np.pi * 700 * t) + np.cos(2 * np.pi * 8000 * t + 1.0)
+    assert estimate_beats(x, fs)[()] == pytest.approx(700, abs=5)
     assert estimate_beats(x, fs, min_beat_hz=1200)[()] == pytest.approx(8000, abs=5)
     # a 20 dB stronger low tone: its boxcar sidelobes beat the wanted tone, Hann's do not
-    x = 10 * np.cos(2 * np.pi * 900 * t) + np.cos(2 * np.pi * 8000 * t + 1.0)
+    x = 10 * np.cos(2 * np.pi * 700 * t) + np.cos(2 * np.pi * 8000 * t + 1.0)
     assert estimate_beats(x, fs, window="hann", min_beat_hz=1200)[()] == pytest.approx(8000, abs=5)
 
 
