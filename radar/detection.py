@@ -48,6 +48,8 @@ from radar.errors import ConfigError
 from radar.waveform import FMCWParams
 
 REFINEMENTS = ("none", "three_bin", "ml")
+#: Bins each side of the peak (unpadded) that the least-squares refinement fits.
+ML_HALF_BAND = 5
 
 # --------------------------------------------------------------------------------------------------------
 # Cramer-Rao bound
@@ -166,43 +168,65 @@ def _three_bin_delta(xm, x0, xp, *, jacobsen: bool, n_samples: int):
     return np.clip(delta, -0.5, 0.5)
 
 
-def _ls_objective(x, weights, omega, centre, real: bool):
-    """Concentrated least-squares objective J(omega) of a single tone, (...,).
+def _band_columns(weights, omega, kbins, nfft: int, real: bool):
+    """DFT of the windowed model tone at the bins ``kbins`` (m, B): (m, B, 2) real-model columns or (m, B).
 
-    Real: J = g^T G^{-1} g with g = [sum w x cos, sum w x sin], G the weighted Gram matrix of cos and sin
-    (the model a cos(w n) + b sin(w n) includes the negative-frequency image). Complex:
-    J = |sum w x exp(-j w n)|^2 / sum w. Time index centred for conditioning.
+    E+_k = sum_n w_n exp(j(omega - 2 pi k / N_fft) n), one FFT of w exp(j omega n) per signal;
+    E-_k = sum_n w_n exp(j(-omega - 2 pi k / N_fft) n) = conj(E+ at bin -k) for a real window. The real
+    model a cos + b sin has the columns C = (E+ + E-)/2 and S = (E+ - E-)/(2j), so the negative-frequency
+    image is part of the model.
     """
-    n = np.arange(x.shape[-1]) - centre
-    ph = omega[..., None] * n
-    c = np.cos(ph)
-    s = np.sin(ph)
+    n = np.arange(weights.shape[0])
+    full = np.fft.fft(weights * np.exp(1j * omega[:, None] * n), n=nfft, axis=-1)
+    ep = np.take_along_axis(full, kbins % nfft, axis=-1)
     if not real:
-        z = np.sum(weights * x * (c - 1j * s), axis=-1)
-        return np.abs(z) ** 2 / weights.sum()
-    wc = weights * c
-    ws = weights * s
-    gc = np.sum(wc * x, axis=-1)
-    gs = np.sum(ws * x, axis=-1)
-    gcc = np.sum(wc * c, axis=-1)
-    gss = np.sum(ws * s, axis=-1)
-    gcs = np.sum(wc * s, axis=-1)
-    det = gcc * gss - gcs**2
-    det = np.where(det > 1e-12 * (gcc * gss + 1e-300), det, np.inf)
-    return (gss * gc**2 - 2 * gcs * gc * gs + gcc * gs**2) / det
+        return ep
+    em = np.conj(np.take_along_axis(full, (-kbins) % nfft, axis=-1))
+    return np.stack([(ep + em) / 2, (ep - em) / 2j], axis=-1)
 
 
-def _ml_refine(x, weights, omega0, bin_rad: float, real: bool, iterations: int = 4):
-    """Maximize :func:`_ls_objective` near ``omega0`` (..,) rad/sample by parabolic (finite-difference
-    Newton) steps, each clipped to half a bin, the result kept within one bin of ``omega0``."""
-    centre = (x.shape[-1] - 1) / 2.0
+def _band_objective(xk, weights, omega, kbins, nfft: int, real: bool):
+    """Concentrated least-squares objective of one tone fitted to the spectrum bins ``kbins``, (m,).
+
+    Real: J = g^T G^{-1} g with g_i = Re sum conj(M_i) X, G_ij = Re sum conj(M_i) M_j over the model
+    columns M = (C, S); complex: J = |sum conj(E+) X|^2 / sum |E+|^2.
+    """
+    cols = _band_columns(weights, omega, kbins, nfft, real)
+    if not real:
+        return np.abs(np.sum(np.conj(cols) * xk, axis=-1)) ** 2 / np.sum(np.abs(cols) ** 2, axis=-1)
+    g = np.real(np.einsum("mbi,mb->mi", np.conj(cols), xk))
+    gm = np.real(np.einsum("mbi,mbj->mij", np.conj(cols), cols))
+    det = gm[:, 0, 0] * gm[:, 1, 1] - gm[:, 0, 1] ** 2
+    det = np.where(det > 1e-12 * (gm[:, 0, 0] * gm[:, 1, 1] + 1e-300), det, np.inf)
+    return (gm[:, 1, 1] * g[:, 0] ** 2 - 2 * gm[:, 0, 1] * g[:, 0] * g[:, 1] + gm[:, 0, 0] * g[:, 1] ** 2) / det
+
+
+def _ml_refine(spec, k, weights, omega0, nfft: int, real: bool, half_band: int):
+    """Maximize the band objective near ``omega0`` (m,) rad/sample by finite-difference Newton steps,
+    each clipped to half a bin (2 pi / N), the result kept within one bin of ``omega0``.
+
+    ``spec`` (m, n_bins) is the unnormalized windowed DFT of length ``nfft``; ``k`` (m,) the peak bins. The
+    fit uses the 2 ``half_band`` + 1 bins around the peak (in units of the unpadded bin), so tones
+    outside the band enter only through their sidelobes there.
+    """
+    n = weights.shape[0]
+    pad = nfft // n
+    nbins = spec.shape[-1]
+    offsets = np.arange(-half_band * pad, half_band * pad + 1, pad)
+    kb = k[:, None] + offsets[None, :]
+    if real:  # reflect below DC / beyond Nyquist onto valid bins (conjugate symmetry)
+        kb = np.abs(kb)
+        kb = np.where(kb > nbins - 1, 2 * (nbins - 1) - kb, kb)
+    else:
+        kb = kb % nbins
+    xk = np.take_along_axis(spec, kb, axis=-1)
+    bin_rad = 2 * np.pi / n
     omega = omega0.copy()
-    steps = (0.05, 0.01, 0.002, 0.0005)[:iterations]
-    for frac in steps:
+    for frac in (0.05, 0.01, 0.002, 0.0005):
         h = frac * bin_rad
-        jm = _ls_objective(x, weights, omega - h, centre, real)
-        j0 = _ls_objective(x, weights, omega, centre, real)
-        jp = _ls_objective(x, weights, omega + h, centre, real)
+        jm = _band_objective(xk, weights, omega - h, kb, nfft, real)
+        j0 = _band_objective(xk, weights, omega, kb, nfft, real)
+        jp = _band_objective(xk, weights, omega + h, kb, nfft, real)
         curv = jm - 2 * j0 + jp
         concave = curv < 0
         step = np.where(concave, h * (jm - jp) / (2 * np.where(concave, curv, -1.0)), np.sign(jp - jm) * 0.25 * bin_rad)
@@ -298,7 +322,15 @@ def estimate_beats(
     omega0 = 2 * np.pi * f3 / sample_rate_hz
     if real:
         omega0 = np.clip(omega0, 1e-6, np.pi - 1e-6)
-    omega = _ml_refine(x, weights, omega0, 2 * np.pi / n, real)
+    raw = spec * weights.sum()  # back to the unnormalized DFT
+    shape = omega0.shape
+    raw2, k2, o2 = raw.reshape(-1, raw.shape[-1]), k.reshape(-1), omega0.reshape(-1)
+    band = 2 * ML_HALF_BAND + 1
+    chunk = max(1, (1 << 22) // (band * n * (2 if real else 1)))
+    omega = np.concatenate([
+        _ml_refine(raw2[i:i + chunk], k2[i:i + chunk], weights, o2[i:i + chunk], nfft, real, ML_HALF_BAND)
+        for i in range(0, o2.size, chunk)
+    ]).reshape(shape)
     f = omega * sample_rate_hz / (2 * np.pi)
     if min_beat_hz > 0:  # the refinement stays inside the gate
         f = np.where(np.abs(f) < min_beat_hz, np.where(f < 0, -min_beat_hz, min_beat_hz), f)

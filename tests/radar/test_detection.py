@@ -100,7 +100,8 @@ def test_minimum_range_gate_skips_a_strong_low_tone():
     t = np.arange(n) / fs
     x = 3 * np.cos(2 * np.pi * 700 * t) + np.cos(2 * np.pi * 8000 * t + 1.0)
     assert estimate_beats(x, fs)[()] == pytest.approx(700, abs=5)
-    assert estimate_beats(x, fs, min_beat_hz=1200)[()] == pytest.approx(8000, abs=5)
+    # the strong tone's boxcar sidelobes pull the estimate by a few hundredths of a bin (600 Hz)
+    assert estimate_beats(x, fs, min_beat_hz=1200)[()] == pytest.approx(8000, abs=30)
     # a 20 dB stronger low tone: its boxcar sidelobes beat the wanted tone, Hann's do not
     x = 10 * np.cos(2 * np.pi * 700 * t) + np.cos(2 * np.pi * 8000 * t + 1.0)
     assert estimate_beats(x, fs, window="hann", min_beat_hz=1200)[()] == pytest.approx(8000, abs=5)
