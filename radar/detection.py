@@ -287,9 +287,6 @@ def estimate_beats(
     freq, spec = beat_spectrum(x, sample_rate_hz, window=window, zero_pad=zero_pad)
     power = np.abs(spec) ** 2
     mask = _gate_mask(freq, min_beat_hz, max_beat_hz)
-    if real and refine != "none":  # interpolation needs both neighbours
-        mask[0] = False
-        mask[-1] = False
     if not mask.any():
         raise ConfigError(f"min_beat_hz: the gate {min_beat_hz:g} Hz .. {max_beat_hz} Hz leaves no FFT bin")
     # a peak is a local maximum inside the gate (not the gate's edge on the skirt of a gated-out tone)
@@ -303,6 +300,8 @@ def estimate_beats(
     k = np.argmax(np.where(local, power, -1.0), axis=-1)
     if refine == "none":
         return freq[k]
+    if real:  # interpolation needs both neighbours; the refinement moves the estimate back towards DC/Nyquist
+        k = np.clip(k, 1, spec.shape[-1] - 2)
 
     nbins = spec.shape[-1]
     if real:

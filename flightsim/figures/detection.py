@@ -1,0 +1,870 @@
+"""Detection figures: the single-antenna FM-CW altimeter of both papers, reproduced.
+
+Landing paper (4.3 GHz, B = 200 MHz, f_m = 300 Hz triangle, 800 Hz/m): Figs. 5-9 (frequency vs altitude,
+FFT and level crossing, time windows), 11 (relative error vs SNR), 13-15 (multipath). Mars paper: Fig. 9
+(probability of a false beat estimate), Figs. 16-17 (the bench against a wall), and an extension, the
+Doppler of a pitched aircraft with triangle vs up-ramp-only (sawtooth) ranging.
+
+Beat signals come from :func:`radar.synthesis.beat_signal` (noise-free, unit amplitude, complex IF) and
+:func:`radar.channel.receive` (the bench: coupling, high-pass, noise). Monte Carlo trials rotate the path
+phases (a_k exp(j phi)) and add white Gaussian noise at the stated per-sample SNR (DESIGN.md), batched as an
+array axis. Landing figures: 100 runs per point (the paper's count), real sampling at 1 MS/s, noise white
+up to f_s/2 (the noise bandwidth DESIGN gives real samples, so the IF bandwidth is 500 kHz).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from flightsim.figures import Claim, FigureContext, FigureResult, figure
+from radar.channel import ReceiverParams, receive
+from radar.constants import SPEED_OF_LIGHT_M_S
+from radar.detection import (
+    beat_spectrum,
+    estimate_beats,
+    false_beat_probability,
+    is_false_estimate,
+    level_crossing_beats,
+    spectrum_peaks,
+    triangle_range_velocity,
+    vertical_range_m,
+)
+from radar.paths import PathSet
+from radar.synthesis import beat_signal
+from radar.waveform import FMCWParams
+
+C = SPEED_OF_LIGHT_M_S
+#: Comparator hysteresis of the level-crossing detector, in noise standard deviations (per channel).
+HYSTERESIS_SIGMA = 2.0
+TIME_WINDOWS = (0.1, 0.25, 0.5, 1.0, 2.0)  # fractions of T (the paper's "wavelengths")
+
+
+# --------------------------------------------------------------------------------------------------------
+# helpers
+# --------------------------------------------------------------------------------------------------------
+
+
+def landing_params(time_window: float | None = 0.5, sampling: str = "real") -> FMCWParams:
+    """The landing paper's altimeter: 4.3 GHz, +/-100 MHz, f_m 300 Hz triangle, 1 MS/s (max range 100 m)."""
+    return FMCWParams(carrier_hz=4.3e9, sweep_bandwidth_hz=200e6, modulation_hz=300.0, sample_rate_hz=1e6,
+                      shape="triangle", sampling=sampling, time_window=time_window, max_range_m=100.0)
+
+
+def eq14_beat_hz(range_m):
+    """Landing paper eq. (14): f = 8 Delta_f f_m r / c, Delta_f = 100 MHz, f_m = 300 Hz."""
+    return 8 * 100e6 * 300.0 * np.asarray(range_m, dtype=float) / C
+
+
+def unit_iq(params: FMCWParams, ranges_m, *, n_ramps: int = 1, radial_velocity_m_s=0.0) -> np.ndarray:
+    """(R, n_ramps, N) complex: noise-free unit-amplitude complex IF of one path per range (elements =
+    ranges), from :func:`radar.synthesis.beat_signal`."""
+    ranges_m = np.atleast_1d(np.asarray(ranges_m, dtype=float))
+    r = ranges_m.size
+    iq = dataclasses.replace(params, sampling="iq")
+    paths = PathSet(n_elements=r, element=np.arange(r), delay_s=2 * ranges_m / C,
+                    delay_rate=np.broadcast_to(-2 * np.asarray(radial_velocity_m_s, dtype=float) / C, (r,)),
+                    amplitude=np.ones(r, dtype=complex))
+    return beat_signal(iq, paths, n_ramps=n_ramps)
+
+
+def window_samples_of(params: FMCWParams, z: np.ndarray, time_window: float) -> np.ndarray:
+    """(..., n) the first ``time_window`` T of consecutive ramps (blanked samples dropped) of z (..., ramps, N)."""
+    n = int(round(time_window * params.period_s * params.sample_rate_hz))
+    flat = z.reshape(*z.shape[:-2], -1)
+    if n > flat.shape[-1]:
+        raise ValueError(f"time_window: {time_window} T needs {n} samples, {flat.shape[-1]} synthesized")
+    return flat[..., :n]
+
+
+def trials_real(z: np.ndarray, phases: np.ndarray) -> np.ndarray:
+    """sqrt(2) Re(z exp(j phi)): real IF of unit power for each trial phase; z (G, N), phases (G, T) ->
+    (G, T, N)."""
+    return math.sqrt(2.0) * np.real(z[:, None, :] * np.exp(1j * phases)[..., None])
+
+
+def add_noise(x: np.ndarray, snr, rng: np.random.Generator) -> np.ndarray:
+    """x of unit signal power plus white Gaussian noise of variance 1/SNR (complex: E|n|^2 = 1/SNR)."""
+    sd = 1.0 / np.sqrt(np.asarray(snr, dtype=float))
+    sd = np.reshape(sd, sd.shape + (1,) * (x.ndim - sd.ndim)) if sd.ndim else sd
+    if np.iscomplexobj(x):
+        return x + sd * math.sqrt(0.5) * (rng.standard_normal(x.shape) + 1j * rng.standard_normal(x.shape))
+    return x + sd * rng.standard_normal(x.shape)
+
+
+def mean_ci(values: np.ndarray, axis: int = -1):
+    """Mean and its 95% confidence interval (normal approximation) along ``axis``."""
+    m = values.mean(axis=axis)
+    half = 1.96 * values.std(axis=axis, ddof=1) / math.sqrt(values.shape[axis])
+    return m, m - half, m + half
+
+
+def wilson_ci(k, n):
+    """95% Wilson score interval of a binomial proportion k/n."""
+    k = np.asarray(k, dtype=float)
+    z = 1.96
+    p = k / n
+    den = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return np.maximum(centre - half, 0.0), np.minimum(centre + half, 1.0)
+
+
+def _plt():
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def crossing_snr_db(snr_db: np.ndarray, err: np.ndarray, level: float) -> float:
+    """Lowest SNR above which ``err`` stays <= level, interpolated in log(err) between grid points."""
+    above = np.nonzero(err > level)[0]
+    if above.size == 0:
+        return float(snr_db[0])
+    i = above[-1]
+    if i == err.size - 1:
+        return float("nan")
+    e0, e1 = np.log(max(err[i], 1e-300)), np.log(max(err[i + 1], 1e-300))
+    frac = (np.log(level) - e0) / (e1 - e0) if e1 != e0 else 0.0
+    return float(snr_db[i] + frac * (snr_db[i + 1] - snr_db[i]))
+
+
+# --------------------------------------------------------------------------------------------------------
+# Landing paper Fig. 5: frequency vs altitude, eq. (14) vs FFT
+# --------------------------------------------------------------------------------------------------------
+
+
+@figure("landing_fig5", "Beat frequency vs altitude: eq. (14) and the FFT detector (staircase)",
+        "landing paper Fig. 5")
+def landing_fig5(ctx: FigureContext) -> FigureResult:
+    rng = ctx.rng
+    trials = ctx.trials_or(100)
+    p = landing_params(0.5)
+    alt = np.arange(0.5, 30.0 + 1e-9, 0.25)
+    snr_db = 20.0
+    z = unit_iq(p, alt)[:, 0, :]
+    f_bin = np.empty((alt.size, trials))
+    f_ml = np.empty((alt.size, trials))
+    for i in range(0, alt.size, 16):
+        sl = slice(i, i + 16)
+        x = add_noise(trials_real(z[sl], rng.uniform(0, 2 * np.pi, (z[sl].shape[0], trials))), 10 ** (snr_db / 10), rng)
+        f_bin[sl] = estimate_beats(x, p.sample_rate_hz, refine="none")
+        f_ml[sl] = estimate_beats(x, p.sample_rate_hz, refine="ml")
+    f14 = eq14_beat_hz(alt)
+    fb, fb_lo, fb_hi = mean_ci(f_bin)
+    fm, fm_lo, fm_hi = mean_ci(f_ml)
+    noise_free_bin = estimate_beats(np.sqrt(2) * z.real, p.sample_rate_hz, refine="none")
+    steps = np.unique(np.round(np.diff(noise_free_bin), 3))
+    bin_hz = p.fft_bin_hz
+    slope = np.polyfit(alt, fm, 1)[0]
+    max_bin_err = np.max(np.abs(noise_free_bin - p.beat_hz(alt)))
+
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    ax.plot(alt, f14 / 1e3, "k-", lw=1, label="eq. (14): 800 Hz/m")
+    ax.step(alt, fb / 1e3, where="mid", color="C0", label=f"FFT peak bin (mean of {trials}, {snr_db:g} dB)")
+    ax.fill_between(alt, fb_lo / 1e3, fb_hi / 1e3, color="C0", alpha=0.3, step="mid")
+    ax.plot(alt, fm / 1e3, "C3--", lw=1, label="FFT + ML sub-bin refinement")
+    ax.fill_between(alt, fm_lo / 1e3, fm_hi / 1e3, color="C3", alpha=0.3)
+    ax.set_xlabel("altitude (m)")
+    ax.set_ylabel("beat frequency (kHz)")
+    ax.set_title(f"time window T/2, f_s 1 MS/s, N {p.n_samples}: bin {bin_hz:.1f} Hz = {bin_hz / 800:.3f} m")
+    ax.legend(loc="upper left")
+    ax.grid(alpha=0.3)
+    claims = [
+        Claim("beat per metre (eq. 14)", "800 Hz/m", f"{slope:.1f} Hz/m (fit of the refined FFT)",
+              abs(slope - 800.55) < 2.0),
+        Claim("the FFT estimate is a staircase of bin-wide steps", "stair (Fig. 5)",
+              f"steps {', '.join(f'{s:g}' for s in steps)} Hz; bin f_s/N = {bin_hz:.1f} Hz",
+              bool(set(steps) <= {0.0, round(bin_hz, 3)})),
+        Claim("bin-only error within half a bin", f"<= {bin_hz / 2:.0f} Hz", f"{max_bin_err:.1f} Hz",
+              max_bin_err <= bin_hz / 2 + 1e-6),
+        Claim("refined FFT error", "(not given)", f"max |mean - eq.14| {np.max(np.abs(fm - p.beat_hz(alt))):.2f} Hz",
+              bool(np.max(np.abs(fm - p.beat_hz(alt))) < 0.05 * bin_hz)),
+    ]
+    notes = [f"Per-sample SNR {snr_db:g} dB, {trials} runs per altitude, random phases; eq. (14) uses c = 3e8 "
+             "(800 Hz/m), the simulation the exact c (800.55 Hz/m)."]
+    cols = dict(altitude_m=alt, f_eq14_hz=f14, f_fft_bin_hz=fb, f_fft_bin_ci_lo_hz=fb_lo, f_fft_bin_ci_hi_hz=fb_hi,
+                f_fft_ml_hz=fm, f_fft_ml_ci_lo_hz=fm_lo, f_fft_ml_ci_hi_hz=fm_hi)
+    return FigureResult(cols, fig, claims, notes)
+
+
+# --------------------------------------------------------------------------------------------------------
+# Landing paper Figs. 6-9: time windows, level crossing vs FFT
+# --------------------------------------------------------------------------------------------------------
+
+
+def time_window_sweep(rng: np.random.Generator, trials: int, detector: str, altitudes_m: np.ndarray,
+                      windows=TIME_WINDOWS, snr_db: float = 20.0):
+    """Estimated beat (G, W, T) for altitudes x time windows x trials.
+
+    detector : "lc" (real beat, one comparator), "lc_quadrature" (I and Q comparators), "fft_bin",
+    "fft_ml". Hysteresis :data:`HYSTERESIS_SIGMA` noise standard deviations per channel.
+    """
+    p = landing_params(None)
+    n_ramps = int(math.ceil(max(windows) * 2)) + 1
+    z = unit_iq(p, altitudes_m, n_ramps=n_ramps)
+    snr = 10 ** (snr_db / 10)
+    out = np.empty((altitudes_m.size, len(windows), trials))
+    for i in range(0, altitudes_m.size, 8):
+        sl = slice(i, i + 8)
+        g = z[sl].shape[0]
+        ph = rng.uniform(0, 2 * np.pi, (g, trials))
+        for j, w in enumerate(windows):
+            zw = window_samples_of(p, z[sl], w)
+            if detector == "lc_quadrature":
+                x = add_noise(zw[:, None, :] * np.exp(1j * ph)[..., None], snr, rng)
+                out[sl, j] = level_crossing_beats(x, p.sample_rate_hz, HYSTERESIS_SIGMA * math.sqrt(0.5 / snr))
+                continue
+            x = add_noise(trials_real(zw, ph), snr, rng)
+            if detector == "lc":
+                out[sl, j] = level_crossing_beats(x, p.sample_rate_hz, HYSTERESIS_SIGMA / math.sqrt(snr))
+            else:
+                out[sl, j] = estimate_beats(x, p.sample_rate_hz, refine="none" if detector == "fft_bin" else "ml")
+    return out
+
+
+def _window_figure(ctx: FigureContext, detector: str, title: str, paper_text: str, good_from: float):
+    trials = ctx.trials_or(100)
+    alt = np.arange(1.0, 50.0 + 1e-9, 1.0)
+    est = time_window_sweep(ctx.rng, trials, detector, alt)
+    truth = landing_params(0.5).beat_hz(alt)
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    ax.plot(alt, eq14_beat_hz(alt) / 1e3, "k-", lw=1, label="eq. (14)")
+    cols = {"altitude_m": alt, "f_eq14_hz": eq14_beat_hz(alt)}
+    rel = {}
+    for j, w in enumerate(TIME_WINDOWS):
+        m, lo, hi = mean_ci(est[:, j])
+        ax.plot(alt, m / 1e3, "o-", ms=2.5, lw=1, label=f"window {w:g} T")
+        ax.fill_between(alt, lo / 1e3, hi / 1e3, alpha=0.25)
+        cols[f"f_tw{w:g}_hz"] = m
+        cols[f"f_tw{w:g}_ci_lo_hz"] = lo
+        cols[f"f_tw{w:g}_ci_hi_hz"] = hi
+        rel[w] = float(np.mean(np.abs(est[alt >= 5, j] - truth[alt >= 5, None]) / truth[alt >= 5, None]))
+    ax.set_xlabel("altitude (m)")
+    ax.set_ylabel("detected frequency (kHz)")
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    rel_txt = ", ".join(f"{w:g} T: {100 * r:.2f}%" for w, r in rel.items())
+    claims = [
+        Claim("1/10 T window unsatisfactory", paper_text, f"mean |rel. error| 5-50 m: {rel_txt}",
+              rel[0.1] > 3 * rel[good_from]),
+        Claim(f"satisfactory from {good_from:g} T", paper_text, f"{100 * rel[good_from]:.2f}% at {good_from:g} T",
+              rel[good_from] < 0.03),
+    ]
+    if detector.startswith("lc"):
+        claims.append(Claim("no significant improvement beyond 1/2 T", "Figs. 6-7",
+                            f"{100 * rel[0.5]:.2f}% at 1/2 T vs {100 * rel[1.0]:.2f}% at 1 T",
+                            rel[0.5] - rel[1.0] < 0.02))
+    notes = [f"{trials} runs per point, per-sample SNR 20 dB, real sampling 1 MS/s; windows longer than a ramp "
+             "(T/2) join consecutive up and down ramps (blanked samples dropped).",
+             f"Comparator hysteresis +/-{HYSTERESIS_SIGMA:g} noise standard deviations per channel "
+             "(the signal amplitude is 14 sigma at 20 dB)." if detector.startswith("lc") else
+             "FFT: boxcar window, the peak bin (the paper's detector)."]
+    return FigureResult(cols, fig, claims, notes)
+
+
+@figure("landing_fig6", "Frequency vs altitude, level crossing, no quadrature beat, five time windows",
+        "landing paper Fig. 6")
+def landing_fig6(ctx: FigureContext) -> FigureResult:
+    return _window_figure(ctx, "lc", "level crossing, real beat", "poor at 1/10 T, no gain after 1/2 T", 0.5)
+
+
+@figure("landing_fig7", "Frequency vs altitude, level crossing with quadrature beat, five time windows",
+        "landing paper Fig. 7")
+def landing_fig7(ctx: FigureContext) -> FigureResult:
+    return _window_figure(ctx, "lc_quadrature", "level crossing, quadrature beat (I and Q counted)",
+                          "poor at 1/10 T; 1/4 T satisfactory with quadrature", 0.25)
+
+
+@figure("landing_fig8", "Frequency vs altitude, FFT, no quadrature beat, five time windows",
+        "landing paper Fig. 8")
+def landing_fig8(ctx: FigureContext) -> FigureResult:
+    return _window_figure(ctx, "fft_bin", "FFT peak bin, real beat",
+                          "strong distortion at 1/10 T, satisfactory from 1/4 T", 0.25)
+
+
+@figure("landing_fig9", "The three detectors overlaid, level crossing scaled to the FFT, window T/2",
+        "landing paper Fig. 9")
+def landing_fig9(ctx: FigureContext) -> FigureResult:
+    rng = ctx.rng
+    trials = ctx.trials_or(100)
+    alt = np.arange(1.0, 50.0 + 1e-9, 1.0)
+    ests = {d: time_window_sweep(rng, trials, d, alt, windows=(0.5,))[:, 0].mean(axis=-1)
+            for d in ("fft_ml", "lc", "lc_quadrature")}
+    truth = landing_params(0.5).beat_hz(alt)
+    scale = {d: float(np.dot(ests["fft_ml"], e) / np.dot(e, e)) for d, e in ests.items()}
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    ax.plot(alt, eq14_beat_hz(alt) / 1e3, "k-", lw=1, label="eq. (14)")
+    labels = {"fft_ml": "FFT (refined)", "lc": "level crossing", "lc_quadrature": "level crossing, quadrature"}
+    cols = {"altitude_m": alt, "f_eq14_hz": eq14_beat_hz(alt)}
+    dev = {}
+    for d, e in ests.items():
+        ax.plot(alt, scale[d] * e / 1e3, "o-", ms=2.5, lw=1, label=f"{labels[d]} x {scale[d]:.4f}")
+        cols[f"f_{d}_hz"] = e
+        cols[f"f_{d}_scaled_hz"] = scale[d] * e
+        dev[d] = float(np.max(np.abs(scale[d] * e - truth)[alt >= 5] / truth[alt >= 5]))
+    ax.set_xlabel("altitude (m)")
+    ax.set_ylabel("detected frequency (kHz)")
+    ax.set_title("time window T/2, level crossing scaled to the FFT")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    claims = [Claim("the three curves overlap after scaling (linearity)", "overlapped (Fig. 9)",
+                    ", ".join(f"{labels[d]}: max dev {100 * v:.2f}%" for d, v in dev.items()),
+                    max(dev.values()) < 0.05)]
+    notes = [f"Mean of {trials} runs per altitude at 20 dB; scale factors fitted by least squares to the FFT curve."]
+    return FigureResult(cols, fig, claims, notes)
+
+
+# --------------------------------------------------------------------------------------------------------
+# Landing paper Fig. 11: relative error vs SNR
+# --------------------------------------------------------------------------------------------------------
+
+
+def fig11_errors(snr_db, trials: int, rng: np.random.Generator, *, altitude_m: float = 10.0,
+                 hysteresis_sigma=(HYSTERESIS_SIGMA,)):
+    """Absolute relative beat error (S, T) of the FFT (ML-refined, boxcar) and of the level-crossing
+    detectors at ``altitude_m``, window T/2, real sampling 1 MS/s, noise white up to f_s/2.
+
+    Returns a dict: ``fft``, and ``lc_h{k}``, ``lcq_h{k}`` for each hysteresis k (noise sigmas).
+    """
+    snr_db = np.atleast_1d(np.asarray(snr_db, dtype=float))
+    p = landing_params(0.5)
+    z = unit_iq(p, [altitude_m])[0, 0]
+    truth = p.beat_hz(altitude_m)
+    out = {"fft": np.empty((snr_db.size, trials))}
+    for k in hysteresis_sigma:
+        out[f"lc_h{k:g}"] = np.empty((snr_db.size, trials))
+        out[f"lcq_h{k:g}"] = np.empty((snr_db.size, trials))
+    for i, s_db in enumerate(snr_db):
+        snr = 10 ** (s_db / 10)
+        ph = rng.uniform(0, 2 * np.pi, trials)
+        zq = z[None, :] * np.exp(1j * ph)[:, None]
+        x = add_noise(math.sqrt(2) * zq.real, snr, rng)
+        xq = add_noise(zq, snr, rng)
+        out["fft"][i] = np.abs(estimate_beats(x, p.sample_rate_hz) - truth) / truth
+        for k in hysteresis_sigma:
+            out[f"lc_h{k:g}"][i] = np.abs(level_crossing_beats(x, p.sample_rate_hz, k / math.sqrt(snr)) - truth) / truth
+            out[f"lcq_h{k:g}"][i] = np.abs(
+                level_crossing_beats(xq, p.sample_rate_hz, k * math.sqrt(0.5 / snr)) - truth) / truth
+    return out
+
+
+@figure("landing_fig11", "Relative altitude error vs SNR: FFT vs level crossing (with and without quadrature)",
+        "landing paper Fig. 11")
+def landing_fig11(ctx: FigureContext) -> FigureResult:
+    trials = ctx.trials_or(100)
+    snr_db = np.arange(-30.0, 40.0 + 1e-9, 2.0)
+    hs = (1.0, HYSTERESIS_SIGMA, 3.0)
+    err = fig11_errors(snr_db, trials, ctx.rng, hysteresis_sigma=hs)
+    h = f"{HYSTERESIS_SIGMA:g}"
+    series = {"fft": "FFT (ML refinement, boxcar)", f"lc_h{h}": "level crossing",
+              f"lcq_h{h}": "level crossing, quadrature"}
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    cols = {"snr_db": snr_db}
+    names = {"fft": "rel_err_fft", f"lc_h{h}": "rel_err_lc", f"lcq_h{h}": "rel_err_lc_quadrature"}
+    for key, label in series.items():
+        m, lo, hi = mean_ci(err[key])
+        ax.semilogy(snr_db, m, "o-", ms=3, label=label)
+        ax.fill_between(snr_db, np.maximum(lo, 1e-6), hi, alpha=0.25)
+        cols[names[key]] = m
+        cols[names[key] + "_ci_lo"] = lo
+        cols[names[key] + "_ci_hi"] = hi
+    for k in hs:
+        if k != HYSTERESIS_SIGMA:
+            cols[f"rel_err_lc_quadrature_h{k:g}"] = err[f"lcq_h{k:g}"].mean(axis=-1)
+    ax.axhline(0.05, color="k", ls=":", lw=1, label="5% error")
+    x_fft = crossing_snr_db(snr_db, cols["rel_err_fft"], 0.05)
+    x_lcq = crossing_snr_db(snr_db, cols["rel_err_lc_quadrature"], 0.05)
+    x_lc = crossing_snr_db(snr_db, cols["rel_err_lc"], 0.05)
+    margins = {k: crossing_snr_db(snr_db, err[f"lcq_h{k:g}"].mean(axis=-1), 0.05) - x_fft for k in hs}
+    ax.annotate("", xy=(x_fft, 0.05), xytext=(x_fft + 15, 0.05), arrowprops=dict(arrowstyle="<->", color="C3"))
+    ax.text(x_fft + 7.5, 0.065, "paper: >= 15 dB", color="C3", ha="center", fontsize=8)
+    ax.set_xlabel("per-sample SNR (dB)")
+    ax.set_ylabel("mean |relative error|")
+    ax.set_ylim(1e-5, 100)
+    ax.set_title("altitude 10 m, window T/2, f_s 1 MS/s real, noise to 500 kHz")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, which="both")
+    margin = x_lcq - x_fft
+    claims = [
+        Claim("FFT margin over the quadrature level crossing at 5% error", ">= 15 dB",
+              f"{margin:.1f} dB (FFT {x_fft:.1f} dB, LC quadrature {x_lcq:.1f} dB, LC {x_lc:.1f} dB)",
+              bool(margin >= 15)),
+        Claim("margin vs the comparator hysteresis", "(not given)",
+              ", ".join(f"+/-{k:g} sigma: {v:.1f} dB" for k, v in margins.items()), None,
+              "the level-crossing curves depend on the hysteresis; the paper does not state it"),
+    ]
+    notes = [f"{trials} runs per SNR point (the paper's count); per-sample SNR (eq. 25); sample rate 1 MS/s real "
+             "(I/Q at 1 MS/s for the quadrature counter); IF/noise bandwidth f_s/2 = 500 kHz, white.",
+             f"Comparator hysteresis +/-{HYSTERESIS_SIGMA:g} noise standard deviations per channel (set against "
+             "the receiver's noise floor, so at low SNR the comparator still toggles on noise).",
+             "Level-crossing frequency: toggles / (2 T_w), quadrature (I + Q toggles) / (4 T_w)."]
+    return FigureResult(cols, fig, claims, notes)
+
+
+# --------------------------------------------------------------------------------------------------------
+# Landing paper Figs. 13-15: multipath
+# --------------------------------------------------------------------------------------------------------
+
+
+def fig13_estimates(sir_db, trials: int, rng: np.random.Generator, *, los_m: float = 10.0,
+                    nlos_m: float = 15.0, snr_db: float = 20.0) -> np.ndarray:
+    """Estimated range (S, T) with a LOS and one interfering path at SIR (eq. 26), FFT (boxcar, ML)."""
+    sir_db = np.atleast_1d(np.asarray(sir_db, dtype=float))
+    p = landing_params(0.5)
+    z = unit_iq(p, [los_m, nlos_m])[:, 0]
+    out = np.empty((sir_db.size, trials))
+    for i, s in enumerate(sir_db):
+        ph = rng.uniform(0, 2 * np.pi, (2, trials))
+        a_int = 10 ** (-s / 20)
+        zz = z[0][None] * np.exp(1j * ph[0])[:, None] + a_int * z[1][None] * np.exp(1j * ph[1])[:, None]
+        x = add_noise(math.sqrt(2) * zz.real, 10 ** (snr_db / 10), rng)
+        out[i] = p.range_from_beat_m(estimate_beats(x, p.sample_rate_hz))
+    return out
+
+
+@figure("landing_fig13", "Relative altitude error vs SIR, LOS 10 m, interferer 15 m", "landing paper Fig. 13")
+def landing_fig13(ctx: FigureContext) -> FigureResult:
+    trials = ctx.trials_or(100)
+    sir = np.arange(-15.0, 15.0 + 1e-9, 1.0)
+    est = fig13_estimates(sir, trials, ctx.rng)
+    bin_m = landing_params(0.5).fft_bin_range_m
+    rel = np.abs(est - 10.0) / 10.0
+    m, lo, hi = mean_ci(rel)
+    p_los = np.mean(np.abs(est - 10.0) < bin_m, axis=-1)
+    p_int = np.mean(np.abs(est - 15.0) < bin_m, axis=-1)
+    plt = _plt()
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    ax.plot(sir, m, "o-", ms=3, label=f"simulation (mean of {trials})")
+    ax.fill_between(sir, lo, hi, alpha=0.3)
+    ax.axhline(0.5, color="k", ls=":", lw=1, label="interferer detected: 0.5")
+    ax.set_ylabel("mean |relative altitude error|")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    for pr, lab in ((p_los, "LOS reported"), (p_int, "interferer reported")):
+        k_lo, k_hi = wilson_ci(pr * trials, trials)
+        ax2.plot(sir, pr, "o-", ms=3, label=lab)
+        ax2.fill_between(sir, k_lo, k_hi, alpha=0.3)
+    ax2.axhline(0.95, color="k", ls=":", lw=1)
+    ax2.set_xlabel("SIR (dB)")
+    ax2.set_ylabel("fraction of trials")
+    ax2.legend(fontsize=8)
+    ax2.grid(alpha=0.3)
+    fig.suptitle("LOS 10 m, NLOS 15 m, FFT (boxcar, ML), window T/2, SNR 20 dB")
+    low = sir <= -3
+    high = sir >= 3
+    claims = [
+        Claim("interferer reported at SIR <= -3 dB", "interferer detected near and below 0 dB",
+              f"min fraction {p_int[low].min():.2f}", bool(p_int[low].min() >= 0.95)),
+        Claim("LOS reported at SIR >= +3 dB", "error falls as SIR rises", f"min fraction {p_los[high].min():.2f}",
+              bool(p_los[high].min() >= 0.95)),
+    ]
+    cols = dict(sir_db=sir, rel_err=m, rel_err_ci_lo=lo, rel_err_ci_hi=hi, p_los=p_los, p_interferer=p_int)
+    notes = [f"Per-sample SNR of the LOS 20 dB, random phases of both paths, {trials} runs per point. 'Reported' = "
+             f"the estimate within one FFT bin ({bin_m:.2f} m) of that path's range."]
+    return FigureResult(cols, fig, claims, notes)
+
+
+FIG14_RANGES_M = (2.0, 5.0, 10.0)  # NLOS1, NLOS2, LOS
+
+
+def fig14_signal(rng: np.random.Generator, snr_db: float = 20.0, trials: int = 1) -> np.ndarray:
+    """(T, N) real beat of the three paths of Fig. 14, path power ~ R^-2 (beam-filling, extended-target
+    radar equation), noise at ``snr_db`` per sample relative to the LOS (10 m) path."""
+    p = landing_params(0.5)
+    r = np.array(FIG14_RANGES_M)
+    z = unit_iq(p, r)[:, 0]
+    amp = r[-1] / r  # LOS amplitude 1, power ~ R^-2
+    ph = rng.uniform(0, 2 * np.pi, (trials, r.size))
+    zz = np.einsum("tk,kn->tn", amp * np.exp(1j * ph), z)
+    return add_noise(math.sqrt(2) * zz.real, 10 ** (snr_db / 10), rng)
+
+
+@figure("landing_fig14", "Spectrum of LOS 10 m with NLOS paths at 2 m and 5 m, Chebyshev window",
+        "landing paper Fig. 14")
+def landing_fig14(ctx: FigureContext) -> FigureResult:
+    rng = ctx.rng
+    trials = ctx.trials_or(100)
+    p = landing_params(0.5)
+    gate_m = 1.0
+    x = fig14_signal(rng, trials=trials)
+    found = np.full((trials, 3), np.nan)
+    for t in range(trials):  # one spectrum per trial: peak lists have data-dependent lengths
+        pk = spectrum_peaks(x[t], p.sample_rate_hz, window=("chebwin", 50), zero_pad=8,
+                            min_beat_hz=p.beat_hz(gate_m), max_peaks=3)
+        r = np.sort(p.range_from_beat_m(pk.frequency_hz))
+        found[t, : r.size] = r
+    err = found - np.array(FIG14_RANGES_M)
+    ok = np.all(np.abs(err) <= 0.2, axis=1)
+    freq, spec = beat_spectrum(x[0], p.sample_rate_hz, window=("chebwin", 50), zero_pad=8)
+    _, spec_box = beat_spectrum(x[0], p.sample_rate_hz, window="boxcar", zero_pad=8)
+    rng_axis = p.range_from_beat_m(freq)
+    keep = rng_axis <= 20
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    db = 20 * np.log10(np.abs(spec) + 1e-12)
+    ax.plot(rng_axis[keep], 20 * np.log10(np.abs(spec_box[keep]) + 1e-12), color="0.6", lw=0.8, label="boxcar")
+    ax.plot(rng_axis[keep], db[keep], "C0", lw=1.2, label="Chebyshev 50 dB")
+    for r in FIG14_RANGES_M:
+        ax.axvline(r, color="k", ls=":", lw=0.8)
+    ax.axvspan(0, gate_m, color="C3", alpha=0.15, label=f"minimum-range gate {gate_m:g} m")
+    ax.plot(found[0], np.interp(found[0], rng_axis, db), "rv", label="peaks found")
+    ax.set_xlabel("range (m)")
+    ax.set_ylabel("|X| (dB)")
+    ax.set_ylim(db[keep].max() - 90, db[keep].max() + 5)
+    ax.set_title("LOS 10 m, NLOS1 2 m, NLOS2 5 m, window T/2, power ~ R^-2")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    claims = [Claim("peaks at 2, 5 and 10 m within +/-0.2 m", "2, 5, 10 m (Fig. 14)",
+                    f"{100 * ok.mean():.0f}% of {trials} trials; max |error| {np.nanmax(np.abs(err)):.3f} m",
+                    bool(ok.all()))]
+    m, lo, hi = mean_ci(found.T)
+    cols = dict(range_true_m=np.array(FIG14_RANGES_M), range_found_mean_m=m, range_found_ci_lo_m=lo,
+                range_found_ci_hi_m=hi, max_abs_error_m=np.nanmax(np.abs(err), axis=0))
+    notes = ["Path power ~ R^-2 (extended target), the 2 m path 14 dB above the LOS; LOS per-sample SNR 20 dB; "
+             "Chebyshev 50 dB window, zero padding x8, log-parabola peak refinement; minimum-range gate 1 m."]
+    return FigureResult(cols, fig, claims, notes)
+
+
+@figure("landing_fig15", "Detected frequency, LOS mixed with NLOS paths of longer delay", "landing paper Fig. 15")
+def landing_fig15(ctx: FigureContext) -> FigureResult:
+    rng = ctx.rng
+    trials = ctx.trials_or(20)
+    p = landing_params(0.5)
+    los_ns = np.array([5.0, 10.0, 20.0, 40.0, 66.7])
+    nlos_ns = np.arange(2.5, 200.0 + 1e-9, 2.5)
+    z_nlos = unit_iq(p, nlos_ns * 1e-9 * C / 2)[:, 0]
+    z_los = unit_iq(p, los_ns * 1e-9 * C / 2)[:, 0]
+    est = np.empty((los_ns.size, nlos_ns.size, trials))
+    for i in range(los_ns.size):
+        amp = (los_ns[i] / nlos_ns) ** 2  # amplitude ~ R^-2: SIR = 40 log10(R_nlos / R_los)
+        ph = rng.uniform(0, 2 * np.pi, (2, nlos_ns.size, trials))
+        zz = (z_los[i][None, None] * np.exp(1j * ph[0])[..., None]
+              + (amp[:, None] * np.exp(1j * ph[1]))[..., None] * z_nlos[:, None, :])
+        x = add_noise(math.sqrt(2) * zz.real, 10 ** 3.0, rng)
+        est[i] = estimate_beats(x, p.sample_rate_hz)
+    m = est.mean(axis=-1)
+    f_los = p.beat_hz(los_ns * 1e-9 * C / 2)
+    longer = nlos_ns[None, :] >= los_ns[:, None] + 2 * 1e9 * 2 * p.fft_bin_range_m / C  # two bins further
+    dev_bins = np.abs(est - f_los[:, None, None]) / p.fft_bin_hz
+    max_dev = float(np.max(np.where(longer[..., None], dev_bins, 0.0)))
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    cols = {"nlos_delay_ns": nlos_ns}
+    for i, d in enumerate(los_ns):
+        mm, lo, hi = mean_ci(est[i])
+        ax.plot(nlos_ns, mm / 1e3, "o--", ms=2.5, lw=1, label=f"LOS RTT {d:g} ns")
+        ax.fill_between(nlos_ns, lo / 1e3, hi / 1e3, alpha=0.25)
+        ax.axhline(f_los[i] / 1e3, color="k", lw=0.5, ls=":")
+        cols[f"f_los{d:g}ns_hz"] = mm
+    ax.set_xlabel("NLOS round-trip delay (ns)")
+    ax.set_ylabel("detected frequency (kHz)")
+    ax.set_title("LOS + one NLOS path, power ~ R^-4, SNR 30 dB, FFT (boxcar, ML), window T/2")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    claims = [Claim("detected frequency stays at the LOS when the NLOS is longer (SIR > 0)",
+                    "fairly constant (Fig. 15)",
+                    f"max deviation {max_dev:.3f} bin for NLOS >= 2 bins longer", bool(max_dev < 0.5))]
+    notes = [f"{trials} runs per point, random phases; NLOS shorter than the LOS is stronger (R^-4) and is detected "
+             "instead, as the paper notes for obstacles nearer than the ground.", f"bin {p.fft_bin_hz:.0f} Hz."]
+    _ = m
+    return FigureResult(cols, fig, claims, notes)
+
+
+# --------------------------------------------------------------------------------------------------------
+# Mars paper Fig. 9: probability of a false beat estimate
+# --------------------------------------------------------------------------------------------------------
+
+
+def mars_fig9_params() -> tuple[FMCWParams, float]:
+    """Table II sweep (24.15 GHz, 72.6 MHz, 66.7 Hz) sampled at 400 kS/s, N 1024, and the range whose beat is
+    10 kHz."""
+    p = FMCWParams(carrier_hz=24.15e9, sweep_bandwidth_hz=72.6e6, modulation_hz=66.7, sample_rate_hz=400e3,
+                   shape="triangle", sampling="real", samples_per_ramp=1024, max_range_m=3000.0)
+    return p, float(p.range_from_beat_m(10e3))
+
+
+def simulate_p_false(snr_db, trials: int, rng: np.random.Generator, chunk: int = 5000):
+    """Count of false beat estimates (more than one bin from 10 kHz) per SNR, FFT peak bin (boxcar)."""
+    p, r = mars_fig9_params()
+    z = unit_iq(p, [r])[0, 0]
+    f_true = p.beat_hz(r)
+    counts = np.zeros(np.size(snr_db), dtype=np.int64)
+    for i, s_db in enumerate(np.atleast_1d(snr_db)):
+        done = 0
+        while done < trials:
+            m = min(chunk, trials - done)
+            x = add_noise(trials_real(z[None], rng.uniform(0, 2 * np.pi, (1, m)))[0], 10 ** (s_db / 10), rng)
+            f = estimate_beats(x, p.sample_rate_hz, refine="none")
+            counts[i] += int(is_false_estimate(f, f_true, p.sample_rate_hz, p.n_samples).sum())
+            done += m
+    return counts, f_true
+
+
+@figure("mars_fig9", "Probability of a false beat estimate vs SNR (real 10 kHz, 400 kS/s, N 1024, boxcar)",
+        "Mars paper Fig. 9")
+def mars_fig9(ctx: FigureContext) -> FigureResult:
+    from scipy.optimize import brentq
+
+    trials = ctx.trials_or(50000)
+    snr_db = np.arange(-20.0, -4.0 + 1e-9, 1.0)
+    counts, f_true = simulate_p_false(snr_db, trials, ctx.rng)
+    p_sim = counts / trials
+    lo, hi = wilson_ci(counts, trials)
+    fine = np.arange(-20.0, 7.0 + 1e-9, 0.25)
+    p_cf_fine = false_beat_probability(10 ** (fine / 10), 1024, f_true, 400e3)
+    p_cf = false_beat_probability(10 ** (snr_db / 10), 1024, f_true, 400e3)
+    crossing = brentq(lambda s: np.log10(false_beat_probability(10 ** (s / 10), 1024, f_true, 400e3)) + 4,
+                      -14, -6, xtol=0.01)
+    sd = np.sqrt(np.maximum(p_cf * (1 - p_cf), 1e-300) / trials)
+    zscore = np.abs(p_sim - p_cf) / np.maximum(sd, 1e-300)
+    valid = p_cf * trials >= 5
+    sim_cross = crossing_snr_db(snr_db, np.where(p_sim > 0, p_sim, 1e-12), 1e-4)
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    ax.semilogy(fine, np.maximum(p_cf_fine, 1e-12), "k-", lw=1, label="closed form (outlier probability)")
+    ax.errorbar(snr_db, np.where(p_sim > 0, p_sim, np.nan), yerr=[p_sim - lo, hi - p_sim], fmt="o", ms=3,
+                capsize=2, label=f"simulation, {trials} trials, 95% CI")
+    ax.axhline(1e-4, color="C3", ls=":", lw=1, label="1e-4 (1800 estimates per flight)")
+    ax.axvline(crossing, color="C0", ls="--", lw=1, label=f"closed form crosses 1e-4 at {crossing:.1f} dB")
+    ax.axvline(6.0, color="C3", ls="--", lw=1, label="paper: SNR must exceed 6 dB")
+    ax.set_ylim(1e-7, 1.5)
+    ax.set_xlabel("per-sample SNR (dB), A^2 / (2 sigma^2)")
+    ax.set_ylabel("probability of a false f_b estimate")
+    ax.set_title("real 10 kHz beat, f_s 400 kS/s, N 1024, boxcar; false = more than one bin away")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, which="both")
+    claims = [
+        Claim("simulation agrees with the closed form within Monte Carlo error", "(closed form: this project)",
+              f"max |z| {zscore[valid].max():.2f} over {int(valid.sum())} points with >= 5 expected",
+              bool(zscore[valid].max() < 4.0)),
+        Claim("SNR of the 1e-4 crossing (closed form)", "6 dB", f"{crossing:.2f} dB (simulation {sim_cross:.1f} dB)",
+              None, "under eq. (25)'s per-sample SNR the 6 dB is not reproduced; about -10.5 dB expected"),
+        Claim("1e-4 crossing near -10.5 dB per-sample SNR", "about -10.5 dB (issue)", f"{crossing:.2f} dB",
+              bool(abs(crossing + 10.5) < 0.6)),
+    ]
+    notes = [f"Beat from the synthesis: Table II sweep at {mars_fig9_params()[1]:.1f} m gives {f_true:.1f} Hz "
+             "(25.6 bins: scalloped between two bins); random phase per trial; the paper's trial count is not stated.",
+             "Closed form: independent non-central chi-square bins (Rician signal bins with the boxcar's scalloping "
+             "and leakage, Rayleigh noise bins), the two bins within one bin of the tone not false, integrated "
+             "numerically over the bin power and averaged over the phase.",
+             "Post-FFT SNR at the crossing: 10 log10(N/2) + SNR = 27.1 dB - 10.1 dB = 17 dB; the paper's 6 dB may "
+             "be a different SNR definition (it is not stated)."]
+    cols = dict(snr_db=snr_db, p_false=p_sim, p_false_ci_lo=lo, p_false_ci_hi=hi, p_false_closed_form=p_cf,
+                false_count=counts, trials=np.full(snr_db.size, trials))
+    return FigureResult(cols, fig, claims, notes)
+
+
+# --------------------------------------------------------------------------------------------------------
+# Mars paper Figs. 16-17: the bench against a wall
+# --------------------------------------------------------------------------------------------------------
+
+BENCH_TX_W = 10 ** (19 / 10) * 1e-3  # 19 dBm
+BENCH_GAIN = 10 ** (21 / 10)  # 21 dBi
+BENCH_ISOLATION_DB = 40.0  # assumed tx-rx antenna isolation of the coupling leak
+BENCH_WALL_REFLECTION = 0.5  # |Gamma| of concrete at normal incidence (assumed)
+BENCH_INTERNAL_M = 2.25  # internal (cable) delay as an equivalent range
+BENCH_COUPLING_M = 1.5  # coupling path equivalent range (the 4 kHz spur)
+
+
+def bench_params() -> FMCWParams:
+    """The Mars bench (Tables III-V): 24.15 GHz, 200 MHz, f_m 1 kHz triangle, 400 kS/s, 2.25 m internal delay."""
+    return FMCWParams(carrier_hz=24.15e9, sweep_bandwidth_hz=200e6, modulation_hz=1000.0, sample_rate_hz=400e3,
+                      shape="triangle", sampling="real", max_range_m=30.0,
+                      installation_delay_s=2 * BENCH_INTERNAL_M / C)
+
+
+def bench_receiver(highpass: bool) -> ReceiverParams:
+    return ReceiverParams(noise_figure_db=10.0, antenna_temperature_k=290.0, highpass_hz=15e3 if highpass else None,
+                          highpass_order=4, coupling_range_m=BENCH_COUPLING_M,
+                          coupling_power_w=BENCH_TX_W * 10 ** (-BENCH_ISOLATION_DB / 10), coupling_phase_rad=0.7)
+
+
+def bench_wall_paths(range_m, rng: np.random.Generator) -> PathSet:
+    """One specular wall path per range (elements = ranges): image theory, P_r = P_t G^2 lambda^2 |Gamma|^2 /
+    ((4 pi)^2 (2R)^2), random phase."""
+    r = np.atleast_1d(np.asarray(range_m, dtype=float))
+    lam = C / 24.15e9
+    p_r = BENCH_TX_W * BENCH_GAIN**2 * lam**2 * BENCH_WALL_REFLECTION**2 / ((4 * np.pi) ** 2 * (2 * r) ** 2)
+    amp = np.sqrt(p_r) * np.exp(1j * rng.uniform(0, 2 * np.pi, r.size))
+    return PathSet(n_elements=r.size, element=np.arange(r.size), delay_s=2 * r / C, delay_rate=np.zeros(r.size),
+                   amplitude=amp)
+
+
+def bench_ranges(range_m, rng: np.random.Generator, highpass: bool, frames: int = 1):
+    """Estimated wall range (R, frames), m: up and down ramp beats (ML, boxcar, zero padding x8) averaged,
+    the internal delay removed (calibrated out)."""
+    p = bench_params()
+    r = np.atleast_1d(np.asarray(range_m, dtype=float))
+    out = np.empty((r.size, frames))
+    for f in range(frames):
+        y = receive(p, bench_wall_paths(r, rng), bench_receiver(highpass), rng, n_ramps=2)  # (R, 2, N)
+        beats = estimate_beats(y, p.sample_rate_hz, zero_pad=8)
+        out[:, f] = p.range_from_beat_m(beats.mean(axis=-1))
+    return out
+
+
+@figure("mars_fig16", "Bench spectra at 10 m: the coupling spur without and with the 15 kHz high-pass",
+        "Mars paper Fig. 16")
+def mars_fig16(ctx: FigureContext) -> FigureResult:
+    from radar.channel import highpass_response
+
+    rng = ctx.rng
+    p = bench_params()
+    spectra = {}
+    est = {}
+    for hp in (False, True):
+        y = receive(p, bench_wall_paths(10.0, rng), bench_receiver(hp), rng, n_ramps=1)[0, 0]
+        freq, spec = beat_spectrum(y, p.sample_rate_hz, window="boxcar", zero_pad=8)
+        spectra[hp] = 20 * np.log10(np.abs(spec) + 1e-30)
+        est[hp] = float(estimate_beats(y, p.sample_rate_hz, zero_pad=8))
+    spur_hz = p.slope_hz_per_s * 2 * BENCH_COUPLING_M / C
+    wall_hz = p.beat_hz(10.0)
+    plt = _plt()
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    for ax, hp, lab in ((a1, False, "(a) no high-pass"), (a2, True, "(b) 15 kHz high-pass (4th-order Butterworth)")):
+        ax.plot(freq / 1e3, spectra[hp], lw=1)
+        ax.axvline(spur_hz / 1e3, color="C3", ls=":", lw=1, label=f"coupling {spur_hz / 1e3:.1f} kHz (paper: ~4 kHz)")
+        ax.axvline(wall_hz / 1e3, color="k", ls=":", lw=1, label=f"wall at 10 m: {wall_hz / 1e3:.1f} kHz")
+        ax.axvline(est[hp] / 1e3, color="C2", ls="--", lw=1, label=f"peak found {est[hp] / 1e3:.1f} kHz")
+        ax.set_ylabel("|X| (dB re sqrt(W))")
+        ax.set_title(lab, fontsize=9)
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+    h = highpass_response(bench_receiver(True))
+    a2.plot(freq / 1e3, 20 * np.log10(np.abs(h(np.maximum(freq, 1.0)))) + spectra[True].max(), "0.6", lw=0.8)
+    a2.set_xlabel("beat frequency (kHz)")
+    a2.set_xlim(0, 100)
+    r_no, r_hp = p.range_from_beat_m(est[False]), p.range_from_beat_m(est[True])
+    claims = [
+        Claim("without the high-pass the coupling spur wins the peak search", "spur ~4 kHz, false range (Fig. 16a)",
+              f"peak {est[False] / 1e3:.2f} kHz -> {r_no:.2f} m", bool(abs(est[False] - spur_hz) < p.fft_bin_hz)),
+        Claim("the 15 kHz high-pass restores the wall at 10 m", "R = 10 m (Fig. 16b)", f"{r_hp:.3f} m",
+              bool(abs(r_hp - 10.0) < 0.2)),
+    ]
+    notes = ["Bench: 19 dBm, 21 dBi, B 200 MHz, f_m 1 kHz triangle, f_s 400 kS/s, one up ramp "
+             f"({p.n_samples} samples, zero padded x8), internal delay {BENCH_INTERNAL_M} m equivalent calibrated out.",
+             f"Assumed: coupling leak {BENCH_ISOLATION_DB:g} dB below the transmitter at {BENCH_COUPLING_M} m "
+             f"equivalent; wall as a specular mirror with |Gamma| {BENCH_WALL_REFLECTION}; noise figure 10 dB."]
+    cols = dict(frequency_hz=freq, spectrum_db_no_highpass=spectra[False], spectrum_db_highpass=spectra[True])
+    return FigureResult(cols, fig, claims, notes)
+
+
+@figure("mars_fig17", "Bench: estimated range vs tape-measured range, 5-24 m", "Mars paper Fig. 17")
+def mars_fig17(ctx: FigureContext) -> FigureResult:
+    frames = ctx.trials_or(10)
+    rng = ctx.rng
+    r = np.arange(5.0, 24.0 + 1e-9, 1.0)
+    est_hp = bench_ranges(r, rng, True, frames)
+    est_no = bench_ranges(r, rng, False, frames)
+    err = est_hp - r[:, None]
+    std = float(np.std(err))
+    m, lo, hi = mean_ci(est_hp)
+    m0, lo0, hi0 = mean_ci(est_no)
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 5))
+    ax.plot(r, r, "k-", lw=1, label="ideal")
+    ax.errorbar(r, m, yerr=[m - lo, hi - m], fmt="o", ms=4, capsize=2, label=f"with 15 kHz high-pass ({frames} frames)")
+    ax.errorbar(r, m0, yerr=[m0 - lo0, hi0 - m0], fmt="x", ms=4, capsize=2, label="without: the coupling spur")
+    ax.set_xlabel("range by tape measure (m)")
+    ax.set_ylabel("range estimated with radar (m)")
+    ax.set_title(f"std of the error {std:.3f} m (paper, measured: 0.31 m)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    claims = [
+        Claim("with the high-pass every range is recovered", "good agreement (Fig. 17)",
+              f"max |error| {np.max(np.abs(err)):.3f} m", bool(np.max(np.abs(err)) < 0.2)),
+        Claim("standard deviation of the estimate", "0.31 m (measured)", f"{std:.3f} m (simulated)", None,
+              "quoted, not asserted: the bench's spread comes from what the model leaves out (wall roughness, "
+              "ground clutter, cable calibration, VCO nonlinearity)"),
+        Claim("without the high-pass the spur is reported", "false estimation (Fig. 16a)",
+              f"estimates {np.min(est_no):.2f}..{np.max(est_no):.2f} m", bool(np.all(est_no < 1.0))),
+    ]
+    notes = ["Range = mean of the up- and down-ramp beats, ML refinement, internal delay removed (calibrated out)."]
+    cols = dict(range_true_m=r, range_est_m=m, range_est_ci_lo_m=lo, range_est_ci_hi_m=hi, error_m=m - r,
+                range_est_no_highpass_m=m0)
+    return FigureResult(cols, fig, claims, notes)
+
+
+# --------------------------------------------------------------------------------------------------------
+# Extension: Doppler from pitch (Mars paper eq. 11) with DESIGN's signs
+# --------------------------------------------------------------------------------------------------------
+
+DOPPLER_ALTITUDE_M = 1000.0
+DOPPLER_CRUISE_M_S = 100.0  # assumed horizontal cruise speed
+
+
+@figure("ext_mars_doppler_pitch", "Doppler from pitch: triangle up/down vs up-ramp-only (sawtooth) ranging",
+        "extends Mars paper eq. (11) and Sec. IV-E")
+def ext_mars_doppler_pitch(ctx: FigureContext) -> FigureResult:
+    rng = ctx.rng
+    trials = ctx.trials_or(100)
+    p = FMCWParams(carrier_hz=24.15e9, sweep_bandwidth_hz=72.6e6, modulation_hz=66.7, sample_rate_hz=400e3,
+                   shape="triangle", sampling="real", samples_per_ramp=1024, max_range_m=3000.0)
+    pitch_deg = np.arange(-20.0, 20.0 + 1e-9, 1.0)
+    psi = np.deg2rad(pitch_deg)
+    v_r = -DOPPLER_CRUISE_M_S * np.sin(psi)  # DESIGN: nose-up pitch opens the range
+    slant = DOPPLER_ALTITUDE_M / np.cos(psi)
+    z = unit_iq(p, slant, n_ramps=2, radial_velocity_m_s=v_r)  # (P, 2, N)
+    snr = 10.0
+    ph = rng.uniform(0, 2 * np.pi, (pitch_deg.size, trials))
+    up = add_noise(trials_real(z[:, 0], ph), snr, rng)
+    down = add_noise(trials_real(z[:, 1], ph + 1.0), snr, rng)
+    f1 = estimate_beats(up, p.sample_rate_hz)
+    f2 = estimate_beats(down, p.sample_rate_hz)
+    r_tri, v_est = triangle_range_velocity(f1, f2, p)
+    r_up = p.range_from_beat_m(f1)
+    fd_est = (f2 - f1) / 2
+    fd_eq = p.doppler_hz(v_r)
+    bias_cf = -v_r * p.carrier_hz / p.slope_hz_per_s
+    alt = vertical_range_m(r_tri, psi[:, None])
+    fd_m, fd_lo, fd_hi = mean_ci(fd_est)
+    bias_m, bias_lo, bias_hi = mean_ci(r_up - slant[:, None])
+    tri_bias = np.abs(r_tri.mean(axis=-1) - slant)
+    plt = _plt()
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6.5), sharex=True)
+    a1.plot(pitch_deg, fd_eq / 1e3, "k-", lw=1, label="eq. (11) with eq. (6): 2 v_r f_c / c, v_r = -v_h sin(psi)")
+    a1.errorbar(pitch_deg, fd_m / 1e3, yerr=[(fd_m - fd_lo) / 1e3, (fd_hi - fd_m) / 1e3], fmt="o", ms=3,
+                label="(f_b2 - f_b1)/2 from the synthesized ramps")
+    a1.set_ylabel("Doppler f_d (kHz)")
+    a1.legend(fontsize=8)
+    a1.grid(alpha=0.3)
+    a2.plot(pitch_deg, bias_cf, "k-", lw=1, label="closed form -v_r f_c / S")
+    a2.errorbar(pitch_deg, bias_m, yerr=[bias_m - bias_lo, bias_hi - bias_m], fmt="o", ms=3,
+                label="up-ramp-only (sawtooth) range error")
+    a2.plot(pitch_deg, r_tri.mean(axis=-1) - slant, "s", ms=3, label="triangle (f_b1 + f_b2)/2 range error")
+    a2.set_xlabel("pitch psi (deg), nose up > 0")
+    a2.set_ylabel("range error (m)")
+    a2.legend(fontsize=8)
+    a2.grid(alpha=0.3)
+    fig.suptitle(f"Table II sweep, altitude {DOPPLER_ALTITUDE_M:g} m, cruise {DOPPLER_CRUISE_M_S:g} m/s, SNR 10 dB")
+    fd_err = float(np.max(np.abs(fd_m - fd_eq)))
+    bias_err = float(np.max(np.abs(bias_m - bias_cf)))
+    claims = [
+        Claim("Doppler from pitch follows eq. (11) with DESIGN's signs", "f_d = 2 v f_0 / c (eq. 6)",
+              f"max |mean - closed form| {fd_err:.1f} Hz (f_d at 20 deg {fd_eq[-1]:.0f} Hz)",
+              bool(fd_err < 0.01 * np.max(np.abs(fd_eq)) + 5)),
+        Claim("up-ramp-only range is biased by -v_r f_c / S", "(coupling; not in the paper)",
+              f"max |bias - closed form| {bias_err:.2f} m (bias at 20 deg {bias_cf[-1]:.1f} m)",
+              bool(bias_err < 0.5)),
+        Claim("triangle averaging cancels the Doppler", "eq. (5)", f"max |range error| {tri_bias.max():.3f} m",
+              bool(tri_bias.max() < 0.5)),
+        Claim("slant correction R = R' cos(theta) gives the altitude", "R' = R sec(theta) (Fig. 13)",
+              f"max |altitude error| {np.max(np.abs(alt.mean(axis=-1) - DOPPLER_ALTITUDE_M)):.3f} m",
+              bool(np.max(np.abs(alt.mean(axis=-1) - DOPPLER_ALTITUDE_M)) < 0.5)),
+    ]
+    notes = [f"Assumed cruise speed {DOPPLER_CRUISE_M_S:g} m/s (the paper's v_c is not given); a single path along the "
+             "boresight (nadir outside the 5.1 deg beam beyond 2.6 deg of pitch), 1024 samples per ramp at 400 kS/s, "
+             f"{trials} trials per pitch at per-sample SNR 10 dB."]
+    cols = dict(pitch_deg=pitch_deg, radial_velocity_m_s=v_r, f_d_closed_form_hz=fd_eq, f_d_est_hz=fd_m,
+                f_d_ci_lo_hz=fd_lo, f_d_ci_hi_hz=fd_hi, slant_range_m=slant, range_triangle_m=r_tri.mean(axis=-1),
+                range_upramp_m=r_up.mean(axis=-1), upramp_bias_closed_form_m=bias_cf, upramp_bias_m=bias_m,
+                altitude_corrected_m=alt.mean(axis=-1), radial_velocity_est_m_s=v_est.mean(axis=-1))
+    return FigureResult(cols, fig, claims, notes)
