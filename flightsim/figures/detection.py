@@ -82,7 +82,8 @@ def window_samples_of(params: FMCWParams, z: np.ndarray, time_window: float) -> 
 def trials_real(z: np.ndarray, phases: np.ndarray) -> np.ndarray:
     """sqrt(2) Re(z exp(j phi)): real IF of unit power for each trial phase; z (G, N), phases (G, T) ->
     (G, T, N)."""
-    return math.sqrt(2.0) * np.real(z[:, None, :] * np.exp(1j * phases)[..., None])
+    c, s = np.cos(phases)[..., None], np.sin(phases)[..., None]
+    return math.sqrt(2.0) * (z.real[:, None, :] * c - z.imag[:, None, :] * s)
 
 
 def add_noise(x: np.ndarray, snr, rng: np.random.Generator) -> np.ndarray:
@@ -251,8 +252,8 @@ def _window_figure(ctx: FigureContext, detector: str, title: str, paper_text: st
     ax.grid(alpha=0.3)
     rel_txt = ", ".join(f"{w:g} T: {100 * r:.2f}%" for w, r in rel.items())
     claims = [
-        Claim("1/10 T window unsatisfactory", paper_text, f"mean |rel. error| 5-50 m: {rel_txt}",
-              rel[0.1] > 3 * rel[good_from]),
+        Claim("1/10 T window unsatisfactory (error >= 3x that at 1/2 T)", paper_text,
+              f"mean |rel. error| 5-50 m: {rel_txt}", rel[0.1] > 3 * rel[0.5]),
         Claim(f"satisfactory from {good_from:g} T", paper_text, f"{100 * rel[good_from]:.2f}% at {good_from:g} T",
               rel[good_from] < 0.03),
     ]
