@@ -132,6 +132,24 @@ def crossing_snr_db(snr_db: np.ndarray, err: np.ndarray, level: float) -> float:
     return float(snr_db[i] + frac * (snr_db[i + 1] - snr_db[i]))
 
 
+def crb_ratios(snr_db, trials: int, rng: np.random.Generator, n: int = 1024) -> dict:
+    """RMSE / sqrt(CRB_real) of the ML and three-bin refinements per SNR: real tones of random frequency
+    (>= 10 bins from DC and Nyquist) and phase, N = 1024 (DESIGN's physics bar)."""
+    from radar.detection import crb_real_tone_hz2
+
+    out = {}
+    t = np.arange(n)
+    for s_db in snr_db:
+        snr = 10 ** (s_db / 10)
+        k = rng.uniform(10, n / 2 - 10, trials)
+        ph = rng.uniform(0, 2 * np.pi, trials)
+        x = np.sqrt(2 * snr) * np.cos(2 * np.pi * k[:, None] * t / n + ph[:, None]) + rng.standard_normal((trials, n))
+        crb = crb_real_tone_hz2(snr, n, 1.0)
+        out[s_db] = {r: float(np.sqrt(np.mean((estimate_beats(x, 1.0, refine=r) - k / n) ** 2) / crb))
+                     for r in ("ml", "three_bin")}
+    return out
+
+
 # --------------------------------------------------------------------------------------------------------
 # Landing paper Fig. 5: frequency vs altitude, eq. (14) vs FFT
 # --------------------------------------------------------------------------------------------------------
@@ -162,6 +180,7 @@ def landing_fig5(ctx: FigureContext) -> FigureResult:
     slope = np.polyfit(alt, fm, 1)[0]
     max_bin_err = np.max(np.abs(noise_free_bin - p.beat_hz(alt)))
 
+    ratios = crb_ratios((0.0, 10.0, 20.0), ctx.trials_or(500) if ctx.trials is None else max(ctx.trials, 50), rng)
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 4.5))
     ax.plot(alt, f14 / 1e3, "k-", lw=1, label="eq. (14): 800 Hz/m")
@@ -185,6 +204,11 @@ def landing_fig5(ctx: FigureContext) -> FigureResult:
         Claim("refined FFT error", "(not given)", f"max |mean - eq.14| {np.max(np.abs(fm - p.beat_hz(alt))):.2f} Hz",
               bool(np.max(np.abs(fm - p.beat_hz(alt))) < 0.05 * bin_hz)),
     ]
+    claims.append(Claim(
+        "beat RMSE <= 1.2 sqrt(CRB_real), N 1024, beats >= 10 bins from DC/Nyquist, random offsets",
+        "DESIGN bar <= 1.2", ", ".join(f"{s:g} dB: ML {r['ml']:.3f} (three-bin {r['three_bin']:.3f})"
+                                       for s, r in ratios.items()),
+        bool(max(r["ml"] for r in ratios.values()) <= 1.2)))
     notes = [f"Per-sample SNR {snr_db:g} dB, {trials} runs per altitude, random phases; eq. (14) uses c = 3e8 "
              "(800 Hz/m), the simulation the exact c (800.55 Hz/m)."]
     cols = dict(altitude_m=alt, f_eq14_hz=f14, f_fft_bin_hz=fb, f_fft_bin_ci_lo_hz=fb_lo, f_fft_bin_ci_hi_hz=fb_hi,
@@ -740,7 +764,10 @@ def mars_fig16(ctx: FigureContext) -> FigureResult:
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
     h = highpass_response(bench_receiver(True))
-    a2.plot(freq / 1e3, 20 * np.log10(np.abs(h(np.maximum(freq, 1.0)))) + spectra[True].max(), "0.6", lw=0.8)
+    a2.plot(freq / 1e3, 20 * np.log10(np.abs(h(np.maximum(freq, 1.0)))) + spectra[True].max(), "0.6", lw=0.8,
+            label="|H| of the high-pass (shifted)")
+    for ax, hp in ((a1, False), (a2, True)):
+        ax.set_ylim(np.percentile(spectra[hp], 1) - 15, spectra[hp].max() + 8)
     a2.set_xlabel("beat frequency (kHz)")
     a2.set_xlim(0, 100)
     r_no, r_hp = p.range_from_beat_m(est[False]), p.range_from_beat_m(est[True])
