@@ -257,23 +257,31 @@ def _window_figure(ctx: FigureContext, detector: str, title: str, paper_text: st
     est = time_window_sweep(ctx.rng, trials, detector, alt)
     truth = landing_params(0.5).beat_hz(alt)
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(7, 7), sharex=True, gridspec_kw=dict(height_ratios=(3, 2)))
     ax.plot(alt, eq14_beat_hz(alt) / 1e3, "k-", lw=1, label="eq. (14)")
     cols = {"altitude_m": alt, "f_eq14_hz": eq14_beat_hz(alt)}
     rel = {}
     for j, w in enumerate(TIME_WINDOWS):
         m, lo, hi = mean_ci(est[:, j])
-        ax.plot(alt, m / 1e3, "o-", ms=2.5, lw=1, label=f"window {w:g} T")
+        line, = ax.plot(alt, m / 1e3, "o-", ms=2.5, lw=1, label=f"window {w:g} T (mean)")
+        ax.plot(alt, est[:, j, 0] / 1e3, ":", lw=0.8, color=line.get_color())
         ax.fill_between(alt, lo / 1e3, hi / 1e3, alpha=0.25)
         cols[f"f_tw{w:g}_hz"] = m
         cols[f"f_tw{w:g}_ci_lo_hz"] = lo
         cols[f"f_tw{w:g}_ci_hi_hz"] = hi
-        rel[w] = float(np.mean(np.abs(est[alt >= 5, j] - truth[alt >= 5, None]) / truth[alt >= 5, None]))
-    ax.set_xlabel("altitude (m)")
+        e_rel = np.abs(est[:, j] - truth[:, None]) / truth[:, None]
+        em, elo, ehi = mean_ci(e_rel)
+        ax2.semilogy(alt, np.maximum(em, 1e-5), "o-", ms=2.5, lw=1, color=line.get_color())
+        ax2.fill_between(alt, np.maximum(elo, 1e-5), np.maximum(ehi, 1e-5), alpha=0.25, color=line.get_color())
+        cols[f"rel_err_tw{w:g}"] = em
+        rel[w] = float(np.mean(e_rel[alt >= 5]))
     ax.set_ylabel("detected frequency (kHz)")
-    ax.set_title(title)
+    ax.set_title(title + " (dotted: one run)")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
+    ax2.set_xlabel("altitude (m)")
+    ax2.set_ylabel("mean |relative error|")
+    ax2.grid(alpha=0.3, which="both")
     rel_txt = ", ".join(f"{w:g} T: {100 * r:.2f}%" for w, r in rel.items())
     claims = [
         Claim("1/10 T window unsatisfactory (error >= 3x that at 1/2 T)", paper_text,
@@ -493,7 +501,9 @@ def landing_fig13(ctx: FigureContext) -> FigureResult:
     ]
     cols = dict(sir_db=sir, rel_err=m, rel_err_ci_lo=lo, rel_err_ci_hi=hi, p_los=p_los, p_interferer=p_int)
     notes = [f"Per-sample SNR of the LOS 20 dB, random phases of both paths, {trials} runs per point. 'Reported' = "
-             f"the estimate within one FFT bin ({bin_m:.2f} m) of that path's range."]
+             f"the estimate within one FFT bin ({bin_m:.2f} m) of that path's range.",
+             "The hand-over sits near +1.5 dB rather than 0 dB: the peak search compares bins, the LOS beat lies "
+             "1/3 bin off the grid (boxcar scalloping loss 1.65 dB) while the 15 m beat falls on a bin."]
     return FigureResult(cols, fig, claims, notes)
 
 
