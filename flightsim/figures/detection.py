@@ -180,7 +180,7 @@ def landing_fig5(ctx: FigureContext) -> FigureResult:
     slope = np.polyfit(alt, fm, 1)[0]
     max_bin_err = np.max(np.abs(noise_free_bin - p.beat_hz(alt)))
 
-    ratios = crb_ratios((0.0, 10.0, 20.0), ctx.trials_or(500) if ctx.trials is None else max(ctx.trials, 50), rng)
+    ratios = crb_ratios((0.0, 10.0, 20.0), 500, rng)  # the bar's 500 trials, whatever --trials says
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 4.5))
     ax.plot(alt, f14 / 1e3, "k-", lw=1, label="eq. (14): 800 Hz/m")
