@@ -738,12 +738,10 @@ def bench_ranges(range_m, rng: np.random.Generator, highpass: bool, frames: int 
     the internal delay removed (calibrated out)."""
     p = bench_params()
     r = np.atleast_1d(np.asarray(range_m, dtype=float))
-    out = np.empty((r.size, frames))
-    for f in range(frames):
-        y = receive(p, bench_wall_paths(r, rng), bench_receiver(highpass), rng, n_ramps=2)  # (R, 2, N)
-        beats = estimate_beats(y, p.sample_rate_hz, zero_pad=8)
-        out[:, f] = p.range_from_beat_m(beats.mean(axis=-1))
-    return out
+    rr = np.repeat(r, frames)  # frames batched as receive elements
+    y = receive(p, bench_wall_paths(rr, rng), bench_receiver(highpass), rng, n_ramps=2)  # (R frames, 2, N)
+    beats = estimate_beats(y, p.sample_rate_hz, zero_pad=8)
+    return p.range_from_beat_m(beats.mean(axis=-1)).reshape(r.size, frames)
 
 
 @figure("mars_fig16", "Bench spectra at 10 m: the coupling spur without and with the 15 kHz high-pass",
