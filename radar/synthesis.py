@@ -30,9 +30,10 @@ With ``tau_r = tau_k + tau_dot_k r T_r`` the delay at the start of ramp r and ``
 exactly (a quadratic in u, no approximation once the delay is linear in time). The linear coefficient is the
 beat: ``s_i tau + f_i tau_dot``; with ``f_d = -f_c tau_dot`` (closing: ``tau_dot < 0``, ``f_d > 0``) an up
 ramp (``s_i = +S``) beats at ``f_b - f_d`` and a down ramp (``s_i = -S``) at ``-(f_b + f_d)``, the DESIGN's
-f_b1 and f_b2 (``f_i`` differs from f_c by B/2, a relative 2% Doppler-scale error at 4.3 GHz that the exact
-phase carries too). Note the sign of the ``tau_dot`` terms: the form sometimes quoted,
-``(s tau - f_start tau_dot) u - s tau_dot u^2``, belongs to the opposite delay-rate sign convention.
+f_b1 and f_b2. The Doppler part, ``f_i tau_dot`` plus the ``s tau_dot u`` of the quadratic term, is
+``tau_dot`` times the transmitted frequency at the sample, f_c at the centre of a ramp. Note the sign of
+the ``tau_dot`` terms: the form sometimes quoted, ``(s tau - f_start tau_dot) u - s tau_dot u^2``, has
+them the other way round, which would put a closing target's up-ramp beat above the static beat.
 
 **Sign of the I/Q beat on down ramps**: negative (``-(f_b + f_d)``), as a quadrature mixer with this
 ``tx conj(rx)`` convention delivers it; an up-ramp beat is positive. Detectors take the magnitude on down
@@ -58,6 +59,9 @@ Methods
   ``sum_p (j 2 pi Q_k)^p mu^{2p} / p!``, with at least 3 terms and as many as needed for a truncation error
   below ``1e-10`` (``Q`` is ~1e-3 cycles for the landing and Mars settings, so 3-4 terms); every term is one
   type-1 NUFFT (finufft, all terms batched with ``n_trans``): O(K + N log N) per element and ramp.
+- An optional LTI IF response ``H(f)`` (the receiver's high-pass) multiplies each path as a tone in steady
+  state: at its beat at the window's centre (fast) or at each sample's instantaneous beat (exact); the two
+  differ by |dH/df| times the beat's chirp over the window (a few Hz), ~1e-4 relative.
 
 Precision
 ---------
@@ -215,12 +219,19 @@ def beat_signal(params: FMCWParams, paths: PathSet, *, n_ramps: int = 1, first_r
     _check(params, paths, n_ramps, first_ramp, method)
     if not math.isfinite(t0_s):
         raise ConfigError(f"t0_s: must be finite, got {t0_s!r}")
+    if not (isinstance(nufft_eps, float) and 1e-15 <= nufft_eps <= 1e-2):
+        raise ConfigError(f"nufft_eps: must be a float in [1e-15, 1e-2], got {nufft_eps!r}")
     n, n_el = params.n_samples, paths.n_elements
     out = np.zeros((n_el, n_ramps, n), dtype=np.complex128)
     if paths.n_paths:
         lo, hi = _delay_span(params, paths, n_ramps)
         if np.any(lo < 0):
             raise ConfigError("delay_rate: a path's delay becomes negative within the frame")
+        if np.any(hi >= params.ramp_duration_s):
+            raise ConfigError(
+                f"delay_s: a path's delay ({hi.max():.6g} s) reaches a whole ramp "
+                f"({params.ramp_duration_s:.6g} s) within the frame"
+            )
         if method == "fast" and np.any(hi > params.sample_times_s[0]):
             raise ConfigError(
                 f"delay_s: a path's delay ({hi.max():.6g} s) exceeds the blanking interval "
