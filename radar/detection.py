@@ -285,19 +285,22 @@ def estimate_beats(
     n = x.shape[-1]
     nfft = int(zero_pad) * n
     freq, spec = beat_spectrum(x, sample_rate_hz, window=window, zero_pad=zero_pad)
-    power = np.abs(spec) ** 2
+    power = spec.real**2 + spec.imag**2
     mask = _gate_mask(freq, min_beat_hz, max_beat_hz)
     if not mask.any():
         raise ConfigError(f"min_beat_hz: the gate {min_beat_hz:g} Hz .. {max_beat_hz} Hz leaves no FFT bin")
     # a peak is a local maximum inside the gate (not the gate's edge on the skirt of a gated-out tone)
-    if real:
-        left = np.concatenate([power[..., :1], power[..., :-1]], axis=-1)
-        right = np.concatenate([power[..., 1:], power[..., -1:]], axis=-1)
+    if mask.all():  # no gate: the largest bin is a local maximum
+        k = np.argmax(power, axis=-1)
     else:
-        left, right = np.roll(power, 1, axis=-1), np.roll(power, -1, axis=-1)
-    local = (power >= left) & (power >= right) & mask
-    local |= mask & ~local.any(axis=-1, keepdims=True)  # no local maximum: the gated maximum
-    k = np.argmax(np.where(local, power, -1.0), axis=-1)
+        if real:
+            left = np.concatenate([power[..., :1], power[..., :-1]], axis=-1)
+            right = np.concatenate([power[..., 1:], power[..., -1:]], axis=-1)
+        else:
+            left, right = np.roll(power, 1, axis=-1), np.roll(power, -1, axis=-1)
+        local = (power >= left) & (power >= right) & mask
+        local |= mask & ~local.any(axis=-1, keepdims=True)  # no local maximum: the gated maximum
+        k = np.argmax(np.where(local, power, -1.0), axis=-1)
     if refine == "none":
         return freq[k]
     if real:  # interpolation needs both neighbours; the refinement moves the estimate back towards DC/Nyquist
