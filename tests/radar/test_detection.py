@@ -201,3 +201,18 @@ def test_false_beat_1e4_crossing_near_minus_10_5_db():
     crossing = brentq(g, -13, -8, xtol=0.01)
     assert -11.1 < crossing < -9.9  # measured -10.1 dB; the paper's 6 dB is not reproduced under eq. (25)
     assert false_beat_probability(10 ** 0.6, 1024, 10e3, 400e3) < 1e-12
+
+
+@pytest.mark.parametrize("window", ["boxcar", "hann", ("chebwin", 50)])
+@pytest.mark.parametrize("zero_pad", [1, 2])
+def test_noise_free_tones_anywhere_from_dc_to_nyquist(window, zero_pad):
+    # real tones 1 bin from DC to 1 bin from Nyquist, any phase: the image-aware refinement is exact
+    rng = np.random.default_rng(21)
+    n = 512
+    k = rng.uniform(1.0, n / 2 - 1.0, 600)
+    ph = rng.uniform(0, 2 * np.pi, 600)
+    x = np.cos(2 * np.pi * k[:, None] * np.arange(n) / n + ph[:, None])
+    err_bins = np.abs(estimate_beats(x, float(n), window=window, zero_pad=zero_pad) - k)
+    assert err_bins.max() < 1e-3
+    z = np.exp(-2j * np.pi * k[:, None] * np.arange(n) / n)
+    assert np.abs(estimate_beats(z, float(n), window=window, zero_pad=zero_pad) + k).max() < 1e-4
