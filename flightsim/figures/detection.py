@@ -40,6 +40,7 @@ C = SPEED_OF_LIGHT_M_S
 #: Comparator hysteresis of the level-crossing detector, in noise standard deviations (per channel).
 HYSTERESIS_SIGMA = 2.0
 TIME_WINDOWS = (0.1, 0.25, 0.5, 1.0, 2.0)  # fractions of T (the paper's "wavelengths")
+FIG11_IF_HZ = 100e3  # the band-limited IF of Fig. 11's sensitivity case
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -359,10 +360,28 @@ def landing_fig9(ctx: FigureContext) -> FigureResult:
 # --------------------------------------------------------------------------------------------------------
 
 
+def if_noise(shape, sample_rate_hz: float, if_bandwidth_hz: float | None, rng: np.random.Generator,
+             complex_: bool = False) -> np.ndarray:
+    """Unit-variance Gaussian noise, white to f_s/2 or through a 4th-order Butterworth IF low-pass at
+    ``if_bandwidth_hz`` (circular filtering, :func:`radar.channel.filter_stationary_noise`), renormalized
+    so that the per-sample SNR keeps its meaning (signal variance over noise variance at the ADC)."""
+    from radar.channel import filter_stationary_noise
+
+    n = rng.standard_normal(shape)
+    if complex_:
+        n = (n + 1j * rng.standard_normal(shape)) * math.sqrt(0.5)
+    if if_bandwidth_hz is None:
+        return n
+    n = filter_stationary_noise(n, sample_rate_hz, lambda f: 1.0 / np.sqrt(1.0 + (np.abs(f) / if_bandwidth_hz) ** 8))
+    # |H|^2 integrates to about 1.026 B_IF: the power lost is deterministic, restore unit variance exactly
+    return n / math.sqrt(np.mean(np.abs(n) ** 2))
+
+
 def fig11_errors(snr_db, trials: int, rng: np.random.Generator, *, altitude_m: float = 10.0,
-                 hysteresis_sigma=(HYSTERESIS_SIGMA,)):
+                 hysteresis_sigma=(HYSTERESIS_SIGMA,), if_bandwidth_hz: float | None = None):
     """Absolute relative beat error (S, T) of the FFT (ML-refined, boxcar) and of the level-crossing
-    detectors at ``altitude_m``, window T/2, real sampling 1 MS/s, noise white up to f_s/2.
+    detectors at ``altitude_m``, window T/2, real sampling 1 MS/s, noise white up to f_s/2 (or through an IF
+    low-pass of ``if_bandwidth_hz``).
 
     Returns a dict: ``fft``, and ``lc_h{k}``, ``lcq_h{k}`` for each hysteresis k (noise sigmas).
     """
@@ -378,8 +397,8 @@ def fig11_errors(snr_db, trials: int, rng: np.random.Generator, *, altitude_m: f
         snr = 10 ** (s_db / 10)
         ph = rng.uniform(0, 2 * np.pi, trials)
         zq = z[None, :] * np.exp(1j * ph)[:, None]
-        x = add_noise(math.sqrt(2) * zq.real, snr, rng)
-        xq = add_noise(zq, snr, rng)
+        x = math.sqrt(2) * zq.real + if_noise(zq.shape, p.sample_rate_hz, if_bandwidth_hz, rng) / math.sqrt(snr)
+        xq = zq + if_noise(zq.shape, p.sample_rate_hz, if_bandwidth_hz, rng, complex_=True) / math.sqrt(snr)
         out["fft"][i] = np.abs(estimate_beats(x, p.sample_rate_hz) - truth) / truth
         for k in hysteresis_sigma:
             out[f"lc_h{k:g}"][i] = np.abs(level_crossing_beats(x, p.sample_rate_hz, k / math.sqrt(snr)) - truth) / truth
@@ -417,6 +436,13 @@ def landing_fig11(ctx: FigureContext) -> FigureResult:
     x_lcq = crossing_snr_db(snr_db, cols["rel_err_lc_quadrature"], 0.05)
     x_lc = crossing_snr_db(snr_db, cols["rel_err_lc"], 0.05)
     margins = {k: crossing_snr_db(snr_db, err[f"lcq_h{k:g}"].mean(axis=-1), 0.05) - x_fft for k in hs}
+    err_if = fig11_errors(snr_db, trials, ctx.rng, if_bandwidth_hz=FIG11_IF_HZ)
+    cols["rel_err_fft_if100k"] = err_if["fft"].mean(axis=-1)
+    cols["rel_err_lc_quadrature_if100k"] = err_if[f"lcq_h{h}"].mean(axis=-1)
+    x_fft_if = crossing_snr_db(snr_db, cols["rel_err_fft_if100k"], 0.05)
+    x_lcq_if = crossing_snr_db(snr_db, cols["rel_err_lc_quadrature_if100k"], 0.05)
+    ax.semilogy(snr_db, cols["rel_err_fft_if100k"], "C0:", lw=1, label="FFT, 100 kHz IF filter")
+    ax.semilogy(snr_db, cols["rel_err_lc_quadrature_if100k"], "C2:", lw=1, label="LC quadrature, 100 kHz IF")
     ax.annotate("", xy=(x_fft, 0.05), xytext=(x_fft + 15, 0.05), arrowprops=dict(arrowstyle="<->", color="C3"))
     ax.text(x_fft + 7.5, 0.065, "paper: >= 15 dB", color="C3", ha="center", fontsize=8)
     ax.set_xlabel("per-sample SNR (dB)")
@@ -430,6 +456,10 @@ def landing_fig11(ctx: FigureContext) -> FigureResult:
         Claim("FFT margin over the quadrature level crossing at 5% error", ">= 15 dB",
               f"{margin:.1f} dB (FFT {x_fft:.1f} dB, LC quadrature {x_lcq:.1f} dB, LC {x_lc:.1f} dB)",
               bool(margin >= 15)),
+        Claim("margin with a 100 kHz IF low-pass (4th order) at the same per-sample SNR", ">= 15 dB",
+              f"{x_lcq_if - x_fft_if:.1f} dB (FFT {x_fft_if:.1f} dB, LC quadrature {x_lcq_if:.1f} dB)", None,
+              "quoted: band-limiting the noise at a fixed per-sample SNR helps the counter and costs the FFT; "
+              "the paper states neither its IF bandwidth nor its hysteresis"),
         Claim("margin vs the comparator hysteresis", "(not given)",
               ", ".join(f"+/-{k:g} sigma: {v:.1f} dB" for k, v in margins.items()), None,
               "the level-crossing curves depend on the hysteresis; the paper does not state it"),
@@ -438,7 +468,10 @@ def landing_fig11(ctx: FigureContext) -> FigureResult:
              "(I/Q at 1 MS/s for the quadrature counter); IF/noise bandwidth f_s/2 = 500 kHz, white.",
              f"Comparator hysteresis +/-{HYSTERESIS_SIGMA:g} noise standard deviations per channel (set against "
              "the receiver's noise floor, so at low SNR the comparator still toggles on noise).",
-             "Level-crossing frequency: toggles / (2 T_w), quadrature (I + Q toggles) / (4 T_w)."]
+             "Level-crossing frequency: toggles / (2 T_w), quadrature (I + Q toggles) / (4 T_w).",
+             "Dotted: noise through a 100 kHz 4th-order IF low-pass, compared at equal per-sample SNR (eq. 25). At "
+             "equal echo power and noise density that IF has a 7 dB higher per-sample SNR than noise white to "
+             "500 kHz, so on a noise-density axis the FFT curve barely moves and the counter gains."]
     return FigureResult(cols, fig, claims, notes)
 
 
