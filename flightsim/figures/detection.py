@@ -618,9 +618,9 @@ def landing_fig15(ctx: FigureContext) -> FigureResult:
               + (amp[:, None] * np.exp(1j * ph[1]))[..., None] * z_nlos[:, None, :])
         x = add_noise(math.sqrt(2) * zz.real, 10 ** 3.0, rng)
         est[i] = estimate_beats(x, p.sample_rate_hz)
-    m = est.mean(axis=-1)
     f_los = p.beat_hz(los_ns * 1e-9 * C / 2)
-    longer = nlos_ns[None, :] >= los_ns[:, None] + 2 * 1e9 * 2 * p.fft_bin_range_m / C  # two bins further
+    two_bins_ns = 2 * (2 * p.fft_bin_range_m / C) * 1e9  # round-trip delay of two FFT bins
+    longer = nlos_ns[None, :] >= los_ns[:, None] + two_bins_ns
     dev_bins = np.abs(est - f_los[:, None, None]) / p.fft_bin_hz
     max_dev = float(np.max(np.where(longer[..., None], dev_bins, 0.0)))
     plt = _plt()
@@ -642,7 +642,6 @@ def landing_fig15(ctx: FigureContext) -> FigureResult:
                     f"max deviation {max_dev:.3f} bin for NLOS >= 2 bins longer", bool(max_dev < 0.5))]
     notes = [f"{trials} runs per point, random phases; NLOS shorter than the LOS is stronger (R^-4) and is detected "
              "instead, as the paper notes for obstacles nearer than the ground.", f"bin {p.fft_bin_hz:.0f} Hz."]
-    _ = m
     return FigureResult(cols, fig, claims, notes)
 
 
