@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from flightsim.figures import Claim, FigureContext, FigureResult, figure
+from radar import presets
 from radar.channel import ReceiverParams, receive
 from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.detection import (
@@ -733,23 +734,22 @@ def mars_fig9(ctx: FigureContext) -> FigureResult:
 # Mars paper Figs. 16-17: the bench against a wall
 # --------------------------------------------------------------------------------------------------------
 
-BENCH_TX_W = 10 ** (19 / 10) * 1e-3  # 19 dBm
-BENCH_GAIN = 10 ** (21 / 10)  # 21 dBi
+BENCH = presets.get("mars_bench")  # Tables III-V: 19 dBm, 21 dBi, 200 MHz, f_m 1 kHz, 2.25 m internal delay
+BENCH_TX_W = BENCH.budget.tx_power_w
+BENCH_GAIN = BENCH.budget.tx_gain
 BENCH_ISOLATION_DB = 40.0  # assumed tx-rx antenna isolation of the coupling leak
 BENCH_WALL_REFLECTION = 0.5  # |Gamma| of concrete at normal incidence (assumed)
-BENCH_INTERNAL_M = 2.25  # internal (cable) delay as an equivalent range
+BENCH_INTERNAL_M = BENCH.installation_delay_s * C / 2  # internal (cable) delay as an equivalent range, 2.25 m
 BENCH_COUPLING_M = 1.5  # coupling path equivalent range (the 4 kHz spur)
 
 
 def bench_params() -> FMCWParams:
     """The Mars bench (Tables III-V): 24.15 GHz, 200 MHz, f_m 1 kHz triangle, 400 kS/s, 2.25 m internal delay."""
-    return FMCWParams(carrier_hz=24.15e9, sweep_bandwidth_hz=200e6, modulation_hz=1000.0, sample_rate_hz=400e3,
-                      shape="triangle", sampling="real", max_range_m=30.0,
-                      installation_delay_s=2 * BENCH_INTERNAL_M / C)
+    return dataclasses.replace(BENCH.fmcw, max_range_m=30.0)  # the bench measured 5-24 m
 
 
 def bench_receiver(highpass: bool) -> ReceiverParams:
-    return ReceiverParams(noise_figure_db=10.0, antenna_temperature_k=290.0, highpass_hz=15e3 if highpass else None,
+    return BENCH.receiver(noise_figure_db=10.0, highpass_hz=BENCH.highpass_hz if highpass else None,
                           highpass_order=4, coupling_range_m=BENCH_COUPLING_M,
                           coupling_power_w=BENCH_TX_W * 10 ** (-BENCH_ISOLATION_DB / 10), coupling_phase_rad=0.7)
 
