@@ -1,0 +1,71 @@
+"""Cramer-Rao bounds on ULA directions theta (Stoica and Nehorai 1989, 1990).
+
+For K sources with steering A (M x K), derivatives D = [da/dtheta_k], P_perp = I - A (A^H A)^-1 A^H,
+source covariance P, white noise variance sigma^2 and N snapshots:
+
+    deterministic (conditional) model:  CRB_det = sigma^2 / (2N) {Re[(D^H P_perp D) . P^T]}^-1,
+    stochastic (unconditional) model:   CRB_sto = sigma^2 / (2N) {Re[(D^H P_perp D) . (P A^H R^-1 A P)^T]}^-1,
+
+with R = A P A^H + sigma^2 I and . the elementwise product. CRB_sto >= CRB_det; MUSIC attains CRB_sto
+for uncorrelated sources as N grows. For one source on a ULA at element SNR s:
+CRB_sto = (1 + 1/(M s)) / (2 N s (2 pi Delta/lambda)^2 cos^2(theta) M (M^2 - 1)/12).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from radar.array import ULA
+from radar.errors import ConfigError
+
+
+def _setup(array, theta_rad, source_cov, noise_var, n_snapshots):
+    if not isinstance(array, ULA):
+        raise ConfigError("array: these bounds are for theta of a radar.array.ULA")
+    if not (n_snapshots >= 1):
+        raise ConfigError(f"n_snapshots: must be >= 1, got {n_snapshots!r}")
+    if not (noise_var > 0):
+        raise ConfigError(f"noise_var: must be positive, got {noise_var!r}")
+    th = np.atleast_1d(np.asarray(theta_rad, dtype=float))
+    k = th.shape[-1]
+    p = np.asarray(source_cov, dtype=complex)
+    if p.ndim == 0 or (p.shape[-1:] == (k,) and p.ndim == 1):
+        p = np.eye(k) * p if p.ndim == 0 else np.diag(p)
+    a, da, _ = array.steering_theta_derivatives(th)  # (..., K, M)
+    a = np.swapaxes(a, -1, -2)
+    d = np.swapaxes(da, -1, -2)
+    ah = np.swapaxes(a.conj(), -1, -2)
+    m = array.n_elements
+    p_perp = np.eye(m) - a @ np.linalg.solve(ah @ a, ah)
+    h = np.swapaxes(d.conj(), -1, -2) @ p_perp @ d
+    return a, ah, h, p
+
+
+def crb_stochastic(array: ULA, theta_rad, source_cov, noise_var: float, n_snapshots: int) -> np.ndarray:
+    """Stochastic CRB on theta.
+
+    Parameters
+    ----------
+    array : ULA
+    theta_rad : (..., K) float, radians
+    source_cov : scalar power, (K,) powers or (K, K) covariance, same units as ``noise_var``
+    noise_var : float
+    n_snapshots : int
+
+    Returns
+    -------
+    (..., K, K) float, rad^2 (the diagonal is the per-source variance bound).
+    """
+    a, ah, h, p = _setup(array, theta_rad, source_cov, noise_var, n_snapshots)
+    m = a.shape[-2]
+    r = a @ p @ ah + noise_var * np.eye(m)
+    b = p @ ah @ np.linalg.solve(r, a) @ p
+    fim = np.real(h * np.swapaxes(b, -1, -2))
+    return noise_var / (2 * n_snapshots) * np.linalg.inv(fim)
+
+
+def crb_deterministic(array: ULA, theta_rad, source_cov, noise_var: float, n_snapshots: int) -> np.ndarray:
+    """Deterministic CRB on theta for sources of (sample) covariance ``source_cov``; (..., K, K) rad^2."""
+    _a, _ah, h, p = _setup(array, theta_rad, source_cov, noise_var, n_snapshots)
+    fim = np.real(h * np.swapaxes(p, -1, -2))
+    return noise_var / (2 * n_snapshots) * np.linalg.inv(fim)

@@ -1,0 +1,236 @@
+"""MUSIC (Schmidt 1986; landing paper eq. 21): 1-D for a ULA, refined beyond the grid, root-MUSIC, and
+2-D (azimuth, elevation) for any array.
+
+1-D MUSIC minimizes f(theta) = ||E_n^H a(theta)||^2 (the inverse of eq. 21's pseudo-spectrum). A coarse
+grid (a tenth of the beamwidth) finds the K deepest minima; Newton steps on f with the analytic first and
+second derivatives of a(theta) then polish each to machine precision, so the estimate is the exact
+pseudo-spectrum peak and not the grid point nearest to it. :func:`grid_music` stops at the grid (as
+pyroomacoustics does) and is kept for comparison only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from radar.array import ULA, ArrayGeometry, azel_from_direction
+from radar.doa._base import (
+    check_n_sources,
+    noise_subspace,
+    prepared_covariance,
+    theta_grid,
+    top_peaks_1d,
+    top_peaks_2d,
+)
+from radar.errors import ConfigError
+
+_NEWTON_STEPS = 6
+
+
+def _require_ula(array) -> ULA:
+    if not isinstance(array, ULA):
+        raise ConfigError("array: 1-D theta estimation needs a radar.array.ULA; use music_2d for other arrays")
+    return array
+
+
+def music_spectrum(snapshots, array: ArrayGeometry, n_sources: int, directions, smoothing=None,
+                   fb: bool = False) -> np.ndarray:
+    """MUSIC pseudo-spectrum 1 / ||E_n^H a(d)||^2 (eq. 21) at ``directions`` (G, 3): (..., G) float."""
+    r, sub = prepared_covariance(snapshots, array, smoothing, fb)
+    k = check_n_sources(n_sources, sub.n_elements)
+    en = noise_subspace(r, k)
+    a = sub.steering(np.asarray(directions, dtype=float))
+    a = a / np.linalg.norm(a, axis=-1, keepdims=True)
+    proj = np.einsum("gm,...mk->...gk", a.conj(), en)
+    return 1.0 / np.sum(np.abs(proj) ** 2, axis=-1)
+
+
+def _cost_1d(en: np.ndarray, ula: ULA, theta: np.ndarray):
+    """f, f', f'' of f = ||E_n^H a||^2 at theta (..., K) for noise subspaces en (..., M, M-K)."""
+    a, da, d2a = ula.steering_theta_derivatives(theta)  # (..., K, M)
+    pa = np.einsum("...mr,...km->...kr", en.conj(), a)
+    pda = np.einsum("...mr,...km->...kr", en.conj(), da)
+    pd2a = np.einsum("...mr,...km->...kr", en.conj(), d2a)
+    f = np.sum(np.abs(pa) ** 2, axis=-1)
+    f1 = 2 * np.sum(np.real(pda.conj() * pa), axis=-1)
+    f2 = 2 * np.sum(np.real(pd2a.conj() * pa) + np.abs(pda) ** 2, axis=-1)
+    return f, f1, f2
+
+
+def _grid_minima(en, ula: ULA, k: int, step_rad: float):
+    grid = theta_grid(step_rad)
+    a = ula.steering_theta(grid)  # (G, M)
+    proj = np.einsum("gm,...mr->...gr", a.conj(), en)
+    cost = np.sum(np.abs(proj) ** 2, axis=-1)  # (..., G)
+    idx = top_peaks_1d(-cost, k)
+    return grid[idx], grid
+
+
+def music(snapshots, array: ArrayGeometry, n_sources: int, smoothing=None, fb: bool = False,
+          method: str = "newton", grid_step_rad: float | None = None, sort: bool = True) -> np.ndarray:
+    """MUSIC direction estimates.
+
+    Parameters
+    ----------
+    snapshots : (..., M, N) complex
+        Elements x snapshots, any leading batch axes.
+    array : radar.array.ULA for theta; any other array gives (azimuth, elevation) via :func:`music_2d`.
+    n_sources : int
+    smoothing : int or (int, int), optional
+        Spatial smoothing subarray size (coherent sources).
+    fb : bool
+        Forward-backward averaging.
+    method : {"newton", "root"}
+        ULA only: grid + Newton polishing on the pseudo-spectrum, or root-MUSIC.
+    grid_step_rad : float, optional
+        Coarse grid step; default a tenth of the -3 dB beamwidth, at most 0.5 deg.
+    sort : bool
+        Sort the angles ascending.
+
+    Returns
+    -------
+    ULA: (..., K) float, theta from broadside, radians. Other arrays: (..., K, 2) float, (az, el) radians.
+    """
+    if not isinstance(array, ULA):
+        return music_2d(snapshots, array, n_sources, smoothing=smoothing, fb=fb)
+    if method == "root":
+        return root_music(snapshots, array, n_sources, smoothing=smoothing, fb=fb)
+    if method != "newton":
+        raise ConfigError(f"method: must be 'newton' or 'root', got {method!r}")
+    r, sub = prepared_covariance(snapshots, array, smoothing, fb)
+    k = check_n_sources(n_sources, sub.n_elements)
+    en = noise_subspace(r, k)
+    if grid_step_rad is None:
+        grid_step_rad = min(np.radians(0.5), sub.beamwidth_rad(-3.0) / 10) if sub.n_elements > 1 else np.radians(0.5)
+    theta, _ = _grid_minima(en, sub, k, grid_step_rad)
+    theta = _newton_polish(en, sub, theta, grid_step_rad)
+    return np.sort(theta, axis=-1) if sort else theta
+
+
+def _newton_polish(en, ula: ULA, theta, step_rad: float) -> np.ndarray:
+    """Newton steps on f = ||E_n^H a(theta)||^2, each clamped to one grid step; a step is taken only
+    where f'' > 0 (a minimum), otherwise the point stays."""
+    lim = np.pi / 2
+    for _ in range(_NEWTON_STEPS):
+        _, f1, f2 = _cost_1d(en, ula, theta)
+        step = np.where(f2 > 0, -f1 / np.where(f2 > 0, f2, 1.0), 0.0)
+        theta = np.clip(theta + np.clip(step, -step_rad, step_rad), -lim, lim)
+    return theta
+
+
+def grid_music(snapshots, array: ULA, n_sources: int, grid_step_rad: float = np.radians(0.1),
+               smoothing=None, fb: bool = False) -> np.ndarray:
+    """MUSIC stopped at the grid (0.1 deg by default, as pyroomacoustics does): (..., K) theta, radians.
+    Kept to show what the off-grid refinement of :func:`music` buys."""
+    ula = _require_ula(array)
+    r, sub = prepared_covariance(snapshots, ula, smoothing, fb)
+    k = check_n_sources(n_sources, sub.n_elements)
+    theta, _ = _grid_minima(noise_subspace(r, k), sub, k, grid_step_rad)
+    return np.sort(theta, axis=-1)
+
+
+def root_music(snapshots, array: ULA, n_sources: int, smoothing=None, fb: bool = False) -> np.ndarray:
+    """Root-MUSIC (Barabell 1983) for a ULA: (..., K) theta, radians.
+
+    With a_m = z^-(m - c), z = exp(j mu), a^H C a = sum_l c_l z^l, c_l the sum of the l-th diagonal of
+    C = E_n E_n^H (l = i - j). The K roots inside the unit circle nearest to it give mu = arg z and
+    theta = asin(mu / (2 pi Delta / lambda)). Roots come from the batched companion-matrix eigenvalues.
+    """
+    ula = _require_ula(array)
+    r, sub = prepared_covariance(snapshots, ula, smoothing, fb)
+    m = sub.n_elements
+    k = check_n_sources(n_sources, m)
+    en = noise_subspace(r, k)
+    c = en @ np.swapaxes(en.conj(), -1, -2)
+    # coefficient of z^l for l = M-1 down to -(M-1): sum of the l-th diagonal (i - j = l)
+    coeffs = np.stack([np.trace(c, offset=-l, axis1=-2, axis2=-1) for l in range(m - 1, -m, -1)], axis=-1)
+    deg = 2 * m - 2
+    lead = coeffs[..., :1]
+    comp = np.zeros((*coeffs.shape[:-1], deg, deg), dtype=complex)
+    comp[..., 0, :] = -coeffs[..., 1:] / lead
+    comp[..., np.arange(1, deg), np.arange(deg - 1)] = 1.0
+    roots = np.linalg.eigvals(comp)
+    mag = np.abs(roots)
+    inside = mag <= 1.0
+    dist = np.where(inside, 1.0 - mag, np.inf)
+    order = np.argsort(dist, axis=-1)[..., :k]
+    z = np.take_along_axis(roots, order, axis=-1)
+    s = np.angle(z) / (2 * np.pi * sub.spacing_wavelengths)
+    return np.sort(np.arcsin(np.clip(s, -1, 1)), axis=-1)
+
+
+def _uv_directions(u, v, hemisphere: float):
+    w2 = 1.0 - u**2 - v**2
+    w = hemisphere * np.sqrt(np.clip(w2, 0.0, None))
+    return np.stack([u, v, w], axis=-1), w2 >= 0
+
+
+def music_2d(snapshots, array: ArrayGeometry, n_sources: int, smoothing=None, fb: bool = False,
+             grid_points: int = 81, hemisphere: str = "lower", return_directions: bool = False):
+    """2-D MUSIC over direction cosines (u, v) = (d_x, d_y), d_z = +sqrt(1 - u^2 - v^2) ("lower": below
+    the body x-y plane, where a downward-looking planar array sees) or negative ("upper").
+
+    A ``grid_points`` x ``grid_points`` grid on the unit disc finds the K deepest minima of
+    f = ||E_n^H a||^2; Newton steps on a local quadratic fit (central differences, step shrinking from a
+    grid cell to 1e-6) then refine each estimate beyond the grid.
+
+    Returns
+    -------
+    (..., K, 2) float: (azimuth, elevation), radians; with ``return_directions`` the unit vectors
+    (..., K, 3) instead.
+    """
+    r, sub = prepared_covariance(snapshots, array, smoothing, fb)
+    k = check_n_sources(n_sources, sub.n_elements)
+    en = noise_subspace(r, k)
+    sign = {"lower": 1.0, "upper": -1.0}.get(hemisphere)
+    if sign is None:
+        raise ConfigError(f"hemisphere: must be 'lower' or 'upper', got {hemisphere!r}")
+    g = np.linspace(-1.0, 1.0, grid_points)
+    uu, vv = np.meshgrid(g, g, indexing="ij")
+    dirs, valid = _uv_directions(uu, vv, sign)
+
+    a_grid = sub.steering(dirs[valid])
+    a_grid = a_grid / np.linalg.norm(a_grid, axis=-1, keepdims=True)
+    proj = np.einsum("gm,...mr->...gr", a_grid.conj(), en)
+    c_valid = np.sum(np.abs(proj) ** 2, axis=-1)
+    spec = np.full(en.shape[:-2] + valid.shape, np.nan)
+    spec[..., valid] = -c_valid
+    flat = top_peaks_2d(spec, k)
+    u = uu.ravel()[flat]
+    v = vv.ravel()[flat]
+
+    def f(u_, v_):
+        d, _ = _uv_directions(u_, v_, sign)
+        a = sub.steering(d)  # (..., K, M)
+        a = a / np.linalg.norm(a, axis=-1, keepdims=True)
+        p = np.einsum("...mr,...km->...kr", en.conj(), a)
+        out = np.sum(np.abs(p) ** 2, axis=-1)
+        return np.where(u_**2 + v_**2 < 1.0, out, np.inf)
+
+    h = g[1] - g[0]
+    for _ in range(80):
+        if h < 1e-7:
+            break
+        f0 = f(u, v)
+        fu_p, fu_m = f(u + h, v), f(u - h, v)
+        fv_p, fv_m = f(u, v + h), f(u, v - h)
+        fpp, fmm = f(u + h, v + h), f(u - h, v - h)
+        gu = (fu_p - fu_m) / (2 * h)
+        gv = (fv_p - fv_m) / (2 * h)
+        huu = (fu_p - 2 * f0 + fu_m) / h**2
+        hvv = (fv_p - 2 * f0 + fv_m) / h**2
+        huv = (fpp + fmm + 2 * f0 - fu_p - fu_m - fv_p - fv_m) / (2 * h**2)
+        det = huu * hvv - huv**2
+        ok = np.isfinite(det) & (det > 0) & (huu > 0)
+        safe = np.where(ok, det, 1.0)
+        du = np.where(ok, -(hvv * gu - huv * gv) / safe, 0.0)
+        dv = np.where(ok, -(huu * gv - huv * gu) / safe, 0.0)
+        du, dv = np.clip(du, -h, h), np.clip(dv, -h, h)
+        better = f(u + du, v + dv) <= f0
+        u = np.where(better, u + du, u)
+        v = np.where(better, v + dv, v)
+        h = h / 4 if not np.any(better & ((np.abs(du) >= h) | (np.abs(dv) >= h))) else h
+    d, _ = _uv_directions(u, v, sign)
+    if return_directions:
+        return d
+    az, el = azel_from_direction(d)
+    return np.stack([az, el], axis=-1)
