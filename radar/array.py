@@ -83,6 +83,23 @@ class IsotropicPattern:
         return np.ones(np.shape(directions)[:-1])
 
 
+class CosinePattern:
+    """Element power gain 2 (q + 1) cos^q(angle off boresight) in front, 0 behind (directivity
+    2 (q + 1): q = 4 gives 10 dBi, the landing paper's altimeter antenna). Boresight body +z by default."""
+
+    def __init__(self, exponent: float = 4.0, boresight=(0.0, 0.0, 1.0)):
+        if not (exponent >= 0):
+            raise ConfigError(f"exponent: must be >= 0, got {exponent!r}")
+        b = np.asarray(boresight, dtype=float)
+        self.exponent = float(exponent)
+        self.boresight = b / np.linalg.norm(b)
+
+    def gain(self, directions) -> np.ndarray:
+        """``directions`` (..., 3) unit vectors -> (...,) float, linear power gain."""
+        c = np.clip(np.asarray(directions, dtype=float) @ self.boresight, 0.0, None)
+        return 2.0 * (self.exponent + 1.0) * c**self.exponent
+
+
 def _check_carrier(carrier_hz) -> float:
     if not (isinstance(carrier_hz, int | float) and np.isfinite(carrier_hz) and carrier_hz > 0):
         raise ConfigError(f"carrier_hz: must be a finite positive frequency, got {carrier_hz!r}")
@@ -171,7 +188,7 @@ class ArrayGeometry:
         return 2.0 * self.aperture_m**2 / self.wavelength_m
 
     # --- steering -----------------------------------------------------------------------------------
-    def steering(self, directions, carrier_hz: float | None = None) -> np.ndarray:
+    def steering(self, directions, carrier_hz: float | None = None, include_pattern: bool = True) -> np.ndarray:
         """Plane-wave steering vectors a(d) = sqrt(g(d)) exp(-j k p_m . d).
 
         Parameters
@@ -180,6 +197,9 @@ class ArrayGeometry:
             Unit vectors in the body frame from the array towards the source.
         carrier_hz : float, optional
             Overrides the array's carrier (e.g. a sub-band's centre), Hz.
+        include_pattern : bool
+            Scale by sqrt(g(d)); DOA searches leave it out (a pattern common to all elements cancels in
+            the normalized steering vector and its zeros would make that undefined).
 
         Returns
         -------
@@ -188,12 +208,15 @@ class ArrayGeometry:
         d = np.asarray(directions, dtype=float)
         k = self.wavenumber_rad_m if carrier_hz is None else 2 * np.pi * _check_carrier(carrier_hz) / SPEED_OF_LIGHT_M_S
         phase = -k * np.einsum("...i,mi->...m", d, self.relative_positions_m)
+        if not include_pattern:
+            return np.exp(1j * phase)
         amp = np.sqrt(self.element_pattern.gain(d))[..., None]
         return amp * np.exp(1j * phase)
 
-    def steering_azel(self, az_rad, el_rad, carrier_hz: float | None = None) -> np.ndarray:
+    def steering_azel(self, az_rad, el_rad, carrier_hz: float | None = None,
+                      include_pattern: bool = True) -> np.ndarray:
         """Steering vectors for azimuth/elevation (broadcast shape S) -> (*S, M) complex."""
-        return self.steering(direction_from_azel(az_rad, el_rad), carrier_hz)
+        return self.steering(direction_from_azel(az_rad, el_rad), carrier_hz, include_pattern)
 
     def exact_phases(self, points_m, carrier_hz: float | None = None) -> np.ndarray:
         """Per-element phases of a point scatterer from spherical-wave geometry.

@@ -15,7 +15,7 @@ from radar.errors import ConfigError
 
 
 def _unit_steering(array, directions):
-    a = array.steering(np.asarray(directions, dtype=float))
+    a = array.steering(np.asarray(directions, dtype=float), include_pattern=False)
     return a / np.linalg.norm(a, axis=-1, keepdims=True)
 
 

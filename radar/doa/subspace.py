@@ -38,7 +38,7 @@ def music_spectrum(snapshots, array: ArrayGeometry, n_sources: int, directions, 
     r, sub = prepared_covariance(snapshots, array, smoothing, fb)
     k = check_n_sources(n_sources, sub.n_elements)
     en = noise_subspace(r, k)
-    a = sub.steering(np.asarray(directions, dtype=float))
+    a = sub.steering(np.asarray(directions, dtype=float), include_pattern=False)
     a = a / np.linalg.norm(a, axis=-1, keepdims=True)
     proj = np.einsum("gm,...mk->...gk", a.conj(), en)
     return 1.0 / np.sum(np.abs(proj) ** 2, axis=-1)
@@ -188,7 +188,7 @@ def music_2d(snapshots, array: ArrayGeometry, n_sources: int, smoothing=None, fb
     uu, vv = np.meshgrid(g, g, indexing="ij")
     dirs, valid = _uv_directions(uu, vv, sign)
 
-    a_grid = sub.steering(dirs[valid])
+    a_grid = sub.steering(dirs[valid], include_pattern=False)
     a_grid = a_grid / np.linalg.norm(a_grid, axis=-1, keepdims=True)
     proj = np.einsum("gm,...mr->...gr", a_grid.conj(), en)
     c_valid = np.sum(np.abs(proj) ** 2, axis=-1)
@@ -200,7 +200,7 @@ def music_2d(snapshots, array: ArrayGeometry, n_sources: int, smoothing=None, fb
 
     def f(u_, v_):
         d, _ = _uv_directions(u_, v_, sign)
-        a = sub.steering(d)  # (..., K, M)
+        a = sub.steering(d, include_pattern=False)  # (..., K, M)
         a = a / np.linalg.norm(a, axis=-1, keepdims=True)
         p = np.einsum("...mr,...km->...kr", en.conj(), a)
         out = np.sum(np.abs(p) ** 2, axis=-1)

@@ -1,0 +1,884 @@
+"""The array altimeter and terrain mapping (landing paper, Sec. IV and Figs. 3-4, 12, 14).
+
+From the beat signals of every receive element over a frame's ramps:
+
+1. :func:`range_cube`: a windowed, zero-padded range FFT per element and ramp; per range bin the column
+   across elements is the spatial snapshot (the ramps are its snapshots).
+2. :func:`beam_profiles`: a digital beam steered to any set of look directions (Fig. 4's sweep); per look
+   direction the range profile of the beam's output power and its *directivity ratio* rho (beam power over
+   the total power the array receives in that bin, 1 for a lone scatterer on the beam axis, about the
+   sidelobe level for a return leaking in from elsewhere).
+3. :func:`first_return`: the leading edge of the first strong return of a profile (strong: above the
+   threshold and arriving through the main lobe, rho >= ``min_rho``). A return no wider than the range
+   kernel is a discrete scatterer and its range is its interpolated peak; a wider (extended) return's
+   range is its half-power leading edge.
+4. :func:`array_altitude`: the leading edge of the beam steered along true nadir (pitch and roll from
+   the attitude given from outside).
+5. :func:`discrete_returns`: the strong peaks of the element-averaged range profile, each located in
+   direction by 2-D MUSIC or ESPRIT on its range bin's snapshots, then classified ground or obstacle by
+   its height above the ground the array altimeter measured.
+6. :func:`beam_sweep` (3-D points), :func:`fit_plane` / :func:`ground_inclination` (slope, aspect) and
+   :func:`height_map` (a gridded terrain height map with its seen cells).
+
+Near-field geometry: the steering vectors of the beams and of the DOA search are plane waves. For a
+discrete return at range r (known from its bin) the direction is then polished with the spherical-wave
+steering of :meth:`radar.array.ArrayGeometry.near_field_steering` at that range, so returns inside the
+far-field distance 2 D^2 / lambda keep their direction.
+
+Phase convention (as in :mod:`radar.array`): the complex IF of a path with delay tau on a ramp starting at
+f_0 with signed slope s is a exp(j 2 pi (f_0 tau + s tau t - s tau^2 / 2)), t from the ramp start. On an up
+ramp the range FFT puts it at +s tau; on a down ramp of I/Q samples at -|s| tau, whose spectrum is read
+mirrored; on a down ramp of real samples the positive-frequency image carries the conjugate phase and is
+conjugated. The spatial phase of a bin is 2 pi tau f(t_c), f(t_c) the instantaneous transmitted frequency
+at the window's centre; :func:`range_cube` records it as the cube's ``carrier_hz`` (f_c when the window
+spans the ramp).
+
+Frames: body FRD; scene East-North-Up. :func:`body_to_scene` is the rotation from the attitude (roll,
+pitch, yaw in the aerospace z-y-x order, yaw from North towards East).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.signal import windows
+
+from radar.array import ULA, URA, ArrayGeometry, azel_from_direction, direction_from_azel
+from radar.constants import SPEED_OF_LIGHT_M_S
+from radar.errors import ConfigError
+from radar.paths import TARGET_CLASSES, PathSet
+from radar.waveform import FMCWParams
+
+#: Class names of :class:`DiscreteReturns` ``target_class``.
+RETURN_CLASSES = ("ground", "obstacle")
+
+_NED_TO_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+
+
+# --- frames -------------------------------------------------------------------------------------------
+def body_to_scene(roll_rad: float = 0.0, pitch_rad: float = 0.0, yaw_rad: float = 0.0) -> np.ndarray:
+    """Rotation matrix (3, 3) taking body-frame (FRD) vectors to the scene frame (ENU).
+
+    C = C_ned_to_enu Rz(yaw) Ry(pitch) Rx(roll) (aerospace z-y-x Euler angles, yaw from North towards
+    East, pitch nose-up positive, roll right-wing-down positive).
+    """
+    cr, sr = np.cos(roll_rad), np.sin(roll_rad)
+    cp, sp = np.cos(pitch_rad), np.sin(pitch_rad)
+    cy, sy = np.cos(yaw_rad), np.sin(yaw_rad)
+    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return _NED_TO_ENU @ rz @ ry @ rx
+
+
+def true_nadir_body(rotation: np.ndarray) -> np.ndarray:
+    """(3,) unit vector in the body frame pointing straight down in the scene."""
+    return np.asarray(rotation, dtype=float).T @ np.array([0.0, 0.0, -1.0])
+
+
+# --- range processing -----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class RangeCube:
+    """Range spectra of every element and ramp.
+
+    Attributes
+    ----------
+    spectra : (M, R, F) complex
+        Windowed FFT of each element's beat signal, per ramp, over the kept range bins.
+    range_m : (F,) float, metres
+        One-way range of each bin (installation delay removed).
+    carrier_hz : float
+        Instantaneous frequency at the window centre, averaged over the ramps used: the frequency the
+        spatial phases belong to, Hz.
+    kernel_width_m : float
+        Half-power (-3 dB) width of the window's range response, metres.
+    bin_m : float
+        Range step between bins (after zero padding), metres.
+    kernel_offset_m, kernel_power : (L,) float each
+        The window's power response to a point scatterer against range offset (peak 1), finely sampled:
+        the expected profile of a point is A K(r - r0), of a uniform surface starting at r0 the
+        cumulative A C(r - r0).
+    """
+
+    spectra: np.ndarray
+    range_m: np.ndarray
+    carrier_hz: float
+    kernel_width_m: float
+    bin_m: float
+    kernel_offset_m: np.ndarray = None
+    kernel_power: np.ndarray = None
+
+    @property
+    def kernel(self):
+        return (self.kernel_offset_m, self.kernel_power)
+
+    @property
+    def n_elements(self) -> int:
+        return int(self.spectra.shape[0])
+
+    def element_power(self) -> np.ndarray:
+        """(F,) float: power per bin averaged over elements and ramps."""
+        return np.mean(np.abs(self.spectra) ** 2, axis=(0, 1))
+
+    def snapshots(self, bin_index: int, half_width: int = 1) -> np.ndarray:
+        """Spatial snapshots of bins bin_index +/- half_width over all ramps: (M, R (2 hw + 1)) complex."""
+        lo = max(0, bin_index - half_width)
+        hi = min(self.spectra.shape[2], bin_index + half_width + 1)
+        s = self.spectra[:, :, lo:hi]
+        return s.reshape(s.shape[0], -1)
+
+
+def _window(name: str, n: int, sidelobe_db: float) -> np.ndarray:
+    if name == "chebyshev":
+        return windows.chebwin(n, at=sidelobe_db, sym=False)
+    if name == "hann":
+        return windows.hann(n, sym=False)
+    if name == "rect":
+        return np.ones(n)
+    raise ConfigError(f"window: must be 'chebyshev', 'hann' or 'rect', got {name!r}")
+
+
+def range_cube(if_samples, params: FMCWParams, window: str = "chebyshev", sidelobe_db: float = 80.0,
+               oversample: int = 8, max_range_m: float | None = None, first_ramp_index: int = 0) -> RangeCube:
+    """Range FFT per element and ramp (landing paper Fig. 14's Chebyshev-windowed FFT, zero padded).
+
+    Parameters
+    ----------
+    if_samples : (M, R, N) float or complex
+        Beat samples of M elements over R consecutive ramps (ramp r has index first_ramp_index + r).
+    params : FMCWParams
+    window : {"chebyshev", "hann", "rect"}
+    sidelobe_db : float
+        Chebyshev sidelobe level, dB.
+    oversample : int
+        Zero-padding factor of the FFT.
+    max_range_m : float, optional
+        Keep bins up to this range (default: the params' design range).
+    first_ramp_index : int
+
+    Returns
+    -------
+    RangeCube
+    """
+    x = np.asarray(if_samples)
+    if x.ndim != 3 or x.shape[2] != params.n_samples:
+        raise ConfigError(f"if_samples: shape {x.shape}, expected (elements, ramps, {params.n_samples})")
+    if not (isinstance(oversample, int) and oversample >= 1):
+        raise ConfigError(f"oversample: must be a positive integer, got {oversample!r}")
+    n = params.n_samples
+    w = _window(window, n, sidelobe_db)
+    w = w / w.sum()
+    nfft = oversample * n
+    spec = np.fft.fft(x * w, n=nfft, axis=-1)
+    freqs = np.fft.fftfreq(nfft, 1.0 / params.sample_rate_hz)
+    ramps = first_ramp_index + np.arange(x.shape[1])
+    down = np.array([params.ramp_slope_hz_per_s(int(i)) < 0 for i in ramps])
+    if np.any(down):
+        if np.iscomplexobj(x) or params.sampling == "iq":
+            mirrored = np.roll(spec[..., ::-1], 1, axis=-1)  # X(-f)
+            spec = np.where(down[None, :, None], mirrored, spec)
+        else:
+            spec = np.where(down[None, :, None], spec.conj(), spec)
+    keep = freqs >= 0
+    freqs = freqs[keep]
+    spec = spec[..., keep]
+    rng_m = params.range_from_beat_m(freqs)
+    limit = params.max_range_m if max_range_m is None else max_range_m
+    if limit is None:
+        limit = params.max_unambiguous_range_m
+    sel = (rng_m >= 0) & (rng_m <= limit)
+    t_c = params.blanking_s + (n - 1) / (2 * params.sample_rate_hz)
+    f_c = np.mean([params.ramp_start_hz(int(i)) + params.ramp_slope_hz_per_s(int(i)) * t_c for i in ramps])
+    # -3 dB width of the window's response, from its own zero-padded transform
+    big = np.abs(np.fft.fft(w, 64 * n)) ** 2
+    big /= big[0]
+    half_bins = np.argmax(big < 0.5) / 64.0
+    kernel_m = 2 * half_bins * params.fft_bin_range_m
+    big = np.fft.fftshift(big)
+    offs = (np.arange(64 * n) - 32 * n) / 64.0 * params.fft_bin_range_m
+    keep_k = np.abs(offs) <= 8 * kernel_m
+    return RangeCube(spec[..., sel], rng_m[sel], float(f_c), float(kernel_m),
+                     float(params.fft_bin_range_m / oversample), offs[keep_k], big[keep_k])
+
+
+# --- beams -------------------------------------------------------------------------------------------
+def _taper(array: ArrayGeometry, taper: str | None) -> np.ndarray:
+    m = array.n_elements
+    if taper is None or taper == "none":
+        return np.ones(m)
+    if taper == "hann":
+        if isinstance(array, URA):
+            return np.outer(windows.hann(array.nx + 2)[1:-1], windows.hann(array.ny + 2)[1:-1]).ravel()
+        if isinstance(array, ULA):
+            return windows.hann(m + 2)[1:-1]
+        r = np.linalg.norm(array.relative_positions_m, axis=1)
+        return 0.5 + 0.5 * np.cos(np.pi * r / (r.max() * 1.5 + 1e-12))
+    raise ConfigError(f"taper: must be None or 'hann', got {taper!r}")
+
+
+def beam_profiles(cube: RangeCube, array: ArrayGeometry, directions, taper: str | None = "hann"):
+    """Range profiles of beams steered to ``directions``.
+
+    Parameters
+    ----------
+    cube : RangeCube
+    array : ArrayGeometry matching the cube's elements
+    directions : (G, 3) float, body frame
+    taper : None or "hann"
+        Amplitude taper across the aperture (lower sidelobes, wider beam).
+
+    Returns
+    -------
+    power : (G, F) float
+        Mean over ramps of |w^H x|^2 with |w| = 1, the beam's output power per bin.
+    rho : (G, F) float
+        power / (mean over ramps of |x|^2): 1 for a lone scatterer on the beam axis (untapered).
+    """
+    if array.n_elements != cube.n_elements:
+        raise ConfigError(f"array: {array.n_elements} elements, the cube has {cube.n_elements}")
+    d = np.atleast_2d(np.asarray(directions, dtype=float))
+    a = array.steering(d, carrier_hz=cube.carrier_hz, include_pattern=False)
+    w = a * _taper(array, taper)
+    w = w / np.linalg.norm(w, axis=-1, keepdims=True)
+    y = np.einsum("gm,mrf->grf", w.conj(), cube.spectra)
+    power = np.mean(np.abs(y) ** 2, axis=1)
+    total = np.mean(np.sum(np.abs(cube.spectra) ** 2, axis=0), axis=0)
+    rho = power / np.maximum(total, np.finfo(float).tiny)
+    return power, rho
+
+
+def noise_floor(power: np.ndarray, quantile: float = 0.2) -> np.ndarray:
+    """Noise floor estimate per profile: a low quantile of the bins, (..., F) -> (..., 1)."""
+    return np.quantile(power, quantile, axis=-1, keepdims=True)
+
+
+def first_return(power, range_m, rho=None, threshold_db: float = 15.0, min_rho: float = 0.3,
+                 kernel_width_m: float = 1.0, floor=None, kernel=None):
+    """Range of the first strong return of each profile.
+
+    Parameters
+    ----------
+    power : (G, F) float
+    range_m : (F,) float, metres
+    rho : (G, F) float, optional
+        Directivity ratio; bins with rho < ``min_rho`` are sidelobe leakage and never start a return.
+    threshold_db : float
+        Strong: at least this far above the noise floor, dB.
+    kernel_width_m : float
+        The range kernel's -3 dB width: a return no wider than 1.5 of it is discrete.
+    floor : (G, 1) float, optional
+        Noise floor; default :func:`noise_floor`.
+    kernel : (offsets_m, power), optional
+        The range kernel (:attr:`RangeCube.kernel`). With it the return's range comes from a
+        least-squares fit of a point response A K(r - r0) and of a surface edge A C(r - r0) (C the
+        cumulative kernel: the expected profile of uniform scatterers starting at r0) to the bins around
+        its rising edge, whichever fits better; without it, the interpolated peak.
+
+    Returns
+    -------
+    range_m : (G,) float, metres (NaN where no strong return)
+    discrete : (G,) bool, the return was point-like (its range is the interpolated peak)
+    peak_index : (G,) int, bin of the return's peak (-1 where none)
+    """
+    p = np.atleast_2d(np.asarray(power, dtype=float))
+    g, f = p.shape
+    fl = noise_floor(p) if floor is None else np.asarray(floor, dtype=float).reshape(-1, 1)
+    strong = p > fl * 10 ** (threshold_db / 10)
+    if rho is not None:
+        strong &= np.atleast_2d(rho) >= min_rho
+    out = np.full(g, np.nan)
+    discrete = np.zeros(g, dtype=bool)
+    peak_index = np.full(g, -1, dtype=np.int64)
+    step = range_m[1] - range_m[0]
+    has = strong.any(axis=1)
+    start = np.argmax(strong, axis=1)
+    rows = np.nonzero(has)[0]
+    if rows.size == 0:
+        return out, discrete, peak_index
+    # first local maximum at or after the start (within 6 kernel widths)
+    span = int(np.ceil(6 * kernel_width_m / step))
+    idx = np.clip(start[rows, None] + np.arange(span)[None, :], 0, f - 1)
+    seg = p[rows[:, None], idx]
+    rising = np.diff(seg, axis=1) > 0
+    stop = np.argmax(~rising, axis=1)
+    peak = idx[np.arange(rows.size), stop]
+    pk = p[rows, peak]
+    pm = p[rows, np.clip(peak - 1, 0, f - 1)]
+    pp = p[rows, np.clip(peak + 1, 0, f - 1)]
+    l0, l1, l2 = (10 * np.log10(np.maximum(v, 1e-300)) for v in (pm, pk, pp))
+    den = l0 - 2 * l1 + l2
+    off = np.where(den < 0, 0.5 * (l0 - l2) / np.where(den < 0, den, -1.0), 0.0)
+    peak_range = range_m[peak] + np.clip(off, -0.5, 0.5) * step
+    if kernel is None:
+        out[rows] = peak_range
+        discrete[rows] = True
+        peak_index[rows] = peak
+        return out, discrete, peak_index
+    # fit a point (A K(r - r0)) and a surface edge (A C(r - r0)) to the bins from 3 kernel widths before
+    # the peak to one after it; the better fit names the kind of return and gives r0
+    k_off, k_pow = (np.asarray(v, dtype=float) for v in kernel)
+    k_cum = np.cumsum(k_pow)
+    k_cum /= k_cum[-1]
+    nb_lo = int(np.ceil(3 * kernel_width_m / step))
+    nb_hi = int(np.ceil(1 * kernel_width_m / step))
+    win = np.clip(peak[:, None] + np.arange(-nb_lo, nb_hi + 1)[None, :], 0, f - 1)  # (P, W)
+    # bins before the return's start (minus one kernel width) belong to something else: left out
+    first_ok = start[rows] - int(np.ceil(kernel_width_m / step))
+    inside = win >= first_ok[:, None]
+    y_all = np.where(inside, p[rows[:, None], win], 0.0)
+    r_all = range_m[win]
+    offsets = np.arange(-2.5 * kernel_width_m, 0.5 * kernel_width_m + 1e-9, step / 8)
+    fit_r = {"point": np.empty(rows.size), "edge": np.empty(rows.size)}
+    fit_res = {"point": np.empty(rows.size), "edge": np.empty(rows.size)}
+    for c0 in range(0, rows.size, 32):  # chunks of profiles bound the (P, H, W) work arrays
+        sl = slice(c0, c0 + 32)
+        y, r_win = y_all[sl], r_all[sl]
+        cand = peak_range[sl, None] + offsets[None, :]
+        dr = r_win[:, None, :] - cand[:, :, None]  # (P, H, W)
+        for name, table in (("point", k_pow), ("edge", k_cum)):
+            mdl = np.interp(dr, k_off, table, left=0.0, right=0.0 if name == "point" else 1.0)
+            mdl = mdl * inside[sl, None, :]
+            num = np.sum(mdl * y[:, None, :], axis=-1)
+            amp = num / np.maximum(np.sum(mdl * mdl, axis=-1), 1e-300)
+            res = np.sum(y[:, None, :] ** 2, axis=-1) - amp * num
+            j = np.argmin(res, axis=1)
+            ar = np.arange(y.shape[0])
+            fit_r[name][sl] = cand[ar, j]
+            fit_res[name][sl] = res[ar, j]
+    best = {k: (fit_r[k], fit_res[k]) for k in fit_r}
+    # speckle makes a surface's edge ragged: call a return a point only when it fits clearly better
+    is_point = best["point"][1] <= 0.25 * best["edge"][1]
+    out[rows] = np.where(is_point, best["point"][0], best["edge"][0])
+    discrete[rows] = is_point
+    peak_index[rows] = peak
+    return out, discrete, peak_index
+
+
+# --- the array altimeter -------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class AltitudeEstimate:
+    """The array altimeter's output: ``altitude_m`` along true nadir (NaN when nothing strong was seen),
+    ``range_m`` the nadir beam's first-return range, ``discrete`` whether that return was point-like,
+    ``nadir_body`` (3,) the steering direction."""
+
+    altitude_m: float
+    range_m: float
+    discrete: bool
+    nadir_body: np.ndarray
+
+
+def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: str | None = "hann",
+                   threshold_db: float = 15.0, min_rho: float = 0.3, nadir_tolerance_rad: float | None = None,
+                   max_candidates: int = 10) -> AltitudeEstimate:
+    """Leading edge of the first strong return along true nadir (beam steered for pitch and roll).
+
+    The range along the vertical is the altitude above the first surface directly below (DESIGN.md's
+    ``agl_true_m``). A small array's beam is wide (a 3 x 3 URA's main lobe reaches 25 deg off nadir),
+    so a strong near obstacle off to the side can be the nadir beam's first return; each candidate
+    return is therefore checked: it must arrive through the main lobe (rho >= ``min_rho``) and, for a
+    2-D array, its direction (one-source MUSIC on its peak bin) must lie within ``nadir_tolerance_rad``
+    of nadir (default a quarter of the array's -3 dB beamwidth, at least 3 deg). A rejected return is
+    blanked and the search goes on to the next.
+    """
+    from radar.doa import music_2d
+
+    rot = body_to_scene() if rotation is None else np.asarray(rotation, dtype=float)
+    nadir = true_nadir_body(rot)
+    power, rho = beam_profiles(cube, array, nadir[None], taper)
+    floor = noise_floor(power)
+    check_doa = not isinstance(array, ULA) and array.n_elements >= 3
+    if nadir_tolerance_rad is None:
+        try:
+            bw = array.beamwidth_cut_rad(-3.0, steer_direction=nadir)
+        except ConfigError:
+            bw = np.radians(60.0)
+        nadir_tolerance_rad = max(bw / 4, np.radians(3.0))
+    p = power.copy()
+    half = int(np.ceil(2 * cube.kernel_width_m / cube.bin_m))
+    for _ in range(max_candidates):
+        rng, disc, peak = first_return(p, cube.range_m, rho, threshold_db, min_rho, cube.kernel_width_m, floor,
+                                       cube.kernel)
+        if peak[0] < 0:
+            break
+        if not check_doa:
+            return AltitudeEstimate(float(rng[0]), float(rng[0]), bool(disc[0]), nadir)
+        d = music_2d(cube.snapshots(int(peak[0])), array, 1, return_directions=True)[0]
+        if np.arccos(np.clip(d @ nadir, -1, 1)) <= nadir_tolerance_rad:
+            return AltitudeEstimate(float(rng[0]), float(rng[0]), bool(disc[0]), nadir)
+        lo, hi = max(0, peak[0] - half), peak[0] + half + 1
+        p[0, lo:hi] = 0.0
+    return AltitudeEstimate(float("nan"), float("nan"), False, nadir)
+
+
+def single_antenna_range(cube: RangeCube, element: int = 0, method: str = "peak") -> float:
+    """What one antenna of the array measures on its own: the range of the strongest return of its
+    spectrum ("peak", the FFT altimeter) or its power-weighted centroid over the bins within 10 dB of
+    the peak ("centroid"), metres. No correction for attitude (the 'uncorrected single antenna')."""
+    p = np.mean(np.abs(cube.spectra[element]) ** 2, axis=0)
+    i = int(np.argmax(p))
+    if method == "peak":
+        if 0 < i < p.size - 1:
+            l0, l1, l2 = 10 * np.log10(p[i - 1:i + 2])
+            den = l0 - 2 * l1 + l2
+            off = 0.5 * (l0 - l2) / den if den < 0 else 0.0
+            return float(cube.range_m[i] + np.clip(off, -0.5, 0.5) * cube.bin_m)
+        return float(cube.range_m[i])
+    if method == "centroid":
+        sel = p >= p[i] / 10
+        return float(np.sum(p[sel] * cube.range_m[sel]) / np.sum(p[sel]))
+    raise ConfigError(f"method: must be 'peak' or 'centroid', got {method!r}")
+
+
+# --- discrete returns ---------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class DiscreteReturns:
+    """Strong discrete returns of one frame, strongest first.
+
+    Attributes
+    ----------
+    range_m : (P,) float, metres
+    power : (P,) float, element-averaged bin power
+    direction_body : (P, 3) float, unit vectors
+    point_body : (P, 3) float, metres (array phase centre at the origin)
+    point_scene : (P, 3) float, metres
+    height_above_ground_m : (P,) float, metres
+    target_class : (P,) int, index into RETURN_CLASSES
+    """
+
+    range_m: np.ndarray
+    power: np.ndarray
+    direction_body: np.ndarray
+    point_body: np.ndarray
+    point_scene: np.ndarray
+    height_above_ground_m: np.ndarray
+    target_class: np.ndarray
+
+    @property
+    def class_names(self) -> list[str]:
+        return [RETURN_CLASSES[i] for i in self.target_class]
+
+
+def _peaks(p: np.ndarray, min_sep: int, threshold: float, max_peaks: int) -> np.ndarray:
+    is_pk = np.r_[False, (p[1:-1] > p[:-2]) & (p[1:-1] >= p[2:]), False] & (p > threshold)
+    cand = np.nonzero(is_pk)[0]
+    cand = cand[np.argsort(-p[cand])]
+    chosen: list[int] = []
+    for c in cand:  # a handful of peaks: greedy non-maximum suppression
+        if all(abs(c - q) >= min_sep for q in chosen):
+            chosen.append(int(c))
+        if len(chosen) == max_peaks:
+            break
+    return np.array(chosen, dtype=int)
+
+
+def _nearfield_polish(array: ArrayGeometry, en: np.ndarray, d0: np.ndarray, r: float, carrier_hz: float,
+                      iters: int = 40) -> np.ndarray:
+    """Minimize ||E_n^H a_nf(r d)||^2 over the direction d near d0, a_nf the spherical-wave steering at
+    range r from the phase centre (local quadratic fit in two tangent coordinates, shrinking step)."""
+    e1 = np.cross(d0, [1.0, 0.0, 0.0] if abs(d0[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(d0, e1)
+    c = array.phase_centre_m
+
+    def cost(u, v):
+        d = d0 + u * e1 + v * e2
+        d = d / np.linalg.norm(d)
+        a = np.exp(1j * array.exact_phases(c + r * d, carrier_hz))
+        a = a / np.linalg.norm(a)
+        return float(np.sum(np.abs(en.conj().T @ a) ** 2))
+
+    u = v = 0.0
+    h = 0.02
+    for _ in range(iters):
+        f0 = cost(u, v)
+        fu = (cost(u + h, v) - cost(u - h, v)) / (2 * h)
+        fv = (cost(u, v + h) - cost(u, v - h)) / (2 * h)
+        huu = (cost(u + h, v) - 2 * f0 + cost(u - h, v)) / h**2
+        hvv = (cost(u, v + h) - 2 * f0 + cost(u, v - h)) / h**2
+        huv = (cost(u + h, v + h) - cost(u + h, v - h) - cost(u - h, v + h) + cost(u - h, v - h)) / (4 * h**2)
+        det = huu * hvv - huv**2
+        if det > 0 and huu > 0:
+            du = -(hvv * fu - huv * fv) / det
+            dv = -(huu * fv - huv * fu) / det
+        else:
+            du, dv = -np.sign(fu) * h, -np.sign(fv) * h
+        du, dv = float(np.clip(du, -h, h)), float(np.clip(dv, -h, h))
+        if cost(u + du, v + dv) < f0:
+            u, v = u + du, v + dv
+        else:
+            h /= 3
+        if h < 1e-8:
+            break
+    d = d0 + u * e1 + v * e2
+    return d / np.linalg.norm(d)
+
+
+def discrete_returns(cube: RangeCube, array: ArrayGeometry, rotation=None, altitude_m: float | None = None,
+                     position_m=(0.0, 0.0, 0.0), method: str = "music", threshold_db: float = 20.0,
+                     max_returns: int = 8, near_field: bool = True, obstacle_margin_m: float = 1.0,
+                     hemisphere: str = "lower") -> DiscreteReturns:
+    """Strong discrete returns, their directions (MUSIC or ESPRIT) and their class.
+
+    Peaks of the element-averaged range profile above ``threshold_db`` over the noise floor, at least
+    two kernel widths apart; each peak's bin and its two neighbours over all ramps are the snapshots of a
+    one-source 2-D DOA estimate; with ``near_field`` the direction is then polished with the
+    spherical-wave steering at the peak's range. A return whose point lies more than
+    ``obstacle_margin_m`` above the ground (altitude ``altitude_m`` below the array, default the array
+    altimeter's) is an obstacle, otherwise ground.
+
+    Parameters
+    ----------
+    cube : RangeCube
+    array : a 2-D array (URA or any planar/3-D geometry); a ULA gives theta only and is refused
+    rotation : (3, 3) float, body to scene (default level flight heading North, body_to_scene())
+    method : {"music", "esprit"}
+    """
+    from radar.doa import esprit_2d, music_2d
+    from radar.doa._base import noise_subspace
+    from radar.doa.covariance import sample_covariance
+
+    if isinstance(array, ULA):
+        raise ConfigError("array: a linear array cannot tell nadir from the rest of the plane across its axis; "
+                          "use a 2-D array (URA)")
+    if method not in ("music", "esprit"):
+        raise ConfigError(f"method: must be 'music' or 'esprit', got {method!r}")
+    if method == "esprit" and not isinstance(array, URA):
+        raise ConfigError("method: ESPRIT needs a URA")
+    rot = body_to_scene() if rotation is None else np.asarray(rotation, dtype=float)
+    if altitude_m is None:
+        altitude_m = array_altitude(cube, array, rot).altitude_m
+    p = cube.element_power()
+    floor = float(noise_floor(p[None])[0, 0])
+    min_sep = max(1, int(round(2 * cube.kernel_width_m / cube.bin_m)))
+    peaks = _peaks(p, min_sep, floor * 10 ** (threshold_db / 10), max_returns)
+    dirs = np.zeros((peaks.size, 3))
+    for i, b in enumerate(peaks):  # a handful of returns per frame
+        x = cube.snapshots(int(b))
+        sign = 1.0 if hemisphere == "lower" else -1.0
+        if method == "music":
+            d = music_2d(x, array, 1, hemisphere=hemisphere, return_directions=True)[0]
+        else:
+            d = esprit_2d(x, array, 1, hemisphere=hemisphere, return_directions=True)[0]
+        if near_field:
+            en = noise_subspace(sample_covariance(x), 1)
+            d = _nearfield_polish(array, en, d * sign / sign, float(cube.range_m[b]), cube.carrier_hz)
+        dirs[i] = d
+    rng = cube.range_m[peaks]
+    # interpolated peak ranges
+    if peaks.size:
+        pm, pk, pp = (10 * np.log10(np.maximum(p[np.clip(peaks + o, 0, p.size - 1)], 1e-300)) for o in (-1, 0, 1))
+        den = pm - 2 * pk + pp
+        off = np.where(den < 0, 0.5 * (pm - pp) / np.where(den < 0, den, -1.0), 0.0)
+        rng = rng + np.clip(off, -0.5, 0.5) * cube.bin_m
+    point_body = array.phase_centre_m + rng[:, None] * dirs
+    point_scene = np.asarray(position_m, dtype=float) + point_body @ rot.T
+    depth = -(point_body @ rot.T)[:, 2]  # below the array, metres
+    height = (altitude_m - depth) if np.isfinite(altitude_m) else np.full(peaks.size, np.nan)
+    cls = np.where(height > obstacle_margin_m, 1, 0)
+    return DiscreteReturns(rng, p[peaks], dirs, point_body, point_scene, height, cls.astype(np.int64))
+
+
+# --- beam sweep, inclination, map ----------------------------------------------------------------------
+@dataclass(frozen=True)
+class SweepPoints:
+    """3-D points of a digital beam sweep: per look direction (G,) the first-return ``range_m``,
+    ``direction_body`` (G, 3), ``point_scene`` (G, 3) metres (NaN where nothing strong) and ``discrete``."""
+
+    range_m: np.ndarray
+    direction_body: np.ndarray
+    point_scene: np.ndarray
+    discrete: np.ndarray
+
+
+def look_directions(max_off_axis_rad: float, step_rad: float, axis=(0.0, 0.0, 1.0)) -> np.ndarray:
+    """Look directions on a square grid of tangent-plane offsets (step ``step_rad``) within a cone of
+    half-angle ``max_off_axis_rad`` about ``axis``, symmetric about it: (G, 3) float."""
+    ax = np.asarray(axis, dtype=float)
+    ax = ax / np.linalg.norm(ax)
+    e1 = np.cross(ax, [1.0, 0.0, 0.0] if abs(ax[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(ax, e1)
+    t = np.tan(max_off_axis_rad)
+    n = int(np.floor(t / np.tan(step_rad)))
+    g = np.arange(-n, n + 1) * np.tan(step_rad)
+    u, v = np.meshgrid(g, g, indexing="ij")
+    keep = u**2 + v**2 <= t**2
+    d = ax + u[keep, None] * e1 + v[keep, None] * e2
+    return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+
+def beam_sweep(cube: RangeCube, array: ArrayGeometry, directions_body, rotation=None,
+               position_m=(0.0, 0.0, 0.0), taper: str | None = "hann", threshold_db: float = 15.0,
+               min_rho: float = 0.3) -> SweepPoints:
+    """Digital beam sweep (Fig. 4): for each look direction the first strong return gives a 3-D point,
+    turned into the scene frame with the attitude ``rotation`` (body to scene) and ``position_m``."""
+    rot = body_to_scene() if rotation is None else np.asarray(rotation, dtype=float)
+    d = np.atleast_2d(np.asarray(directions_body, dtype=float))
+    power, rho = beam_profiles(cube, array, d, taper)
+    rng, disc, _ = first_return(power, cube.range_m, rho, threshold_db, min_rho, cube.kernel_width_m,
+                                 kernel=cube.kernel)
+    pts = np.asarray(position_m, dtype=float) + (array.phase_centre_m + rng[:, None] * d) @ rot.T
+    return SweepPoints(rng, d, pts, disc)
+
+
+@dataclass(frozen=True)
+class PlaneFit:
+    """Plane z = a x + b y + c (scene frame) with its ``normal`` (3,) (upward), ``slope_rad`` (angle to the
+    horizontal), ``aspect_rad`` (compass bearing of the downhill direction, from North towards East) and
+    ``rms_m`` (residual RMS)."""
+
+    coefficients: np.ndarray
+    normal: np.ndarray
+    slope_rad: float
+    aspect_rad: float
+    rms_m: float
+
+
+def fit_plane(points) -> PlaneFit:
+    """Total-least-squares plane through ``points`` (P, 3) metres (NaN rows ignored)."""
+    p = np.asarray(points, dtype=float)
+    p = p[np.all(np.isfinite(p), axis=1)]
+    if p.shape[0] < 3:
+        raise ConfigError(f"points: need at least 3 finite points for a plane, got {p.shape[0]}")
+    c = p.mean(axis=0)
+    _, s, vt = np.linalg.svd(p - c, full_matrices=False)
+    n = vt[-1]
+    if n[2] < 0:
+        n = -n
+    a, b = -n[0] / n[2], -n[1] / n[2]
+    slope = float(np.arccos(np.clip(n[2], -1, 1)))
+    aspect = float(np.arctan2(n[0], n[1]) % (2 * np.pi))  # the upward normal leans downhill
+    rms = float(s[-1] / np.sqrt(p.shape[0]))
+    return PlaneFit(np.array([a, b, c[2] - a * c[0] - b * c[1]]), n, slope, aspect, rms)
+
+
+def ground_inclination(cube: RangeCube, array: ArrayGeometry, rotation=None, position_m=(0.0, 0.0, 0.0),
+                       method: str = "foot", span_kernels: float = 4.0,
+                       max_off_axis_rad: float = np.radians(30.0), step_rad: float = np.radians(2.0),
+                       taper: str | None = "hann") -> PlaneFit:
+    """Slope and aspect of the ground below.
+
+    ``method="foot"`` (default): the first return of a plane comes from the foot of the perpendicular
+    from the array, and every later range bin from a ring of directions centred on it. The spatial
+    covariance summed over the bins from the leading edge to ``span_kernels`` range-kernel widths after
+    it (all ramps, i.e. all looks) therefore has its principal direction along the foot: one-source 2-D
+    MUSIC on it gives the direction -n of the plane's normal, and the leading-edge range its distance.
+    The returned plane passes through the foot point with that normal.
+
+    ``method="sweep"``: a total-least-squares plane fit to beam-sweep points (:func:`beam_sweep`), first
+    about true nadir, then about the fitted normal (a leading edge comes from the part of a wide beam
+    nearest the foot point, so sweep points lie in front of the surface, symmetrically about the normal;
+    a second sweep symmetric about it cancels that bias in the tilt).
+    """
+    from radar.doa import music_2d
+
+    rot = body_to_scene() if rotation is None else np.asarray(rotation, dtype=float)
+    if method == "foot":
+        p = cube.element_power()[None]
+        rng, _, _ = first_return(p, cube.range_m, None, 15.0, 0.0, cube.kernel_width_m, kernel=cube.kernel)
+        if not np.isfinite(rng[0]):
+            raise ConfigError("cube: no strong return to take the ground's inclination from")
+        sel = (cube.range_m >= rng[0]) & (cube.range_m <= rng[0] + span_kernels * cube.kernel_width_m)
+        x = cube.spectra[:, :, sel].reshape(cube.n_elements, -1)
+        d = music_2d(x, array, 1, return_directions=True)[0]
+        foot = np.asarray(position_m, dtype=float) + (array.phase_centre_m + rng[0] * d) @ rot.T
+        n = -(rot @ d)
+        n = n / np.linalg.norm(n)
+        # points on that plane around the foot, so the result is the same PlaneFit as the sweep's
+        e1 = np.cross(n, [1.0, 0.0, 0.0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(n, e1)
+        pts = foot + np.array([[0, 0], [1, 0], [0, 1], [-1, 0], [0, -1]]) @ np.stack([e1, e2])
+        return fit_plane(pts)
+    if method != "sweep":
+        raise ConfigError(f"method: must be 'foot' or 'sweep', got {method!r}")
+    axis = true_nadir_body(rot)
+    fit = None
+    for _ in range(2):
+        d = look_directions(max_off_axis_rad, step_rad, axis)
+        pts = beam_sweep(cube, array, d, rot, position_m, taper).point_scene
+        fit = fit_plane(pts)
+        axis = rot.T @ (-fit.normal)  # towards the ground's foot point, body frame
+    return fit
+
+
+@dataclass(frozen=True)
+class TerrainMap:
+    """Gridded terrain heights: ``x_edges`` (nx+1,), ``y_edges`` (ny+1,) metres (scene East, North),
+    ``height_m`` (nx, ny) the highest point seen per cell (NaN unseen), ``seen`` (nx, ny) bool,
+    ``count`` (nx, ny) int."""
+
+    x_edges: np.ndarray
+    y_edges: np.ndarray
+    height_m: np.ndarray
+    seen: np.ndarray
+    count: np.ndarray
+
+
+def height_map(points_scene, cell_m: float, x_range=None, y_range=None) -> TerrainMap:
+    """Bin scene points (P, 3) into square cells of ``cell_m``; the highest point per cell is its height
+    (the first return an altimeter sees). NaN points are ignored."""
+    if not (cell_m > 0):
+        raise ConfigError(f"cell_m: must be positive, got {cell_m!r}")
+    p = np.asarray(points_scene, dtype=float)
+    p = p[np.all(np.isfinite(p), axis=1)]
+    if p.shape[0] == 0:
+        raise ConfigError("points_scene: no finite points to map")
+    xr = (p[:, 0].min(), p[:, 0].max()) if x_range is None else x_range
+    yr = (p[:, 1].min(), p[:, 1].max()) if y_range is None else y_range
+    nx = max(1, int(np.ceil((xr[1] - xr[0]) / cell_m)))
+    ny = max(1, int(np.ceil((yr[1] - yr[0]) / cell_m)))
+    xe = xr[0] + cell_m * np.arange(nx + 1)
+    ye = yr[0] + cell_m * np.arange(ny + 1)
+    ix = np.floor((p[:, 0] - xr[0]) / cell_m).astype(int)
+    iy = np.floor((p[:, 1] - yr[0]) / cell_m).astype(int)
+    ok = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
+    ix, iy, z = ix[ok], iy[ok], p[ok, 2]
+    h = np.full((nx, ny), -np.inf)
+    np.maximum.at(h, (ix, iy), z)
+    count = np.zeros((nx, ny), dtype=np.int64)
+    np.add.at(count, (ix, iy), 1)
+    seen = count > 0
+    return TerrainMap(xe, ye, np.where(seen, h, np.nan), seen, count)
+
+
+# --- analytic scenes and a reference beat signal (tests and figures) ------------------------------------
+def point_scatterer_paths(array: ArrayGeometry, points_body, amplitudes, tx_position_m=None,
+                          target_class=None, rng: np.random.Generator | None = None,
+                          random_phase: bool = False) -> PathSet:
+    """Direct-backscatter paths from point scatterers to every element, exact geometry.
+
+    Parameters
+    ----------
+    array : ArrayGeometry
+    points_body : (K, 3) float, metres, body frame
+    amplitudes : (K,) complex or (K, M) complex, sqrt(W): amplitude at the receiver input per path
+    tx_position_m : (3,) float, transmit antenna position (default the array's phase centre)
+    target_class : (K,) int, optional
+    rng, random_phase : draw a uniform random phase per scatterer (the same for every element)
+
+    Returns
+    -------
+    PathSet with K * M paths, delay (|x - tx| + |x - p_m|) / c.
+    """
+    x = np.atleast_2d(np.asarray(points_body, dtype=float))
+    k, m = x.shape[0], array.n_elements
+    tx = array.phase_centre_m if tx_position_m is None else np.asarray(tx_position_m, dtype=float)
+    r_tx = np.linalg.norm(x - tx, axis=1)
+    r_rx = np.linalg.norm(x[:, None, :] - array.positions_m[None], axis=-1)  # (K, M)
+    amp = np.broadcast_to(np.asarray(amplitudes, dtype=complex).reshape(k, -1), (k, m))
+    if random_phase:
+        if rng is None:
+            raise ConfigError("rng: random_phase needs a numpy.random.Generator")
+        amp = amp * np.exp(2j * np.pi * rng.random(k))[:, None]
+    dirs = (x[:, None, :] - array.positions_m[None]) / r_rx[..., None]
+    tc = np.zeros(k, dtype=np.int64) if target_class is None else np.asarray(target_class, dtype=np.int64)
+    return PathSet(
+        n_elements=m,
+        element=np.tile(np.arange(m), k),
+        delay_s=((r_tx[:, None] + r_rx) / SPEED_OF_LIGHT_M_S).ravel(),
+        delay_rate=np.zeros(k * m),
+        amplitude=amp.ravel(),
+        direction=dirs.reshape(-1, 3),
+        target_class=np.repeat(tc, m),
+        point=np.repeat(x, m, axis=0),
+    )
+
+
+def plane_scatterer_paths(array: ArrayGeometry, rotation, altitude_m: float, n_scatterers: int,
+                          rng: np.random.Generator, max_off_nadir_rad: float = np.radians(60.0),
+                          normal_scene=(0.0, 0.0, 1.0), sigma0: float = 0.1, eirp_w: float = 1.0,
+                          element_pattern=None) -> PathSet:
+    """Random scatterers on a plane below the aircraft with the bistatic radar equation.
+
+    The plane passes through the point ``altitude_m`` straight below the array with upward normal
+    ``normal_scene``; scatterers are spread uniformly in area over the part of the plane within
+    ``max_off_nadir_rad`` of nadir (seen from the array), each standing for an area dA = area / K with
+    radar cross-section sigma0 dA and a uniform random phase. Received power per path
+    P = EIRP G_rx lambda^2 sigma0 dA / ((4 pi)^3 R_tx^2 R_rx^2), G the element pattern (the transmit
+    antenna shares it).
+    """
+    rot = np.asarray(rotation, dtype=float)
+    n = np.asarray(normal_scene, dtype=float)
+    n = n / np.linalg.norm(n)
+    foot = np.array([0.0, 0.0, -altitude_m])
+    # parametrize the plane by its own in-plane axes around the point below
+    e1 = np.cross(n, [0.0, 1.0, 0.0])
+    e1 = e1 / np.linalg.norm(e1) if np.linalg.norm(e1) > 1e-9 else np.array([1.0, 0.0, 0.0])
+    e2 = np.cross(n, e1)
+    radius = altitude_m * np.tan(max_off_nadir_rad) * 1.25
+    rr = radius * np.sqrt(rng.random(n_scatterers))
+    ph = 2 * np.pi * rng.random(n_scatterers)
+    pts = foot + (rr * np.cos(ph))[:, None] * e1 + (rr * np.sin(ph))[:, None] * e2
+    # keep those within the cone about the vertical
+    off = np.arccos(np.clip(-pts[:, 2] / np.linalg.norm(pts, axis=1), -1, 1))
+    area = np.pi * radius**2
+    pts = pts[off <= max_off_nadir_rad]
+    d_a = area / n_scatterers
+    body = pts @ rot  # scene -> body (rot is body -> scene)
+    lam = array.wavelength_m
+    centre = array.phase_centre_m
+    r = np.linalg.norm(body - centre, axis=1)
+    d = (body - centre) / r[:, None]
+    g = np.ones(pts.shape[0]) if element_pattern is None else element_pattern.gain(d)
+    # incidence: sigma0 per unit area is taken constant ("constant sigma0")
+    power = eirp_w * g * lam**2 * sigma0 * d_a / ((4 * np.pi) ** 3 * r**4)
+    return point_scatterer_paths(array, body, np.sqrt(power), rng=rng, random_phase=True,
+                                 target_class=np.full(pts.shape[0], TARGET_CLASSES.index("ground")))
+
+
+def reference_beat_signal(params: FMCWParams, paths: PathSet, n_ramps: int, noise_power_w: float,
+                          rng: np.random.Generator, first_ramp_index: int = 0) -> np.ndarray:
+    """Beat samples of every element over ``n_ramps`` ramps for static paths: (M, R, N), complex for I/Q
+    sampling, real otherwise.
+
+    IF = sum_k a_k exp(j 2 pi (f_0 tau_k + s tau_k t - s tau_k^2 / 2)) (t from the ramp start, f_0 and
+    s the ramp's start frequency and signed slope); real sampling takes sqrt(2) Re(.) so the variance is
+    sum |a_k|^2. Noise: white Gaussian of power ``noise_power_w`` (complex circular for I/Q). The sum
+    over paths is a type-1 non-uniform FFT (finufft) per element and ramp. This is a reference for the
+    imaging chain, independent of :mod:`radar.synthesis`; paths are taken as static (delay_rate ignored).
+    """
+    import finufft
+
+    if not (isinstance(n_ramps, int) and n_ramps >= 1):
+        raise ConfigError(f"n_ramps: must be a positive integer, got {n_ramps!r}")
+    m = paths.n_elements
+    n = params.n_samples
+    t0 = params.blanking_s
+    dt = 1.0 / params.sample_rate_hz
+    tau = paths.delay_s + params.installation_delay_s
+    out = np.zeros((m, n_ramps, n), dtype=complex)
+    for r in range(n_ramps):  # ramps x elements transforms, each over all paths
+        idx = first_ramp_index + r
+        f0 = params.ramp_start_hz(idx)
+        s = params.ramp_slope_hz_per_s(idx)
+        phase0 = 2 * np.pi * (f0 * tau + s * tau * t0 - s * tau**2 / 2)
+        x = 2 * np.pi * s * tau * dt  # phase advance per sample
+        for e in range(m):
+            sel = paths.element == e
+            if not np.any(sel):
+                continue
+            xe = x[sel]
+            c = paths.amplitude[sel] * np.exp(1j * phase0[sel])
+            if xe.size * n <= 2_000_000:
+                out[e, r] = np.exp(1j * np.outer(np.arange(n), xe)) @ c
+                continue
+            # sum_k c_k e^{i n x_k}, n = 0..N-1 == modes k' = n - N/2 with c_k e^{i (N/2) x_k}
+            half = n // 2
+            xw = np.angle(np.exp(1j * xe))
+            modes = finufft.nufft1d1(xw, c * np.exp(1j * half * xw), n, eps=1e-12, isign=1)
+            out[e, r] = modes
+    if params.sampling == "iq":
+        noise = (rng.standard_normal(out.shape) + 1j * rng.standard_normal(out.shape)) * np.sqrt(noise_power_w / 2)
+        return out + noise
+    return np.sqrt(2) * out.real + rng.standard_normal(out.shape) * np.sqrt(noise_power_w)
+
+
+__all__ = [
+    "RETURN_CLASSES", "AltitudeEstimate", "DiscreteReturns", "PlaneFit", "RangeCube", "SweepPoints",
+    "TerrainMap", "array_altitude", "azel_from_direction", "beam_profiles", "beam_sweep", "body_to_scene",
+    "direction_from_azel", "discrete_returns", "first_return", "fit_plane", "ground_inclination",
+    "height_map", "look_directions", "noise_floor", "plane_scatterer_paths", "point_scatterer_paths",
+    "range_cube", "reference_beat_signal", "single_antenna_range", "true_nadir_body",
+]
