@@ -369,7 +369,7 @@ class AltitudeEstimate:
 
 
 def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: str | None = "hann",
-                   threshold_db: float = 15.0, min_rho: float = 0.3, nadir_tolerance_rad: float | None = None,
+                   threshold_db: float = 20.0, min_rho: float = 0.3, nadir_tolerance_rad: float | None = None,
                    max_candidates: int = 10) -> AltitudeEstimate:
     """Leading edge of the first strong return along true nadir (beam steered for pitch and roll).
 
@@ -378,7 +378,7 @@ def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: 
     so a strong near obstacle off to the side can be the nadir beam's first return; each candidate
     return is therefore checked: it must arrive through the main lobe (rho >= ``min_rho``) and, for a
     2-D array, its direction (one-source MUSIC on its peak bin) must lie within ``nadir_tolerance_rad``
-    of nadir (default a quarter of the array's -3 dB beamwidth, at least 3 deg). A rejected return is
+    of nadir (default half the array's -3 dB beamwidth, at least 3 deg). A rejected return is
     blanked and the search goes on to the next.
     """
     from radar.doa import music_2d
@@ -393,7 +393,7 @@ def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: 
             bw = array.beamwidth_cut_rad(-3.0, steer_direction=nadir)
         except ConfigError:
             bw = np.radians(60.0)
-        nadir_tolerance_rad = max(bw / 4, np.radians(3.0))
+        nadir_tolerance_rad = max(bw / 2, np.radians(3.0))
     p = power.copy()
     half = int(np.ceil(2 * cube.kernel_width_m / cube.bin_m))
     for _ in range(max_candidates):
@@ -609,7 +609,7 @@ def look_directions(max_off_axis_rad: float, step_rad: float, axis=(0.0, 0.0, 1.
 
 
 def beam_sweep(cube: RangeCube, array: ArrayGeometry, directions_body, rotation=None,
-               position_m=(0.0, 0.0, 0.0), taper: str | None = "hann", threshold_db: float = 15.0,
+               position_m=(0.0, 0.0, 0.0), taper: str | None = "hann", threshold_db: float = 20.0,
                min_rho: float = 0.3) -> SweepPoints:
     """Digital beam sweep (Fig. 4): for each look direction the first strong return gives a 3-D point,
     turned into the scene frame with the attitude ``rotation`` (body to scene) and ``position_m``."""
@@ -654,7 +654,7 @@ def fit_plane(points) -> PlaneFit:
 
 
 def ground_inclination(cube: RangeCube, array: ArrayGeometry, rotation=None, position_m=(0.0, 0.0, 0.0),
-                       method: str = "foot", span_kernels: float = 4.0,
+                       method: str = "foot", span_kernels: float = 0.5,
                        max_off_axis_rad: float = np.radians(30.0), step_rad: float = np.radians(2.0),
                        taper: str | None = "hann") -> PlaneFit:
     """Slope and aspect of the ground below.
@@ -676,7 +676,7 @@ def ground_inclination(cube: RangeCube, array: ArrayGeometry, rotation=None, pos
     rot = body_to_scene() if rotation is None else np.asarray(rotation, dtype=float)
     if method == "foot":
         p = cube.element_power()[None]
-        rng, _, _ = first_return(p, cube.range_m, None, 15.0, 0.0, cube.kernel_width_m, kernel=cube.kernel)
+        rng, _, _ = first_return(p, cube.range_m, None, 20.0, 0.0, cube.kernel_width_m, kernel=cube.kernel)
         if not np.isfinite(rng[0]):
             raise ConfigError("cube: no strong return to take the ground's inclination from")
         sel = (cube.range_m >= rng[0]) & (cube.range_m <= rng[0] + span_kernels * cube.kernel_width_m)
@@ -828,28 +828,92 @@ def plane_scatterer_paths(array: ArrayGeometry, rotation, altitude_m: float, n_s
                                  target_class=np.full(pts.shape[0], TARGET_CLASSES.index("ground")))
 
 
+def specular_plane_path(array: ArrayGeometry, rotation, altitude_m: float, normal_scene=(0.0, 0.0, 1.0),
+                        reflection_coefficient: complex = 0.5, eirp_w: float = 1.0, element_pattern=None) -> PathSet:
+    """The specular return of a smooth plane: one path per element from the transmitter's mirror image.
+
+    The plane passes ``altitude_m`` straight below the array with upward normal ``normal_scene``. Its
+    mirror image of the transmitter (at the phase centre) is tx' = tx - 2 ((tx - q) . n) n, q a point of
+    the plane; the path to element m is |p_m - tx'| long and arrives from the foot of the perpendicular
+    (geometrical optics, exact for an infinite plane). Power EIRP G_rx lambda^2 |Gamma|^2 /
+    ((4 pi)^2 (2 D)^2), D the distance to the plane.
+    """
+    rot = np.asarray(rotation, dtype=float)
+    n_s = np.asarray(normal_scene, dtype=float)
+    n_s = n_s / np.linalg.norm(n_s)
+    n_b = rot.T @ n_s
+    q_b = rot.T @ np.array([0.0, 0.0, -altitude_m])
+    tx = array.phase_centre_m
+    dist = float((tx - q_b) @ n_b)
+    if dist <= 0:
+        raise ConfigError("altitude_m: the array must be above the plane")
+    image = tx - 2 * dist * n_b
+    r = np.linalg.norm(array.positions_m - image, axis=1)
+    foot_dir = -n_b
+    g = 1.0 if element_pattern is None else float(element_pattern.gain(foot_dir))
+    power = eirp_w * g * array.wavelength_m**2 * abs(reflection_coefficient) ** 2 / ((4 * np.pi) ** 2 * (2 * dist) ** 2)
+    amp = np.sqrt(power) * np.exp(1j * np.angle(reflection_coefficient))
+    m = array.n_elements
+    return PathSet(
+        n_elements=m, element=np.arange(m), delay_s=r / SPEED_OF_LIGHT_M_S, delay_rate=np.zeros(m),
+        amplitude=np.full(m, amp), direction=np.tile(foot_dir, (m, 1)),
+        target_class=np.zeros(m, dtype=np.int64), point=np.tile(tx - dist * n_b, (m, 1)),
+        is_los=np.ones(m, dtype=bool),
+    )
+
+
+#: The landing paper's Fig. 12/14 geometry as used here: LOS ground return straight below at 10 m, NLOS_1
+#: and NLOS_2 from obstacles at 2 m and 5 m (Fig. 14's caption), placed off to the side; powers relative
+#: to the per-sample noise (dB), the obstacles the stronger, as Fig. 14 shows NLOS_1 dominating.
+FIG12_RANGES_M = (10.0, 2.0, 5.0)
+FIG12_AZEL_DEG = ((0.0, 90.0), (40.0, 50.0), (-130.0, 65.0))
+FIG12_SNR_DB = (10.0, 30.0, 18.0)
+
+
+def fig12_paths(array: ArrayGeometry, rng: np.random.Generator) -> tuple[PathSet, np.ndarray]:
+    """Paths of the Fig. 12 geometry in level flight (body = level frame): returns the PathSet and the
+    true directions (3, 3) in the body frame, LOS first. Random phase per path."""
+    az, el = np.radians(np.array(FIG12_AZEL_DEG)).T
+    dirs = direction_from_azel(az, el)
+    pts = array.phase_centre_m + dirs * np.array(FIG12_RANGES_M)[:, None]
+    amps = np.sqrt(10 ** (np.array(FIG12_SNR_DB) / 10))
+    cls = np.array([TARGET_CLASSES.index("ground"), TARGET_CLASSES.index("building"), TARGET_CLASSES.index("building")])
+    return point_scatterer_paths(array, pts, amps, target_class=cls, rng=rng, random_phase=True), dirs
+
+
 def reference_beat_signal(params: FMCWParams, paths: PathSet, n_ramps: int, noise_power_w: float,
-                          rng: np.random.Generator, first_ramp_index: int = 0) -> np.ndarray:
+                          rng: np.random.Generator, first_ramp_index: int = 0,
+                          look_amplitudes=None) -> np.ndarray:
     """Beat samples of every element over ``n_ramps`` ramps for static paths: (M, R, N), complex for I/Q
     sampling, real otherwise.
 
     IF = sum_k a_k exp(j 2 pi (f_0 tau_k + s tau_k t - s tau_k^2 / 2)) (t from the ramp start, f_0 and
     s the ramp's start frequency and signed slope); real sampling takes sqrt(2) Re(.) so the variance is
     sum |a_k|^2. Noise: white Gaussian of power ``noise_power_w`` (complex circular for I/Q). The sum
-    over paths is a type-1 non-uniform FFT (finufft) per element and ramp. This is a reference for the
-    imaging chain, independent of :mod:`radar.synthesis`; paths are taken as static (delay_rate ignored).
+    over paths is a type-1 non-uniform FFT (finufft) per element and ramp (a direct sum when small).
+    This is a reference for the imaging chain, independent of :mod:`radar.synthesis`; paths are static
+    (delay_rate ignored).
+
+    ``look_amplitudes`` (L, K) complex, optional: L sets of path amplitudes on the same geometry (e.g.
+    independent speckle phases, the looks of a multi-look frame); the output is then (M, L R, N), look
+    major.
     """
     import finufft
 
     if not (isinstance(n_ramps, int) and n_ramps >= 1):
         raise ConfigError(f"n_ramps: must be a positive integer, got {n_ramps!r}")
+    amps = paths.amplitude[None] if look_amplitudes is None else np.asarray(look_amplitudes, dtype=complex)
+    if amps.ndim != 2 or amps.shape[1] != paths.n_paths:
+        raise ConfigError(f"look_amplitudes: shape {amps.shape}, expected (looks, {paths.n_paths})")
+    n_looks = amps.shape[0]
     m = paths.n_elements
     n = params.n_samples
     t0 = params.blanking_s
     dt = 1.0 / params.sample_rate_hz
     tau = paths.delay_s + params.installation_delay_s
-    out = np.zeros((m, n_ramps, n), dtype=complex)
-    for r in range(n_ramps):  # ramps x elements transforms, each over all paths
+    out = np.zeros((m, n_looks, n_ramps, n), dtype=complex)
+    half = n // 2
+    for r in range(n_ramps):  # ramps x elements transforms, each over all paths and looks
         idx = first_ramp_index + r
         f0 = params.ramp_start_hz(idx)
         s = params.ramp_slope_hz_per_s(idx)
@@ -859,26 +923,61 @@ def reference_beat_signal(params: FMCWParams, paths: PathSet, n_ramps: int, nois
             sel = paths.element == e
             if not np.any(sel):
                 continue
-            xe = x[sel]
-            c = paths.amplitude[sel] * np.exp(1j * phase0[sel])
-            if xe.size * n <= 2_000_000:
-                out[e, r] = np.exp(1j * np.outer(np.arange(n), xe)) @ c
+            xe = np.angle(np.exp(1j * x[sel]))
+            c = amps[:, sel] * np.exp(1j * phase0[sel])  # (L, K_e)
+            if xe.size * n <= 200_000:
+                out[e, :, r] = c @ np.exp(1j * np.outer(xe, np.arange(n)))
                 continue
-            # sum_k c_k e^{i n x_k}, n = 0..N-1 == modes k' = n - N/2 with c_k e^{i (N/2) x_k}
-            half = n // 2
-            xw = np.angle(np.exp(1j * xe))
-            modes = finufft.nufft1d1(xw, c * np.exp(1j * half * xw), n, eps=1e-12, isign=1)
-            out[e, r] = modes
+            # sum_k c_k e^{i n x_k}, n = 0..N-1, equals modes n - N/2 of c_k e^{i (N/2) x_k}
+            cw = np.ascontiguousarray(c * np.exp(1j * half * xe))
+            out[e, :, r] = finufft.nufft1d1(xe, cw, n, eps=1e-12, isign=1, nthreads=1)
+    out = out.reshape(m, n_looks * n_ramps, n)
     if params.sampling == "iq":
         noise = (rng.standard_normal(out.shape) + 1j * rng.standard_normal(out.shape)) * np.sqrt(noise_power_w / 2)
         return out + noise
     return np.sqrt(2) * out.real + rng.standard_normal(out.shape) * np.sqrt(noise_power_w)
 
 
+def speckle_looks(paths: PathSet, n_looks: int, rng: np.random.Generator) -> np.ndarray:
+    """(L, K) amplitudes: ``paths.amplitude`` times an independent uniform phase per scatterer and look,
+    the same for all elements (paths of one scatterer share its ``point``)."""
+    _, scatterer = np.unique(paths.point, axis=0, return_inverse=True)
+    scatterer = scatterer.ravel()
+    ph = np.exp(2j * np.pi * rng.random((n_looks, int(scatterer.max()) + 1)))
+    return paths.amplitude[None] * ph[:, scatterer]
+
+
 __all__ = [
-    "RETURN_CLASSES", "AltitudeEstimate", "DiscreteReturns", "PlaneFit", "RangeCube", "SweepPoints",
-    "TerrainMap", "array_altitude", "azel_from_direction", "beam_profiles", "beam_sweep", "body_to_scene",
-    "direction_from_azel", "discrete_returns", "first_return", "fit_plane", "ground_inclination",
-    "height_map", "look_directions", "noise_floor", "plane_scatterer_paths", "point_scatterer_paths",
-    "range_cube", "reference_beat_signal", "single_antenna_range", "true_nadir_body",
+    "FIG12_AZEL_DEG",
+    "FIG12_RANGES_M",
+    "FIG12_SNR_DB",
+    "RETURN_CLASSES",
+    "AltitudeEstimate",
+    "DiscreteReturns",
+    "PlaneFit",
+    "RangeCube",
+    "SweepPoints",
+    "TerrainMap",
+    "array_altitude",
+    "azel_from_direction",
+    "beam_profiles",
+    "beam_sweep",
+    "body_to_scene",
+    "direction_from_azel",
+    "discrete_returns",
+    "fig12_paths",
+    "first_return",
+    "fit_plane",
+    "ground_inclination",
+    "height_map",
+    "look_directions",
+    "noise_floor",
+    "plane_scatterer_paths",
+    "point_scatterer_paths",
+    "range_cube",
+    "reference_beat_signal",
+    "single_antenna_range",
+    "speckle_looks",
+    "specular_plane_path",
+    "true_nadir_body",
 ]

@@ -1,0 +1,191 @@
+"""The array altimeter and mapping on analytic scenes (point paths, random-scatterer planes, the specular
+return of a smooth plane), through the reference beat signal."""
+
+import numpy as np
+import pytest
+
+from radar import imaging as im
+from radar.array import URA, CosinePattern, direction_from_azel
+from radar.errors import ConfigError
+from radar.paths import PathSet
+from radar.waveform import FMCWParams
+
+# the landing paper's sweep (+/-100 MHz at 4.3 GHz, f_m = 300 Hz: 800 Hz/m), I/Q samples
+NEAR = FMCWParams(4.3e9, 200e6, 300.0, 50e3, shape="triangle", sampling="iq", max_range_m=30.0)
+FAR = FMCWParams(4.3e9, 200e6, 300.0, 400e3, shape="triangle", sampling="iq", max_range_m=200.0)
+
+
+def _angle_deg(a, b):
+    return float(np.degrees(np.arccos(np.clip(np.dot(a, b), -1.0, 1.0))))
+
+
+@pytest.fixture(scope="module")
+def fig12_cube():
+    rng = np.random.default_rng(12)
+    ura = URA(3, 3)
+    paths, dirs = im.fig12_paths(ura, rng)
+    x = im.reference_beat_signal(NEAR, paths, 4, 1.0, rng)
+    return ura, dirs, im.range_cube(x, NEAR)
+
+
+def test_fig12_single_antenna_reports_the_obstacle(fig12_cube):
+    _, _, cube = fig12_cube
+    assert im.single_antenna_range(cube) == pytest.approx(2.0, abs=0.1)
+
+
+def test_fig12_array_altimeter_reports_the_ground_at_10_m(fig12_cube):
+    ura, _, cube = fig12_cube
+    alt = im.array_altitude(cube, ura)
+    assert alt.altitude_m == pytest.approx(10.0, abs=0.1)
+    assert alt.discrete
+
+
+@pytest.mark.parametrize("method", ["music", "esprit"])
+def test_fig12_obstacle_directions_within_1_deg_and_classified(fig12_cube, method):
+    ura, dirs, cube = fig12_cube
+    ret = im.discrete_returns(cube, ura, method=method)
+    assert ret.range_m.size == 3
+    order = np.argsort(ret.range_m)
+    assert np.allclose(ret.range_m[order], [2.0, 5.0, 10.0], atol=0.05)
+    truth = dirs[[1, 2, 0]]  # 2 m, 5 m, 10 m
+    for k, i in enumerate(order):
+        assert _angle_deg(ret.direction_body[i], truth[k]) < 1.0
+    assert [ret.class_names[i] for i in order] == ["obstacle", "obstacle", "ground"]
+    assert ret.height_above_ground_m[order[0]] == pytest.approx(10 - 2 * np.sin(np.radians(50)), abs=0.15)
+
+
+def test_near_field_polish_on_a_large_array_inside_its_far_field_distance():
+    # an 8 x 8 URA at lambda/2 has 2 D^2 / lambda = 3.4 m: an obstacle at 1.2 m is in its near field
+    rng = np.random.default_rng(3)
+    ura = URA(8, 8)
+    assert ura.far_field_distance_m > 3.0
+    d_obs = direction_from_azel(np.radians(40), np.radians(50))
+    pts = np.array([[0, 0, 10.0], 1.2 * d_obs])
+    paths = im.point_scatterer_paths(ura, pts, np.sqrt([10.0, 10**2.5]), rng=rng, random_phase=True)
+    cube = im.range_cube(im.reference_beat_signal(NEAR, paths, 4, 1.0, rng), NEAR)
+    near = im.discrete_returns(cube, ura, near_field=True)
+    far = im.discrete_returns(cube, ura, near_field=False)
+    i = int(np.argmin(near.range_m))
+    err_near = _angle_deg(near.direction_body[i], d_obs)
+    err_far = _angle_deg(far.direction_body[int(np.argmin(far.range_m))], d_obs)
+    assert err_near < 0.05 < 0.1 < err_far
+
+
+def test_pitched_20_deg_at_100_m_array_within_0_75_m_single_antenna_off_by_3_m():
+    pat = CosinePattern(4.0)  # 10 dBi elements, boresight body +z
+    ura = URA(3, 3, element_pattern=pat)
+    rot = im.body_to_scene(0.0, np.radians(20.0), 0.0)
+    errs_array, errs_single = [], []
+    for seed in range(3):
+        rng = np.random.default_rng(100 + seed)
+        paths = im.plane_scatterer_paths(ura, rot, 100.0, 30000, rng, max_off_nadir_rad=np.radians(45),
+                                         element_pattern=pat)
+        noise = np.sum(np.abs(paths.amplitude[paths.element == 0]) ** 2) / 100  # 20 dB per-sample SNR
+        # 16 looks: independent speckle (the frames of a second of flight), the same geometry
+        x = im.reference_beat_signal(FAR, paths, 1, noise, rng, look_amplitudes=im.speckle_looks(paths, 16, rng))
+        cube = im.range_cube(x, FAR)
+        errs_array.append(im.array_altitude(cube, ura, rot).altitude_m - 100.0)
+        errs_single.append(im.single_antenna_range(cube, method="centroid") - 100.0)
+    assert np.max(np.abs(errs_array)) < 0.75
+    assert np.min(errs_single) >= 3.0
+
+
+def _tilted_plane_cube(seed, tilt_rad, aspect_rad, altitude_m, pitch_rad, looks=16, gamma=1.0):
+    pat = CosinePattern(4.0)
+    ura = URA(3, 3, element_pattern=pat)
+    rot = im.body_to_scene(0.0, pitch_rad, 0.0)
+    # upward normal leaning towards the downhill bearing (from North towards East)
+    normal = np.array([np.sin(tilt_rad) * np.sin(aspect_rad), np.sin(tilt_rad) * np.cos(aspect_rad), np.cos(tilt_rad)])
+    rng = np.random.default_rng(seed)
+    diffuse = im.plane_scatterer_paths(ura, rot, altitude_m, 30000, rng, max_off_nadir_rad=np.radians(45),
+                                       element_pattern=pat, normal_scene=normal)
+    spec = im.specular_plane_path(ura, rot, altitude_m, normal, gamma, element_pattern=pat)
+    paths = PathSet.concatenate([diffuse, spec])
+    amps = np.concatenate([im.speckle_looks(diffuse, looks, rng), np.tile(spec.amplitude, (looks, 1))], axis=1)
+    noise = np.sum(np.abs(diffuse.amplitude[diffuse.element == 0]) ** 2) / 100
+    x = im.reference_beat_signal(FAR, paths, 1, noise, rng, look_amplitudes=amps)
+    return ura, rot, im.range_cube(x, FAR)
+
+
+@pytest.mark.parametrize("seed, altitude_m, pitch_deg", [(1, 20.0, 0.0), (2, 50.0, 15.0)])
+def test_plane_tilted_10_deg_inclination_within_half_a_degree(seed, altitude_m, pitch_deg):
+    tilt, aspect = np.radians(10.0), np.radians(55.0)
+    ura, rot, cube = _tilted_plane_cube(seed, tilt, aspect, altitude_m, np.radians(pitch_deg))
+    fit = im.ground_inclination(cube, ura, rot)
+    assert np.degrees(abs(fit.slope_rad - tilt)) < 0.5
+    assert np.degrees(abs(fit.aspect_rad - aspect)) < 3.0
+    # the leading edge along nadir is the nearest point in the beam: the foot, D = h cos(tilt)
+    assert im.array_altitude(cube, ura, rot).altitude_m == pytest.approx(altitude_m * np.cos(tilt), abs=0.1)
+
+
+def test_fit_plane_recovers_slope_and_aspect():
+    rng = np.random.default_rng(0)
+    xy = rng.uniform(-10, 10, (200, 2))
+    slope, aspect = np.radians(12.0), np.radians(300.0)
+    # height falls towards the bearing 'aspect'
+    z = -np.tan(slope) * (xy[:, 0] * np.sin(aspect) + xy[:, 1] * np.cos(aspect)) - 5.0
+    fit = im.fit_plane(np.column_stack([xy, z]))
+    assert np.degrees(fit.slope_rad) == pytest.approx(12.0, abs=1e-9)
+    assert np.degrees(fit.aspect_rad) == pytest.approx(300.0, abs=1e-9)
+    with pytest.raises(ConfigError, match=r"^points"):
+        im.fit_plane(np.zeros((2, 3)))
+
+
+def test_body_to_scene_frames():
+    level = im.body_to_scene()
+    assert np.allclose(level @ [0, 0, 1.0], [0, 0, -1])  # body down is scene down
+    assert np.allclose(level @ [1.0, 0, 0], [0, 1, 0])  # heading North
+    nose_up = im.body_to_scene(0.0, np.radians(20.0), 0.0)
+    assert (nose_up @ [1.0, 0, 0])[2] == pytest.approx(np.sin(np.radians(20.0)))
+    assert _angle_deg(im.true_nadir_body(nose_up), [0, 0, 1.0]) == pytest.approx(20.0)
+
+
+@pytest.mark.parametrize("sampling", ["iq", "real"])
+def test_up_and_down_ramps_carry_the_same_spatial_phase(sampling):
+    params = FMCWParams(4.3e9, 200e6, 300.0, 50e3, shape="triangle", sampling=sampling, max_range_m=20.0)
+    ura = URA(3, 3)
+    d = direction_from_azel(np.radians(30), np.radians(60))
+    rng = np.random.default_rng(1)
+    paths = im.point_scatterer_paths(ura, [12.0 * d], [1.0])
+    cube = im.range_cube(im.reference_beat_signal(params, paths, 2, 1e-12, rng), params)
+    b = int(np.argmax(cube.element_power()))
+    assert cube.range_m[b] == pytest.approx(12.0, abs=cube.bin_m)
+    up, down = cube.spectra[:, 0, b], cube.spectra[:, 1, b]
+    a = ura.near_field_steering(12.0 * d)
+    for v in (up, down):
+        assert abs(np.vdot(a, v)) / (np.linalg.norm(a) * np.linalg.norm(v)) > 0.9999
+
+
+def test_beam_sweep_and_height_map_over_flat_ground():
+    pat = CosinePattern(4.0)
+    ura = URA(3, 3, element_pattern=pat)
+    rot = im.body_to_scene()
+    rng = np.random.default_rng(5)
+    paths = im.plane_scatterer_paths(ura, rot, 20.0, 30000, rng, max_off_nadir_rad=np.radians(45), element_pattern=pat)
+    x = im.reference_beat_signal(FAR, paths, 1, 1e-3 * np.sum(np.abs(paths.amplitude[paths.element == 0]) ** 2),
+                                 rng, look_amplitudes=im.speckle_looks(paths, 8, rng))
+    cube = im.range_cube(x, FAR)
+    dirs = im.look_directions(np.radians(30), np.radians(3))
+    sweep = im.beam_sweep(cube, ura, dirs, rot, position_m=(0.0, 0.0, 20.0))
+    z = sweep.point_scene[:, 2]
+    ok = np.isfinite(z)
+    assert ok.mean() >= 0.8  # some edge beams see no return through their main lobe (rho < 0.3)
+    off = np.degrees(np.arccos(dirs[:, 2]))
+    # leading edges come from the part of a wide beam nearest the foot: points on or above the ground,
+    # the more so the further off nadir (a 3 x 3 URA's -3 dB beam is about 35 deg wide)
+    near = ok & (off < 8)
+    assert np.all(np.abs(z[near]) < 0.5)
+    assert np.mean((z[ok] > -1.5) & (z[ok] < 3.0)) >= 0.95
+    assert 0.0 < np.median(z[ok]) < 2.0
+    tmap = im.height_map(sweep.point_scene, 2.0)
+    assert tmap.seen.sum() >= 20 and np.nanmax(tmap.height_m) < 3.5
+    assert np.all(np.isnan(tmap.height_m[~tmap.seen]))
+    assert tmap.height_m.shape == tmap.seen.shape == (tmap.x_edges.size - 1, tmap.y_edges.size - 1)
+
+
+def test_linear_array_is_refused_for_3d_returns(fig12_cube):
+    from radar.array import ULA
+
+    _, _, cube = fig12_cube
+    with pytest.raises(ConfigError, match=r"^array"):
+        im.discrete_returns(cube, ULA(9))
