@@ -117,3 +117,81 @@ def landing_fig17(ctx: FigureContext) -> FigureResult:
     cols = {"n_antennas": n, "beamwidth_4db_rad": bw, "array_factor_4db_rad": exact,
             "approx_4db_rad": approx}
     return FigureResult(cols, fig, claims, [])
+
+
+@figure("ext_landing_fig14_array", "The Fig. 12/14 geometry separated by direction with a 3 x 3 array",
+        "extends landing paper Figs. 12 and 14")
+def ext_landing_fig14_array(ctx: FigureContext) -> FigureResult:
+    import matplotlib.pyplot as plt
+
+    from radar import imaging as im
+    from radar.array import URA
+    from radar.waveform import FMCWParams
+
+    params = FMCWParams(4.3e9, 200e6, 300.0, 50e3, shape="triangle", sampling="iq", max_range_m=30.0)
+    ura = URA(3, 3)
+    rng = ctx.rng
+    paths, dirs = im.fig12_paths(ura, rng)
+    cube = im.range_cube(im.reference_beat_signal(params, paths, 4, 1.0, rng), params)
+    single = im.single_antenna_range(cube)
+    alt = im.array_altitude(cube, ura)
+    ret = im.discrete_returns(cube, ura)
+    power, _ = im.beam_profiles(cube, ura, dirs)  # beams at the LOS and at each NLOS direction
+    elem = np.mean(np.abs(cube.spectra[0]) ** 2, axis=0)
+    ref = elem.max()
+    sel = cube.range_m <= 15.0
+    r = cube.range_m[sel]
+
+    def db(v):
+        return 10 * np.log10(np.maximum(v[sel], 1e-30) / ref)
+
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    ax1.plot(r, db(elem), "k-", label="single antenna (element 1)")
+    labels = ("beam at the LOS (nadir)", "beam at NLOS$_1$", "beam at NLOS$_2$")
+    for k in range(3):
+        ax1.plot(r, db(power[k]), label=labels[k])
+    for rr in im.FIG12_RANGES_M:
+        ax1.axvline(rr, color="0.7", lw=0.8, ls=":")
+    ax1.set_xlabel("range, m")
+    ax1.set_ylabel("power, dB (single antenna peak = 0)")
+    ax1.set_ylim(-90, 15)
+    ax1.legend(fontsize=8)
+    ax1.set_title("Fig. 14's spectrum, then separated by steering")
+    u_true, v_true = dirs[:, 0], dirs[:, 1]
+    ax2.plot(u_true, v_true, "o", mfc="none", ms=14, color="0.5", label="true directions")
+    colors = {"ground": "tab:green", "obstacle": "tab:red"}
+    for i in range(ret.range_m.size):
+        name = ret.class_names[i]
+        ax2.plot(ret.direction_body[i, 0], ret.direction_body[i, 1], "x", color=colors[name], ms=9)
+        ax2.annotate(f"{name}, {ret.range_m[i]:.2f} m", ret.direction_body[i, :2], textcoords="offset points",
+                     xytext=(6, 6), fontsize=8)
+    t = np.linspace(0, 2 * np.pi, 200)
+    ax2.plot(np.cos(t), np.sin(t), "k-", lw=0.5)
+    ax2.set_aspect("equal")
+    ax2.set_xlabel("u = d$_x$ (forward)")
+    ax2.set_ylabel("v = d$_y$ (right)")
+    ax2.set_title("discrete returns by 2-D MUSIC (near-field polished)")
+    ax2.legend(fontsize=8, loc="lower left")
+
+    errs = []
+    for i in range(ret.range_m.size):
+        errs.append(float(np.degrees(np.min(np.arccos(np.clip(dirs @ ret.direction_body[i], -1, 1))))))
+    obstacles = [i for i in range(ret.range_m.size) if ret.class_names[i] == "obstacle"]
+    claims = [
+        Claim("the single antenna reports the nearest obstacle (NLOS_1), not the ground", "Fig. 14: 2 m",
+              f"{single:.3f} m", abs(single - 2.0) < 0.1),
+        Claim("the array altimeter reports the ground below", "LOS path 10 m",
+              f"{alt.altitude_m:.3f} m", abs(alt.altitude_m - 10.0) < 0.1),
+        Claim("obstacle directions within 1 deg", "(our bar)",
+              f"{len(obstacles)} obstacles, max error {max((errs[i] for i in obstacles), default=np.nan):.3f} deg",
+              len(obstacles) == 2 and max(errs[i] for i in obstacles) < 1.0),
+    ]
+    notes = [
+        "Paths built analytically (point scatterers, exact per-element geometry) and summed by "
+        "radar.imaging.reference_beat_signal; I/Q samples, 4 ramps, Chebyshev 80 dB window.",
+        f"Obstacle directions are placed by us (Fig. 12 gives none): "
+        f"{', '.join(f'az {a:g} deg, el {e:g} deg' for a, e in im.FIG12_AZEL_DEG[1:])}.",
+    ]
+    cols = {"range_m": r, "single_antenna_db": db(elem), "beam_los_db": db(power[0]),
+            "beam_nlos1_db": db(power[1]), "beam_nlos2_db": db(power[2])}
+    return FigureResult(cols, fig, claims, notes)

@@ -17,3 +17,12 @@ def test_fig16_and_fig17_pass_their_claims():
     expected = 2 * np.arcsin(2 * np.arccos(10 ** -0.2) / np.pi)
     assert r17.columns["beamwidth_4db_rad"][0] == np.float64(expected) or abs(
         r17.columns["beamwidth_4db_rad"][0] - expected) < 1e-12
+
+
+def test_ext_fig14_array_separates_the_returns_by_direction():
+    res = run_figure(registry()["ext_landing_fig14_array"], seed=2)
+    assert all(c.passed for c in res.claims), res.claims
+    cols = res.columns
+    i2 = int(np.argmin(np.abs(cols["range_m"] - 2.0)))
+    # steering at NLOS_2 instead of NLOS_1 drops the 2 m obstacle by more than 20 dB
+    assert cols["beam_nlos1_db"][i2] - cols["beam_nlos2_db"][i2] > 20.0
