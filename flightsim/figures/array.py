@@ -126,13 +126,16 @@ def ext_landing_fig14_array(ctx: FigureContext) -> FigureResult:
 
     from radar import imaging as im
     from radar.array import URA
+    from radar.doa.simulate import complex_normal
+    from radar.synthesis import beat_signal
     from radar.waveform import FMCWParams
 
     params = FMCWParams(4.3e9, 200e6, 300.0, 50e3, shape="triangle", sampling="iq", max_range_m=30.0)
     ura = URA(3, 3)
     rng = ctx.rng
     paths, dirs = im.fig12_paths(ura, rng)
-    cube = im.range_cube(im.reference_beat_signal(params, paths, 4, 1.0, rng), params)
+    clean = beat_signal(params, paths, n_ramps=4)
+    cube = im.range_cube(clean + complex_normal(rng, clean.shape), params)  # unit per-sample noise
     single = im.single_antenna_range(cube)
     alt = im.array_altitude(cube, ura)
     ret = im.discrete_returns(cube, ura)
@@ -187,8 +190,10 @@ def ext_landing_fig14_array(ctx: FigureContext) -> FigureResult:
               len(obstacles) == 2 and max(errs[i] for i in obstacles) < 1.0),
     ]
     notes = [
-        "Paths built analytically (point scatterers, exact per-element geometry) and summed by "
-        "radar.imaging.reference_beat_signal; I/Q samples, 4 ramps, Chebyshev 80 dB window.",
+        "Paths built analytically (point scatterers, exact per-element geometry), beat signals from "
+        "radar.synthesis.beat_signal plus unit white noise; I/Q samples, 4 ramps, Chebyshev 80 dB window; "
+        "per-sample SNR of LOS, NLOS_1, NLOS_2: "
+        f"{', '.join(f'{s:g}' for s in im.FIG12_SNR_DB)} dB.",
         f"Obstacle directions are placed by us (Fig. 12 gives none): "
         f"{', '.join(f'az {a:g} deg, el {e:g} deg' for a, e in im.FIG12_AZEL_DEG[1:])}.",
     ]

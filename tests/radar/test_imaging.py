@@ -189,3 +189,20 @@ def test_linear_array_is_refused_for_3d_returns(fig12_cube):
     _, _, cube = fig12_cube
     with pytest.raises(ConfigError, match=r"^array"):
         im.discrete_returns(cube, ULA(9))
+
+
+def test_reference_beat_signal_equals_radar_synthesis_and_the_chain_runs_on_it():
+    from radar.synthesis import beat_signal
+
+    rng = np.random.default_rng(21)
+    ura = URA(3, 3)
+    paths, dirs = im.fig12_paths(ura, rng)
+    clean = beat_signal(NEAR, paths, n_ramps=4)
+    ref = im.reference_beat_signal(NEAR, paths, 4, 0.0, rng)
+    assert np.max(np.abs(clean - ref)) < 1e-7 * np.max(np.abs(ref))
+    noisy = clean + (rng.standard_normal(clean.shape) + 1j * rng.standard_normal(clean.shape)) * np.sqrt(0.5)
+    cube = im.range_cube(noisy, NEAR)
+    assert im.array_altitude(cube, ura).altitude_m == pytest.approx(10.0, abs=0.1)
+    ret = im.discrete_returns(cube, ura)
+    for i in range(3):
+        assert min(_angle_deg(ret.direction_body[i], d) for d in dirs) < 1.0
