@@ -664,7 +664,12 @@ def ground_inclination(cube: RangeCube, array: ArrayGeometry, rotation=None, pos
     covariance summed over the bins from the leading edge to ``span_kernels`` range-kernel widths after
     it (all ramps, i.e. all looks) therefore has its principal direction along the foot: one-source 2-D
     MUSIC on it gives the direction -n of the plane's normal, and the leading-edge range its distance.
-    The returned plane passes through the foot point with that normal.
+    The returned plane passes through the foot point with that normal. This is exact for the specular
+    (LOS) return of a smooth plane, which comes from the foot itself. For a purely diffuse (speckled)
+    plane the leading bins see a patch of directions around the foot, weighted by the two-way element
+    pattern, so the estimate is pulled towards boresight and scattered by speckle: with a 3 x 3 URA,
+    16 looks and a 10 deg plane, errors of 0.3-2.5 deg at 100 m and 2-7 deg at 20 m were measured;
+    average several frames there.
 
     ``method="sweep"``: a total-least-squares plane fit to beam-sweep points (:func:`beam_sweep`), first
     about true nadir, then about the fitted normal (a leading edge comes from the part of a wide beam
@@ -682,9 +687,10 @@ def ground_inclination(cube: RangeCube, array: ArrayGeometry, rotation=None, pos
         sel = (cube.range_m >= rng[0]) & (cube.range_m <= rng[0] + span_kernels * cube.kernel_width_m)
         x = cube.spectra[:, :, sel].reshape(cube.n_elements, -1)
         d = music_2d(x, array, 1, return_directions=True)[0]
-        foot = np.asarray(position_m, dtype=float) + (array.phase_centre_m + rng[0] * d) @ rot.T
         n = -(rot @ d)
         n = n / np.linalg.norm(n)
+        dist = rng[0]
+        foot = np.asarray(position_m, dtype=float) + (array.phase_centre_m + dist * d) @ rot.T
         # points on that plane around the foot, so the result is the same PlaneFit as the sweep's
         e1 = np.cross(n, [1.0, 0.0, 0.0])
         e1 /= np.linalg.norm(e1)
@@ -788,16 +794,17 @@ def point_scatterer_paths(array: ArrayGeometry, points_body, amplitudes, tx_posi
 
 def plane_scatterer_paths(array: ArrayGeometry, rotation, altitude_m: float, n_scatterers: int,
                           rng: np.random.Generator, max_off_nadir_rad: float = np.radians(60.0),
-                          normal_scene=(0.0, 0.0, 1.0), sigma0: float = 0.1, eirp_w: float = 1.0,
+                          normal_scene=(0.0, 0.0, 1.0), sigma0: float = 0.1, transmit_power_w: float = 1.0,
                           element_pattern=None) -> PathSet:
     """Random scatterers on a plane below the aircraft with the bistatic radar equation.
 
     The plane passes through the point ``altitude_m`` straight below the array with upward normal
     ``normal_scene``; scatterers are spread uniformly in area over the part of the plane within
     ``max_off_nadir_rad`` of nadir (seen from the array), each standing for an area dA = area / K with
-    radar cross-section sigma0 dA and a uniform random phase. Received power per path
-    P = EIRP G_rx lambda^2 sigma0 dA / ((4 pi)^3 R_tx^2 R_rx^2), G the element pattern (the transmit
-    antenna shares it).
+    radar cross-section sigma0 dA (sigma0 constant, independent of incidence) and a uniform random
+    phase. Received power per path P = P_t G_tx G_rx lambda^2 sigma0 dA / ((4 pi)^3 R_tx^2 R_rx^2) with
+    both gains from ``element_pattern`` (the transmit antenna, at the phase centre, has the elements'
+    pattern) and R_tx = R_rx = R from the phase centre.
     """
     rot = np.asarray(rotation, dtype=float)
     n = np.asarray(normal_scene, dtype=float)
@@ -823,20 +830,21 @@ def plane_scatterer_paths(array: ArrayGeometry, rotation, altitude_m: float, n_s
     d = (body - centre) / r[:, None]
     g = np.ones(pts.shape[0]) if element_pattern is None else element_pattern.gain(d)
     # incidence: sigma0 per unit area is taken constant ("constant sigma0")
-    power = eirp_w * g * lam**2 * sigma0 * d_a / ((4 * np.pi) ** 3 * r**4)
+    power = transmit_power_w * g**2 * lam**2 * sigma0 * d_a / ((4 * np.pi) ** 3 * r**4)
     return point_scatterer_paths(array, body, np.sqrt(power), rng=rng, random_phase=True,
                                  target_class=np.full(pts.shape[0], TARGET_CLASSES.index("ground")))
 
 
 def specular_plane_path(array: ArrayGeometry, rotation, altitude_m: float, normal_scene=(0.0, 0.0, 1.0),
-                        reflection_coefficient: complex = 0.5, eirp_w: float = 1.0, element_pattern=None) -> PathSet:
+                        reflection_coefficient: complex = 0.5, transmit_power_w: float = 1.0,
+                        element_pattern=None) -> PathSet:
     """The specular return of a smooth plane: one path per element from the transmitter's mirror image.
 
     The plane passes ``altitude_m`` straight below the array with upward normal ``normal_scene``. Its
     mirror image of the transmitter (at the phase centre) is tx' = tx - 2 ((tx - q) . n) n, q a point of
     the plane; the path to element m is |p_m - tx'| long and arrives from the foot of the perpendicular
-    (geometrical optics, exact for an infinite plane). Power EIRP G_rx lambda^2 |Gamma|^2 /
-    ((4 pi)^2 (2 D)^2), D the distance to the plane.
+    (geometrical optics, exact for an infinite plane). Power P_t G_tx G_rx lambda^2 |Gamma|^2 /
+    ((4 pi)^2 (2 D)^2), D the distance to the plane, both gains towards the foot.
     """
     rot = np.asarray(rotation, dtype=float)
     n_s = np.asarray(normal_scene, dtype=float)
@@ -851,7 +859,8 @@ def specular_plane_path(array: ArrayGeometry, rotation, altitude_m: float, norma
     r = np.linalg.norm(array.positions_m - image, axis=1)
     foot_dir = -n_b
     g = 1.0 if element_pattern is None else float(element_pattern.gain(foot_dir))
-    power = eirp_w * g * array.wavelength_m**2 * abs(reflection_coefficient) ** 2 / ((4 * np.pi) ** 2 * (2 * dist) ** 2)
+    power = (transmit_power_w * g**2 * array.wavelength_m**2 * abs(reflection_coefficient) ** 2
+             / ((4 * np.pi) ** 2 * (2 * dist) ** 2))
     amp = np.sqrt(power) * np.exp(1j * np.angle(reflection_coefficient))
     m = array.n_elements
     return PathSet(

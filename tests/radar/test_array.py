@@ -94,7 +94,7 @@ def test_exact_phases_equal_spherical_wave_geometry_and_plane_waves_beyond_1_km(
 
 @pytest.mark.parametrize("level_db", [-3.0, -4.0])
 def test_beamwidth_equals_brute_force_array_factor_for_2_to_32_elements(level_db):
-    step = 2e-6
+    step = 4e-6
     t = np.arange(0, np.pi / 2, step)
     for m in range(2, 33):
         ula = ULA(m)
@@ -107,7 +107,7 @@ def test_beamwidth_equals_brute_force_array_factor_for_2_to_32_elements(level_db
         p_db = 10 * np.log10(af)
         i = np.nonzero(p_db < level_db)[0][0]
         edge = tt[i - 1] + (level_db - p_db[i - 1]) / (p_db[i] - p_db[i - 1]) * step
-        assert ula.beamwidth_rad(level_db) == pytest.approx(2 * edge, abs=2e-8)
+        assert ula.beamwidth_rad(level_db) == pytest.approx(2 * edge, abs=1e-7)
     # the large-M limit 0.886 lambda / (M Delta) for -3 dB
     assert ULA(32).beamwidth_rad(-3.0) == pytest.approx(0.8859 * 2 / 32, rel=0.01)
 

@@ -154,3 +154,15 @@ def test_benchmark_reports_seconds_per_estimate():
     out = doa.benchmark_music(repeats=3)
     assert set(out) >= {"music_s", "esprit_s", "root_music_s"}
     assert 0 < out["esprit_s"] < 0.05 and 0 < out["music_s"] < 0.05
+
+
+@pytest.mark.slow
+def test_crb_ratios_with_2000_trials():
+    rng = np.random.default_rng(99)
+    ula = ULA(M)
+    theta = rng.uniform(-np.pi / 3, np.pi / 3, (2000, 1))
+    x = ula_snapshots(ula, theta, N, SNR_DB, rng)
+    crb = doa.crb_stochastic(ula, theta, 10 ** (SNR_DB / 10), 1.0, N)[..., 0, 0]
+    assert 0.9 <= _ratio(doa.music(x, ula, 1), theta, crb) <= 1.1
+    assert _ratio(doa.esprit(x, ula, 1), theta, crb) <= 1.4
+    assert 1.4 <= _ratio(doa.grid_music(x, ula, 1), theta, crb) <= 1.7
