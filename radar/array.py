@@ -446,7 +446,8 @@ class ULA(ArrayGeometry):
         return float(np.arcsin(hi) - np.arcsin(lo))
 
 
-def _grid_array(coords_wavelengths: np.ndarray, carrier_hz: float, centre_m, element_pattern, name: str):
+def _grid_array(coords_wavelengths: np.ndarray, carrier_hz: float, centre_m) -> np.ndarray:
+    """Element positions (M, 3) metres from coordinates in wavelengths about ``centre_m``."""
     lam = SPEED_OF_LIGHT_M_S / _check_carrier(carrier_hz)
     pos = np.asarray(centre_m, dtype=float) + coords_wavelengths * lam
     return pos
@@ -480,7 +481,7 @@ class URA(ArrayGeometry):
         dy = _check_spacing(float(sp[1]), allow_grating_lobes)
         ix, iy = np.meshgrid(np.arange(nx) - (nx - 1) / 2, np.arange(ny) - (ny - 1) / 2, indexing="ij")
         coords = np.stack([ix.ravel() * dx, iy.ravel() * dy, np.zeros(nx * ny)], axis=1)
-        pos = _grid_array(coords, carrier_hz, centre_m, element_pattern, name)
+        pos = _grid_array(coords, carrier_hz, centre_m)
         object.__setattr__(self, "nx", int(nx))
         object.__setattr__(self, "ny", int(ny))
         object.__setattr__(self, "spacing_wavelengths", (dx, dy))
@@ -511,7 +512,7 @@ def cross_array(n_arm: int, spacing_wavelengths: float = 0.5, carrier_hz: float 
         np.zeros((1, 3)),
         np.stack([r, z, z], 1), np.stack([-r, z, z], 1), np.stack([z, r, z], 1), np.stack([z, -r, z], 1),
     ])
-    pos = _grid_array(coords, carrier_hz, centre_m, element_pattern, "cross")
+    pos = _grid_array(coords, carrier_hz, centre_m)
     return ArrayGeometry(pos, carrier_hz, element_pattern, "cross")
 
 

@@ -555,14 +555,13 @@ def discrete_returns(cube: RangeCube, array: ArrayGeometry, rotation=None, altit
     dirs = np.zeros((peaks.size, 3))
     for i, b in enumerate(peaks):  # a handful of returns per frame
         x = cube.snapshots(int(b))
-        sign = 1.0 if hemisphere == "lower" else -1.0
         if method == "music":
             d = music_2d(x, array, 1, hemisphere=hemisphere, return_directions=True)[0]
         else:
             d = esprit_2d(x, array, 1, hemisphere=hemisphere, return_directions=True)[0]
         if near_field:
             en = noise_subspace(sample_covariance(x), 1)
-            d = _nearfield_polish(array, en, d * sign / sign, float(cube.range_m[b]), cube.carrier_hz)
+            d = _nearfield_polish(array, en, d, float(cube.range_m[b]), cube.carrier_hz)
         dirs[i] = d
     rng = cube.range_m[peaks]
     # interpolated peak ranges

@@ -166,3 +166,25 @@ def test_crb_ratios_with_2000_trials():
     assert 0.9 <= _ratio(doa.music(x, ula, 1), theta, crb) <= 1.1
     assert _ratio(doa.esprit(x, ula, 1), theta, crb) <= 1.4
     assert 1.4 <= _ratio(doa.grid_music(x, ula, 1), theta, crb) <= 1.7
+
+
+def test_2d_music_on_a_cross_array_and_coherent_pair_on_a_smoothed_ura():
+    from radar.array import cross_array
+
+    rng = np.random.default_rng(23)
+    cross = cross_array(2)
+    d = direction_from_azel(np.radians([35.0]), np.radians([60.0]))
+    x = _ura_snapshots(rng, cross, d, 512, 10.0)
+    est = doa.music(x, cross, 1)
+    assert np.degrees(np.arccos(direction_from_azel(*est[0]) @ d[0])) < 0.5
+    # two coherent returns (one transmitter) on a 4 x 4 URA: 3 x 3 subarray smoothing + forward-backward
+    ura = URA(4, 4)
+    dirs = direction_from_azel(np.radians([0.0, 90.0]), np.radians([70.0, 65.0]))
+    s = complex_normal(rng, (1, 1024), 100.0)
+    x = ura.steering(dirs).T @ (np.array([[1.0], [np.exp(0.7j)]]) * s) + complex_normal(rng, (16, 1024))
+    def worst(est):
+        de = direction_from_azel(est[:, 0], est[:, 1])
+        return np.degrees(np.arccos(np.clip((de @ dirs.T).max(axis=0), -1, 1))).max()
+    assert worst(doa.music(x, ura, 2, smoothing=(3, 3), fb=True)) < 0.5
+    assert worst(doa.esprit(x, ura, 2, smoothing=(3, 3), fb=True)) < 0.5
+    assert worst(doa.music(x, ura, 2)) > 2.0  # unsmoothed: the coherent pair is not resolved
