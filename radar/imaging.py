@@ -99,6 +99,10 @@ class RangeCube:
         The window's power response to a point scatterer against range offset (peak 1), finely sampled:
         the expected profile of a point is A K(r - r0), of a uniform surface starting at r0 the
         cumulative A C(r - r0).
+    ramp_sign : (R,) int
+        +1 for up ramps, -1 for down ramps.
+    beat_hz_per_m : float
+        2 S / c, Hz per metre of range (to turn a range offset into a beat, e.g. a Doppler shift).
     """
 
     spectra: np.ndarray
@@ -108,6 +112,8 @@ class RangeCube:
     bin_m: float
     kernel_offset_m: np.ndarray = None
     kernel_power: np.ndarray = None
+    ramp_sign: np.ndarray = None
+    beat_hz_per_m: float = float("nan")
 
     @property
     def kernel(self):
@@ -199,7 +205,8 @@ def range_cube(if_samples, params: FMCWParams, window: str = "chebyshev", sidelo
     offs = (np.arange(64 * n) - 32 * n) / 64.0 * params.fft_bin_range_m
     keep_k = np.abs(offs) <= 8 * kernel_m
     return RangeCube(spec[..., sel], rng_m[sel], float(f_c), float(kernel_m),
-                     float(params.fft_bin_range_m / oversample), offs[keep_k], big[keep_k])
+                     float(params.fft_bin_range_m / oversample), offs[keep_k], big[keep_k],
+                     np.where(down, -1, 1), float(params.beat_hz_per_m))
 
 
 # --- beams -------------------------------------------------------------------------------------------
@@ -217,7 +224,7 @@ def _taper(array: ArrayGeometry, taper: str | None) -> np.ndarray:
     raise ConfigError(f"taper: must be None or 'hann', got {taper!r}")
 
 
-def beam_profiles(cube: RangeCube, array: ArrayGeometry, directions, taper: str | None = "hann"):
+def beam_profiles(cube: RangeCube, array: ArrayGeometry, directions, taper: str | None = "hann", ramps=None):
     """Range profiles of beams steered to ``directions``.
 
     Parameters
@@ -227,6 +234,8 @@ def beam_profiles(cube: RangeCube, array: ArrayGeometry, directions, taper: str 
     directions : (G, 3) float, body frame
     taper : None or "hann"
         Amplitude taper across the aperture (lower sidelobes, wider beam).
+    ramps : (R,) bool, optional
+        Average over these ramps only (e.g. the up ramps); default all.
 
     Returns
     -------
@@ -241,9 +250,10 @@ def beam_profiles(cube: RangeCube, array: ArrayGeometry, directions, taper: str 
     a = array.steering(d, carrier_hz=cube.carrier_hz, include_pattern=False)
     w = a * _taper(array, taper)
     w = w / np.linalg.norm(w, axis=-1, keepdims=True)
-    y = np.einsum("gm,mrf->grf", w.conj(), cube.spectra)
+    spectra = cube.spectra if ramps is None else cube.spectra[:, np.asarray(ramps, dtype=bool)]
+    y = np.einsum("gm,mrf->grf", w.conj(), spectra)
     power = np.mean(np.abs(y) ** 2, axis=1)
-    total = np.mean(np.sum(np.abs(cube.spectra) ** 2, axis=0), axis=0)
+    total = np.mean(np.sum(np.abs(spectra) ** 2, axis=0), axis=0)
     rho = power / np.maximum(total, np.finfo(float).tiny)
     return power, rho
 
@@ -360,12 +370,14 @@ def first_return(power, range_m, rho=None, threshold_db: float = 15.0, min_rho: 
 class AltitudeEstimate:
     """The array altimeter's output: ``altitude_m`` along true nadir (NaN when nothing strong was seen),
     ``range_m`` the nadir beam's first-return range, ``discrete`` whether that return was point-like,
-    ``nadir_body`` (3,) the steering direction."""
+    ``nadir_body`` (3,) the steering direction, and from a triangle's up and down ramps
+    ``radial_velocity_m_s`` of that return (> 0 closing; NaN with ramps of one direction only)."""
 
     altitude_m: float
     range_m: float
     discrete: bool
     nadir_body: np.ndarray
+    radial_velocity_m_s: float = float("nan")
 
 
 def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: str | None = "hann",
@@ -380,6 +392,11 @@ def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: 
     2-D array, its direction (one-source MUSIC on its peak bin) must lie within ``nadir_tolerance_rad``
     of nadir (default half the array's -3 dB beamwidth, at least 3 deg). A rejected return is
     blanked and the search goes on to the next.
+
+    Doppler: an up ramp beats at f_b - f_d and a down ramp at f_b + f_d (DESIGN.md), so a closing return
+    sits f_d / (2 S / c) metres short on up ramps and as much long on down ramps. When the cube holds
+    both, the accepted return is measured on each set separately and the two ranges are averaged (the
+    Doppler cancels); half their difference gives the radial velocity v_r = c f_d / (2 f_c).
     """
     from radar.doa import music_2d
 
@@ -401,14 +418,43 @@ def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: 
                                        cube.kernel)
         if peak[0] < 0:
             break
-        if not check_doa:
-            return AltitudeEstimate(float(rng[0]), float(rng[0]), bool(disc[0]), nadir)
-        d = music_2d(cube.snapshots(int(peak[0])), array, 1, return_directions=True)[0]
-        if np.arccos(np.clip(d @ nadir, -1, 1)) <= nadir_tolerance_rad:
-            return AltitudeEstimate(float(rng[0]), float(rng[0]), bool(disc[0]), nadir)
+        accept = True
+        if check_doa:
+            d = music_2d(cube.snapshots(int(peak[0])), array, 1, return_directions=True)[0]
+            accept = np.arccos(np.clip(d @ nadir, -1, 1)) <= nadir_tolerance_rad
+        if accept:
+            return _doppler_split(cube, array, nadir, taper, threshold_db, min_rho, floor, rng[0], disc[0],
+                                  int(peak[0]), p[0] > 0)
         lo, hi = max(0, peak[0] - half), peak[0] + half + 1
         p[0, lo:hi] = 0.0
     return AltitudeEstimate(float("nan"), float("nan"), False, nadir)
+
+
+def _doppler_split(cube, array, nadir, taper, threshold_db, min_rho, floor, rng, disc, peak,
+                   not_rejected) -> AltitudeEstimate:
+    """Re-measure the accepted return on up and on down ramps and average (see :func:`array_altitude`);
+    only bins near it that no rejected return blanked take part."""
+    sign = cube.ramp_sign
+    if sign is None or not (np.any(sign > 0) and np.any(sign < 0)):
+        return AltitudeEstimate(float(rng), float(rng), bool(disc), nadir)
+    kw = int(np.ceil(cube.kernel_width_m / cube.bin_m))
+    lo, hi = max(0, peak - 4 * kw), peak + 2 * kw + 1
+    ranges = []
+    for ramps in (sign > 0, sign < 0):
+        pw, rh = beam_profiles(cube, array, nadir[None], taper, ramps=ramps)
+        mask = np.zeros_like(pw)
+        mask[:, lo:hi] = 1.0
+        mask[:, ~not_rejected] = 0.0
+        r, _, pk = first_return(pw * mask, cube.range_m, rh, threshold_db, min_rho, cube.kernel_width_m, floor,
+                                cube.kernel)
+        ranges.append(r[0] if pk[0] >= 0 else np.nan)
+    r_up, r_down = ranges
+    if not (np.isfinite(r_up) and np.isfinite(r_down)):
+        return AltitudeEstimate(float(rng), float(rng), bool(disc), nadir)
+    mean = 0.5 * (r_up + r_down)
+    f_d = 0.5 * (r_down - r_up) * cube.beat_hz_per_m
+    v_r = f_d * SPEED_OF_LIGHT_M_S / (2 * cube.carrier_hz)
+    return AltitudeEstimate(float(mean), float(mean), bool(disc), nadir, float(v_r))
 
 
 def single_antenna_range(cube: RangeCube, element: int = 0, method: str = "peak") -> float:

@@ -206,3 +206,27 @@ def test_reference_beat_signal_equals_radar_synthesis_and_the_chain_runs_on_it()
     ret = im.discrete_returns(cube, ura)
     for i in range(3):
         assert min(_angle_deg(ret.direction_body[i], d) for d in dirs) < 1.0
+
+
+def test_descending_doppler_cancels_between_up_and_down_ramps():
+    from radar.constants import SPEED_OF_LIGHT_M_S
+    from radar.synthesis import beat_signal
+
+    rng = np.random.default_rng(31)
+    ura = URA(3, 3)
+    paths, _ = im.fig12_paths(ura, rng)
+    v = 5.0  # descending, m/s: each path closes at v times the cosine of its angle to the vertical
+    rate = -2 * v * paths.direction[:, 2] / SPEED_OF_LIGHT_M_S
+    moving = PathSet(paths.n_elements, paths.element, paths.delay_s, rate, paths.amplitude, paths.direction,
+                     target_class=paths.target_class, point=paths.point)
+    clean = beat_signal(NEAR, moving, n_ramps=4)
+    x = clean + (rng.standard_normal(clean.shape) + 1j * rng.standard_normal(clean.shape)) * np.sqrt(0.5)
+    cube = im.range_cube(x, NEAR)
+    alt = im.array_altitude(cube, ura)
+    f_d = 2 * v * NEAR.carrier_hz / SPEED_OF_LIGHT_M_S
+    shift = f_d / NEAR.beat_hz_per_m  # 0.18 m: what one ramp direction alone is off by
+    assert shift > 0.15
+    assert alt.altitude_m == pytest.approx(10.0, abs=0.03)
+    assert alt.radial_velocity_m_s == pytest.approx(v, rel=0.1)
+    up_only = im.range_cube(x[:, ::2], NEAR)
+    assert im.array_altitude(up_only, ura).altitude_m == pytest.approx(10.0 - shift, abs=0.03)
