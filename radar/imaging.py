@@ -8,17 +8,26 @@ From the beat signals of every receive element over a frame's ramps:
    direction the range profile of the beam's output power and its *directivity ratio* rho (beam power over
    the total power the array receives in that bin, 1 for a lone scatterer on the beam axis, about the
    sidelobe level for a return leaking in from elsewhere).
-3. :func:`first_return`: the leading edge of the first strong return of a profile (strong: above the
-   threshold and arriving through the main lobe, rho >= ``min_rho``). A return no wider than the range
-   kernel is a discrete scatterer and its range is its interpolated peak; a wider (extended) return's
-   range is its half-power leading edge.
+3. :func:`first_return`: the first strong return of a profile (strong: above the threshold and arriving
+   through the main lobe, rho >= ``min_rho``). Its range comes from a least-squares fit of the two
+   shapes a return can have: a point scatterer, A K(r - r0), K the window's power response, and the
+   edge of a surface, A C(r - r0), C the cumulative of K (the expected profile of uniform scatterers
+   starting at r0). The point fit must be clearly better (residual under a quarter) to win, because
+   speckle makes a surface's edge ragged.
 4. :func:`array_altitude`: the leading edge of the beam steered along true nadir (pitch and roll from
-   the attitude given from outside).
+   the attitude given from outside), each candidate return checked by its direction, and measured on
+   up and down ramps separately so that Doppler cancels (and gives the radial velocity).
 5. :func:`discrete_returns`: the strong peaks of the element-averaged range profile, each located in
    direction by 2-D MUSIC or ESPRIT on its range bin's snapshots, then classified ground or obstacle by
    its height above the ground the array altimeter measured.
-6. :func:`beam_sweep` (3-D points), :func:`fit_plane` / :func:`ground_inclination` (slope, aspect) and
-   :func:`height_map` (a gridded terrain height map with its seen cells).
+6. :func:`beam_sweep` (3-D points), :func:`fit_plane` / :func:`ground_inclination` (slope, aspect, from
+   the direction of the ground's first return, the foot of the perpendicular, or from a plane fit to
+   sweep points) and :func:`height_map` (a gridded terrain height map with its seen cells).
+
+Analytic scenes for tests and figures (:func:`point_scatterer_paths`, :func:`plane_scatterer_paths`,
+:func:`specular_plane_path`, :func:`fig12_paths`) and :func:`reference_beat_signal`, a direct sum that
+agrees with :func:`radar.synthesis.beat_signal` to 1e-9 and adds multi-look speckle, stand in for the
+ray-traced propagation.
 
 Near-field geometry: the steering vectors of the beams and of the DOA search are plane waves. For a
 discrete return at range r (known from its bin) the direction is then polished with the spherical-wave
@@ -276,7 +285,7 @@ def first_return(power, range_m, rho=None, threshold_db: float = 15.0, min_rho: 
     threshold_db : float
         Strong: at least this far above the noise floor, dB.
     kernel_width_m : float
-        The range kernel's -3 dB width: a return no wider than 1.5 of it is discrete.
+        The range kernel's -3 dB width, metres: sets the search and fit windows.
     floor : (G, 1) float, optional
         Noise floor; default :func:`noise_floor`.
     kernel : (offsets_m, power), optional
@@ -288,7 +297,7 @@ def first_return(power, range_m, rho=None, threshold_db: float = 15.0, min_rho: 
     Returns
     -------
     range_m : (G,) float, metres (NaN where no strong return)
-    discrete : (G,) bool, the return was point-like (its range is the interpolated peak)
+    discrete : (G,) bool, the point fit won (the return is a discrete scatterer)
     peak_index : (G,) int, bin of the return's peak (-1 where none)
     """
     p = np.atleast_2d(np.asarray(power, dtype=float))
