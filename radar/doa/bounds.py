@@ -69,3 +69,66 @@ def crb_deterministic(array: ULA, theta_rad, source_cov, noise_var: float, n_sna
     _a, _ah, h, p = _setup(array, theta_rad, source_cov, noise_var, n_snapshots)
     fim = np.real(h * np.swapaxes(p, -1, -2))
     return noise_var / (2 * n_snapshots) * np.linalg.inv(fim)
+
+
+def _azel_setup(array, az_rad, el_rad, source_cov, noise_var, n_snapshots, step=1e-6):
+    from radar.array import ArrayGeometry, direction_from_azel
+
+    if not isinstance(array, ArrayGeometry):
+        raise ConfigError("array: must be a radar.array geometry")
+    if not (n_snapshots >= 1):
+        raise ConfigError(f"n_snapshots: must be >= 1, got {n_snapshots!r}")
+    if not (noise_var > 0):
+        raise ConfigError(f"noise_var: must be positive, got {noise_var!r}")
+    az = np.atleast_1d(np.asarray(az_rad, dtype=float))
+    el = np.atleast_1d(np.asarray(el_rad, dtype=float))
+    az, el = np.broadcast_arrays(az, el)
+    k = az.shape[-1]
+    p = np.asarray(source_cov, dtype=complex)
+    if p.ndim == 0:
+        p = np.eye(k) * p
+    elif p.ndim == 1:
+        p = np.diag(p)
+
+    def steer(a_, e_):  # (..., M, K), the element pattern left out (it is common to all elements)
+        return np.swapaxes(array.steering(direction_from_azel(a_, e_), include_pattern=False), -1, -2)
+
+    a = steer(az, el)
+    d_az = (steer(az + step, el) - steer(az - step, el)) / (2 * step)
+    d_el = (steer(az, el + step) - steer(az, el - step)) / (2 * step)
+    d = np.concatenate([d_az, d_el], axis=-1)  # (..., M, 2K)
+    ah = np.swapaxes(a.conj(), -1, -2)
+    m = array.n_elements
+    p_perp = np.eye(m) - a @ np.linalg.solve(ah @ a, ah)
+    h = np.swapaxes(d.conj(), -1, -2) @ p_perp @ d
+    return a, ah, h, p
+
+
+def crb_stochastic_azel(array, az_rad, el_rad, source_cov, noise_var: float, n_snapshots: int) -> np.ndarray:
+    """Stochastic CRB on (azimuth, elevation) of K sources for any array (Stoica and Nehorai 1990,
+    two parameters per source): sigma^2/(2N) {Re[(D^H P_perp D) . (1_2x2 kron (P A^H R^-1 A P)^T)]}^-1 with
+    D = [da/daz_1 .. da/daz_K, da/del_1 .. da/del_K] (central differences).
+
+    Parameters
+    ----------
+    array : ArrayGeometry
+    az_rad, el_rad : (..., K) float, radians
+    source_cov, noise_var, n_snapshots : as :func:`crb_stochastic`
+
+    Returns
+    -------
+    (..., 2K, 2K) float, rad^2, parameters ordered (az_1..az_K, el_1..el_K).
+    """
+    a, ah, h, p = _azel_setup(array, az_rad, el_rad, source_cov, noise_var, n_snapshots)
+    m = a.shape[-2]
+    r = a @ p @ ah + noise_var * np.eye(m)
+    b = p @ ah @ np.linalg.solve(r, a) @ p
+    bb = np.kron(np.ones((2, 2)), np.swapaxes(b, -1, -2))
+    return noise_var / (2 * n_snapshots) * np.linalg.inv(np.real(h * bb))
+
+
+def crb_deterministic_azel(array, az_rad, el_rad, source_cov, noise_var: float, n_snapshots: int) -> np.ndarray:
+    """Deterministic CRB on (azimuth, elevation); (..., 2K, 2K) rad^2, as :func:`crb_stochastic_azel`."""
+    _, _, h, p = _azel_setup(array, az_rad, el_rad, source_cov, noise_var, n_snapshots)
+    pp = np.kron(np.ones((2, 2)), np.swapaxes(p, -1, -2))
+    return noise_var / (2 * n_snapshots) * np.linalg.inv(np.real(h * pp))

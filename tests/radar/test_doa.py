@@ -188,3 +188,21 @@ def test_2d_music_on_a_cross_array_and_coherent_pair_on_a_smoothed_ura():
     assert worst(doa.music(x, ura, 2, smoothing=(3, 3), fb=True)) < 0.5
     assert worst(doa.esprit(x, ura, 2, smoothing=(3, 3), fb=True)) < 0.5
     assert worst(doa.music(x, ura, 2)) > 2.0  # unsmoothed: the coherent pair is not resolved
+
+
+def test_2d_music_and_esprit_attain_the_azel_crb_on_a_ura():
+    rng = np.random.default_rng(4)
+    ura = URA(3, 3)
+    trials, n, snr = 200, 256, 10.0
+    az = rng.uniform(-np.pi, np.pi, (trials, 1))
+    el = rng.uniform(np.radians(50), np.radians(80), (trials, 1))
+    a = np.swapaxes(ura.steering(direction_from_azel(az, el)), -1, -2)
+    x = a @ complex_normal(rng, (trials, 1, n), snr) + complex_normal(rng, (trials, 9, n))
+    crb = doa.crb_stochastic_azel(ura, az, el, snr, 1.0, n)
+    det = doa.crb_deterministic_azel(ura, az, el, snr, 1.0, n)
+    assert np.all(det[:, 0, 0] < crb[:, 0, 0]) and np.all(det[:, 1, 1] < crb[:, 1, 1])
+    for est in (doa.music(x, ura, 1), doa.esprit(x, ura, 1)):
+        d_az = np.angle(np.exp(1j * (est[:, 0, 0] - az[:, 0])))
+        d_el = est[:, 0, 1] - el[:, 0]
+        for e2, bound in ((d_az**2, crb[:, 0, 0]), (d_el**2, crb[:, 1, 1])):
+            assert 0.8 <= np.sqrt(np.mean(e2 / bound)) <= 1.25
