@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
+from radar.antenna import IsotropicElement
 from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.errors import ConfigError
 
@@ -73,31 +74,6 @@ def azel_from_direction(directions) -> tuple[np.ndarray, np.ndarray]:
     d = np.asarray(directions, dtype=float)
     d = d / np.linalg.norm(d, axis=-1, keepdims=True)
     return np.arctan2(d[..., 1], d[..., 0]), np.arcsin(np.clip(d[..., 2], -1.0, 1.0))
-
-
-class IsotropicPattern:
-    """Element power gain 1 in every direction."""
-
-    def gain(self, directions) -> np.ndarray:
-        """``directions`` (..., 3) -> (...,) float, linear power gain."""
-        return np.ones(np.shape(directions)[:-1])
-
-
-class CosinePattern:
-    """Element power gain 2 (q + 1) cos^q(angle off boresight) in front, 0 behind (directivity
-    2 (q + 1): q = 4 gives 10 dBi, the landing paper's altimeter antenna). Boresight body +z by default."""
-
-    def __init__(self, exponent: float = 4.0, boresight=(0.0, 0.0, 1.0)):
-        if not (exponent >= 0):
-            raise ConfigError(f"exponent: must be >= 0, got {exponent!r}")
-        b = np.asarray(boresight, dtype=float)
-        self.exponent = float(exponent)
-        self.boresight = b / np.linalg.norm(b)
-
-    def gain(self, directions) -> np.ndarray:
-        """``directions`` (..., 3) unit vectors -> (...,) float, linear power gain."""
-        c = np.clip(np.asarray(directions, dtype=float) @ self.boresight, 0.0, None)
-        return 2.0 * (self.exponent + 1.0) * c**self.exponent
 
 
 def _check_carrier(carrier_hz) -> float:
@@ -148,9 +124,9 @@ class ArrayGeometry:
             raise ConfigError("positions_m: must be finite")
         object.__setattr__(self, "positions_m", pos)
         object.__setattr__(self, "carrier_hz", _check_carrier(self.carrier_hz))
-        pattern = self.element_pattern if self.element_pattern is not None else IsotropicPattern()
-        if not callable(getattr(pattern, "gain", None)):
-            raise ConfigError("element_pattern: needs a gain(directions) method")
+        pattern = self.element_pattern if self.element_pattern is not None else IsotropicElement()
+        if not callable(getattr(pattern, "gain_direction", None)):
+            raise ConfigError("element_pattern: needs a gain_direction(directions) method (a radar.antenna pattern)")
         object.__setattr__(self, "element_pattern", pattern)
 
     # --- basic numbers ------------------------------------------------------------------------------
@@ -210,7 +186,7 @@ class ArrayGeometry:
         phase = -k * np.einsum("...i,mi->...m", d, self.relative_positions_m)
         if not include_pattern:
             return np.exp(1j * phase)
-        amp = np.sqrt(self.element_pattern.gain(d))[..., None]
+        amp = np.sqrt(self.element_pattern.gain_direction(d))[..., None]
         return amp * np.exp(1j * phase)
 
     def steering_azel(self, az_rad, el_rad, carrier_hz: float | None = None,
@@ -247,7 +223,7 @@ class ArrayGeometry:
         x = np.asarray(points_m, dtype=float)
         d = x - self.phase_centre_m
         d = d / np.linalg.norm(d, axis=-1, keepdims=True)
-        amp = np.sqrt(self.element_pattern.gain(d))[..., None]
+        amp = np.sqrt(self.element_pattern.gain_direction(d))[..., None]
         return amp * np.exp(1j * self.exact_phases(x, carrier_hz))
 
     # --- patterns -----------------------------------------------------------------------------------
@@ -279,7 +255,7 @@ class ArrayGeometry:
         d = np.asarray(directions, dtype=float)
         af = np.abs(self.array_factor(d, steer_direction, weights)) ** 2
         d0 = np.array([0.0, 0.0, 1.0]) if steer_direction is None else np.asarray(steer_direction, float)
-        g = self.element_pattern.gain(d) / self.element_pattern.gain(d0 / np.linalg.norm(d0))
+        g = self.element_pattern.gain_direction(d) / self.element_pattern.gain_direction(d0 / np.linalg.norm(d0))
         with np.errstate(divide="ignore"):
             return 10.0 * np.log10(af * g)
 

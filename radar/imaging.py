@@ -882,7 +882,7 @@ def plane_scatterer_paths(array: ArrayGeometry, rotation, altitude_m: float, n_s
     centre = array.phase_centre_m
     r = np.linalg.norm(body - centre, axis=1)
     d = (body - centre) / r[:, None]
-    g = np.ones(pts.shape[0]) if element_pattern is None else element_pattern.gain(d)
+    g = np.ones(pts.shape[0]) if element_pattern is None else element_pattern.gain_direction(d)
     # incidence: sigma0 per unit area is taken constant ("constant sigma0")
     power = transmit_power_w * g**2 * lam**2 * sigma0 * d_a / ((4 * np.pi) ** 3 * r**4)
     return point_scatterer_paths(array, body, np.sqrt(power), rng=rng, random_phase=True,
@@ -912,7 +912,7 @@ def specular_plane_path(array: ArrayGeometry, rotation, altitude_m: float, norma
     image = tx - 2 * dist * n_b
     r = np.linalg.norm(array.positions_m - image, axis=1)
     foot_dir = -n_b
-    g = 1.0 if element_pattern is None else float(element_pattern.gain(foot_dir))
+    g = 1.0 if element_pattern is None else float(element_pattern.gain_direction(foot_dir))
     power = (transmit_power_w * g**2 * array.wavelength_m**2 * abs(reflection_coefficient) ** 2
              / ((4 * np.pi) ** 2 * (2 * dist) ** 2))
     amp = np.sqrt(power) * np.exp(1j * np.angle(reflection_coefficient))

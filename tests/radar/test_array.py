@@ -151,11 +151,10 @@ def test_ura_cross_and_arbitrary_arrays():
 
 
 def test_element_pattern_scales_steering_by_sqrt_gain():
-    class CosPattern:
-        def gain(self, d):
-            return np.clip(np.asarray(d)[..., 2], 0, None) ** 2
+    from radar.antenna import CosinePowerPattern
 
-    ula = ULA(4, element_pattern=CosPattern())
+    # cos^2 with unit peak gain: amplitude cos(angle off body +z) = sin(elevation)
+    ula = ULA(4, element_pattern=CosinePowerPattern(2.0, peak_gain_dbi=0.0))
     d = direction_from_azel(0.0, np.radians(60))
     assert np.allclose(np.abs(ula.steering(d)), np.sin(np.radians(60)))
     with pytest.raises(ConfigError, match=r"^element_pattern"):

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from radar import imaging as im
-from radar.array import URA, CosinePattern, direction_from_azel
+from radar.antenna import CosinePowerPattern
+from radar.array import URA, direction_from_azel
 from radar.errors import ConfigError
 from radar.paths import PathSet
 from radar.waveform import FMCWParams
@@ -72,7 +73,7 @@ def test_near_field_polish_on_a_large_array_inside_its_far_field_distance():
 
 
 def test_pitched_20_deg_at_100_m_array_within_0_75_m_single_antenna_off_by_3_m():
-    pat = CosinePattern(4.0)  # 10 dBi elements, boresight body +z
+    pat = CosinePowerPattern(4.0)  # 10 dBi elements, boresight body +z
     ura = URA(3, 3, element_pattern=pat)
     rot = im.body_to_scene(0.0, np.radians(20.0), 0.0)
     errs_array, errs_single = [], []
@@ -91,7 +92,7 @@ def test_pitched_20_deg_at_100_m_array_within_0_75_m_single_antenna_off_by_3_m()
 
 
 def _tilted_plane_cube(seed, tilt_rad, aspect_rad, altitude_m, pitch_rad, looks=16, gamma=1.0):
-    pat = CosinePattern(4.0)
+    pat = CosinePowerPattern(4.0)
     ura = URA(3, 3, element_pattern=pat)
     rot = im.body_to_scene(0.0, pitch_rad, 0.0)
     # upward normal leaning towards the downhill bearing (from North towards East)
@@ -157,7 +158,7 @@ def test_up_and_down_ramps_carry_the_same_spatial_phase(sampling):
 
 
 def test_beam_sweep_and_height_map_over_flat_ground():
-    pat = CosinePattern(4.0)
+    pat = CosinePowerPattern(4.0)
     ura = URA(3, 3, element_pattern=pat)
     rot = im.body_to_scene()
     rng = np.random.default_rng(5)
