@@ -130,6 +130,14 @@ def _rerun(quick: bool) -> dict:
     return {"rerun_per_frame_s": per_frame, "rerun_bytes_per_frame": size / n}
 
 
+@stage("doa")
+def _doa(quick: bool) -> dict:
+    from radar.doa.benchmark import benchmark_music
+
+    r = benchmark_music(n_elements=8, n_snapshots=1024, repeats=30 if quick else 200)
+    return {"music_s": r["music_s"], "root_music_s": r["root_music_s"], "esprit_s": r["esprit_s"]}
+
+
 @stage("fdm")
 def _fdm(quick: bool) -> dict:
     from flightsim.fdm.bench import benchmark_fdm
