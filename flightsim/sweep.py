@@ -1,0 +1,877 @@
+"""Parameter sweeps and Monte Carlo runs on Dask: ``flightsim sweep SWEEP.toml --out DIR``.
+
+A sweep file (TOML, validated at load time; unknown keys are errors)::
+
+    [sweep]
+    name = "beat_snr_grid"
+    task = "beat_snr"          # "scenario" (default), a built-in study, or "package.module:function"
+    seed = 7                   # base seed; each run's seed is spawned from it
+    repeats = 2                # Monte Carlo repetitions of every parameter point
+    samples = 10               # random points drawn (only with distribution parameters)
+
+    [sweep.base]               # task "scenario": base = "path/relative/to/this/file.toml" instead
+    trials = 64
+
+    [[sweep.parameter]]        # a grid axis: several form the Cartesian product
+    field = "altitude_m"
+    values = [1000.0, 2000.0]
+
+    [[sweep.parameter]]        # a random axis: `samples` seeded draws
+    field = "snr_db"
+    distribution = { kind = "uniform", low = 0.0, high = 10.0 }   # or normal (mean, std), choice (values)
+
+Runs
+----
+The run list is expanded deterministically: grid points in the order of the parameters (the first one
+varies slowest), each crossed with ``samples`` random draws (one seeded generator per random parameter,
+``SeedSequence([seed, 1], spawn_key=(parameter index,))``), each repeated ``repeats`` times. Run
+``run_id = point_id * repeats + repeat`` gets the seed of ``numpy.random.SeedSequence(seed).spawn(...)``'s
+child ``run_id`` (63 bits of its state), so the numbers of a run depend on (seed, run_id) only: adding
+workers or resuming never changes them. A run's overrides are applied like ``--set field.path=value`` to
+the study's ``base`` table, or handed to ``flightsim.load_scenario`` for task "scenario".
+
+Tasks
+-----
+A task is a function ``(params: dict, seed: int) -> dict[str, float | int | str | bool]``, a row of
+metrics. Task "scenario" loads ``base`` with the run's overrides (and ``simulation.seed`` = the run's
+seed unless the sweep sets it), runs ``flightsim.Simulation(scenario).run(DIR/runs/run_XXXXXX)`` and
+returns the summary's scalar metrics flattened with dotted keys (``rmse.agl_array_m``).
+
+Output (DIR)
+------------
+- ``parts/run_XXXXXX.parquet``: one row per finished run, written as it completes (atomically), so a
+  killed sweep keeps them; a rerun skips the runs that have a part.
+- ``results.parquet``: all parts sorted by ``run_id``: ``run_id, point_id, repeat, seed``, the parameter
+  columns (named by field path), ``status`` ("ok" or "error"), ``error`` (one line, null when ok),
+  ``wall_time_s``, then the metrics (a metric named like one of these columns gets the prefix
+  ``metric.``).
+- ``sweep.resolved.toml`` (the sweep after ``--set``) and ``sweep.json`` (spec hash and the run list).
+  A DIR holding another sweep's parts (another spec hash) is refused unless ``overwrite``.
+
+Execution
+---------
+On a ``dask.distributed.LocalCluster`` by default (processes, one thread each, BLAS/FFT thread pools
+limited to one per worker with ``threadpoolctl``), or on any cluster given its scheduler address
+(``tcp://host:port`` or a scheduler file); ``workers=0`` runs in this process (for debugging). Rows come
+back to this process, which writes the parts: workers need no shared file system (task "scenario" writes
+its run directories on the workers' file system).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import importlib
+import itertools
+import json
+import math
+import os
+import re
+import shutil
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+from pydantic import Field, model_validator
+
+from flightsim.config import StrictModel, apply_overrides, load_toml, validate
+from flightsim.errors import UserError
+
+RESULTS_NAME = "results.parquet"
+PARTS_DIR = "parts"
+RUNS_DIR = "runs"
+RESOLVED_NAME = "sweep.resolved.toml"
+RUN_LIST_NAME = "sweep.json"
+SCHEMA_VERSION = 1
+#: Columns every row has, in this order (the parameter columns follow ``seed``).
+LEADING_COLUMNS = ("run_id", "point_id", "repeat", "seed")
+STATUS_COLUMNS = ("status", "error", "wall_time_s")
+RESERVED_COLUMNS = LEADING_COLUMNS + STATUS_COLUMNS
+SCENARIO_RUNNER_MISSING = "task scenario: the scenario runner is not available in this version"
+_MAX_RUNS = 10_000_000
+_FIELD_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*(\.([A-Za-z_][A-Za-z0-9_]*|[0-9]+))*$"
+_TASK_PATTERN = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
+
+Scalar = bool | int | float | str
+
+
+# --- the sweep file ---------------------------------------------------------------------------------
+class UniformDistribution(StrictModel):
+    kind: Literal["uniform"]
+    low: float
+    high: float
+
+    @model_validator(mode="after")
+    def _check(self):
+        if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high):
+            raise ValueError("uniform needs finite low < high")
+        return self
+
+
+class NormalDistribution(StrictModel):
+    kind: Literal["normal"]
+    mean: float
+    std: float = Field(gt=0, allow_inf_nan=False)
+
+
+class ChoiceDistribution(StrictModel):
+    kind: Literal["choice"]
+    values: list[Scalar] = Field(min_length=1)
+
+
+Distribution = Annotated[UniformDistribution | NormalDistribution | ChoiceDistribution, Field(discriminator="kind")]
+
+
+def _kind(value: Any) -> str:
+    if isinstance(value, bool):
+        return "bool"
+    if isinstance(value, int | float):
+        return "number"
+    return "string"
+
+
+def _same_kind(values: list[Any], what: str) -> None:
+    kinds = {_kind(v) for v in values}
+    if len(kinds) > 1:
+        raise ValueError(f"{what} mixes {' and '.join(sorted(kinds))} values")
+
+
+class Parameter(StrictModel):
+    """One axis of a sweep: a grid (``values``) or a random draw (``distribution``)."""
+
+    field: str = Field(pattern=_FIELD_PATTERN)
+    values: list[Scalar] | None = Field(None, min_length=1)
+    distribution: Distribution | None = None
+
+    @model_validator(mode="after")
+    def _check(self):
+        if (self.values is None) == (self.distribution is None):
+            raise ValueError("give values (a grid) or distribution (random draws), exactly one")
+        if self.field in RESERVED_COLUMNS:
+            raise ValueError(f"field {self.field!r} is a reserved column name")
+        if self.values is not None:
+            _same_kind(self.values, "values")
+        if isinstance(self.distribution, ChoiceDistribution):
+            _same_kind(self.distribution.values, "distribution.values")
+        return self
+
+
+class SweepSection(StrictModel):
+    """The ``[sweep]`` table."""
+
+    name: str = Field(min_length=1)
+    task: str = "scenario"
+    base: str | dict[str, Any] | None = None
+    seed: int = Field(0, ge=0)
+    repeats: int = Field(1, ge=1)
+    samples: int | None = Field(None, ge=1)
+    parameter: list[Parameter] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _check(self):
+        fields = [p.field for p in self.parameter]
+        dup = sorted({f for f in fields if fields.count(f) > 1})
+        if dup:
+            raise ValueError(f"parameter field {dup[0]!r} is given twice")
+        random = any(p.distribution is not None for p in self.parameter)
+        if random and self.samples is None:
+            raise ValueError("samples is required with distribution parameters")
+        if self.samples is not None and not random:
+            raise ValueError("samples needs at least one distribution parameter")
+        n = self.repeats * (self.samples or 1) * math.prod(len(p.values) for p in self.parameter if p.values)
+        if n > _MAX_RUNS:
+            raise ValueError(f"{n} runs is more than {_MAX_RUNS}")
+        return self
+
+
+class SweepFile(StrictModel):
+    sweep: SweepSection
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A validated sweep: its ``[sweep]`` table and where it came from.
+
+    ``base`` is the study's base table, or for task "scenario" the scenario file's absolute path.
+    """
+
+    spec: SweepSection
+    source: str
+    base: str | dict[str, Any]
+    base_sha256: str | None = None
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    @property
+    def task(self) -> str:
+        return self.spec.task
+
+    def resolved(self) -> dict[str, Any]:
+        """The sweep as a TOML-ready table (defaults filled in, ``--set`` applied, base path absolute)."""
+        data = self.spec.model_dump(exclude_none=True)
+        data["base"] = self.base
+        return {"sweep": data}
+
+    @property
+    def spec_hash(self) -> str:
+        """SHA-256 (16 hex digits) of the resolved sweep, with the scenario file's content for "scenario"."""
+        payload = {"resolved": self.resolved(), "base_sha256": self.base_sha256}
+        text = json.dumps(payload, sort_keys=True, default=repr)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _check_task(task: str, source: str) -> None:
+    from flightsim.studies import STUDIES
+
+    if task == "scenario" or task in STUDIES:
+        return
+    if not _TASK_PATTERN.match(task):
+        raise UserError(
+            f"{source}: sweep.task = {task!r}: unknown task; use scenario, a built-in study "
+            f"({', '.join(sorted(STUDIES))}) or an import path package.module:function"
+        )
+    try:
+        fn = resolve_task(task)
+    except Exception as err:
+        raise UserError(f"{source}: sweep.task = {task!r}: cannot be imported ({one_line(err)})") from None
+    if not callable(fn):
+        raise UserError(f"{source}: sweep.task = {task!r}: is not a function")
+
+
+def load_sweep(path: Path | str, overrides: list[str] | None = None) -> Sweep:
+    """Read, override (``--set``) and validate a sweep file; every problem is a one-line :class:`UserError`.
+
+    For a built-in study every run's parameters are validated here too, so a bad base or grid value is
+    reported before anything runs.
+    """
+    path = Path(path)
+    data = apply_overrides(load_toml(path), overrides)
+    spec = validate(SweepFile, data, str(path)).sweep
+    _check_task(spec.task, str(path))
+    base_sha = None
+    if spec.task == "scenario":
+        if not isinstance(spec.base, str):
+            raise UserError(f"{path}: sweep.base: task scenario needs the scenario file's path")
+        scenario = (path.parent / spec.base).resolve()
+        if not scenario.is_file():
+            raise UserError(f"{path}: sweep.base = {spec.base!r}: no such scenario file ({scenario})")
+        base: str | dict[str, Any] = str(scenario)
+        base_sha = hashlib.sha256(scenario.read_bytes()).hexdigest()
+    else:
+        if isinstance(spec.base, str):
+            raise UserError(f"{path}: sweep.base = {spec.base!r}: task {spec.task} takes a table of parameters")
+        base = dict(spec.base or {})
+    sweep = Sweep(spec=spec, source=str(path), base=base, base_sha256=base_sha)
+    _validate_study_runs(sweep)
+    return sweep
+
+
+def _validate_study_runs(sweep: Sweep) -> None:
+    from flightsim.studies import STUDIES
+
+    study = STUDIES.get(sweep.task)
+    if study is None:
+        return
+    checked: set[str] = set()
+    for run in expand_runs(sweep):
+        key = json.dumps(run.overrides, sort_keys=True)
+        if key in checked:
+            continue
+        checked.add(key)
+        params = run_params(sweep.base, run.overrides)
+        where = f"{sweep.source}: sweep.base" + (f" with {_describe(run.overrides)}" if run.overrides else "")
+        study.validate(params, where)
+
+
+def _describe(overrides: dict[str, Any]) -> str:
+    return ", ".join(f"{k}={v!r}" for k, v in overrides.items())
+
+
+# --- the run list -----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Run:
+    """One run of a sweep: its identity, its seed and its overrides (field path -> value)."""
+
+    run_id: int
+    point_id: int
+    repeat: int
+    seed: int
+    overrides: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"run_id": self.run_id, "point_id": self.point_id, "repeat": self.repeat, "seed": self.seed,
+                "overrides": dict(self.overrides)}
+
+
+def run_seed(base_seed: int, run_id: int) -> int:
+    """The seed of run ``run_id``: child ``run_id`` of ``SeedSequence(base_seed).spawn``, as 63 bits."""
+    child = np.random.SeedSequence(base_seed, spawn_key=(run_id,))
+    return int(child.generate_state(1, np.uint64)[0] >> np.uint64(1))
+
+
+def _draw(dist: Distribution, samples: int, rng: np.random.Generator) -> list[Any]:
+    if isinstance(dist, UniformDistribution):
+        return [float(v) for v in rng.uniform(dist.low, dist.high, samples)]
+    if isinstance(dist, NormalDistribution):
+        return [float(v) for v in rng.normal(dist.mean, dist.std, samples)]
+    idx = rng.integers(0, len(dist.values), samples)
+    return [_normalize_values(dist.values)[i] for i in idx]
+
+
+def _normalize_values(values: list[Any]) -> list[Any]:
+    """Numbers of one axis share one type: all float when any is a float (one Parquet column type)."""
+    if any(isinstance(v, float) for v in values) and all(_kind(v) == "number" for v in values):
+        return [float(v) for v in values]
+    return list(values)
+
+
+def expand_runs(sweep: Sweep) -> list[Run]:
+    """The sweep's runs, in ``run_id`` order (module docstring: "Runs")."""
+    spec = sweep.spec
+    grid = [(p.field, _normalize_values(p.values)) for p in spec.parameter if p.values is not None]
+    draws: dict[str, list[Any]] = {}
+    for index, p in enumerate(spec.parameter):
+        if p.distribution is not None:
+            rng = np.random.default_rng(np.random.SeedSequence([spec.seed, 1], spawn_key=(index,)))
+            draws[p.field] = _draw(p.distribution, spec.samples, rng)
+    order = [p.field for p in spec.parameter]
+    runs: list[Run] = []
+    point = 0
+    for combo in itertools.product(*(values for _, values in grid)):
+        fixed = dict(zip((name for name, _ in grid), combo))
+        for s in range(spec.samples or 1):
+            merged = {**fixed, **{name: values[s] for name, values in draws.items()}}
+            overrides = {name: merged[name] for name in order}
+            for r in range(spec.repeats):
+                run_id = point * spec.repeats + r
+                runs.append(Run(run_id, point, r, run_seed(spec.seed, run_id), overrides))
+            point += 1
+    return runs
+
+
+def toml_literal(value: Any) -> str:
+    """A Python scalar or list as a TOML value (what ``--set field=VALUE`` reads back)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int | np.integer):
+        return str(int(value))
+    if isinstance(value, float | np.floating):
+        v = float(value)
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        text = repr(v)
+        return text if any(c in text for c in ".en") else text + ".0"
+    if isinstance(value, str):
+        return json.dumps(value, ensure_ascii=False)
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(toml_literal(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{_toml_key(k)} = {toml_literal(v)}" for k, v in value.items()) + " }"
+    raise UserError(f"{value!r}: cannot be written as a TOML value")
+
+
+def _toml_key(key: str) -> str:
+    return key if re.fullmatch(r"[A-Za-z0-9_-]+", key) else json.dumps(key)
+
+
+def dump_toml(data: dict[str, Any]) -> str:
+    """A nested dict as TOML text: tables, arrays of tables and inline values (``None`` is left out)."""
+    lines: list[str] = []
+
+    def is_table_array(v: Any) -> bool:
+        return isinstance(v, list) and bool(v) and all(isinstance(x, dict) for x in v)
+
+    def table(d: dict[str, Any], prefix: str) -> None:
+        for k, v in d.items():
+            if v is not None and not isinstance(v, dict) and not is_table_array(v):
+                lines.append(f"{_toml_key(k)} = {toml_literal(v)}")
+        for k, v in d.items():
+            if isinstance(v, dict):
+                name = prefix + _toml_key(k)
+                lines.extend(["", f"[{name}]"])
+                table(v, name + ".")
+        for k, v in d.items():
+            if is_table_array(v):
+                name = prefix + _toml_key(k)
+                for item in v:
+                    lines.extend(["", f"[[{name}]]"])
+                    table(item, name + ".")
+
+    table(data, "")
+    return "\n".join(lines).lstrip("\n") + "\n"
+
+
+# --- running one run (on a worker) ------------------------------------------------------------------
+_TASK_CACHE: dict[str, Callable] = {}
+_THREADS_LIMITED = False
+
+
+def one_line(err: BaseException) -> str:
+    """An exception as one line: ``Type: message`` (the message's whitespace collapsed)."""
+    message = " ".join(str(err).split())
+    name = type(err).__name__
+    if isinstance(err, UserError) or not message:
+        return message or name
+    return f"{name}: {message}"
+
+
+def resolve_task(task: str) -> Callable:
+    """The function of a task: a built-in study by name, or ``package.module:function``."""
+    fn = _TASK_CACHE.get(task)
+    if fn is None:
+        from flightsim.studies import STUDIES
+
+        if task in STUDIES:
+            fn = STUDIES[task].function
+        else:
+            module, _, name = task.partition(":")
+            fn = getattr(importlib.import_module(module), name)
+        _TASK_CACHE[task] = fn
+    return fn
+
+
+def run_params(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """The base table with a run's overrides applied like ``--set field.path=value``."""
+    return apply_overrides(base, [f"{k}={toml_literal(v)}" for k, v in overrides.items()])
+
+
+def flatten_scalars(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Scalar leaves of a nested dict with dotted keys (``{"rmse": {"agl_m": 1}}`` -> ``rmse.agl_m``);
+    lists and nulls are left out."""
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(flatten_scalars(value, name + "."))
+        elif isinstance(value, bool | int | float | str | np.generic):
+            out[name] = value
+    return out
+
+
+def scenario_task(scenario_path: str, overrides: dict[str, Any], seed: int, out_dir: str) -> dict[str, Any]:
+    """Task "scenario": one simulation with the run's overrides; the summary's scalar metrics.
+
+    Calls ``flightsim.load_scenario(path, overrides)`` (overrides as ``field.path=value`` strings, plus
+    ``simulation.seed=<seed>`` unless the sweep sets it) and ``flightsim.Simulation(scenario).run(out_dir)``;
+    the metrics are ``out_dir/summary.json`` (or the summary the run returns) flattened with dotted keys.
+    """
+    import flightsim
+
+    load = getattr(flightsim, "load_scenario", None)
+    simulation = getattr(flightsim, "Simulation", None)
+    if load is None or simulation is None:
+        raise UserError(SCENARIO_RUNNER_MISSING)
+    sets = [f"{k}={toml_literal(v)}" for k, v in overrides.items()]
+    if "simulation.seed" not in overrides:
+        sets.append(f"simulation.seed={int(seed)}")
+    run_dir = Path(out_dir)
+    if run_dir.exists():
+        shutil.rmtree(run_dir)  # a run interrupted before its part was written starts again
+    run_dir.parent.mkdir(parents=True, exist_ok=True)
+    result = simulation(load(scenario_path, sets)).run(run_dir)
+    summary_file = run_dir / "summary.json"
+    if summary_file.exists():
+        summary = json.loads(summary_file.read_text())
+    elif isinstance(result, dict):
+        summary = result
+    elif isinstance(result, tuple) and result and isinstance(result[-1], dict):
+        summary = result[-1]
+    else:
+        summary = dict(getattr(result, "summary", None) or {})
+    return flatten_scalars(summary)
+
+
+def _limit_threads_once() -> None:
+    """One BLAS/OpenMP thread in this worker process (workers are processes: they scale, threads fight)."""
+    global _THREADS_LIMITED
+    if not _THREADS_LIMITED:
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(limits=1)
+        _THREADS_LIMITED = True
+
+
+def _clean_metrics(metrics: Any, reserved: set[str]) -> dict[str, Any]:
+    if not isinstance(metrics, dict):
+        raise TypeError(f"the task returned {type(metrics).__name__}, expected a dict of metrics")
+    out: dict[str, Any] = {}
+    for key, value in metrics.items():
+        if not isinstance(key, str):
+            raise TypeError(f"metric name {key!r} is not a string")
+        if isinstance(value, np.generic):
+            value = value.item()
+        if value is None:
+            value = math.nan
+        if not isinstance(value, bool | int | float | str):
+            raise TypeError(f"metric {key!r} is a {type(value).__name__}, expected a number, string or bool")
+        out[f"metric.{key}" if key in reserved else key] = value
+    return out
+
+
+def execute_run(task: str, base: str | dict[str, Any], run: dict[str, Any], out_dir: str,
+                limit_threads: bool = True) -> dict[str, Any]:
+    """Run one run and return its row; an exception becomes ``status = "error"`` with a one-line message.
+
+    Parameters
+    ----------
+    task : str
+        "scenario", a built-in study or ``package.module:function``.
+    base : str or dict
+        The scenario file's path ("scenario") or the base parameter table.
+    run : dict
+        :meth:`Run.to_dict`.
+    out_dir : str
+        The sweep's directory (task "scenario" writes ``runs/run_XXXXXX`` there).
+    limit_threads : bool
+        Limit this process's BLAS/OpenMP pools to one thread (on a worker).
+    """
+    if limit_threads:
+        _limit_threads_once()
+    overrides = run["overrides"]
+    row: dict[str, Any] = {k: run[k] for k in LEADING_COLUMNS}
+    row.update(overrides)
+    t0 = time.perf_counter()
+    try:
+        if task == "scenario":
+            metrics = scenario_task(base, overrides, run["seed"],
+                                    str(Path(out_dir) / RUNS_DIR / f"run_{run['run_id']:06d}"))
+        else:
+            metrics = resolve_task(task)(run_params(base, overrides), run["seed"])
+        metrics = _clean_metrics(metrics, set(RESERVED_COLUMNS) | set(overrides))
+        status, error = "ok", None
+    except Exception as err:
+        metrics, status, error = {}, "error", one_line(err)
+    row.update(status=status, error=error, wall_time_s=time.perf_counter() - t0)
+    row.update(metrics)
+    return row
+
+
+def error_row(run: Run, err: BaseException, wall_time_s: float = math.nan) -> dict[str, Any]:
+    """The row of a run whose execution failed outside the task (a worker died, a result was lost)."""
+    row: dict[str, Any] = {k: getattr(run, k) for k in LEADING_COLUMNS}
+    row.update(run.overrides)
+    row.update(status="error", error=one_line(err), wall_time_s=wall_time_s)
+    return row
+
+
+# --- parts and results ------------------------------------------------------------------------------
+_FIXED_TYPES = {"run_id": pa.int64(), "point_id": pa.int64(), "repeat": pa.int64(), "seed": pa.int64(),
+                "status": pa.string(), "error": pa.string(), "wall_time_s": pa.float64()}
+
+
+def part_path(out_dir: Path, run_id: int) -> Path:
+    return Path(out_dir) / PARTS_DIR / f"run_{run_id:06d}.parquet"
+
+
+def write_part(out_dir: Path, row: dict[str, Any]) -> Path:
+    """Write one run's row as ``parts/run_XXXXXX.parquet``, atomically (a temporary file, then rename)."""
+    arrays = [pa.array([v], type=_FIXED_TYPES.get(k)) for k, v in row.items()]
+    table = pa.Table.from_arrays(arrays, names=list(row))
+    path = part_path(out_dir, row["run_id"])
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    pq.write_table(table, tmp)
+    os.replace(tmp, path)
+    return path
+
+
+def _part_ids(out_dir: Path) -> set[int]:
+    parts = Path(out_dir) / PARTS_DIR
+    if not parts.is_dir():
+        return set()
+    ids = set()
+    for p in parts.glob("run_*.parquet"):
+        stem = p.stem[4:]
+        if stem.isdigit():
+            ids.add(int(stem))
+    return ids
+
+
+def _errored(out_dir: Path, run_ids: set[int]) -> set[int]:
+    bad = set()
+    for run_id in run_ids:
+        status = pq.read_table(part_path(out_dir, run_id), columns=["status"]).column(0)[0].as_py()
+        if status != "ok":
+            bad.add(run_id)
+    return bad
+
+
+def assemble_results(out_dir: Path, runs: list[Run], parameter_fields: list[str]) -> pa.Table | None:
+    """All parts of ``runs`` in ``run_id`` order as one table, written to ``results.parquet``.
+
+    Columns: ``run_id, point_id, repeat, seed``, the parameters, ``status, error, wall_time_s``, then
+    the metrics in the order they first appear. Types are unified across parts (an int metric that is a
+    float in another part becomes float; a metric missing from a part, e.g. an errored run, is null).
+    """
+    out_dir = Path(out_dir)
+    have = _part_ids(out_dir)
+    tables = [pq.read_table(part_path(out_dir, r.run_id)) for r in runs if r.run_id in have]
+    if not tables:
+        return None
+    table = pa.concat_tables(tables, promote_options="permissive").sort_by("run_id")
+    lead = [*LEADING_COLUMNS, *parameter_fields, *STATUS_COLUMNS]
+    names = [n for n in lead if n in table.column_names]
+    names += [n for n in table.column_names if n not in names]
+    table = table.select(names)
+    tmp = out_dir / f".{RESULTS_NAME}.tmp"
+    pq.write_table(table, tmp)
+    os.replace(tmp, out_dir / RESULTS_NAME)
+    return table
+
+
+def _prepare_out_dir(out_dir: Path, sweep: Sweep, runs: list[Run], overwrite: bool) -> None:
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise UserError(f"--out {out_dir}: is a file, not a directory")
+    info = out_dir / RUN_LIST_NAME
+    has_parts = bool(_part_ids(out_dir)) or (out_dir / RESULTS_NAME).exists()
+    old_hash, old_name = None, None
+    if info.exists():
+        try:
+            old = json.loads(info.read_text())
+            old_hash, old_name = old.get("spec_hash"), old.get("name")
+        except (json.JSONDecodeError, AttributeError):
+            old_hash = "unreadable"
+    if overwrite:
+        for name in (PARTS_DIR, RUNS_DIR):
+            shutil.rmtree(out_dir / name, ignore_errors=True)
+        (out_dir / RESULTS_NAME).unlink(missing_ok=True)
+    elif has_parts and old_hash != sweep.spec_hash:
+        what = f"sweep {old_name!r} (spec {old_hash})" if old_hash else "a sweep without sweep.json"
+        raise UserError(
+            f"--out {out_dir}: holds the results of another {what}, not of {sweep.name!r} "
+            f"(spec {sweep.spec_hash}); use --overwrite to replace them, or another --out"
+        )
+    out_dir.mkdir(parents=True, exist_ok=True)
+    from flightsim import __version__
+
+    (out_dir / RESOLVED_NAME).write_text(
+        f"# {sweep.name}: resolved from {Path(sweep.source).name} (spec {sweep.spec_hash})\n"
+        + dump_toml(sweep.resolved()))
+    payload = {
+        "schema_version": SCHEMA_VERSION,
+        "name": sweep.name,
+        "task": sweep.task,
+        "spec_hash": sweep.spec_hash,
+        "flightsim_version": __version__,
+        "parameters": [p.field for p in sweep.spec.parameter],
+        "n_runs": len(runs),
+        "runs": [r.to_dict() for r in runs],
+    }
+    tmp = out_dir / f".{RUN_LIST_NAME}.tmp"
+    tmp.write_text(json.dumps(payload, indent=1, default=repr))
+    os.replace(tmp, info)
+
+
+# --- executing the run list ---------------------------------------------------------------------------
+@contextlib.contextmanager
+def dask_client(workers: int | None = None, scheduler: str | None = None) -> Iterator[Any]:
+    """A ``distributed.Client``: on an existing cluster (``scheduler``: ``tcp://host:port`` or a scheduler
+    file) or on a new ``LocalCluster`` of ``workers`` processes with one thread each (default: the core
+    count). The cluster it starts is closed on exit."""
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            if "://" not in scheduler and Path(scheduler).is_file():
+                client = Client(scheduler_file=scheduler, timeout="20s")
+            else:
+                client = Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError, ValueError) as err:
+            raise UserError(f"--scheduler {scheduler}: cannot connect ({one_line(err)})") from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    n = workers if workers is not None else (os.cpu_count() or 1)
+    if n < 1:
+        raise UserError(f"--workers {n}: must be >= 1 for a cluster (0 runs in this process)")
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                           silence_logs=logging.ERROR)
+    client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        cluster.close()
+
+
+def _iter_cluster(client: Any, sweep: Sweep, runs: list[Run], out_dir: str) -> Iterator[dict[str, Any]]:
+    """Rows of ``runs`` as they finish on the cluster; at most a few tasks per thread are in flight."""
+    from distributed import as_completed
+
+    nthreads = max(1, sum(client.nthreads().values()))
+    window = max(4 * nthreads, 16)
+    todo = iter(runs)
+    by_key: dict[str, Run] = {}
+
+    def submit(run: Run):
+        fut = client.submit(execute_run, sweep.task, sweep.base, run.to_dict(), out_dir, True, pure=False)
+        by_key[fut.key] = run
+        return fut
+
+    pending = as_completed([submit(r) for r in itertools.islice(todo, window)])
+    for fut in pending:
+        run = by_key.pop(fut.key)
+        try:
+            row = fut.result()
+        except Exception as err:  # the worker died or the result was lost: this run failed, not the sweep
+            row = error_row(run, err)
+        fut.release()
+        nxt = next(todo, None)
+        if nxt is not None:
+            pending.add(submit(nxt))
+        yield row
+
+
+def _iter_local(sweep: Sweep, runs: list[Run], out_dir: str) -> Iterator[dict[str, Any]]:
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        for run in runs:
+            yield execute_run(sweep.task, sweep.base, run.to_dict(), out_dir, False)
+
+
+@dataclass(frozen=True)
+class SweepReport:
+    """What :func:`run_sweep` did."""
+
+    out_dir: str
+    n_runs: int
+    executed: int
+    skipped: int
+    errors: int
+    results: str | None
+    wall_time_s: float
+
+
+def run_sweep(sweep: Sweep | Path | str, out_dir: Path | str, *, overrides: list[str] | None = None,
+              workers: int | None = None, scheduler: str | None = None, client: Any = None,
+              overwrite: bool = False, retry_errors: bool = False, progress: bool = True) -> SweepReport:
+    """Run a sweep into ``out_dir`` (module docstring), resuming: runs that have a part are skipped.
+
+    Parameters
+    ----------
+    sweep : Sweep or path
+        A :class:`Sweep` or a sweep file (``overrides`` are ``--set`` texts applied to the file).
+    workers : int, optional
+        Processes of the ``LocalCluster`` (one thread each; default the core count); 0 runs in this
+        process.
+    scheduler : str, optional
+        Address or scheduler file of an existing Dask cluster.
+    client : distributed.Client, optional
+        An existing client to use instead (it is not closed).
+    overwrite : bool
+        Discard the parts and results ``out_dir`` holds (of this or another sweep) and start again.
+    retry_errors : bool
+        Run again the runs whose part has status "error".
+    progress : bool
+        Show a progress bar (tqdm, on stderr).
+    """
+    from tqdm import tqdm
+
+    t0 = time.perf_counter()
+    if not isinstance(sweep, Sweep):
+        sweep = load_sweep(sweep, overrides)
+    if sum(x is not None for x in (workers, scheduler, client)) > 1:
+        raise UserError("--workers, --scheduler: give one of them")
+    if workers is not None and workers < 0:
+        raise UserError(f"--workers {workers}: must be >= 0")
+    out_dir = Path(out_dir)
+    runs = expand_runs(sweep)
+    _prepare_out_dir(out_dir, sweep, runs, overwrite)
+    wanted = {r.run_id for r in runs}
+    done = _part_ids(out_dir) & wanted
+    if retry_errors:
+        done -= _errored(out_dir, done)
+    pending = [r for r in runs if r.run_id not in done]
+    executed = 0
+    bar = tqdm(total=len(runs), initial=len(runs) - len(pending), desc=sweep.name, unit="run",
+               disable=not progress, dynamic_ncols=True)
+    try:
+        if pending:
+            with contextlib.ExitStack() as stack:
+                if workers == 0:
+                    rows = _iter_local(sweep, pending, str(out_dir))
+                else:
+                    if client is None:
+                        client = stack.enter_context(dask_client(workers, scheduler))
+                    rows = _iter_cluster(client, sweep, pending, str(out_dir))
+                for row in rows:
+                    write_part(out_dir, row)
+                    executed += 1
+                    bar.update(1)
+    finally:
+        bar.close()
+    table = assemble_results(out_dir, runs, [p.field for p in sweep.spec.parameter])
+    errors = 0 if table is None else sum(s != "ok" for s in table.column("status").to_pylist())
+    return SweepReport(
+        out_dir=str(out_dir), n_runs=len(runs), executed=executed, skipped=len(runs) - len(pending),
+        errors=errors, results=None if table is None else str(out_dir / RESULTS_NAME),
+        wall_time_s=time.perf_counter() - t0,
+    )
+
+
+# --- benchmark ----------------------------------------------------------------------------------------
+def benchmark_sweep_scaling(n_runs: int = 16, workers: tuple[int, ...] = (1, 2), trials: int = 48) -> dict:
+    """Sweep throughput (runs/s) on ``LocalCluster``s of 1 and 2 workers, and their ratio.
+
+    The runs are the built-in ``beat_snr`` study (Mars radar defaults, ``trials`` ramps each: CPU-bound
+    synthesis, noise and FFTs) through the engine's worker path (:func:`execute_run`, one task per run).
+    Cluster start-up and one warm-up run per worker (imports) are excluded from the timing; part writing
+    is not included (it happens on the client, in parallel with the workers).
+
+    Returns
+    -------
+    dict
+        ``sweep_scaling`` (throughput of the largest worker count over the smallest's; the goal is >= 1.6
+        for 2 workers over 1), ``runs_per_s`` {workers: runs/s}, ``n_runs``, ``trials``, ``cores``,
+        ``load_average`` (1-minute load before each measurement).
+    """
+    from distributed import wait
+
+    sweep = Sweep(
+        spec=SweepSection(name="benchmark", task="beat_snr", base={"trials": trials}),
+        source="benchmark", base={"trials": trials},
+    )
+    runs = [Run(i, i, 0, run_seed(0, i), {}) for i in range(n_runs)]
+    rates: dict[int, float] = {}
+    loads: dict[int, float] = {}
+    for n in workers:
+        with dask_client(n) as client:
+            client.wait_for_workers(n)
+            warm = [client.submit(execute_run, sweep.task, sweep.base, runs[0].to_dict(), "", True,
+                                  pure=False, workers=[w]) for w in client.scheduler_info()["workers"]]
+            wait(warm)
+            del warm
+            loads[n] = os.getloadavg()[0]
+            t0 = time.perf_counter()
+            futures = [client.submit(execute_run, sweep.task, sweep.base, r.to_dict(), "", True, pure=False)
+                       for r in runs]
+            rows = client.gather(futures)
+            elapsed = time.perf_counter() - t0
+        bad = [r["error"] for r in rows if r["status"] != "ok"]
+        if bad:
+            raise RuntimeError(f"benchmark run failed: {bad[0]}")
+        rates[n] = n_runs / elapsed
+    lo, hi = min(workers), max(workers)
+    return {
+        "sweep_scaling": rates[hi] / rates[lo],
+        "runs_per_s": rates,
+        "n_runs": n_runs,
+        "trials": trials,
+        "cores": os.cpu_count(),
+        "load_average": loads,
+    }
