@@ -43,7 +43,8 @@ Output (DIR)
   killed sweep keeps them; a rerun skips the runs that have a part.
 - ``results.parquet``: all parts sorted by ``run_id``: ``run_id, point_id, repeat, seed``, the parameter
   columns (named by field path), ``status`` ("ok" or "error"), ``error`` (one line, null when ok),
-  ``wall_time_s``, then the metrics (a metric named like one of these columns gets the prefix
+  ``wall_time_s`` and ``cpu_time_s`` (of the run's process: their ratio shows CPU contention), then the
+  metrics (a metric named like one of these columns gets the prefix
   ``metric.``).
 - ``sweep.resolved.toml`` (the sweep after ``--set``) and ``sweep.json`` (spec hash and the run list).
   A DIR holding another sweep's parts (another spec hash) is refused unless ``overwrite``.
@@ -90,7 +91,7 @@ RUN_LIST_NAME = "sweep.json"
 SCHEMA_VERSION = 1
 #: Columns every row has, in this order (the parameter columns follow ``seed``).
 LEADING_COLUMNS = ("run_id", "point_id", "repeat", "seed")
-STATUS_COLUMNS = ("status", "error", "wall_time_s")
+STATUS_COLUMNS = ("status", "error", "wall_time_s", "cpu_time_s")
 RESERVED_COLUMNS = LEADING_COLUMNS + STATUS_COLUMNS
 SCENARIO_RUNNER_MISSING = "task scenario: the scenario runner is not available in this version"
 _MAX_RUNS = 10_000_000
@@ -539,7 +540,7 @@ def execute_run(task: str, base: str | dict[str, Any], run: dict[str, Any], out_
     overrides = run["overrides"]
     row: dict[str, Any] = {k: run[k] for k in LEADING_COLUMNS}
     row.update(overrides)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         if task == "scenario":
             metrics = scenario_task(base, overrides, run["seed"],
@@ -550,7 +551,8 @@ def execute_run(task: str, base: str | dict[str, Any], run: dict[str, Any], out_
         status, error = "ok", None
     except Exception as err:
         metrics, status, error = {}, "error", one_line(err)
-    row.update(status=status, error=error, wall_time_s=time.perf_counter() - t0)
+    row.update(status=status, error=error, wall_time_s=time.perf_counter() - t0,
+               cpu_time_s=time.process_time() - c0)
     row.update(metrics)
     return row
 
@@ -559,13 +561,14 @@ def error_row(run: Run, err: BaseException, wall_time_s: float = math.nan) -> di
     """The row of a run whose execution failed outside the task (a worker died, a result was lost)."""
     row: dict[str, Any] = {k: getattr(run, k) for k in LEADING_COLUMNS}
     row.update(run.overrides)
-    row.update(status="error", error=one_line(err), wall_time_s=wall_time_s)
+    row.update(status="error", error=one_line(err), wall_time_s=wall_time_s, cpu_time_s=math.nan)
     return row
 
 
 # --- parts and results ------------------------------------------------------------------------------
 _FIXED_TYPES = {"run_id": pa.int64(), "point_id": pa.int64(), "repeat": pa.int64(), "seed": pa.int64(),
-                "status": pa.string(), "error": pa.string(), "wall_time_s": pa.float64()}
+                "status": pa.string(), "error": pa.string(), "wall_time_s": pa.float64(),
+                "cpu_time_s": pa.float64()}
 
 
 def part_path(out_dir: Path, run_id: int) -> Path:
@@ -608,7 +611,8 @@ def _errored(out_dir: Path, run_ids: set[int]) -> set[int]:
 def assemble_results(out_dir: Path, runs: list[Run], parameter_fields: list[str]) -> pa.Table | None:
     """All parts of ``runs`` in ``run_id`` order as one table, written to ``results.parquet``.
 
-    Columns: ``run_id, point_id, repeat, seed``, the parameters, ``status, error, wall_time_s``, then
+    Columns: ``run_id, point_id, repeat, seed``, the parameters, ``status, error, wall_time_s,
+    cpu_time_s``, then
     the metrics in the order they first appear. Types are unified across parts (an int metric that is a
     float in another part becomes float; a metric missing from a part, e.g. an errored run, is null).
     """
@@ -698,7 +702,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     n = workers if workers is not None else (os.cpu_count() or 1)
     if n < 1:
         raise UserError(f"--workers {n}: must be >= 1 for a cluster (0 runs in this process)")
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                            silence_logs=logging.ERROR)
     client = Client(cluster)
     try:
@@ -825,53 +829,65 @@ def run_sweep(sweep: Sweep | Path | str, out_dir: Path | str, *, overrides: list
 
 
 # --- benchmark ----------------------------------------------------------------------------------------
-def benchmark_sweep_scaling(n_runs: int = 16, workers: tuple[int, ...] = (1, 2), trials: int = 48) -> dict:
+def benchmark_sweep_scaling(n_runs: int = 24, workers: tuple[int, ...] = (1, 2), trials: int = 128,
+                            rounds: int = 3) -> dict:
     """Sweep throughput (runs/s) on ``LocalCluster``s of 1 and 2 workers, and their ratio.
 
     The runs are the built-in ``beat_snr`` study (Mars radar defaults, ``trials`` ramps each: CPU-bound
     synthesis, noise and FFTs) through the engine's worker path (:func:`execute_run`, one task per run).
-    Cluster start-up and one warm-up run per worker (imports) are excluded from the timing; part writing
-    is not included (it happens on the client, in parallel with the workers).
+    All clusters are started first and warmed up with one run per worker (imports); neither is timed.
+    The measurement then alternates between the clusters for ``rounds`` rounds and keeps each one's best
+    round, so a burst of load from other processes on the machine penalizes neither side alone. Part
+    writing is not included (it happens on the client, overlapped with the workers).
 
     Returns
     -------
     dict
-        ``sweep_scaling`` (throughput of the largest worker count over the smallest's; the goal is >= 1.6
-        for 2 workers over 1), ``runs_per_s`` {workers: runs/s}, ``n_runs``, ``trials``, ``cores``,
-        ``load_average`` (1-minute load before each measurement).
+        ``sweep_scaling`` (best throughput of the largest worker count over the smallest's; the goal is
+        >= 1.6 for 2 workers over 1 on 2 cores), ``runs_per_s`` {workers: best runs/s},
+        ``runs_per_s_rounds`` {workers: [runs/s of each round]}, ``cpu_s_per_run`` and
+        ``wall_s_per_run`` {workers: mean over the best round's runs, measured in the task},
+        ``cores_obtained`` {workers: runs/s times CPU s per run, the cores the workers actually got: below
+        the worker count when other processes load the machine}, ``n_runs``,
+        ``trials``, ``cores``, ``load_average`` (1-minute load average before the measurement).
     """
     from distributed import wait
 
-    sweep = Sweep(
-        spec=SweepSection(name="benchmark", task="beat_snr", base={"trials": trials}),
-        source="benchmark", base={"trials": trials},
-    )
-    runs = [Run(i, i, 0, run_seed(0, i), {}) for i in range(n_runs)]
-    rates: dict[int, float] = {}
-    loads: dict[int, float] = {}
-    for n in workers:
-        with dask_client(n) as client:
+    base = {"trials": trials}
+    runs = [Run(i, i, 0, run_seed(0, i), {}).to_dict() for i in range(n_runs)]
+    rounds_rates: dict[int, list[float]] = {n: [] for n in workers}
+    best_rows: dict[int, list[dict[str, Any]]] = {}
+    with contextlib.ExitStack() as stack:
+        clients = {n: stack.enter_context(dask_client(n)) for n in workers}
+        for n, client in clients.items():
             client.wait_for_workers(n)
-            warm = [client.submit(execute_run, sweep.task, sweep.base, runs[0].to_dict(), "", True,
-                                  pure=False, workers=[w]) for w in client.scheduler_info()["workers"]]
-            wait(warm)
-            del warm
-            loads[n] = os.getloadavg()[0]
-            t0 = time.perf_counter()
-            futures = [client.submit(execute_run, sweep.task, sweep.base, r.to_dict(), "", True, pure=False)
-                       for r in runs]
-            rows = client.gather(futures)
-            elapsed = time.perf_counter() - t0
-        bad = [r["error"] for r in rows if r["status"] != "ok"]
-        if bad:
-            raise RuntimeError(f"benchmark run failed: {bad[0]}")
-        rates[n] = n_runs / elapsed
+            wait([client.submit(execute_run, "beat_snr", base, runs[0], "", True, pure=False, workers=[w])
+                  for w in client.scheduler_info()["workers"]])
+        load = os.getloadavg()[0]
+        for _ in range(rounds):
+            for n, client in clients.items():
+                t0 = time.perf_counter()
+                rows = client.gather([client.submit(execute_run, "beat_snr", base, r, "", True, pure=False)
+                                      for r in runs])
+                rate = n_runs / (time.perf_counter() - t0)
+                bad = [r["error"] for r in rows if r["status"] != "ok"]
+                if bad:
+                    raise RuntimeError(f"benchmark run failed: {bad[0]}")
+                if rate >= max(rounds_rates[n], default=0.0):
+                    best_rows[n] = rows
+                rounds_rates[n].append(rate)
+    best = {n: max(v) for n, v in rounds_rates.items()}
+    cpu = {n: float(np.mean([r["cpu_time_s"] for r in rows])) for n, rows in best_rows.items()}
     lo, hi = min(workers), max(workers)
     return {
-        "sweep_scaling": rates[hi] / rates[lo],
-        "runs_per_s": rates,
+        "sweep_scaling": best[hi] / best[lo],
+        "runs_per_s": best,
+        "runs_per_s_rounds": rounds_rates,
+        "cpu_s_per_run": cpu,
+        "cores_obtained": {n: best[n] * cpu[n] for n in workers},
+        "wall_s_per_run": {n: float(np.mean([r["wall_time_s"] for r in rows])) for n, rows in best_rows.items()},
         "n_runs": n_runs,
         "trials": trials,
         "cores": os.cpu_count(),
-        "load_average": loads,
+        "load_average": load,
     }
