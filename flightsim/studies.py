@@ -125,8 +125,11 @@ def _estimate_beats(x: np.ndarray, sample_rate_hz: float, window: str) -> tuple[
         from radar.detection import estimate_beat
     except ImportError:
         return _fallback_estimate_beat(x, sample_rate_hz, window), f"fft_parabolic_log_{window}"
-    out = np.asarray(estimate_beat(x, sample_rate_hz, window="boxcar", interpolate=True), dtype=float)
-    if out.shape != (x.shape[0],):
+    try:  # one call for all trials if it takes (trials, N); its contract promises one ramp -> one float
+        out = np.asarray(estimate_beat(x, sample_rate_hz, window="boxcar", interpolate=True), dtype=float)
+    except Exception:
+        out = None
+    if out is None or out.shape != (x.shape[0],):
         out = np.array([estimate_beat(row, sample_rate_hz, window="boxcar", interpolate=True) for row in x])
     return np.abs(out), "radar.detection.estimate_beat"
 

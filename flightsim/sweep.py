@@ -712,6 +712,15 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
         cluster.close()
 
 
+def _warm_up(task: str) -> None:
+    """Limit the worker's threads and import the task's modules (their failure shows in the runs' rows)."""
+    _limit_threads_once()
+    if task == "scenario":
+        import flightsim  # noqa: F401
+    else:
+        resolve_task(task)
+
+
 def _iter_cluster(client: Any, sweep: Sweep, runs: list[Run], out_dir: str) -> Iterator[dict[str, Any]]:
     """Rows of ``runs`` as they finish on the cluster; at most a few tasks per thread are in flight."""
     from distributed import as_completed
@@ -726,6 +735,8 @@ def _iter_cluster(client: Any, sweep: Sweep, runs: list[Run], out_dir: str) -> I
         by_key[fut.key] = run
         return fut
 
+    with contextlib.suppress(Exception):  # import the task on every worker first (not in any run's time)
+        client.run(_warm_up, sweep.task)
     pending = as_completed([submit(r) for r in itertools.islice(todo, window)])
     for fut in pending:
         run = by_key.pop(fut.key)
@@ -796,6 +807,8 @@ def run_sweep(sweep: Sweep | Path | str, out_dir: Path | str, *, overrides: list
     out_dir = Path(out_dir)
     runs = expand_runs(sweep)
     _prepare_out_dir(out_dir, sweep, runs, overwrite)
+    for stale in (out_dir / PARTS_DIR).glob(".run_*.tmp"):  # a part being written when a sweep was killed
+        stale.unlink(missing_ok=True)
     wanted = {r.run_id for r in runs}
     done = _part_ids(out_dir) & wanted
     if retry_errors:

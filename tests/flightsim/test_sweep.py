@@ -356,3 +356,39 @@ def test_benchmark_sweep_scaling_reports_finite_numbers():
     out = benchmark_sweep_scaling(n_runs=8, trials=16)
     assert set(out) >= {"sweep_scaling", "runs_per_s", "n_runs", "cores", "load_average"}
     assert math.isfinite(out["sweep_scaling"]) and out["sweep_scaling"] > 0
+
+
+def test_errored_runs_are_kept_on_resume_and_rerun_with_retry_errors(client, tmp_path):
+    sets = ["sweep.parameter.0.values=[1000.0, 1e6]", "sweep.repeats=1", "sweep.base.trials=8"]
+    first = run_sweep(GRID, tmp_path / "e", overrides=sets, scheduler=client.scheduler.address, progress=False)
+    assert (first.executed, first.errors) == (4, 2)
+    again = run_sweep(GRID, tmp_path / "e", overrides=sets, scheduler=client.scheduler.address, progress=False)
+    assert (again.executed, again.skipped, again.errors) == (0, 4, 2)
+    scheduler_file = tmp_path / "scheduler.json"
+    scheduler_file.write_text(json.dumps({"address": client.scheduler.address}))  # as dask-scheduler writes
+    retry = run_sweep(GRID, tmp_path / "e", overrides=sets, scheduler=str(scheduler_file), retry_errors=True,
+                      progress=False)
+    assert (retry.executed, retry.skipped, retry.errors) == (2, 2, 2)
+
+
+def test_beat_snr_uses_radar_detection_when_it_exists(monkeypatch):
+    import types
+
+    from flightsim.studies import _fallback_estimate_beat, beat_snr
+
+    calls = []
+
+    def estimate_beat(x, sample_rate_hz, *, window="boxcar", interpolate=True):
+        if np.ndim(x) != 1:
+            raise ValueError("one ramp at a time")
+        calls.append(window)
+        return float(_fallback_estimate_beat(x[None, :], sample_rate_hz, "hann")[0])
+
+    monkeypatch.setitem(sys.modules, "radar.detection", types.SimpleNamespace(estimate_beat=estimate_beat))
+    row = beat_snr({"trials": 6, "snr_db": 10.0}, 1)
+    assert row["estimator"] == "radar.detection.estimate_beat" and calls == ["boxcar"] * 6
+    monkeypatch.delitem(sys.modules, "radar.detection")
+    monkeypatch.setitem(sys.modules, "radar.detection", None)  # not importable
+    fallback = beat_snr({"trials": 6, "snr_db": 10.0}, 1)
+    assert fallback["estimator"] == "fft_parabolic_log_hann"
+    assert fallback["range_rmse_m"] == row["range_rmse_m"]  # same seed, same ramps, same estimator inside
