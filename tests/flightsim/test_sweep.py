@@ -110,6 +110,11 @@ values = [4, 8]
     assert list(runs[0].overrides) == ["altitude_m", "snr_db", "window", "trials"]
     again = expand_runs(load_sweep(_write(tmp_path / "d.toml", text)))
     assert [r.overrides for r in again] == [r.overrides for r in runs]
+    # the resolved file (distributions as sub-tables) reads back to the same sweep and the same draws
+    sweep = load_sweep(tmp_path / "d.toml")
+    back = load_sweep(_write(tmp_path / "r.toml", dump_toml(sweep.resolved())))
+    assert back.spec_hash == sweep.spec_hash
+    assert [r.overrides for r in expand_runs(back)] == [r.overrides for r in runs]
 
 
 def test_resolved_toml_reads_back_to_the_same_sweep(grid_run):
