@@ -397,3 +397,16 @@ def test_beat_snr_uses_radar_detection_when_it_exists(monkeypatch):
     fallback = beat_snr({"trials": 6, "snr_db": 10.0}, 1)
     assert fallback["estimator"] == "fft_parabolic_log_hann"
     assert fallback["range_rmse_m"] == row["range_rmse_m"]  # same seed, same ramps, same estimator inside
+
+
+def test_the_shipped_monte_carlo_sweep_runs(tmp_path):
+    path = ROOT / "scenarios" / "sweeps" / "beat_snr_monte_carlo.toml"
+    runs = expand_runs(load_sweep(path))
+    assert len(runs) == 80
+    assert all(1000.0 <= r.overrides["altitude_m"] <= 3000.0 for r in runs)
+    report = run_sweep(path, tmp_path / "mc", workers=0, progress=False,
+                       overrides=["sweep.samples=3", "sweep.base.trials=4"])
+    assert (report.n_runs, report.errors) == (6, 0)
+    rows = _rows(tmp_path / "mc" / "results.parquet")
+    assert [r["window"] for r in rows] == ["hann"] * 3 + ["boxcar"] * 3
+    assert [r["altitude_m"] for r in rows[:3]] == [r["altitude_m"] for r in rows[3:]]
