@@ -274,9 +274,36 @@ def load_sweep(path: Path | str, overrides: list[str] | None = None) -> Sweep:
     return sweep
 
 
+def _validate_scenario_runs(sweep: Sweep, runs: list[Run]) -> None:
+    """Load the scenario with each grid value once (the other parameters at the first run's values), so
+    an override the scenario refuses is a one-line error before anything runs. Needs the runner."""
+    import flightsim
+
+    load = getattr(flightsim, "load_scenario", None)
+    if load is None or not runs:
+        return
+    first = runs[0].overrides
+    points = [first]
+    for p in sweep.spec.parameter:
+        for value in p.values or ():
+            point = {**first, p.field: value}
+            if point not in points:
+                points.append(point)
+    for point in points:
+        sets = [f"{k}={toml_literal(v)}" for k, v in point.items()]
+        try:
+            load(sweep.base, sets)
+        except UserError as err:
+            where = f" with {_describe(point)}" if point else ""
+            raise UserError(f"{sweep.source}: sweep.base {Path(sweep.base).name}{where}: {err}") from None
+
+
 def _validate_study_runs(sweep: Sweep) -> None:
     from flightsim.studies import STUDIES
 
+    if sweep.task == "scenario":
+        _validate_scenario_runs(sweep, expand_runs(sweep))
+        return
     study = STUDIES.get(sweep.task)
     if study is None:
         return

@@ -344,8 +344,9 @@ def test_scenario_task_calls_the_runner_and_flattens_the_summary(tmp_path, monke
     assert [r["rmse.agl_array_m"] for r in rows] == [0.5, 5.5]
     assert [r["metric.seed"] for r in rows] == [r["seed"] for r in rows]  # a metric named like a column
     assert rows[0]["end_reason"] == "touchdown" and "touchdown" not in rows[0]
-    assert calls[0][0] == str((tmp_path / "scenario.toml").resolve())
-    assert calls[1][1] == ["wind.speed_mps=5.0", f"simulation.seed={rows[1]['seed']}"]
+    assert calls[0] == (str((tmp_path / "scenario.toml").resolve()), ["wind.speed_mps=0.0"])  # validation
+    run_calls = [c for c in calls if any(o.startswith("simulation.seed=") for o in c[1])]
+    assert run_calls[1][1] == ["wind.speed_mps=5.0", f"simulation.seed={rows[1]['seed']}"]
     assert (tmp_path / "o" / "runs" / "run_000001" / "summary.json").exists()
 
 
@@ -410,3 +411,21 @@ def test_the_shipped_monte_carlo_sweep_runs(tmp_path):
     rows = _rows(tmp_path / "mc" / "results.parquet")
     assert [r["window"] for r in rows] == ["hann"] * 3 + ["boxcar"] * 3
     assert [r["altitude_m"] for r in rows[:3]] == [r["altitude_m"] for r in rows[3:]]
+
+
+def test_an_override_the_scenario_refuses_is_a_one_line_error_before_any_run(tmp_path, monkeypatch, capsys):
+    import flightsim
+
+    def fake_load(path, overrides):
+        if "wind.speed_mps=5.0" in overrides:
+            raise UserError(f"{path}: wind.speed_mps = 5.0: above the aircraft's limit")
+        return {}
+
+    monkeypatch.setattr(flightsim, "load_scenario", fake_load, raising=False)
+    monkeypatch.setattr(flightsim, "Simulation", object, raising=False)
+    _write(tmp_path / "scenario.toml", "[simulation]\nname = 's'\n")
+    path = _write(tmp_path / "sweep.toml", SCENARIO_SWEEP)
+    assert main(["sweep", str(path), "--out", str(tmp_path / "o"), "--workers", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "with wind.speed_mps=5.0" in err and "above the aircraft's limit" in err
+    assert not (tmp_path / "o").exists()
