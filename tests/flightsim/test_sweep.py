@@ -332,7 +332,7 @@ def test_scenario_task_calls_the_runner_and_flattens_the_summary(tmp_path, monke
     def fake_load(path, overrides):
         calls.append((path, overrides))
         values = dict(o.split("=", 1) for o in overrides)
-        return {"wind": float(values["wind.speed_mps"]), "seed": int(values["simulation.seed"])}
+        return {"wind": float(values["wind.speed_mps"]), "seed": int(values.get("simulation.seed", -1))}
 
     monkeypatch.setattr(flightsim, "load_scenario", fake_load, raising=False)
     monkeypatch.setattr(flightsim, "Simulation", FakeSimulation, raising=False)
