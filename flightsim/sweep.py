@@ -349,8 +349,8 @@ def _draw(dist: Distribution, samples: int, rng: np.random.Generator) -> list[An
         return [float(v) for v in rng.uniform(dist.low, dist.high, samples)]
     if isinstance(dist, NormalDistribution):
         return [float(v) for v in rng.normal(dist.mean, dist.std, samples)]
-    idx = rng.integers(0, len(dist.values), samples)
-    return [_normalize_values(dist.values)[i] for i in idx]
+    values = _normalize_values(dist.values)
+    return [values[i] for i in rng.integers(0, len(values), samples)]
 
 
 def _normalize_values(values: list[Any]) -> list[Any]:
