@@ -144,6 +144,21 @@ def beat_crb_hz2(sample_rate_hz: float, snr: float, n: int, sampling: str) -> fl
     return factor * sample_rate_hz**2 / ((2.0 * math.pi) ** 2 * snr * n * (n * n - 1.0))
 
 
+def noise_free_ramps(radar: FMCWParams, paths: PathSet, n_ramps: int, method: str) -> np.ndarray:
+    """(n_ramps, N) noise-free IF of element 0 for static paths (delay rate 0), one period synthesized.
+
+    With a constant delay, ramp r's phase polynomial depends only on its start frequency and slope
+    (:func:`radar.synthesis.ramp_coefficients`), i.e. on r modulo the ramps per period, so the ramps of
+    one period are tiled: the same numbers as ``beat_signal(..., n_ramps=n_ramps)``, at a fraction of its
+    cost.
+    """
+    if np.any(paths.delay_rate != 0):
+        return beat_signal(radar, paths, n_ramps=n_ramps, method=method)[0]
+    period = beat_signal(radar, paths, n_ramps=min(n_ramps, radar.ramps_per_period), method=method)[0]
+    reps = -(-n_ramps // period.shape[0])
+    return np.tile(period, (reps, 1))[:n_ramps]
+
+
 def beat_snr(params: dict[str, Any], seed: int) -> Row:
     """Per-sample SNR and range error over flat ground, ``trials`` ramps in one batch.
 
@@ -154,8 +169,8 @@ def beat_snr(params: dict[str, Any], seed: int) -> Row:
     coupling, high-pass, loss or ADC), so each ramp is one trial with its own noise.
 
     Measured SNR: signal power from the noise-free synthesis (:func:`radar.synthesis.beat_signal` of the
-    same paths and ramps), noise power from the receiver's output minus that signal, both averaged over
-    all samples of all trials.
+    same paths and ramps, :func:`noise_free_ramps`), noise power from the receiver's output minus that
+    signal, both averaged over all samples of all trials.
 
     Range: each ramp's beat is estimated (``radar.detection.estimate_beat`` when it exists, else an FFT
     peak with a parabola on the log spectrum: the row's ``estimator``), converted with
@@ -196,7 +211,7 @@ def beat_snr(params: dict[str, Any], seed: int) -> Row:
     paths = PathSet.single_element(2.0 * p.altitude_m / SPEED_OF_LIGHT_M_S, math.sqrt(power_w) * np.exp(1j * phase))
 
     y = receive(radar, paths, receiver, rng, n_ramps=p.trials, method=p.method)[0]  # (trials, N)
-    s = beat_signal(radar, paths, n_ramps=p.trials, method=p.method)[0]
+    s = noise_free_ramps(radar, paths, p.trials, p.method)
     signal_w = float(np.mean(np.abs(s) ** 2))
     noise_meas_w = float(np.mean(np.abs(y - s) ** 2))
 

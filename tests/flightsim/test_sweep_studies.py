@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from flightsim.errors import UserError
-from flightsim.studies import STUDIES, beat_crb_hz2, beat_snr
+from flightsim.studies import STUDIES, beat_crb_hz2, beat_snr, noise_free_ramps
 from radar.channel import ReceiverParams, noise_variance_w
+from radar.paths import PathSet
+from radar.synthesis import beat_signal
 from radar.waveform import FMCWParams
 
 
@@ -52,3 +55,12 @@ def test_beat_snr_refuses_what_the_radar_cannot_measure():
 def test_beat_snr_is_reproducible_from_its_seed():
     a, b, c = (beat_snr({"trials": 4}, s) for s in (7, 7, 8))
     assert a == b and a["snr_db_measured"] != c["snr_db_measured"]
+
+
+@pytest.mark.parametrize("shape", ["triangle", "sawtooth"])
+def test_noise_free_ramps_of_a_static_target_are_the_full_synthesis(shape):
+    radar = FMCWParams(carrier_hz=24.15e9, sweep_bandwidth_hz=72.6e6, modulation_hz=66.7, sample_rate_hz=400e3,
+                       samples_per_ramp=256, shape=shape)
+    paths = PathSet.single_element(2 * 1234.5 / 299792458.0, 1e-7 * (0.6 + 0.8j))
+    full = beat_signal(radar, paths, n_ramps=5)[0]
+    assert np.array_equal(noise_free_ramps(radar, paths, 5, "fast"), full)
