@@ -429,3 +429,9 @@ def test_an_override_the_scenario_refuses_is_a_one_line_error_before_any_run(tmp
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "with wind.speed_mps=5.0" in err and "above the aircraft's limit" in err
     assert not (tmp_path / "o").exists()
+
+
+def test_a_bad_scheduler_address_is_a_one_line_error(tmp_path, capsys):
+    assert main(["sweep", str(GRID), "--out", str(tmp_path / "o"), "--scheduler", "no-such-scheduler.json"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--scheduler no-such-scheduler.json: cannot connect" in err
