@@ -869,7 +869,7 @@ def run_sweep(sweep: Sweep | Path | str, out_dir: Path | str, *, overrides: list
 
 
 # --- benchmark ----------------------------------------------------------------------------------------
-def benchmark_sweep_scaling(n_runs: int = 24, workers: tuple[int, ...] = (1, 2), trials: int = 128,
+def benchmark_sweep_scaling(n_runs: int = 24, workers: tuple[int, ...] = (1, 2), trials: int = 256,
                             rounds: int = 3) -> dict:
     """Sweep throughput (runs/s) on ``LocalCluster``s of 1 and 2 workers, and their ratio.
 
@@ -888,7 +888,8 @@ def benchmark_sweep_scaling(n_runs: int = 24, workers: tuple[int, ...] = (1, 2),
         ``runs_per_s_rounds`` {workers: [runs/s of each round]}, ``cpu_s_per_run`` and
         ``wall_s_per_run`` {workers: mean over the best round's runs, measured in the task},
         ``cores_obtained`` {workers: runs/s times CPU s per run, the cores the workers actually got: below
-        the worker count when other processes load the machine}, ``n_runs``,
+        the worker count when other processes load the machine}, ``client_cpu_s_per_run`` {workers: CPU
+        of this process, client and scheduler, per run: the engine's own overhead}, ``n_runs``,
         ``trials``, ``cores``, ``load_average`` (1-minute load average before the measurement).
     """
     from distributed import wait
@@ -897,6 +898,7 @@ def benchmark_sweep_scaling(n_runs: int = 24, workers: tuple[int, ...] = (1, 2),
     runs = [Run(i, i, 0, run_seed(0, i), {}).to_dict() for i in range(n_runs)]
     rounds_rates: dict[int, list[float]] = {n: [] for n in workers}
     best_rows: dict[int, list[dict[str, Any]]] = {}
+    client_cpu: dict[int, float] = {}
     with contextlib.ExitStack() as stack:
         clients = {n: stack.enter_context(dask_client(n)) for n in workers}
         for n, client in clients.items():
@@ -906,10 +908,11 @@ def benchmark_sweep_scaling(n_runs: int = 24, workers: tuple[int, ...] = (1, 2),
         load = os.getloadavg()[0]
         for _ in range(rounds):
             for n, client in clients.items():
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 rows = client.gather([client.submit(execute_run, "beat_snr", base, r, "", True, pure=False)
                                       for r in runs])
                 rate = n_runs / (time.perf_counter() - t0)
+                client_cpu[n] = client_cpu.get(n, 0.0) + (time.process_time() - c0) / (n_runs * rounds)
                 bad = [r["error"] for r in rows if r["status"] != "ok"]
                 if bad:
                     raise RuntimeError(f"benchmark run failed: {bad[0]}")
@@ -925,6 +928,7 @@ def benchmark_sweep_scaling(n_runs: int = 24, workers: tuple[int, ...] = (1, 2),
         "runs_per_s_rounds": rounds_rates,
         "cpu_s_per_run": cpu,
         "cores_obtained": {n: best[n] * cpu[n] for n in workers},
+        "client_cpu_s_per_run": client_cpu,
         "wall_s_per_run": {n: float(np.mean([r["wall_time_s"] for r in rows])) for n, rows in best_rows.items()},
         "n_runs": n_runs,
         "trials": trials,
