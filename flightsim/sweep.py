@@ -44,10 +44,11 @@ Output (DIR)
 - ``results.parquet``: all parts sorted by ``run_id``: ``run_id, point_id, repeat, seed``, the parameter
   columns (named by field path), ``status`` ("ok" or "error"), ``error`` (one line, null when ok),
   ``wall_time_s`` and ``cpu_time_s`` (of the run's process: their ratio shows CPU contention), then the
-  metrics (a metric named like one of these columns gets the prefix
-  ``metric.``).
+  metrics (a metric named like one of these columns gets the prefix ``metric.``).
 - ``sweep.resolved.toml`` (the sweep after ``--set``) and ``sweep.json`` (spec hash and the run list).
-  A DIR holding another sweep's parts (another spec hash) is refused unless ``overwrite``.
+  A DIR holding another sweep's parts (another spec hash) is refused unless ``overwrite``. A run that
+  raises is a row with status "error" and does not stop the sweep; a rerun keeps it unless
+  ``retry_errors``.
 
 Execution
 ---------
