@@ -805,6 +805,9 @@ def run_sweep(sweep: Sweep | Path | str, out_dir: Path | str, *, overrides: list
               overwrite: bool = False, retry_errors: bool = False, progress: bool = True) -> SweepReport:
     """Run a sweep into ``out_dir`` (module docstring), resuming: runs that have a part are skipped.
 
+    A script that calls this with a ``LocalCluster`` must do so under ``if __name__ == "__main__":``
+    (the workers are spawned processes that import the main module).
+
     Parameters
     ----------
     sweep : Sweep or path
