@@ -146,6 +146,19 @@ def _fdm(quick: bool) -> dict:
     return {"fdm_steps_per_s": r["fdm_steps_per_s"], "fdm_realtime_factor": r["realtime_factor"]}
 
 
+@stage("sweep")
+def _sweep(quick: bool) -> dict:
+    from flightsim.sweep import benchmark_sweep_scaling
+
+    r = benchmark_sweep_scaling(n_runs=8 if quick else 24, workers=(1, 2), rounds=1 if quick else 3)
+    return {
+        "sweep_scaling": r["sweep_scaling"],
+        "sweep_runs_per_s_1": r["runs_per_s"][1],
+        "sweep_runs_per_s_2": r["runs_per_s"][2],
+        "sweep_cores_obtained_2": r["cores_obtained"][2],
+    }
+
+
 # --- driver -------------------------------------------------------------------------------------------
 def _versions() -> dict:
     import importlib.metadata as md
