@@ -72,23 +72,79 @@ def test_near_field_polish_on_a_large_array_inside_its_far_field_distance():
     assert err_near < 0.05 < 0.1 < err_far
 
 
-def test_pitched_20_deg_at_100_m_array_within_0_75_m_single_antenna_off_by_3_m():
-    pat = CosinePowerPattern(4.0)  # 10 dBi elements, boresight body +z
+def _pitched_frame(seed, n_ramps, speed_m_s):
+    """One frame over flat ground (constant sigma0) at 100 m AGL, pitched 20 deg, flying North at
+    ``speed_m_s``: the scatterers stay on the ground and the geometry moves over the frame
+    (radar.synthesis with each path's delay rate), so the speckle evolves only as far as the motion makes
+    it (0.33 m of travel over 20 ramps at 10 m/s: the first range cell, a disc of 12 m radius, decorrelates
+    over lambda h / (4 rho) = 0.15 m, about 2 looks)."""
+    from radar.synthesis import beat_signal
+
+    pat = CosinePowerPattern(4.0)  # 10 dBi elements (the paper's antenna), boresight body +z
     ura = URA(3, 3, element_pattern=pat)
     rot = im.body_to_scene(0.0, np.radians(20.0), 0.0)
-    errs_array, errs_single = [], []
-    for seed in range(3):
-        rng = np.random.default_rng(100 + seed)
-        paths = im.plane_scatterer_paths(ura, rot, 100.0, 30000, rng, max_off_nadir_rad=np.radians(45),
-                                         element_pattern=pat)
-        noise = np.sum(np.abs(paths.amplitude[paths.element == 0]) ** 2) / 100  # 20 dB per-sample SNR
-        # 16 looks: independent speckle (the frames of a second of flight), the same geometry
-        x = im.reference_beat_signal(FAR, paths, 1, noise, rng, look_amplitudes=im.speckle_looks(paths, 16, rng))
-        cube = im.range_cube(x, FAR)
+    rng = np.random.default_rng(100 + seed)
+    paths = im.plane_scatterer_paths(ura, rot, 100.0, 30000, rng, max_off_nadir_rad=np.radians(45),
+                                     element_pattern=pat, velocity_scene=(0.0, speed_m_s, 0.0))
+    noise = np.sum(np.abs(paths.amplitude[paths.element == 0]) ** 2) / 100  # 20 dB per-sample SNR
+    x = beat_signal(FAR, paths, n_ramps=n_ramps)
+    x = x + (rng.standard_normal(x.shape) + 1j * rng.standard_normal(x.shape)) * np.sqrt(noise / 2)
+    return ura, rot, im.range_cube(x, FAR)
+
+
+def test_pitched_20_deg_at_100_m_one_frame_array_within_0_75_m_single_antenna_off_by_3_m():
+    # one frame of the landing radar: 20 ramps of the 300 Hz triangle (33 ms) flying at 10 m/s
+    errs_array, errs_single, errs_peak = [], [], []
+    for seed in range(5):
+        ura, rot, cube = _pitched_frame(seed, 20, 10.0)
         errs_array.append(im.array_altitude(cube, ura, rot).altitude_m - 100.0)
         errs_single.append(im.single_antenna_range(cube, method="centroid") - 100.0)
+        errs_peak.append(im.single_antenna_range(cube, method="peak") - 100.0)
+    print("array", np.round(errs_array, 2), "single centroid", np.round(errs_single, 2),
+          "single peak", np.round(errs_peak, 2))
+    # 24 seeds (slow test below): max 0.42 m, RMS 0.17 m
     assert np.max(np.abs(errs_array)) < 0.75
+    assert np.sqrt(np.mean(np.square(errs_array))) < 0.35
+    # the uncorrected single antenna's power-weighted centroid: 6.6-14 m long over 24 seeds
     assert np.min(errs_single) >= 3.0
+
+
+@pytest.mark.slow
+def test_pitched_20_deg_at_100_m_one_frame_24_seeds():
+    errs = [im.array_altitude(*_pitched_frame(seed, 20, 10.0)).altitude_m - 100.0 for seed in range(24)]
+    assert np.max(np.abs(errs)) < 0.75  # measured 0.42 m
+    assert np.sqrt(np.mean(np.square(errs))) < 0.25  # measured 0.17 m
+
+
+def test_pitched_20_deg_at_100_m_single_look_flat_surface_fit():
+    # one ramp, frozen speckle (a hovering aircraft): one look; the flat-surface likelihood fit of the
+    # leading edge errs 0.24 m RMS (24 seeds, max 0.56 m); the least-squares step fit errs 0.97 m RMS, max 1.75 m
+    errs, errs_step = [], []
+    for seed in range(12):
+        ura, rot, cube = _pitched_frame(seed, 1, 0.0)
+        errs.append(im.array_altitude(cube, ura, rot).altitude_m - 100.0)
+        errs_step.append(im.array_altitude(cube, ura, rot, edge_fit="step").altitude_m - 100.0)
+    print("flat fit", np.round(errs, 2), "step fit", np.round(errs_step, 2))
+    assert np.max(np.abs(errs)) < 0.75
+    assert np.sqrt(np.mean(np.square(errs))) < 0.35
+    assert np.sqrt(np.mean(np.square(errs_step))) > 0.6  # what the fit buys
+    with pytest.raises(ConfigError, match=r"^edge_fit"):
+        im.array_altitude(cube, ura, rot, edge_fit="peak")
+
+
+def test_single_antenna_strongest_peak_is_not_pitch_biased_with_a_10_dbi_element():
+    # why the single antenna's *peak* is not the 'uncorrected' error: with the paper's 10 dBi element,
+    # pitched 20 deg over flat ground, the speckle-free profile (ring area 2 pi r dr, 1 / r^4, G^2) peaks
+    # at the leading edge (nadir, 100 m); a per-frame peak is long only by speckle (0.5-32 m over 24
+    # frames). A 17 dBi element (cos^24, 27 deg) puts the expected peak 4.5 m long, 4.8 dB above nadir.
+    from radar.array import from_positions
+
+    nadir = im.true_nadir_body(im.body_to_scene(0.0, np.radians(20.0), 0.0))
+    delta = np.arange(0.0, 40.0, 0.05)
+    for n, peak_m in ((4.0, 0.0), (24.0, 4.5)):
+        one = from_positions(np.zeros((1, 3)), element_pattern=CosinePowerPattern(n))
+        s = im.flat_surface_profile(one, 4.3e9, nadir, 100.0, delta, None)
+        assert delta[np.argmax(s)] == pytest.approx(peak_m, abs=0.2)
 
 
 def _tilted_plane_cube(seed, tilt_rad, aspect_rad, altitude_m, pitch_rad, looks=16, gamma=1.0):
