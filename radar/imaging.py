@@ -16,13 +16,22 @@ From the beat signals of every receive element over a frame's ramps:
    speckle makes a surface's edge ragged.
 4. :func:`array_altitude`: the leading edge of the beam steered along true nadir (pitch and roll from
    the attitude given from outside), each candidate return checked by its direction, and measured on
-   up and down ramps separately so that Doppler cancels (and gives the radial velocity).
+   up and down ramps separately so that Doppler cancels (and gives the radial velocity). A surface's
+   edge is refined by a maximum-likelihood fit (exponential speckle statistics) of the profile a level
+   plane gives in that beam (:func:`flat_surface_profile`), which holds on a single look.
 5. :func:`discrete_returns`: the strong peaks of the element-averaged range profile, each located in
    direction by 2-D MUSIC or ESPRIT on its range bin's snapshots, then classified ground or obstacle by
    its height above the ground the array altimeter measured.
-6. :func:`beam_sweep` (3-D points), :func:`fit_plane` / :func:`ground_inclination` (slope, aspect, from
-   the direction of the ground's first return, the foot of the perpendicular, or from a plane fit to
-   sweep points) and :func:`height_map` (a gridded terrain height map with its seen cells).
+6. :func:`beam_sweep` (3-D points), :func:`fit_plane` / :func:`ground_inclination` (slope, aspect: by
+   default :func:`fit_plane_model`, a maximum-likelihood fit of a tilted plane's expected range-angle
+   covariance, :func:`plane_covariance_model`, to the cube, with its Cramer-Rao bound; or from the
+   direction of the ground's first return, the foot of the perpendicular, or from a plane fit to sweep
+   points) and :func:`height_map` (a gridded terrain height map with its seen cells).
+
+Looks: a frame's ramps are independent speckle looks only as far as the geometry changes over the
+frame. Scatterers belong to the terrain; for a hovering aircraft the speckle of a frame is frozen (one
+look). :func:`plane_scatterer_paths` takes the aircraft's velocity, and :func:`radar.synthesis.beat_signal`
+then moves the geometry over the frame (each path's delay rate).
 
 Analytic scenes for tests and figures (:func:`point_scatterer_paths`, :func:`plane_scatterer_paths`,
 :func:`specular_plane_path`, :func:`fig12_paths`) and :func:`reference_beat_signal`, a direct sum that
@@ -872,7 +881,7 @@ def ground_inclination(cube: RangeCube, array: ArrayGeometry, rotation=None, pos
     plane the leading bins see a patch of directions around the foot, weighted by the two-way element
     pattern, so the estimate is pulled towards boresight and scattered by speckle: with a 3 x 3 URA,
     16 looks and a 10 deg plane, errors of 0.3-2.5 deg at 100 m and 2-7 deg at 20 m were measured;
-    average several frames there.
+    it is the model fit's start.
 
     ``method="sweep"``: a total-least-squares plane fit to beam-sweep points (:func:`beam_sweep`), first
     about true nadir, then about the fitted normal (a leading edge comes from the part of a wide beam
