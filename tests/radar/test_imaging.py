@@ -121,7 +121,10 @@ def test_pitched_20_deg_at_100_m_one_frame_array_within_0_75_m_single_antenna_of
 
 @pytest.mark.slow
 def test_pitched_20_deg_at_100_m_one_frame_24_seeds():
-    errs = [im.array_altitude(*_pitched_frame(seed, 20, 10.0)).altitude_m - 100.0 for seed in range(24)]
+    errs = []
+    for seed in range(24):
+        ura, rot, cube = _pitched_frame(seed, 20, 10.0)
+        errs.append(im.array_altitude(cube, ura, rot).altitude_m - 100.0)
     assert np.max(np.abs(errs)) < 0.75  # measured 0.42 m
     assert np.sqrt(np.mean(np.square(errs))) < 0.25  # measured 0.17 m
 
@@ -256,6 +259,25 @@ def test_diffuse_plane_tilted_10_deg_one_frozen_look_within_half_a_degree_and_cr
     fit = im.ground_inclination(cube, ura, rot, max_off_foot_rad=np.radians(35.0))
     assert np.degrees(abs(fit.slope_rad - tilt)) < 0.5
     assert np.degrees(fit.crb_normal_rad) < 0.5
+
+
+@pytest.mark.slow
+def test_diffuse_plane_tilted_10_deg_one_frozen_look_over_seeds():
+    # the numbers quoted in fit_plane_model: one frozen look, 8 seeds each
+    tilt = np.radians(10.0)
+    big = URA(6, 6, element_pattern=CosinePowerPattern(4.0))
+    # measured slope errors: 100 m 3 x 3 max 0.32 deg (RMS 0.22); 20 m 6 x 6 max 0.18; 20 m 3 x 3 max 1.27
+    cases = [(100.0, None, 30000, 50.0, 35.0, 0.5), (20.0, big, 12000, 60.0, 45.0, 0.5),
+             (20.0, None, 12000, 60.0, 45.0, 2.5)]
+    for altitude, ura, n_sc, cone, fit_deg, limit in cases:
+        errs = []
+        for seed in range(8):
+            u, rot, cube = _diffuse_tilted_frame(seed, altitude, 0.0, 1, 0.0, ura=ura, n_scatterers=n_sc,
+                                                 max_off_deg=cone)
+            fit = im.ground_inclination(cube, u, rot, max_off_foot_rad=np.radians(fit_deg))
+            errs.append(np.degrees(fit.slope_rad - tilt))
+        print(altitude, "m", "6x6" if ura is not None else "3x3", np.round(errs, 2))
+        assert np.max(np.abs(errs)) < limit
 
 
 def test_fit_plane_recovers_slope_and_aspect():
