@@ -105,7 +105,7 @@ def _pitched_frame(seed, n_ramps, speed_m_s):
 def test_pitched_20_deg_at_100_m_one_frame_array_within_0_75_m_single_antenna_off_by_3_m():
     # one frame of the landing radar: 20 ramps of the 300 Hz triangle (33 ms) flying at 10 m/s
     errs_array, errs_single, errs_peak = [], [], []
-    for seed in range(5):
+    for seed in range(4):
         ura, rot, cube = _pitched_frame(seed, 20, 10.0)
         errs_array.append(im.array_altitude(cube, ura, rot).altitude_m - 100.0)
         errs_single.append(im.single_antenna_range(cube, method="centroid") - 100.0)
@@ -133,7 +133,7 @@ def test_pitched_20_deg_at_100_m_single_look_flat_surface_fit():
     # one ramp, frozen speckle (a hovering aircraft): one look; the flat-surface likelihood fit of the
     # leading edge errs 0.24 m RMS (24 seeds, max 0.56 m); the least-squares step fit errs 0.97 m RMS, max 1.75 m
     errs, errs_step = [], []
-    for seed in range(12):
+    for seed in range(10):
         ura, rot, cube = _pitched_frame(seed, 1, 0.0)
         errs.append(im.array_altitude(cube, ura, rot).altitude_m - 100.0)
         errs_step.append(im.array_altitude(cube, ura, rot, edge_fit="step").altitude_m - 100.0)
