@@ -16,13 +16,22 @@ From the beat signals of every receive element over a frame's ramps:
    speckle makes a surface's edge ragged.
 4. :func:`array_altitude`: the leading edge of the beam steered along true nadir (pitch and roll from
    the attitude given from outside), each candidate return checked by its direction, and measured on
-   up and down ramps separately so that Doppler cancels (and gives the radial velocity).
+   up and down ramps separately so that Doppler cancels (and gives the radial velocity). A surface's
+   edge is refined by a maximum-likelihood fit (exponential speckle statistics) of the profile a level
+   plane gives in that beam (:func:`flat_surface_profile`), which holds on a single look.
 5. :func:`discrete_returns`: the strong peaks of the element-averaged range profile, each located in
    direction by 2-D MUSIC or ESPRIT on its range bin's snapshots, then classified ground or obstacle by
    its height above the ground the array altimeter measured.
-6. :func:`beam_sweep` (3-D points), :func:`fit_plane` / :func:`ground_inclination` (slope, aspect, from
-   the direction of the ground's first return, the foot of the perpendicular, or from a plane fit to
-   sweep points) and :func:`height_map` (a gridded terrain height map with its seen cells).
+6. :func:`beam_sweep` (3-D points), :func:`fit_plane` / :func:`ground_inclination` (slope, aspect: by
+   default :func:`fit_plane_model`, a maximum-likelihood fit of a tilted plane's expected range-angle
+   covariance, :func:`plane_covariance_model`, to the cube, with its Cramer-Rao bound; or from the
+   direction of the ground's first return, the foot of the perpendicular, or from a plane fit to sweep
+   points) and :func:`height_map` (a gridded terrain height map with its seen cells).
+
+Looks: a frame's ramps are independent speckle looks only as far as the geometry changes over the
+frame. Scatterers belong to the terrain; for a hovering aircraft the speckle of a frame is frozen (one
+look). :func:`plane_scatterer_paths` takes the aircraft's velocity, and :func:`radar.synthesis.beat_signal`
+then moves the geometry over the frame (each path's delay rate).
 
 Analytic scenes for tests and figures (:func:`point_scatterer_paths`, :func:`plane_scatterer_paths`,
 :func:`specular_plane_path`, :func:`fig12_paths`) and :func:`reference_beat_signal`, a direct sum that
@@ -391,7 +400,7 @@ class AltitudeEstimate:
 
 def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: str | None = "hann",
                    threshold_db: float = 20.0, min_rho: float = 0.3, nadir_tolerance_rad: float | None = None,
-                   max_candidates: int = 10) -> AltitudeEstimate:
+                   max_candidates: int = 10, edge_fit: str = "flat") -> AltitudeEstimate:
     """Leading edge of the first strong return along true nadir (beam steered for pitch and roll).
 
     The range along the vertical is the altitude above the first surface directly below (DESIGN.md's
@@ -406,8 +415,22 @@ def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: 
     sits f_d / (2 S / c) metres short on up ramps and as much long on down ramps. When the cube holds
     both, the accepted return is measured on each set separately and the two ranges are averaged (the
     Doppler cancels); half their difference gives the radial velocity v_r = c f_d / (2 f_c).
+
+    Surface returns (``edge_fit="flat"``, default): a surface's leading edge is then refined by a
+    maximum-likelihood fit of the profile a level plane gives in this beam (:func:`flat_surface_profile`:
+    the beam's two-way gain over the ring where the range sphere cuts the plane, weighted 1 / r^3,
+    convolved with the window's power kernel) plus the noise floor, under the exponential statistics of
+    fully developed speckle: min over (r0, A) of sum_i [ln m_i + y_i / m_i], m_i = A u_i(r0) + N. With
+    one look a least-squares step fit is pulled long by the speckle of the first cells (its errors reach
+    1.7 m at 100 m, pitched 20 deg, 3 x 3 URA); this fit uses the whole rise of the edge through the
+    window's 80 dB skirt, with the right weights for multiplicative noise, and errs 0.24 m RMS on one
+    look. ``edge_fit="step"`` keeps the least-squares step of :func:`first_return`. Point returns keep
+    the point fit.
     """
     from radar.doa import music_2d
+
+    if edge_fit not in ("flat", "step"):
+        raise ConfigError(f"edge_fit: must be 'flat' or 'step', got {edge_fit!r}")
 
     rot = body_to_scene() if rotation is None else np.asarray(rotation, dtype=float)
     nadir = true_nadir_body(rot)
@@ -433,37 +456,162 @@ def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: 
             accept = np.arccos(np.clip(d @ nadir, -1, 1)) <= nadir_tolerance_rad
         if accept:
             return _doppler_split(cube, array, nadir, taper, threshold_db, min_rho, floor, rng[0], disc[0],
-                                  int(peak[0]), p[0] > 0)
+                                  int(peak[0]), p[0] > 0, edge_fit == "flat")
         lo, hi = max(0, peak[0] - half), peak[0] + half + 1
         p[0, lo:hi] = 0.0
     return AltitudeEstimate(float("nan"), float("nan"), False, nadir)
 
 
 def _doppler_split(cube, array, nadir, taper, threshold_db, min_rho, floor, rng, disc, peak,
-                   not_rejected) -> AltitudeEstimate:
+                   not_rejected, flat_fit: bool = False) -> AltitudeEstimate:
     """Re-measure the accepted return on up and on down ramps and average (see :func:`array_altitude`);
-    only bins near it that no rejected return blanked take part."""
+    only bins near it that no rejected return blanked take part. A surface edge is refined by the
+    flat-surface likelihood fit when ``flat_fit``."""
     sign = cube.ramp_sign
-    if sign is None or not (np.any(sign > 0) and np.any(sign < 0)):
-        return AltitudeEstimate(float(rng), float(rng), bool(disc), nadir)
+    split = sign is not None and np.any(sign > 0) and np.any(sign < 0)
     kw = int(np.ceil(cube.kernel_width_m / cube.bin_m))
     lo, hi = max(0, peak - 4 * kw), peak + 2 * kw + 1
+    shape = None
+    kinds = []
+    if flat_fit:
+        def shape(r0, delta):
+            return flat_surface_profile(array, cube.carrier_hz, nadir, r0, delta, taper)
+
+    def refine(pw, r, point_fit):
+        # a point-like component (a discrete scatterer, or a smooth surface's specular spike) shows as a
+        # log-likelihood gain of the mixture far above what speckle alone gives (under 25 in 48 one-look
+        # frames at 100 m; 80-100 with a specular spike of |Gamma| = 1): the LS point fit is then the
+        # more precise range, or the mixture's if the LS fit saw a surface; otherwise the flat surface's.
+        if shape is None or not np.isfinite(r):
+            return r
+        r_flat, r_mix, gain = _flat_edge_fit(pw, cube, r, float(np.ravel(floor)[0]), shape, not_rejected)
+        if not np.isfinite(gain):
+            return r
+        point = gain > _POINT_LIKELIHOOD_GAIN
+        kinds.append(point)
+        if point:
+            return r if point_fit else r_mix
+        return r_flat
+
+    if not split:
+        r = refine(beam_profiles(cube, array, nadir[None], taper)[0][0], rng, disc) if shape is not None else rng
+        return AltitudeEstimate(float(r), float(r), bool(kinds[0]) if kinds else bool(disc), nadir)
     ranges = []
     for ramps in (sign > 0, sign < 0):
         pw, rh = beam_profiles(cube, array, nadir[None], taper, ramps=ramps)
         mask = np.zeros_like(pw)
         mask[:, lo:hi] = 1.0
         mask[:, ~not_rejected] = 0.0
-        r, _, pk = first_return(pw * mask, cube.range_m, rh, threshold_db, min_rho, cube.kernel_width_m, floor,
-                                cube.kernel)
-        ranges.append(r[0] if pk[0] >= 0 else np.nan)
+        r, dsc, pk = first_return(pw * mask, cube.range_m, rh, threshold_db, min_rho, cube.kernel_width_m, floor,
+                                  cube.kernel)
+        ranges.append(refine(pw[0], r[0], dsc[0]) if pk[0] >= 0 else np.nan)
     r_up, r_down = ranges
     if not (np.isfinite(r_up) and np.isfinite(r_down)):
-        return AltitudeEstimate(float(rng), float(rng), bool(disc), nadir)
+        kinds.clear()
+        if shape is not None:
+            rng = refine(beam_profiles(cube, array, nadir[None], taper)[0][0], rng, disc)
+        return AltitudeEstimate(float(rng), float(rng), bool(kinds[0]) if kinds else bool(disc), nadir)
     mean = 0.5 * (r_up + r_down)
     f_d = 0.5 * (r_down - r_up) * cube.beat_hz_per_m
     v_r = f_d * SPEED_OF_LIGHT_M_S / (2 * cube.carrier_hz)
-    return AltitudeEstimate(float(mean), float(mean), bool(disc), nadir, float(v_r))
+    is_point = bool(all(kinds)) if kinds else bool(disc)
+    return AltitudeEstimate(float(mean), float(mean), is_point, nadir, float(v_r))
+
+
+#: Log-likelihood gain of a point component over a flat diffuse surface above which an altitude return is
+#: taken as point-like (see :func:`_doppler_split`).
+_POINT_LIKELIHOOD_GAIN = 40.0
+
+
+def flat_surface_profile(array: ArrayGeometry, carrier_hz: float, axis_body, r0_m: float, delta_m,
+                         taper: str | None = "hann", n_azimuth: int = 48) -> np.ndarray:
+    """Expected power profile of a uniform (constant sigma0) plane perpendicular to ``axis_body`` at
+    distance ``r0_m``, seen by the beam steered along ``axis_body``, before the range kernel.
+
+    The range sphere r = r0 + delta cuts the plane in a ring at psi = arccos(r0 / r) about the axis;
+    its area per unit range is 2 pi r (plane: rho d rho = r dr) and each scatterer returns
+    G_tx G_rx sigma0 dA / r^4 (radar equation), so the profile is
+    s(delta) = r^-3 mean_phi [G(d)^2 |w^H a(d)|^2], d on the ring, w the beam's weights (|w| = 1,
+    ``taper``), a(d) the plane-wave steering without pattern and G the array's element pattern (the
+    transmitter has the elements' pattern, as in :func:`plane_scatterer_paths`).
+
+    Parameters
+    ----------
+    array : ArrayGeometry
+    carrier_hz : float, Hz (the cube's ``carrier_hz``)
+    axis_body : (3,) float, the plane's foot direction (and the beam's), body frame
+    r0_m : float, metres, distance to the plane
+    delta_m : (D,) float, metres, ranges beyond r0 (>= 0)
+    taper : None or "hann"
+    n_azimuth : int, samples around the ring
+
+    Returns
+    -------
+    (D,) float, relative power per unit range
+    """
+    ax = np.asarray(axis_body, dtype=float)
+    ax = ax / np.linalg.norm(ax)
+    e1 = np.cross(ax, [1.0, 0.0, 0.0] if abs(ax[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(ax, e1)
+    r = r0_m + np.asarray(delta_m, dtype=float)
+    psi = np.arccos(np.clip(r0_m / r, -1.0, 1.0))
+    phi = 2 * np.pi * np.arange(n_azimuth) / n_azimuth
+    ring = np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2  # (A, 3)
+    d = np.cos(psi)[:, None, None] * ax + np.sin(psi)[:, None, None] * ring[None]  # (D, A, 3)
+    w = array.steering(ax, carrier_hz=carrier_hz, include_pattern=False) * _taper(array, taper)
+    w = w / np.linalg.norm(w)
+    a = array.steering(d, carrier_hz=carrier_hz, include_pattern=False)
+    g = array.element_pattern.gain_direction(d)
+    return np.mean(np.abs(a @ w.conj()) ** 2 * g**2, axis=1) / r**3
+
+
+def _flat_edge_fit(power, cube: RangeCube, r_guess: float, floor: float, shape, valid=None,
+                   before_kernels: float = 4.0, after_m: float = 6.0, span_m: float = 2.0):
+    """Maximum-likelihood leading edge of a return (see :func:`array_altitude`): bins from
+    ``before_kernels`` kernel widths before the guess to ``after_m`` after it, candidates r0 within
+    ``span_m`` of the guess (step bin / 4, then a parabola), amplitude on a log grid about its
+    least-squares value; exponential (speckle) likelihood with the noise floor added. The model is
+    A [(1 - beta) (K * s)(r - r0) + beta K(r - r0)] (each shape of unit peak, beta on a grid in [0, 1]):
+    a flat diffuse surface, a point, or a smooth surface's specular spike on its diffuse return.
+    Returns (r0 of the flat surface alone, r0 of the best mixture, the log-likelihood gain of the
+    mixture over the flat surface), the gain NaN when too few bins."""
+    p = np.asarray(power, dtype=float)
+    rm = cube.range_m
+    sel = (rm >= r_guess - before_kernels * cube.kernel_width_m - span_m) & (rm <= r_guess + after_m)
+    if valid is not None:
+        sel &= np.asarray(valid, dtype=bool).ravel()
+    if np.count_nonzero(sel) < 8:
+        return float(r_guess), float(r_guess), float("nan")
+    y, r = p[sel], rm[sel]
+    dd = cube.bin_m / 2
+    delta = np.arange(0.0, after_m + span_m + 8 * cube.kernel_width_m, dd)
+    s = shape(r_guess, delta)
+    cand = r_guess + np.arange(-span_m, span_m + 1e-9, cube.bin_m / 4)
+    k_off, k_pow = cube.kernel
+    u_flat = np.interp(r[None, :, None] - cand[:, None, None] - delta[None, None, :], k_off, k_pow,
+                       left=0.0, right=0.0) @ s * dd  # (H, W)
+    u_point = np.interp(r[None, :] - cand[:, None], k_off, k_pow, left=0.0, right=0.0)
+    fac = np.exp(np.linspace(np.log(0.2), np.log(5.0), 61))
+    # u = (1 - beta) flat + beta point, each of unit peak: beta = 1 a point, 0 a diffuse surface, between
+    # a smooth surface's specular spike on its diffuse return (both start at the foot)
+    u_flat = u_flat / np.maximum(u_flat.max(axis=1, keepdims=True), 1e-300)
+    beta = np.linspace(0.0, 1.0, 11)
+    u = (1 - beta)[None, :, None] * u_flat[:, None, :] + beta[None, :, None] * u_point[:, None, :]  # (H, B, W)
+    a_ls = np.sum(u * (y - floor), axis=-1) / np.maximum(np.sum(u * u, axis=-1), 1e-300)  # (H, B)
+    m = (np.maximum(a_ls, 1e-300)[..., None, None] * fac[None, None, :, None] * u[:, :, None, :]
+         + max(floor, 1e-300))  # (H, B, A, W)
+    nll = np.sum(np.log(m) + y / m, axis=-1).min(axis=2)  # (H, B)
+    out = []
+    for cost in (nll[:, 0], nll.min(axis=1)):  # the flat surface alone, the best mixture
+        i = int(np.argmin(cost))
+        r0 = cand[i]
+        if 0 < i < cand.size - 1:
+            l0, l1, l2 = cost[i - 1:i + 2]
+            den = l0 - 2 * l1 + l2
+            r0 += (np.clip(0.5 * (l0 - l2) / den, -1.0, 1.0) if den > 0 else 0.0) * (cand[1] - cand[0])
+        out.append(float(r0))
+    return out[0], out[1], float(nll[:, 0].min() - nll.min())
 
 
 def single_antenna_range(cube: RangeCube, element: int = 0, method: str = "peak") -> float:
@@ -680,13 +828,17 @@ def beam_sweep(cube: RangeCube, array: ArrayGeometry, directions_body, rotation=
 class PlaneFit:
     """Plane z = a x + b y + c (scene frame) with its ``normal`` (3,) (upward), ``slope_rad`` (angle to the
     horizontal), ``aspect_rad`` (compass bearing of the downhill direction, from North towards East) and
-    ``rms_m`` (residual RMS)."""
+    ``rms_m`` (residual RMS). From :func:`fit_plane_model` also ``distance_m`` (array phase centre to the
+    plane) and ``crb_normal_rad``, the Cramer-Rao bound on the normal's direction error (RMS angle,
+    radians) at the fitted parameters; NaN otherwise."""
 
     coefficients: np.ndarray
     normal: np.ndarray
     slope_rad: float
     aspect_rad: float
     rms_m: float
+    distance_m: float = float("nan")
+    crb_normal_rad: float = float("nan")
 
 
 def fit_plane(points) -> PlaneFit:
@@ -708,10 +860,16 @@ def fit_plane(points) -> PlaneFit:
 
 
 def ground_inclination(cube: RangeCube, array: ArrayGeometry, rotation=None, position_m=(0.0, 0.0, 0.0),
-                       method: str = "foot", span_kernels: float = 0.5,
+                       method: str = "model", span_kernels: float = 0.5,
                        max_off_axis_rad: float = np.radians(30.0), step_rad: float = np.radians(2.0),
-                       taper: str | None = "hann") -> PlaneFit:
+                       taper: str | None = "hann", independent_looks: float = 1.0,
+                       max_off_foot_rad: float = np.radians(45.0)) -> PlaneFit:
     """Slope and aspect of the ground below.
+
+    ``method="model"`` (default): :func:`fit_plane_model`, the maximum-likelihood fit of a tilted
+    plane's range-angle covariance to the cube (started from the ``"foot"`` estimate), unbiased by the
+    element pattern, over the rings up to ``max_off_foot_rad`` from the foot; ``independent_looks`` only
+    scales its Cramer-Rao bound.
 
     ``method="foot"`` (default): the first return of a plane comes from the foot of the perpendicular
     from the array, and every later range bin from a ring of directions centred on it. The spatial
@@ -723,7 +881,7 @@ def ground_inclination(cube: RangeCube, array: ArrayGeometry, rotation=None, pos
     plane the leading bins see a patch of directions around the foot, weighted by the two-way element
     pattern, so the estimate is pulled towards boresight and scattered by speckle: with a 3 x 3 URA,
     16 looks and a 10 deg plane, errors of 0.3-2.5 deg at 100 m and 2-7 deg at 20 m were measured;
-    average several frames there.
+    it is the model fit's start.
 
     ``method="sweep"``: a total-least-squares plane fit to beam-sweep points (:func:`beam_sweep`), first
     about true nadir, then about the fitted normal (a leading edge comes from the part of a wide beam
@@ -733,6 +891,9 @@ def ground_inclination(cube: RangeCube, array: ArrayGeometry, rotation=None, pos
     from radar.doa import music_2d
 
     rot = body_to_scene() if rotation is None else np.asarray(rotation, dtype=float)
+    if method == "model":
+        start = ground_inclination(cube, array, rot, position_m, "foot", span_kernels)
+        return fit_plane_model(cube, array, rot, position_m, start, max_off_foot_rad, independent_looks)
     if method == "foot":
         p = cube.element_power()[None]
         rng, _, _ = first_return(p, cube.range_m, None, 20.0, 0.0, cube.kernel_width_m, kernel=cube.kernel)
@@ -752,7 +913,7 @@ def ground_inclination(cube: RangeCube, array: ArrayGeometry, rotation=None, pos
         pts = foot + np.array([[0, 0], [1, 0], [0, 1], [-1, 0], [0, -1]]) @ np.stack([e1, e2])
         return fit_plane(pts)
     if method != "sweep":
-        raise ConfigError(f"method: must be 'foot' or 'sweep', got {method!r}")
+        raise ConfigError(f"method: must be 'model', 'foot' or 'sweep', got {method!r}")
     axis = true_nadir_body(rot)
     fit = None
     for _ in range(2):
@@ -761,6 +922,235 @@ def ground_inclination(cube: RangeCube, array: ArrayGeometry, rotation=None, pos
         fit = fit_plane(pts)
         axis = rot.T @ (-fit.normal)  # towards the ground's foot point, body frame
     return fit
+
+
+def _tangent_basis(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    e1 = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(axis, e1)
+
+
+def plane_covariance_model(array: ArrayGeometry, carrier_hz: float, foot_body, distance_m: float, range_m,
+                           kernel, kernel_width_m: float, diffuse_power: float, specular_power: float,
+                           noise_power: float, max_range_m: float, n_azimuth: int | None = None) -> np.ndarray:
+    """Expected spatial covariance per range bin of a uniform (constant sigma0) tilted plane.
+
+    R(r_i) = P_d sum_j K(r_i - rho_j) B(rho_j) d rho + P_s K(r_i - D) a(f) a(f)^H + sigma^2 I, with
+    B(rho) = rho^-3 mean_phi G(d)^2 a(d) a(d)^H over the ring d(psi, phi) at psi = arccos(D / rho) about
+    the foot direction f (the range sphere cut by the plane; area 2 pi rho d rho per ring, 1 / rho^4 per
+    scatterer, the two-way element gain G^2), K the window's power kernel, a the plane-wave steering
+    without pattern and P_s the specular return of a smooth surface from the foot. Rings beyond
+    ``max_range_m`` are left out (the part of the plane the fit uses).
+
+    Parameters
+    ----------
+    array : ArrayGeometry
+    carrier_hz : float, Hz
+    foot_body : (3,) float, unit direction to the foot of the perpendicular (-normal), body frame
+    distance_m : float, metres, D
+    range_m : (W,) float, metres, the bins
+    kernel : (offsets_m (L,), power (L,)), the range kernel (:attr:`RangeCube.kernel`)
+    kernel_width_m : float, metres
+    diffuse_power, specular_power, noise_power : float, W (the scale of P_d is relative)
+    max_range_m : float, metres
+    n_azimuth : int, optional
+        Samples around each ring; default 8 + 4 pi D_a / lambda (D_a the aperture), twice what the
+        aperture resolves around a ring at 90 deg.
+
+    Returns
+    -------
+    (W, M, M) complex
+    """
+    f = np.asarray(foot_body, dtype=float)
+    f = f / np.linalg.norm(f)
+    e1, e2 = _tangent_basis(f)
+    if n_azimuth is None:
+        n_azimuth = 8 + int(np.ceil(4 * np.pi * array.aperture_m / array.wavelength_m))
+    step = kernel_width_m / 4
+    rho = distance_m + np.arange(0.0, max(max_range_m - distance_m, 0.0) + step / 2, step)
+    psi = np.arccos(np.clip(distance_m / rho, -1.0, 1.0))
+    phi = 2 * np.pi * np.arange(n_azimuth) / n_azimuth
+    ring = np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2
+    d = np.cos(psi)[:, None, None] * f + np.sin(psi)[:, None, None] * ring[None]  # (P, A, 3)
+    a = array.steering(d, carrier_hz=carrier_hz, include_pattern=False)  # (P, A, M)
+    g = array.element_pattern.gain_direction(d) ** 2 / (n_azimuth * rho[:, None] ** 3)
+    k_off, k_pow = kernel
+    r = np.asarray(range_m, dtype=float)
+    k = np.interp(r[:, None] - rho[None, :], k_off, k_pow, left=0.0, right=0.0) * step  # (W, P)
+    # sum_p k_ip sum_a g_pa a_pam conj(a_pan), as one matrix product
+    ka = np.sqrt(g)[..., None] * a  # (P, A, M)
+    outer = np.matmul(ka.transpose(0, 2, 1), ka.conj()).reshape(rho.size, -1)
+    m = array.n_elements
+    cov = diffuse_power * (k @ outer).reshape(r.size, m, m)
+    a0 = array.steering(f, carrier_hz=carrier_hz, include_pattern=False)
+    ks = np.interp(r - distance_m, k_off, k_pow, left=0.0, right=0.0)
+    cov = cov + specular_power * ks[:, None, None] * np.outer(a0, a0.conj())[None]
+    return cov + noise_power * np.eye(m)[None]
+
+
+def _wishart_nll(cov: np.ndarray, sample_cov: np.ndarray) -> float:
+    """sum_i [ln det R_i + tr(R_i^-1 S_i)] (per look), +inf where a model covariance is not positive."""
+    try:
+        c = np.linalg.cholesky(cov)
+    except np.linalg.LinAlgError:
+        return float("inf")
+    logdet = 2 * np.sum(np.log(np.real(np.diagonal(c, axis1=1, axis2=2))), axis=1)
+    tr = np.real(np.einsum("imn,inm->i", np.linalg.inv(cov), sample_cov))
+    return float(np.sum(logdet + tr))
+
+
+def fit_plane_model(cube: RangeCube, array: ArrayGeometry, rotation=None, position_m=(0.0, 0.0, 0.0),
+                    start: PlaneFit | None = None, max_off_foot_rad: float = np.radians(45.0),
+                    independent_looks: float = 1.0, max_iterations: int = 30) -> PlaneFit:
+    """Tilted plane (normal, distance) from a maximum-likelihood fit of the range-angle covariance.
+
+    Per range bin r_i (bins a half kernel width apart, from three kernel widths before the leading edge
+    to D / cos(``max_off_foot_rad``)) the sample covariance over the cube's ramps, S_i, is fitted by
+    :func:`plane_covariance_model` R_i(f, D, P_d, P_s): minimize sum_i [ln det R_i + tr(R_i^-1 S_i)]
+    (the complex Wishart / Gaussian-speckle likelihood; fully developed speckle makes each bin's
+    snapshot complex Gaussian with covariance R_i) over the foot direction f (two tangent coordinates
+    about the start), D, ln P_d and ln P_s by Fisher scoring (derivatives by central differences, step
+    halving), from two starts (``start`` and level ground below; the likelier end wins); the noise power
+    sigma^2 is measured on the bins well before the edge. Every range bin's ring of directions and the
+    element pattern are in the model, so the estimate is not pulled towards boresight as the principal
+    direction of the first bins is (``method="foot"`` of :func:`ground_inclination`).
+
+    Measured (10 deg plane, purely diffuse, constant sigma0, 10 dBi elements, 200 MHz sweep): one frozen
+    look with a 3 x 3 URA errs 0.23 deg RMS in slope at 100 m (bound 0.22 deg on the normal) but
+    0.87 deg at 20 m (bound 0.89 deg: the ground within 45 deg of the foot spans only 8 m of range,
+    about 11 range cells, each ring resolved into a few beams); a 6 x 6 URA has a 0.27 deg bound there
+    and errs 0.15 deg RMS; a 4 x 2 URA 1.46 deg. More looks (motion over the frame) divide the bound by
+    their square root. The fit multiplies many small matrices: limit BLAS to one thread in the caller
+    on a loaded machine (threadpoolctl), it is 5-10 times faster.
+
+    The Cramer-Rao bound at the estimate, F_jk = L sum_i tr(R_i^-1 dR_i/dj R_i^-1 dR_i/dk) over bins a
+    kernel width apart (about independent) with L = ``independent_looks`` (independent speckle looks per
+    bin, 1 for a frame of frozen speckle), gives ``crb_normal_rad`` = sqrt(CRB_u + CRB_v).
+
+    Parameters
+    ----------
+    cube : RangeCube
+    array : a 2-D array with its element pattern (the transmitter is taken to have the same pattern)
+    rotation : (3, 3) float, body to scene
+    position_m : (3,) float, the array's scene position, metres (the plane's height offset)
+    start : PlaneFit, optional; default the ``"foot"`` estimate
+    max_off_foot_rad : float, the fit uses rings up to this angle from the foot
+    independent_looks : float, for the bound only
+    max_iterations : int, scoring iterations
+
+    Returns
+    -------
+    PlaneFit with distance_m and crb_normal_rad
+    """
+    rot = body_to_scene() if rotation is None else np.asarray(rotation, dtype=float)
+    if start is None:
+        start = ground_inclination(cube, array, rot, position_m, method="foot")
+    if not (0 < max_off_foot_rad < np.pi / 2):
+        raise ConfigError(f"max_off_foot_rad: must be in (0, pi/2), got {max_off_foot_rad!r}")
+    p = cube.element_power()[None]
+    r1, _, _ = first_return(p, cube.range_m, None, 20.0, 0.0, cube.kernel_width_m, kernel=cube.kernel)
+    if not np.isfinite(r1[0]):
+        raise ConfigError("cube: no strong return to fit a plane to")
+    d0, kw = float(r1[0]), cube.kernel_width_m
+    r_max = min(d0 / np.cos(max_off_foot_rad), float(cube.range_m[-1]) - 3 * kw)
+    before = cube.range_m < d0 - 6 * kw
+    noise = (float(np.mean(np.abs(cube.spectra[:, :, before]) ** 2)) if np.count_nonzero(before) >= 8
+             else float(noise_floor(p)[0, 0]))
+    noise = max(noise, 1e-30)
+    f0 = rot.T @ (-start.normal)
+    e1, e2 = _tangent_basis(f0)
+    m = array.n_elements
+
+    def bins(spacing):
+        idx = np.nonzero((cube.range_m >= d0 - 3 * kw) & (cube.range_m <= r_max))[0]
+        return idx[:: max(1, int(round(spacing / cube.bin_m)))]
+
+    sel = bins(kw / 2)
+    x = cube.spectra[:, :, sel] / np.sqrt(noise)  # noise power 1
+    s_cov = np.einsum("mlw,nlw->wmn", x, x.conj()) / x.shape[1]
+
+    def model(theta, r):
+        u, v, dist, lp_d, lp_s = theta
+        f = f0 + u * e1 + v * e2
+        f = f / np.linalg.norm(f)
+        return plane_covariance_model(array, cube.carrier_hz, f, dist, r, cube.kernel, kw, np.exp(lp_d),
+                                      np.exp(lp_s), 1.0, r_max), f
+
+    r_sel = cube.range_m[sel]
+    unit, _ = model((0.0, 0.0, d0, 0.0, -np.inf), r_sel)
+    excess = np.mean(np.real(np.trace(s_cov, axis1=1, axis2=2))) - m
+    per_unit = np.mean(np.real(np.trace(unit, axis1=1, axis2=2))) - m
+    lp0 = float(np.log(max(excess, 1e-6) / max(per_unit, 1e-300)))
+    steps = np.array([1e-4, 1e-4, 1e-3 * kw, 1e-3, 1e-3])
+
+    def derivatives(theta, r):
+        cov = model(theta, r)[0]
+        der = []
+        for j in range(5):
+            tp, tm = theta.copy(), theta.copy()
+            tp[j] += steps[j]
+            tm[j] -= steps[j]
+            der.append((model(tp, r)[0] - model(tm, r)[0]) / (2 * steps[j]))
+        inv = np.linalg.inv(cov)
+        return cov, inv, [inv @ dj for dj in der]
+
+    def fisher(prod):
+        return np.array([[np.sum(np.real(np.einsum("imn,inm->i", a, b))) for b in prod] for a in prod])
+
+    # Fisher scoring: theta += F^-1 (-grad), grad_j = sum_i tr(R^-1 dR_j (I - R^-1 S)), with step halving
+    eye = np.eye(m)[None]
+
+    def score(theta):
+        cost = _wishart_nll(model(theta, r_sel)[0], s_cov)
+        for _ in range(max_iterations):
+            _, inv, prod = derivatives(theta, r_sel)
+            resid = eye - inv @ s_cov
+            grad = np.array([np.sum(np.real(np.einsum("imn,inm->i", pj, resid))) for pj in prod])
+            fim = fisher(prod)
+            scale = np.sqrt(np.maximum(np.diag(fim), 1e-300))
+            step = -np.linalg.lstsq(fim / np.outer(scale, scale), grad / scale, rcond=1e-9)[0] / scale
+            step[:2] = np.clip(step[:2], -0.1, 0.1)
+            step[2] = np.clip(step[2], -kw, kw)
+            step[3:] = np.clip(step[3:], -3.0, 3.0)
+            for _ in range(8):
+                trial = theta + step
+                trial[4] = max(trial[4], trial[3] - 25.0)  # no specular part: its power stays negligible
+                c = _wishart_nll(model(trial, r_sel)[0], s_cov)
+                if c <= cost:
+                    break
+                step = step / 2
+            else:
+                break
+            converged = cost - c < 1e-2 or np.all(np.abs(step[:2]) < 1e-5)
+            theta, cost = trial, c
+            if converged:
+                break
+        return theta, cost
+
+    # two starts: the foot estimate and level ground below (the foot estimate is pulled towards
+    # boresight and can be tens of degrees off when pitched); the likelier end wins
+    level = rot.T @ np.array([0.0, 0.0, -1.0])
+    t_level = np.array([level @ e1, level @ e2]) / max(level @ f0, 1e-6)
+    ends = [score(np.array([0.0, 0.0, d0, lp0, lp0 - 3.0]))]
+    if np.hypot(*t_level) > 0.02:
+        ends.append(score(np.array([t_level[0], t_level[1], d0, lp0, lp0 - 3.0])))
+    theta = min(ends, key=lambda e: e[1])[0]
+    _, f = model(theta, r_sel)
+    # Cramer-Rao bound at the estimate, bins a kernel width apart
+    fim = independent_looks * fisher(derivatives(theta, cube.range_m[bins(kw)])[2])
+    try:
+        crb = np.linalg.inv(fim)
+        crb_normal = float(np.sqrt(max(crb[0, 0] + crb[1, 1], 0.0)))
+    except np.linalg.LinAlgError:
+        crb_normal = float("nan")
+    n = -(rot @ f)
+    n = n / np.linalg.norm(n)
+    dist = float(theta[2])
+    foot = np.asarray(position_m, dtype=float) + (array.phase_centre_m + dist * f) @ rot.T
+    e1s, e2s = _tangent_basis(n)
+    pts = foot + np.array([[0, 0], [1, 0], [0, 1], [-1, 0], [0, -1]]) @ np.stack([e1s, e2s])
+    fit = fit_plane(pts)
+    return PlaneFit(fit.coefficients, fit.normal, fit.slope_rad, fit.aspect_rad, fit.rms_m, dist, crb_normal)
 
 
 @dataclass(frozen=True)
@@ -806,7 +1196,7 @@ def height_map(points_scene, cell_m: float, x_range=None, y_range=None) -> Terra
 # --- analytic scenes and a reference beat signal (tests and figures) ------------------------------------
 def point_scatterer_paths(array: ArrayGeometry, points_body, amplitudes, tx_position_m=None,
                           target_class=None, rng: np.random.Generator | None = None,
-                          random_phase: bool = False) -> PathSet:
+                          random_phase: bool = False, velocity_body=None) -> PathSet:
     """Direct-backscatter paths from point scatterers to every element, exact geometry.
 
     Parameters
@@ -817,6 +1207,11 @@ def point_scatterer_paths(array: ArrayGeometry, points_body, amplitudes, tx_posi
     tx_position_m : (3,) float, transmit antenna position (default the array's phase centre)
     target_class : (K,) int, optional
     rng, random_phase : draw a uniform random phase per scatterer (the same for every element)
+    velocity_body : (3,) float, m/s, optional
+        The array's velocity over the (fixed) scatterers, body frame: each path then has
+        delay_rate = -(u_tx + u_rx) . v / c (u the unit vectors from the antennas to the scatterer), so
+        :func:`radar.synthesis.beat_signal` moves the geometry linearly over a frame (a frame of
+        T seconds is exact to the second order (v T)^2 / R, e.g. 1 mm for 0.33 m of travel at 100 m).
 
     Returns
     -------
@@ -834,11 +1229,16 @@ def point_scatterer_paths(array: ArrayGeometry, points_body, amplitudes, tx_posi
         amp = amp * np.exp(2j * np.pi * rng.random(k))[:, None]
     dirs = (x[:, None, :] - array.positions_m[None]) / r_rx[..., None]
     tc = np.zeros(k, dtype=np.int64) if target_class is None else np.asarray(target_class, dtype=np.int64)
+    rate = np.zeros((k, m))
+    if velocity_body is not None:
+        v = np.asarray(velocity_body, dtype=float).reshape(3)
+        u_tx = (x - tx) / r_tx[:, None]
+        rate = -((u_tx @ v)[:, None] + dirs @ v) / SPEED_OF_LIGHT_M_S
     return PathSet(
         n_elements=m,
         element=np.tile(np.arange(m), k),
         delay_s=((r_tx[:, None] + r_rx) / SPEED_OF_LIGHT_M_S).ravel(),
-        delay_rate=np.zeros(k * m),
+        delay_rate=rate.ravel(),
         amplitude=amp.ravel(),
         direction=dirs.reshape(-1, 3),
         target_class=np.repeat(tc, m),
@@ -849,7 +1249,7 @@ def point_scatterer_paths(array: ArrayGeometry, points_body, amplitudes, tx_posi
 def plane_scatterer_paths(array: ArrayGeometry, rotation, altitude_m: float, n_scatterers: int,
                           rng: np.random.Generator, max_off_nadir_rad: float = np.radians(60.0),
                           normal_scene=(0.0, 0.0, 1.0), sigma0: float = 0.1, transmit_power_w: float = 1.0,
-                          element_pattern=None) -> PathSet:
+                          element_pattern=None, velocity_scene=None) -> PathSet:
     """Random scatterers on a plane below the aircraft with the bistatic radar equation.
 
     The plane passes through the point ``altitude_m`` straight below the array with upward normal
@@ -858,7 +1258,9 @@ def plane_scatterer_paths(array: ArrayGeometry, rotation, altitude_m: float, n_s
     radar cross-section sigma0 dA (sigma0 constant, independent of incidence) and a uniform random
     phase. Received power per path P = P_t G_tx G_rx lambda^2 sigma0 dA / ((4 pi)^3 R_tx^2 R_rx^2) with
     both gains from ``element_pattern`` (the transmit antenna, at the phase centre, has the elements'
-    pattern) and R_tx = R_rx = R from the phase centre.
+    pattern) and R_tx = R_rx = R from the phase centre. ``velocity_scene`` (3,) m/s, optional: the
+    aircraft's velocity (ENU), which gives every path its delay rate (:func:`point_scatterer_paths`), so
+    that a frame synthesized by :func:`radar.synthesis.beat_signal` sees the speckle evolve as it should.
     """
     rot = np.asarray(rotation, dtype=float)
     n = np.asarray(normal_scene, dtype=float)
@@ -885,8 +1287,10 @@ def plane_scatterer_paths(array: ArrayGeometry, rotation, altitude_m: float, n_s
     g = np.ones(pts.shape[0]) if element_pattern is None else element_pattern.gain_direction(d)
     # incidence: sigma0 per unit area is taken constant ("constant sigma0")
     power = transmit_power_w * g**2 * lam**2 * sigma0 * d_a / ((4 * np.pi) ** 3 * r**4)
+    v_body = None if velocity_scene is None else rot.T @ np.asarray(velocity_scene, dtype=float).reshape(3)
     return point_scatterer_paths(array, body, np.sqrt(power), rng=rng, random_phase=True,
-                                 target_class=np.full(pts.shape[0], TARGET_CLASSES.index("ground")))
+                                 target_class=np.full(pts.shape[0], TARGET_CLASSES.index("ground")),
+                                 velocity_body=v_body)
 
 
 def specular_plane_path(array: ArrayGeometry, rotation, altitude_m: float, normal_scene=(0.0, 0.0, 1.0),
@@ -1031,10 +1435,13 @@ __all__ = [
     "fig12_paths",
     "first_return",
     "fit_plane",
+    "fit_plane_model",
+    "flat_surface_profile",
     "ground_inclination",
     "height_map",
     "look_directions",
     "noise_floor",
+    "plane_covariance_model",
     "plane_scatterer_paths",
     "point_scatterer_paths",
     "range_cube",

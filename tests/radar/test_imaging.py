@@ -16,6 +16,16 @@ NEAR = FMCWParams(4.3e9, 200e6, 300.0, 50e3, shape="triangle", sampling="iq", ma
 FAR = FMCWParams(4.3e9, 200e6, 300.0, 400e3, shape="triangle", sampling="iq", max_range_m=200.0)
 
 
+@pytest.fixture(autouse=True, scope="module")
+def _one_blas_thread():
+    # the plane-model fit multiplies many 9 x 9 to 36 x 36 matrices: BLAS threads only contend for the
+    # cores (5-10 times slower on a loaded machine)
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
+
+
 def _angle_deg(a, b):
     return float(np.degrees(np.arccos(np.clip(np.dot(a, b), -1.0, 1.0))))
 
@@ -72,34 +82,95 @@ def test_near_field_polish_on_a_large_array_inside_its_far_field_distance():
     assert err_near < 0.05 < 0.1 < err_far
 
 
-def test_pitched_20_deg_at_100_m_array_within_0_75_m_single_antenna_off_by_3_m():
-    pat = CosinePowerPattern(4.0)  # 10 dBi elements, boresight body +z
+def _pitched_frame(seed, n_ramps, speed_m_s):
+    """One frame over flat ground (constant sigma0) at 100 m AGL, pitched 20 deg, flying North at
+    ``speed_m_s``: the scatterers stay on the ground and the geometry moves over the frame
+    (radar.synthesis with each path's delay rate), so the speckle evolves only as far as the motion makes
+    it (0.33 m of travel over 20 ramps at 10 m/s: the first range cell, a disc of 12 m radius, decorrelates
+    over lambda h / (4 rho) = 0.15 m, about 2 looks)."""
+    from radar.synthesis import beat_signal
+
+    pat = CosinePowerPattern(4.0)  # 10 dBi elements (the paper's antenna), boresight body +z
     ura = URA(3, 3, element_pattern=pat)
     rot = im.body_to_scene(0.0, np.radians(20.0), 0.0)
-    errs_array, errs_single = [], []
-    for seed in range(3):
-        rng = np.random.default_rng(100 + seed)
-        paths = im.plane_scatterer_paths(ura, rot, 100.0, 30000, rng, max_off_nadir_rad=np.radians(45),
-                                         element_pattern=pat)
-        noise = np.sum(np.abs(paths.amplitude[paths.element == 0]) ** 2) / 100  # 20 dB per-sample SNR
-        # 16 looks: independent speckle (the frames of a second of flight), the same geometry
-        x = im.reference_beat_signal(FAR, paths, 1, noise, rng, look_amplitudes=im.speckle_looks(paths, 16, rng))
-        cube = im.range_cube(x, FAR)
+    rng = np.random.default_rng(100 + seed)
+    paths = im.plane_scatterer_paths(ura, rot, 100.0, 30000, rng, max_off_nadir_rad=np.radians(45),
+                                     element_pattern=pat, velocity_scene=(0.0, speed_m_s, 0.0))
+    noise = np.sum(np.abs(paths.amplitude[paths.element == 0]) ** 2) / 100  # 20 dB per-sample SNR
+    x = beat_signal(FAR, paths, n_ramps=n_ramps)
+    x = x + (rng.standard_normal(x.shape) + 1j * rng.standard_normal(x.shape)) * np.sqrt(noise / 2)
+    return ura, rot, im.range_cube(x, FAR)
+
+
+def test_pitched_20_deg_at_100_m_one_frame_array_within_0_75_m_single_antenna_off_by_3_m():
+    # one frame of the landing radar: 20 ramps of the 300 Hz triangle (33 ms) flying at 10 m/s
+    errs_array, errs_single, errs_peak = [], [], []
+    for seed in range(4):
+        ura, rot, cube = _pitched_frame(seed, 20, 10.0)
         errs_array.append(im.array_altitude(cube, ura, rot).altitude_m - 100.0)
         errs_single.append(im.single_antenna_range(cube, method="centroid") - 100.0)
+        errs_peak.append(im.single_antenna_range(cube, method="peak") - 100.0)
+    print("array", np.round(errs_array, 2), "single centroid", np.round(errs_single, 2),
+          "single peak", np.round(errs_peak, 2))
+    # 24 seeds (slow test below): max 0.42 m, RMS 0.17 m
     assert np.max(np.abs(errs_array)) < 0.75
+    assert np.sqrt(np.mean(np.square(errs_array))) < 0.35
+    # the uncorrected single antenna's power-weighted centroid: 6.6-14 m long over 24 seeds
     assert np.min(errs_single) >= 3.0
 
 
-def _tilted_plane_cube(seed, tilt_rad, aspect_rad, altitude_m, pitch_rad, looks=16, gamma=1.0):
+@pytest.mark.slow
+def test_pitched_20_deg_at_100_m_one_frame_24_seeds():
+    errs = []
+    for seed in range(24):
+        ura, rot, cube = _pitched_frame(seed, 20, 10.0)
+        errs.append(im.array_altitude(cube, ura, rot).altitude_m - 100.0)
+    assert np.max(np.abs(errs)) < 0.75  # measured 0.42 m
+    assert np.sqrt(np.mean(np.square(errs))) < 0.25  # measured 0.17 m
+
+
+def test_pitched_20_deg_at_100_m_single_look_flat_surface_fit():
+    # one ramp, frozen speckle (a hovering aircraft): one look; the flat-surface likelihood fit of the
+    # leading edge errs 0.24 m RMS (24 seeds, max 0.56 m); the least-squares step fit errs 0.97 m RMS, max 1.75 m
+    errs, errs_step = [], []
+    for seed in range(10):
+        ura, rot, cube = _pitched_frame(seed, 1, 0.0)
+        errs.append(im.array_altitude(cube, ura, rot).altitude_m - 100.0)
+        errs_step.append(im.array_altitude(cube, ura, rot, edge_fit="step").altitude_m - 100.0)
+    print("flat fit", np.round(errs, 2), "step fit", np.round(errs_step, 2))
+    assert np.max(np.abs(errs)) < 0.75
+    assert np.sqrt(np.mean(np.square(errs))) < 0.35
+    assert np.sqrt(np.mean(np.square(errs_step))) > 0.6  # what the fit buys
+    with pytest.raises(ConfigError, match=r"^edge_fit"):
+        im.array_altitude(cube, ura, rot, edge_fit="peak")
+
+
+def test_single_antenna_strongest_peak_is_not_pitch_biased_with_a_10_dbi_element():
+    # why the single antenna's *peak* is not the 'uncorrected' error: with the paper's 10 dBi element,
+    # pitched 20 deg over flat ground, the speckle-free profile (ring area 2 pi r dr, 1 / r^4, G^2) peaks
+    # at the leading edge (nadir, 100 m); a per-frame peak is long only by speckle (0.5-32 m over 24
+    # frames). A 17 dBi element (cos^24, 27 deg) puts the expected peak 4.5 m long, 4.8 dB above nadir.
+    from radar.array import from_positions
+
+    nadir = im.true_nadir_body(im.body_to_scene(0.0, np.radians(20.0), 0.0))
+    delta = np.arange(0.0, 40.0, 0.05)
+    for n, peak_m in ((4.0, 0.0), (24.0, 4.5)):
+        one = from_positions(np.zeros((1, 3)), element_pattern=CosinePowerPattern(n))
+        s = im.flat_surface_profile(one, 4.3e9, nadir, 100.0, delta, None)
+        assert delta[np.argmax(s)] == pytest.approx(peak_m, abs=0.2)
+
+
+def _tilted_plane_cube(seed, tilt_rad, aspect_rad, altitude_m, pitch_rad, looks=16, gamma=1.0, max_off_deg=45.0,
+                       n_scatterers=30000, ura=None):
     pat = CosinePowerPattern(4.0)
-    ura = URA(3, 3, element_pattern=pat)
+    ura = URA(3, 3, element_pattern=pat) if ura is None else ura
     rot = im.body_to_scene(0.0, pitch_rad, 0.0)
     # upward normal leaning towards the downhill bearing (from North towards East)
     normal = np.array([np.sin(tilt_rad) * np.sin(aspect_rad), np.sin(tilt_rad) * np.cos(aspect_rad), np.cos(tilt_rad)])
     rng = np.random.default_rng(seed)
-    diffuse = im.plane_scatterer_paths(ura, rot, altitude_m, 30000, rng, max_off_nadir_rad=np.radians(45),
-                                       element_pattern=pat, normal_scene=normal)
+    diffuse = im.plane_scatterer_paths(ura, rot, altitude_m, n_scatterers, rng,
+                                       max_off_nadir_rad=np.radians(max_off_deg), element_pattern=pat,
+                                       normal_scene=normal)
     spec = im.specular_plane_path(ura, rot, altitude_m, normal, gamma, element_pattern=pat)
     paths = PathSet.concatenate([diffuse, spec])
     amps = np.concatenate([im.speckle_looks(diffuse, looks, rng), np.tile(spec.amplitude, (looks, 1))], axis=1)
@@ -117,6 +188,96 @@ def test_plane_tilted_10_deg_inclination_within_half_a_degree(seed, altitude_m, 
     assert np.degrees(abs(fit.aspect_rad - aspect)) < 3.0
     # the leading edge along nadir is the nearest point in the beam: the foot, D = h cos(tilt)
     assert im.array_altitude(cube, ura, rot).altitude_m == pytest.approx(altitude_m * np.cos(tilt), abs=0.1)
+
+
+def _tilted_normal(tilt_rad, aspect_rad):
+    return np.array([np.sin(tilt_rad) * np.sin(aspect_rad), np.sin(tilt_rad) * np.cos(aspect_rad), np.cos(tilt_rad)])
+
+
+def _diffuse_tilted_frame(seed, altitude_m, pitch_rad, n_ramps, speed_m_s, ura=None, n_scatterers=12000,
+                          max_off_deg=60.0):
+    """A purely diffuse plane tilted 10 deg (aspect 55 deg), constant sigma0, fully developed speckle; one
+    frame of ``n_ramps`` flying North at ``speed_m_s`` (radar.synthesis moves the geometry: the
+    speckle evolves only as far as the motion makes it; 1 ramp = one frozen look)."""
+    from radar.synthesis import beat_signal
+
+    pat = CosinePowerPattern(4.0)
+    ura = URA(3, 3, element_pattern=pat) if ura is None else ura
+    rot = im.body_to_scene(0.0, pitch_rad, 0.0)
+    rng = np.random.default_rng(seed)
+    paths = im.plane_scatterer_paths(ura, rot, altitude_m, n_scatterers, rng, max_off_nadir_rad=np.radians(max_off_deg),
+                                     element_pattern=pat, normal_scene=_tilted_normal(np.radians(10), np.radians(55)),
+                                     velocity_scene=(0.0, speed_m_s, 0.0))
+    noise = np.sum(np.abs(paths.amplitude[paths.element == 0]) ** 2) / 100
+    x = beat_signal(FAR, paths, n_ramps=n_ramps)
+    x = x + (rng.standard_normal(x.shape) + 1j * rng.standard_normal(x.shape)) * np.sqrt(noise / 2)
+    return ura, rot, im.range_cube(x, FAR)
+
+
+def test_diffuse_plane_tilted_10_deg_one_moving_frame_3x3():
+    # 3 x 3 URA at 20 m, one frame of 20 ramps (300 Hz triangle, 33 ms) flying at 10 m/s: the rings
+    # of the range-angle covariance decorrelate over lambda / (4 sin psi) (3.5 cm at psi = 30 deg), so
+    # the frame holds a few looks of them (the one-look bound is 0.89 deg, below). The plane-model fit
+    # errs 0.05, 0.73, 0.25 deg in slope on these seeds (max 0.38 deg, RMS 0.23 deg over 6 seeds of a
+    # denser scene): the 0.5 deg line is not certain at 20 m with a 3 x 3 URA on one such frame. The
+    # first-bins principal direction ("foot") errs up to 5.6 deg.
+    tilt, aspect = np.radians(10.0), np.radians(55.0)
+    errs, errs_foot = [], []
+    for seed in range(3):
+        ura, rot, cube = _diffuse_tilted_frame(seed, 20.0, 0.0, 20, 10.0)
+        fit = im.ground_inclination(cube, ura, rot)
+        foot = im.ground_inclination(cube, ura, rot, method="foot")
+        errs.append(np.degrees(fit.slope_rad - tilt))
+        errs_foot.append(np.degrees(foot.slope_rad - tilt))
+        assert np.degrees(abs(fit.aspect_rad - aspect)) < 3.0
+        assert fit.distance_m == pytest.approx(20.0 * np.cos(tilt), abs=0.15)
+    print("model", np.round(errs, 2), "foot", np.round(errs_foot, 2))
+    assert np.max(np.abs(errs)) < 1.0
+    assert np.sqrt(np.mean(np.square(errs))) < 0.5
+    assert np.max(np.abs(errs_foot)) > 2 * np.max(np.abs(errs))
+
+
+def test_diffuse_plane_tilted_10_deg_one_frozen_look_within_half_a_degree_and_cramer_rao():
+    # one frozen look (a hovering aircraft, one ramp) at 20 m: the Cramer-Rao bound of the speckle
+    # (Gaussian) likelihood on the normal's direction is 0.89 deg RMS for the 3 x 3 URA (so "within
+    # 0.5 deg" cannot hold on one look), 0.27 deg for a 6 x 6 URA, whose fit then holds it; at 100 m
+    # the 3 x 3 URA's bound is 0.22 deg (pitched 15 deg: 0.3 deg) and its fit holds it too.
+    tilt, aspect = np.radians(10.0), np.radians(55.0)
+    truth = _tilted_normal(tilt, aspect)
+    ura, rot, cube = _diffuse_tilted_frame(0, 20.0, 0.0, 1, 0.0)
+    fit = im.ground_inclination(cube, ura, rot)
+    assert np.degrees(fit.crb_normal_rad) == pytest.approx(0.89, abs=0.1)
+    big = URA(6, 6, element_pattern=CosinePowerPattern(4.0))
+    for seed in range(2):
+        ura, rot, cube = _diffuse_tilted_frame(seed, 20.0, 0.0, 1, 0.0, ura=big)
+        fit = im.ground_inclination(cube, ura, rot)
+        assert np.degrees(fit.crb_normal_rad) == pytest.approx(0.27, abs=0.05)
+        assert np.degrees(abs(fit.slope_rad - tilt)) < 0.5
+        assert np.degrees(np.arccos(min(1.0, fit.normal @ truth))) < 3 * np.degrees(fit.crb_normal_rad)
+    # 100 m, pitched 15 deg, 3 x 3 URA, one look: the "foot" start is 35 deg off on this seed
+    ura, rot, cube = _diffuse_tilted_frame(0, 100.0, np.radians(15.0), 1, 0.0, n_scatterers=30000, max_off_deg=50.0)
+    fit = im.ground_inclination(cube, ura, rot, max_off_foot_rad=np.radians(35.0))
+    assert np.degrees(abs(fit.slope_rad - tilt)) < 0.5
+    assert np.degrees(fit.crb_normal_rad) < 0.5
+
+
+@pytest.mark.slow
+def test_diffuse_plane_tilted_10_deg_one_frozen_look_over_seeds():
+    # the numbers quoted in fit_plane_model: one frozen look, 8 seeds each
+    tilt = np.radians(10.0)
+    big = URA(6, 6, element_pattern=CosinePowerPattern(4.0))
+    # measured slope errors: 100 m 3 x 3 max 0.32 deg (RMS 0.22); 20 m 6 x 6 max 0.18; 20 m 3 x 3 max 1.27
+    cases = [(100.0, None, 30000, 50.0, 35.0, 0.5), (20.0, big, 12000, 60.0, 45.0, 0.5),
+             (20.0, None, 12000, 60.0, 45.0, 2.5)]
+    for altitude, ura, n_sc, cone, fit_deg, limit in cases:
+        errs = []
+        for seed in range(8):
+            u, rot, cube = _diffuse_tilted_frame(seed, altitude, 0.0, 1, 0.0, ura=ura, n_scatterers=n_sc,
+                                                 max_off_deg=cone)
+            fit = im.ground_inclination(cube, u, rot, max_off_foot_rad=np.radians(fit_deg))
+            errs.append(np.degrees(fit.slope_rad - tilt))
+        print(altitude, "m", "6x6" if ura is not None else "3x3", np.round(errs, 2))
+        assert np.max(np.abs(errs)) < limit
 
 
 def test_fit_plane_recovers_slope_and_aspect():
