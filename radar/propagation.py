@@ -1046,3 +1046,47 @@ def stage_rays_per_second(scene, materials: Mapping[int, RadioMaterial], front: 
         _, stats = propagate(scene, materials, front, pose, seed, settings, return_stats=True)
         best = min(best, time.perf_counter() - t0)
     return {"rays_per_s": stats["rays"] / best, "seconds": best, **stats}
+
+
+def benchmark_frame(caster, material_specs: Mapping[int, Mapping], seed: int, n_elements: int = 8,
+                    preset: str = "landing_paper", position_m=(7.0, -3.0, 60.0),
+                    settings: PropagationSettings | None = None):
+    """One reference propagation frame for the ray-stage benchmark (``terrain.bench.ray_stage_benchmark``).
+
+    Parameters
+    ----------
+    caster : object with ``cast`` and ``occluded`` (:mod:`radar.geometry`)
+    material_specs : mapping int -> dict
+        The scene's materials as plain data (``Scene.material_specs()``), see :meth:`RadioMaterial.from_spec`.
+    seed : int
+        The scene's seed.
+    n_elements : int
+        Receive elements of a uniform linear array at half a wavelength along body y.
+    preset : str
+        Radar preset (:mod:`radar.presets`) giving carrier, power, patterns and loss.
+    position_m : (3,) float, metres
+        Aircraft position (level, heading north, at rest).
+
+    Returns
+    -------
+    (frame, n_elements): ``frame()`` runs :func:`propagate` once and returns the rays it handed to the scene
+    (beam, checks, multipath and occlusion rays).
+    """
+    from radar import presets
+
+    pre = presets.get(preset)
+    tx, rx = pre.budget.antenna_patterns()
+    lam = SPEED_OF_LIGHT_M_S / pre.fmcw.carrier_hz
+    pos = np.zeros((int(n_elements), 3))
+    pos[:, 1] = (np.arange(n_elements) - 0.5 * (n_elements - 1)) * 0.5 * lam
+    front = RadarFrontEnd(pre.fmcw.carrier_hz, pre.budget.tx_power_w, tx, rx, rx_positions_m=pos,
+                          loss_db=pre.budget.feeder_loss_db)
+    materials = {int(i): RadioMaterial.from_spec(spec, pre.fmcw.carrier_hz) for i, spec in material_specs.items()}
+    pose = Pose(np.asarray(position_m, dtype=float))
+    settings = settings or PropagationSettings()
+
+    def frame() -> int:
+        _, stats = propagate(caster, materials, front, pose, int(seed), settings, return_stats=True)
+        return stats["rays"]
+
+    return frame, front.n_elements

@@ -83,3 +83,66 @@ def heightfield_city_load_seconds(n: int = 512, pixel_m: float = 2.0, n_building
     t3 = time.perf_counter()
     return {"generate_s": t1 - t0, "embree_bvh_s": t2 - t1, "fcl_bvh_s": t3 - t2, "total_s": t3 - t0,
             "triangles": s.n_triangles, "buildings": len(city.faces) // 12}
+
+
+def _embree_prepared(caster: RayCaster, n_rays: int, seed: int):
+    """Reference rays already in Embree's float32 frame (so the timing is Embree's own work only)."""
+    o, d = reference_rays(n_rays, seed, float(np.max(caster.bounds[1, :2] - caster.bounds[0, :2])))
+    wrap = caster._embree
+    return (((o - wrap.origin) * wrap.scale).astype(np.float32), d.astype(np.float32))
+
+
+def ray_stage_benchmark(make_stage, quick: bool = False, seed: int = 0, repeats: int | None = None,
+                        load: bool = True) -> dict:
+    """Raw Embree and the propagation stage on the reference scene, measured in one run.
+
+    Parameters
+    ----------
+    make_stage : callable (scene, caster) -> (frame, n_elements)
+        Builds one propagation frame on the scene (the radar side supplies it, e.g.
+        ``radar.propagation.benchmark_frame``); ``frame()`` runs it and returns the rays it handed to the
+        scene (beam, checks, multipath and occlusion rays).
+    quick : bool
+        Fewer repeats, fewer raw rays, and one load of the large scene instead of three.
+    repeats : int, optional
+        Timed repetitions (after one warm-up of each); default 3 quick, 7 full.
+    load : bool
+        Also time the 512 x 512 height field with 100 buildings (:func:`heightfield_city_load_seconds`).
+
+    Returns
+    -------
+    dict with ``raw_embree_rays_per_s`` (first-hit rays per second of Embree's own call on float32 rays
+    already in its frame, median), ``propagation_rays_per_s`` (rays per frame / median frame time),
+    ``ray_efficiency`` (median over the repeats of stage / raw, each pair taken back to back),
+    ``rays_per_frame``, ``n_elements``, ``heightfield_city_load_s`` (median total) and the medians' inputs.
+    """
+    import statistics
+
+    repeats = repeats or (3 if quick else 7)
+    scene = reference_scene(seed)
+    caster = RayCaster(scene)
+    frame, n_elements = make_stage(scene, caster)
+    o32, d32 = _embree_prepared(caster, 50_000 if quick else 200_000, seed)
+    run = caster._embree.scene.run
+    run(o32, d32)  # warm-up
+    rays = int(frame())
+    raw, stage, ratio, frame_s = [], [], [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        run(o32, d32)
+        t1 = time.perf_counter()
+        n = int(frame())
+        t2 = time.perf_counter()
+        if n != rays:
+            raise RuntimeError("frame: ray count changed between repeats of the same frame")
+        raw.append(len(o32) / (t1 - t0))
+        stage.append(rays / (t2 - t1))
+        ratio.append(stage[-1] / raw[-1])
+        frame_s.append(t2 - t1)
+    out = {"raw_embree_rays_per_s": statistics.median(raw), "propagation_rays_per_s": statistics.median(stage),
+           "ray_efficiency": statistics.median(ratio), "rays_per_frame": rays, "n_elements": int(n_elements),
+           "propagation_frame_s": statistics.median(frame_s), "reference_triangles": scene.n_triangles}
+    if load:
+        loads = [heightfield_city_load_seconds()["total_s"] for _ in range(1 if quick else 3)]
+        out["heightfield_city_load_s"] = statistics.median(loads)
+    return out
