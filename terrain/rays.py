@@ -179,6 +179,9 @@ class RayCaster:
         # the nine float64 columns v0, e1, e2 of every triangle, contiguous, for the refinement gathers
         self._cols = tuple(np.ascontiguousarray(a[:, k]) for a in (self._v0, self._e1, self._e2) for k in range(3))
         n = np.cross(self._e1, self._e2)
+        # per triangle, one row: first vertex and the unnormalised normal e1 x e2 (the float64 refinement of
+        # an Embree hit gathers one row per ray)
+        self._plane = np.ascontiguousarray(np.column_stack([self._v0, n]))
         norm = np.linalg.norm(n, axis=1)
         self._normal = n / np.where(norm > 0, norm, 1.0)[:, None]
         self.bounds = np.asarray(mesh.bounds, dtype=np.float64)
@@ -240,14 +243,15 @@ class RayCaster:
         out = np.zeros(len(o), dtype=bool)
         if not np.any(live):
             return out
-        ol, dl, ll = o[live], d[live], length[live]
+        if np.all(live):
+            ol, dl, ll = o, d, length
+        else:
+            ol, dl, ll = o[live], d[live], length[live]
         if self.backend == "embree":
             # fast any-hit query in float32 on the segment shortened by eps at both ends, then confirm the
             # candidates with the float64-refined first hit
-            wrap = self._embree
-            start = ((ol + dl * eps) - wrap.origin) * wrap.scale
-            tfar = ((ll - 2.0 * eps) * wrap.scale).astype(np.float32)
-            res = wrap.scene.run(start.astype(np.float32), dl.astype(np.float32), dists=tfar, query="OCCLUDED")
+            tfar = ((ll - 2.0 * eps) * self._embree.scale).astype(np.float32)
+            res = self._run(ol + dl * eps, dl, dists=tfar, query="OCCLUDED")
             maybe = np.flatnonzero(np.asarray(res) != -1)
             t = np.full(len(ol), np.inf)
             if len(maybe):
@@ -282,13 +286,31 @@ class RayCaster:
         oc, dc = np.ascontiguousarray(o.T), np.ascontiguousarray(d.T)
         return _mt_columns(oc, dc, cols)
 
+    def _refine_t(self, o, d, tri):
+        """Exact float64 distance of rays (n, 3) on their triangles tri (n,) >= 0: t (n,) metres, inf when
+        parallel. Moller-Trumbore's t = ((o - v0) x e1) . e2 / ((d x e2) . e1) equals (v0 - o) . N / (d . N)
+        with N = e1 x e2 (scalar triple product), and N is fixed per scene: one row gather and two dots."""
+        r = np.take(self._plane, tri, axis=0)
+        nrm = r[:, 3:]
+        num = np.einsum("ij,ij->i", r[:, :3] - o, nrm)
+        den = np.einsum("ij,ij->i", d, nrm)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = num / den
+        t[~np.isfinite(t)] = np.inf
+        return t
+
+    def _run(self, o, d, **kwargs):
+        """Embree's own call on float64 rays: origins into its scaled float32 frame (as trimesh does)."""
+        wrap = self._embree
+        return wrap.scene.run(((o - wrap.origin) * wrap.scale).astype(np.float32), d.astype(np.float32), **kwargs)
+
     def _cast_embree(self, o, d, tmin):
         """First hits at t >= tmin: Embree (float32) picks the triangle, Moller-Trumbore (float64) the distance."""
         zero = not np.any(tmin)
         start = o if zero else o + d * tmin[:, None]
-        tri = np.asarray(self._embree.run(start, d), dtype=np.int64)
+        tri = np.asarray(self._run(start, d), dtype=np.int64)
         hit = tri >= 0
-        t, _, _ = self._refine(o, d, np.where(hit, tri, 0))
+        t = self._refine_t(o, d, np.where(hit, tri, 0))
         t = np.where(hit, t, np.inf)
         bad = np.flatnonzero(hit & (t < tmin))
         if len(bad) == 0:
@@ -300,10 +322,10 @@ class RayCaster:
         todo = bad
         shift = np.maximum(tmin[todo], np.maximum(t[todo], 0.0)) + self.epsilon_m
         for _ in range(6):
-            tri = np.asarray(self._embree.run(o[todo] + d[todo] * shift[:, None], d[todo]), dtype=np.int64)
+            tri = np.asarray(self._run(o[todo] + d[todo] * shift[:, None], d[todo]), dtype=np.int64)
             hit = tri >= 0
             idx, sh = todo[hit], shift[hit]
-            tt, _, _ = self._refine(o[idx], d[idx], tri[hit])
+            tt = self._refine_t(o[idx], d[idx], tri[hit])
             good = tt >= tmin[idx]
             t_out[idx[good]] = tt[good]
             tri_out[idx[good]] = tri[hit][good]
