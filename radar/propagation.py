@@ -637,17 +637,34 @@ def _material_table(materials: Mapping[int, RadioMaterial], ids: np.ndarray):
         raise ConfigError(f"materials: no RadioMaterial for material id {missing[0]} hit by the beam")
 
 
+def _material_ids(mat_ids: np.ndarray) -> np.ndarray:
+    """The distinct material ids present, ascending (a bincount: a handful of materials, not a sort)."""
+    ids = np.asarray(mat_ids, dtype=np.int64)
+    if len(ids) == 0:
+        return ids
+    lo = int(ids.min())
+    return np.flatnonzero(np.bincount(ids - lo)) + lo
+
+
 def _sigma0(materials, mat_ids: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    present = _material_ids(mat_ids)
     out = np.zeros(len(mat_ids))
-    for mid in np.unique(mat_ids):  # a handful of materials, not scatterers
+    if len(present) == 1:
+        out[:] = materials[int(present[0])].sigma0_of(theta)
+        return out
+    for mid in present:  # a handful of materials, not scatterers
         sel = mat_ids == mid
         out[sel] = materials[int(mid)].sigma0_of(theta[sel])
     return out
 
 
 def _gamma(materials, mat_ids, cos_inc, polarization):
+    present = _material_ids(mat_ids)
+    if len(present) == 1:
+        te, tm = fresnel_coefficients(cos_inc, materials[int(present[0])].permittivity)
+        return np.asarray(te if polarization == "te" else tm, dtype=complex)
     out = np.zeros(len(mat_ids), dtype=complex)
-    for mid in np.unique(mat_ids):
+    for mid in present:
         sel = mat_ids == mid
         te, tm = fresnel_coefficients(cos_inc[sel], materials[int(mid)].permittivity)
         out[sel] = te if polarization == "te" else tm
@@ -735,26 +752,30 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
     theta_t = np.arccos(cos_t)
     sig = _sigma0(materials, sc.material, theta_t) if m else np.zeros(0)
     g_t = _gain(front.tx_pattern, vt, rot) if m else np.zeros(0)
-    s_idx = np.repeat(np.arange(m), n_e)
-    e_idx = np.tile(np.arange(n_e), m)
-    vr, rr = _unit(sc.position[s_idx] - rx[e_idx])  # element -> scatterer
-    front_side = _dot(sc.normal[s_idx], -vr) > 0
-    vis = np.zeros(len(s_idx), dtype=bool)
-    if np.any(front_side):
-        vis[front_side] = ~np.asarray(counter.occluded(sc.position[s_idx[front_side]], rx[e_idx[front_side]]))
+    # every scatterer against every element, flat in (scatterer, element) order; occlusion rays for the pairs
+    # on the scatterer's front side, the rest of the path only for the visible ones
+    vr_all, rr_all = _unit((sc.position[:, None, :] - rx[None, :, :]).reshape(-1, 3))  # element -> scatterer
+    front_side = np.flatnonzero(np.einsum("mi,mei->me", sc.normal, vr_all.reshape(m, n_e, 3)).ravel() < 0)
+    vis = np.zeros(m * n_e, dtype=bool)
+    if len(front_side):
+        s_f, e_f = np.divmod(front_side, n_e)
+        vis[front_side] = ~np.asarray(counter.occluded(sc.position[s_f], rx[e_f]))
+    pair = np.flatnonzero(vis)
+    s_idx, e_idx = np.divmod(pair, n_e)
+    vr, rr = vr_all[pair], rr_all[pair]
     g_r = _rx_gain(front, e_idx, vr, rot)
     power = (front.tx_power_w * lam**2 * g_t[s_idx] * g_r * sig[s_idx] * sc.area_m2[s_idx]
              / (FOUR_PI_CUBED * rt[s_idx] ** 2 * rr**2 * loss))
-    keep = vis & (power > 0)
-    delay = (rt[s_idx] + rr) / c
+    keep = np.flatnonzero(power > 0)
+    s_idx, e_idx, vr, rr, power = s_idx[keep], e_idx[keep], vr[keep], rr[keep], power[keep]
+    rt_k = rt[s_idx]
     rate = (-_dot(vt[s_idx], v_tx[None, :]) - _dot(vr, v_rx[e_idx])) / c
     cls = _class_of(materials, sc.material)
-    los = (sc.object[s_idx] == below_obj) & (rt[s_idx] - below_h <= settings.los_range_m)
-    parts.append(dict(element=e_idx[keep], delay_s=delay[keep], delay_rate=rate[keep],
-                      amplitude=np.sqrt(power[keep]) * np.exp(1j * sc.phase_rad[s_idx][keep]),
-                      direction=(vr[keep] @ rot), bounces=np.ones(keep.sum(), np.int64),
-                      target_class=cls[s_idx][keep], object_id=sc.object[s_idx][keep],
-                      point=sc.position[s_idx][keep], is_los=los[keep]))
+    obj_k = sc.object[s_idx]
+    parts.append(dict(element=e_idx, delay_s=(rt_k + rr) / c, delay_rate=rate,
+                      amplitude=np.sqrt(power) * np.exp(1j * sc.phase_rad[s_idx]), direction=vr @ rot,
+                      bounces=np.ones(len(s_idx), np.int64), target_class=cls[s_idx], object_id=obj_k,
+                      point=sc.position[s_idx], is_los=(obj_k == below_obj) & (rt_k - below_h <= settings.los_range_m)))
     vis_se = vis.reshape(m, n_e) if m else np.zeros((0, n_e), dtype=bool)
 
     refl = _reflectors(sc, settings.max_reflectors, float(np.max(rt, initial=1.0)), g_t * sig * sc.area_m2 / rt**4)
@@ -991,27 +1012,37 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
         keep[keep] = _dot(sc.normal[si[keep]], q_c[keep] - pos[keep]) > 0
         si, j = si[keep], j[keep]
     if len(si):
-        cand = np.repeat(np.arange(len(si)), n_e)
-        ee = np.tile(np.arange(n_e), len(si))
-        ss, jj = si[cand], j[cand]
-        nn, dd = big_n[jj], big_d[jj]
-        pos = sc.position[ss]
-        s_s = s_sp[ss, jj]
-        s_e = _dot(nn, rx[ee]) - dd
-        e_img = rx[ee] - 2.0 * s_e[:, None] * nn
-        q = pos + (s_s / (s_s + s_e))[:, None] * (e_img - pos)
-        ok = (s_e * s_s > 0) & inside(q, jj) & (_dot(sc.normal[ss], q - pos) > 0)
-        ss, jj, ee, nn, pos, e_img, q = ss[ok], jj[ok], ee[ok], nn[ok], pos[ok], e_img[ok], q[ok]
-        u_eq, r_eq = _unit(q - rx[ee])
-        good = np.zeros(len(ss), dtype=bool)
-        if len(ss):
-            hits = counter.cast(rx[ee], u_eq)
+        # per (scatterer, plane) pair k and element e on (K, n_e) arrays; the element images in every plane
+        # are fixed for the frame, so nothing is repeated per element but the reflection point itself
+        s_ep = rx @ big_n.T - big_d[None, :]  # (n_e, p) signed distance of the elements to the planes
+        e_img_p = rx[None, :, :] - 2.0 * s_ep.T[:, :, None] * big_n[:, None, :]  # (p, n_e, 3)
+        pos_k = sc.position[si]
+        s_s = s_sp[si, j]
+        s_e = s_ep[:, j].T  # (K, n_e)
+        e_img_k = e_img_p[j]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            frac = s_s[:, None] / (s_s[:, None] + s_e)
+        q_k = pos_k[:, None, :] + frac[:, :, None] * (e_img_k - pos_k[:, None, :])
+        ok = (s_e * s_s[:, None] > 0) & np.all((q_k >= refl.lo[j][:, None, :]) & (q_k <= refl.hi[j][:, None, :]),
+                                               axis=2)
+        ok &= np.einsum("ki,kei->ke", sc.normal[si], q_k - pos_k[:, None, :]) > 0
+        flat = np.flatnonzero(ok)
+        k_idx, ee = np.divmod(flat, n_e)
+        jj = j[k_idx]
+        q = q_k.reshape(-1, 3)[flat]
+        rx_e = rx[ee]
+        u_eq, r_eq = _unit(q - rx_e)
+        good = np.zeros(len(jj), dtype=bool)
+        if len(jj):
+            hits = counter.cast(rx_e, u_eq)
             good = _on_plane(hits, refl, jj, r_eq, r_eq)
-        if np.any(good):
-            good[good] = ~np.asarray(counter.occluded(pos[good], q[good]))
-        if np.any(good):
-            g = good
-            ss, jj, ee, nn, pos, e_img, q, u_eq = ss[g], jj[g], ee[g], nn[g], pos[g], e_img[g], q[g], u_eq[g]
+        g = np.flatnonzero(good)
+        if len(g):
+            g = g[~np.asarray(counter.occluded(pos_k[k_idx[g]], q[g]))]
+        if len(g):
+            # the rest of the path only for the candidates that passed both checks
+            ss, jj, ee, q, u_eq = si[k_idx[g]], jj[g], ee[g], q[g], u_eq[g]
+            nn, pos, e_img = big_n[jj], pos_k[k_idx[g]], e_img_k.reshape(-1, 3)[flat[g]]
             u_sq, _ = _unit(q - pos)
             u_img, r_img = _unit(e_img - pos)
             cos_q = np.abs(_dot(nn, u_sq))

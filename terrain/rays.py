@@ -51,12 +51,13 @@ class RayHits:
     __slots__ = ("_cache", "_d", "_hit", "_o", "_owner", "_tc", "distance", "triangle")
 
     def __init__(self, owner, origins, directions, t, tri):
+        # t and tri come from a backend with inf and -1 on the misses already (fresh arrays, kept)
         hit = tri >= 0
         # origins may be the caller's array: keep a copy, so a later change there cannot move the points
         self._owner, self._o, self._d, self._hit = owner, origins.copy(), directions, hit
         self._tc = np.where(hit, tri, 0)
-        self.distance = _frozen(np.where(hit, t, np.inf))
-        self.triangle = _frozen(np.where(hit, tri, -1))
+        self.distance = _frozen(t)
+        self.triangle = _frozen(tri)
         self._cache = {}
 
     def _get(self, name):
@@ -295,9 +296,7 @@ class RayCaster:
         num = np.einsum("ij,ij->i", r[:, :3] - o, nrm)
         den = np.einsum("ij,ij->i", d, nrm)
         with np.errstate(divide="ignore", invalid="ignore"):
-            t = num / den
-        t[~np.isfinite(t)] = np.inf
-        return t
+            return num / den
 
     def _run(self, o, d, **kwargs):
         """Embree's own call on float64 rays: origins into its scaled float32 frame (as trimesh does)."""
@@ -308,13 +307,13 @@ class RayCaster:
         """First hits at t >= tmin: Embree (float32) picks the triangle, Moller-Trumbore (float64) the distance."""
         zero = not np.any(tmin)
         start = o if zero else o + d * tmin[:, None]
-        tri = np.asarray(self._run(start, d), dtype=np.int64)
+        tri = np.asarray(self._run(start, d), dtype=np.int64)  # -1 on a miss
         hit = tri >= 0
         t = self._refine_t(o, d, np.where(hit, tri, 0))
-        t = np.where(hit, t, np.inf)
+        t = np.where(hit & np.isfinite(t), t, np.inf)
         bad = np.flatnonzero(hit & (t < tmin))
         if len(bad) == 0:
-            return t, np.where(hit, tri, -1)
+            return t, tri
         # a float32 hit behind tmin (the start surface itself): step past it and cast again (few rays)
         t_out = t.copy()
         tri_out = np.where(hit, tri, -1)
@@ -326,6 +325,7 @@ class RayCaster:
             hit = tri >= 0
             idx, sh = todo[hit], shift[hit]
             tt = self._refine_t(o[idx], d[idx], tri[hit])
+            tt = np.where(np.isfinite(tt), tt, np.inf)
             good = tt >= tmin[idx]
             t_out[idx[good]] = tt[good]
             tri_out[idx[good]] = tri[hit][good]
