@@ -764,6 +764,8 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
     s_idx, e_idx = np.divmod(pair, n_e)
     vr, rr = vr_all[pair], rr_all[pair]
     g_r = _rx_gain(front, e_idx, vr, rot)
+    g_r_all = np.zeros(m * n_e)  # receive gain towards each visible scatterer (the double bounces reuse it)
+    g_r_all[pair] = g_r
     power = (front.tx_power_w * lam**2 * g_t[s_idx] * g_r * sig[s_idx] * sc.area_m2[s_idx]
              / (FOUR_PI_CUBED * rt[s_idx] ** 2 * rr**2 * loss))
     keep = np.flatnonzero(power > 0)
@@ -789,7 +791,7 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
     # ---------------------------------------------------------------------- double bounces
     if settings.max_bounces >= 2 and len(refl.offset) and m:
         parts.extend(_double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot, lam, loss,
-                                     settings, sig, g_t, rt, vt, theta_t, vis_se))
+                                     settings, sig, g_t, rt, vt, theta_t, vis_se, (vr_all, rr_all, g_r_all)))
     if settings.max_bounces >= 2 and int(spec.sum()) >= 2:
         parts.append(_double_specular(counter, materials, front, refl, spec, tx, rx, v_tx, v_rx, rot, lam, loss,
                                       settings))
@@ -938,7 +940,7 @@ def _empty_parts():
 
 
 def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot, lam, loss, settings, sig, g_t,
-                    rt, vt, theta_t, vis_se):
+                    rt, vt, theta_t, vis_se, element_rays):
     """Diffuse + specular double bounces (module docstring, step 4): a list of path-array dicts.
 
     Candidates are screened on the (scatterer, reflector) matrix first (sides of the plane, reflection point
@@ -975,25 +977,32 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
         if np.any(good):
             good[good] = ~np.asarray(counter.occluded(np.broadcast_to(tx, (int(good.sum()), 3)).copy(), q[good]))
         g_idx = np.flatnonzero(good)
-        pair = np.repeat(g_idx, n_e)
-        ee = np.tile(np.arange(n_e), len(g_idx))
-        seen = vis_se[si[pair], ee]
-        pair, ee = pair[seen], ee[seen]
-        if len(pair):
-            ss, jj, nn = si[pair], j[pair], n[pair]
-            u_tq, _ = _unit(q[pair] - tx[None, :])
-            u_er, r_er = _unit(sc.position[ss] - rx[ee])  # element -> scatterer
-            u_img, r_img = _unit(t_img[pair] - sc.position[ss])
-            cos_q = np.abs(_dot(nn, u_sq[pair]))
-            gam = _gamma(materials, refl.material[jj], cos_q, settings.polarization)
-            th_in = np.arccos(np.clip(_dot(sc.normal[ss], u_sq[pair]), 0.0, 1.0))
+        # per reflection (tx -> Q -> s) first, then per visible element: the element -> scatterer legs and
+        # receive gains are the direct paths' own
+        seen = vis_se[si[g_idx]]  # (G, n_e)
+        flat = np.flatnonzero(seen)
+        gk, ee = np.divmod(flat, n_e)
+        if len(flat):
+            gs, gj = si[g_idx], j[g_idx]
+            gn, gu_sq = n[g_idx], u_sq[g_idx]
+            u_tq, _ = _unit(q[g_idx] - tx[None, :])
+            u_img, r_img = _unit(t_img[g_idx] - sc.position[gs])
+            gam = _gamma(materials, refl.material[gj], np.abs(_dot(gn, gu_sq)), settings.polarization)
+            sig_in = _sigma0(materials, sc.material[gs], np.arccos(np.clip(_dot(sc.normal[gs], gu_sq), 0.0, 1.0)))
+            g_tq = _gain(front.tx_pattern, u_tq, rot)
+            v_img = v_tx[None, :] - 2.0 * _dot(v_tx[None, :], gn)[:, None] * gn
+            rate_in = _dot(u_img, v_img)
+            ss = gs[gk]
+            se = ss * n_e + ee
+            vr_all, rr_all, g_r_all = element_rays
+            u_er, r_er = vr_all[se], rr_all[se]  # element -> scatterer
             th_out = np.arccos(np.clip(-_dot(sc.normal[ss], u_er), 0.0, 1.0))
-            sig_b = np.sqrt(_sigma0(materials, sc.material[ss], th_in) * _sigma0(materials, sc.material[ss], th_out))
-            power = (front.tx_power_w * lam**2 * _gain(front.tx_pattern, u_tq, rot) * _rx_gain(front, ee, u_er, rot)
+            sig_b = np.sqrt(sig_in[gk] * _sigma0(materials, sc.material[ss], th_out))
+            gam, r_img = gam[gk], r_img[gk]
+            power = (front.tx_power_w * lam**2 * g_tq[gk] * g_r_all[se]
                      * sig_b * sc.area_m2[ss] * np.abs(gam) ** 2 / (FOUR_PI_CUBED * r_img**2 * r_er**2 * loss))
             live = power > 0
-            v_img = v_tx[None, :] - 2.0 * _dot(v_tx[None, :], nn)[:, None] * nn
-            rate = (_dot(u_img, v_img) - _dot(u_er, v_rx[ee])) / c
+            rate = (rate_in[gk] - _dot(u_er, v_rx[ee])) / c
             phase = sc.phase_rad[ss] + np.angle(gam)
             out.append(dict(element=ee[live], delay_s=((r_img + r_er) / c)[live], delay_rate=rate[live],
                             amplitude=(np.sqrt(power) * np.exp(1j * phase))[live], direction=(u_er @ rot)[live],
@@ -1017,32 +1026,34 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
         s_ep = rx @ big_n.T - big_d[None, :]  # (n_e, p) signed distance of the elements to the planes
         e_img_p = rx[None, :, :] - 2.0 * s_ep.T[:, :, None] * big_n[:, None, :]  # (p, n_e, 3)
         pos_k = sc.position[si]
-        s_s = s_sp[si, j]
+        s_s = s_sp[si, j][:, None]
         s_e = s_ep[:, j].T  # (K, n_e)
-        e_img_k = e_img_p[j]
         with np.errstate(divide="ignore", invalid="ignore"):
-            frac = s_s[:, None] / (s_s[:, None] + s_e)
-        q_k = pos_k[:, None, :] + frac[:, :, None] * (e_img_k - pos_k[:, None, :])
-        ok = (s_e * s_s[:, None] > 0) & np.all((q_k >= refl.lo[j][:, None, :]) & (q_k <= refl.hi[j][:, None, :]),
-                                               axis=2)
-        ok &= np.einsum("ki,kei->ke", sc.normal[si], q_k - pos_k[:, None, :]) > 0
+            frac = s_s / (s_s + s_e)  # in (0, 1) where s and the element are on the same side
+        w = e_img_p[j] - pos_k[:, None, :]  # scatterer -> element image, (K, n_e, 3)
+        q_k = w * frac[:, :, None]
+        q_k += pos_k[:, None, :]
+        # same side, Q inside the plane's beam-lit box, Q in front of the scatterer's facet (n . (Q - s) has
+        # the sign of n . w as frac > 0)
+        ok = (s_e * s_s > 0) & (np.einsum("ki,kei->ke", sc.normal[si], w) > 0)
+        ok &= np.all((q_k >= refl.lo[j][:, None, :]) & (q_k <= refl.hi[j][:, None, :]), axis=2)
         flat = np.flatnonzero(ok)
         k_idx, ee = np.divmod(flat, n_e)
         jj = j[k_idx]
-        q = q_k.reshape(-1, 3)[flat]
+        q_k = q_k.reshape(-1, 3)
         rx_e = rx[ee]
-        u_eq, r_eq = _unit(q - rx_e)
+        u_eq, r_eq = _unit(q_k[flat] - rx_e)
         good = np.zeros(len(jj), dtype=bool)
         if len(jj):
             hits = counter.cast(rx_e, u_eq)
             good = _on_plane(hits, refl, jj, r_eq, r_eq)
         g = np.flatnonzero(good)
         if len(g):
-            g = g[~np.asarray(counter.occluded(pos_k[k_idx[g]], q[g]))]
+            g = g[~np.asarray(counter.occluded(pos_k[k_idx[g]], q_k[flat[g]]))]
         if len(g):
             # the rest of the path only for the candidates that passed both checks
-            ss, jj, ee, q, u_eq = si[k_idx[g]], jj[g], ee[g], q[g], u_eq[g]
-            nn, pos, e_img = big_n[jj], pos_k[k_idx[g]], e_img_k.reshape(-1, 3)[flat[g]]
+            ss, jj, ee, q, u_eq = si[k_idx[g]], jj[g], ee[g], q_k[flat[g]], u_eq[g]
+            nn, pos, e_img = big_n[jj], pos_k[k_idx[g]], e_img_p[jj, ee]
             u_sq, _ = _unit(q - pos)
             u_img, r_img = _unit(e_img - pos)
             cos_q = np.abs(_dot(nn, u_sq))

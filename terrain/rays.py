@@ -48,14 +48,15 @@ class RayHits:
     needs distances pays for distances only) and then kept; the arrays are read-only.
     """
 
-    __slots__ = ("_cache", "_d", "_hit", "_o", "_owner", "_tc", "distance", "triangle")
+    __slots__ = ("_cache", "_d", "_hit", "_nrm", "_o", "_owner", "_tc", "distance", "triangle")
 
-    def __init__(self, owner, origins, directions, t, tri):
+    def __init__(self, owner, origins, directions, t, tri, normals=None):
         # t and tri come from a backend with inf and -1 on the misses already (fresh arrays, kept)
         hit = tri >= 0
         # origins may be the caller's array: keep a copy, so a later change there cannot move the points
         self._owner, self._o, self._d, self._hit = owner, origins.copy(), directions, hit
         self._tc = np.where(hit, tri, 0)
+        self._nrm = normals  # (n, 3) unit normals of the triangles tc when the backend gathered them already
         self.distance = _frozen(t)
         self.triangle = _frozen(tri)
         self._cache = {}
@@ -69,7 +70,7 @@ class RayHits:
         return self._o + self._d * np.where(self._hit, self.distance, np.nan)[:, None]
 
     def _make_normal(self):
-        nrm = self._owner._normal[self._tc]
+        nrm = self._owner._normal[self._tc] if self._nrm is None else self._nrm
         sign = np.where(np.einsum("ij,ij->i", nrm, self._d) > 0, -1.0, 1.0)
         return nrm * np.where(self._hit, sign, np.nan)[:, None]
 
@@ -180,11 +181,11 @@ class RayCaster:
         # the nine float64 columns v0, e1, e2 of every triangle, contiguous, for the refinement gathers
         self._cols = tuple(np.ascontiguousarray(a[:, k]) for a in (self._v0, self._e1, self._e2) for k in range(3))
         n = np.cross(self._e1, self._e2)
-        # per triangle, one row: first vertex and the unnormalised normal e1 x e2 (the float64 refinement of
-        # an Embree hit gathers one row per ray)
-        self._plane = np.ascontiguousarray(np.column_stack([self._v0, n]))
         norm = np.linalg.norm(n, axis=1)
         self._normal = n / np.where(norm > 0, norm, 1.0)[:, None]
+        # per triangle, one row: first vertex and unit normal (the float64 refinement of an Embree hit
+        # gathers one row per ray, and the hit normals come from the same rows)
+        self._plane = np.ascontiguousarray(np.column_stack([self._v0, self._normal]))
         self.bounds = np.asarray(mesh.bounds, dtype=np.float64)
         self.scale = float(np.linalg.norm(self.bounds[1] - self.bounds[0])) or 1.0
         #: distance the open segments of :meth:`occluded` leave out at each end (float32 self-hits)
@@ -221,9 +222,9 @@ class RayCaster:
         o, d = self._check_rays(origins, directions)
         tmin = np.broadcast_to(np.asarray(tmin, dtype=np.float64), (len(o),))
         if self.backend == "embree":
-            t, tri = self._cast_embree(o, d, tmin)
-        else:
-            t, tri = self._cast_fcl(o, d, tmin, np.full(len(o), np.inf))
+            t, tri, nrm = self._cast_embree(o, d, tmin)
+            return RayHits(self, o, d, t, tri, nrm)
+        t, tri = self._cast_fcl(o, d, tmin, np.full(len(o), np.inf))
         return self._hits(o, d, t, tri)
 
     def occluded(self, origins: np.ndarray, targets: np.ndarray) -> np.ndarray:
@@ -256,7 +257,7 @@ class RayCaster:
             maybe = np.flatnonzero(np.asarray(res) != -1)
             t = np.full(len(ol), np.inf)
             if len(maybe):
-                t[maybe], _ = self._cast_embree(ol[maybe], dl[maybe], np.full(len(maybe), eps))
+                t[maybe] = self._cast_embree(ol[maybe], dl[maybe], np.full(len(maybe), eps))[0]
         else:
             t, _ = self._cast_fcl(ol, dl, np.full(len(ol), eps), ll - eps)
         out[live] = t < ll - eps
@@ -288,15 +289,17 @@ class RayCaster:
         return _mt_columns(oc, dc, cols)
 
     def _refine_t(self, o, d, tri):
-        """Exact float64 distance of rays (n, 3) on their triangles tri (n,) >= 0: t (n,) metres, inf when
-        parallel. Moller-Trumbore's t = ((o - v0) x e1) . e2 / ((d x e2) . e1) equals (v0 - o) . N / (d . N)
-        with N = e1 x e2 (scalar triple product), and N is fixed per scene: one row gather and two dots."""
+        """Exact float64 distance of rays (n, 3) on their triangles tri (n,) >= 0: t (n,) metres (non-finite
+        when parallel) and the triangles' unit normals (n, 3). Moller-Trumbore's
+        t = ((o - v0) x e1) . e2 / ((d x e2) . e1) equals (v0 - o) . N / (d . N) with N = e1 x e2 (scalar
+        triple product), and any positive multiple of N will do: the unit normal, fixed per scene, so one
+        row gather and two dot products per ray."""
         r = np.take(self._plane, tri, axis=0)
         nrm = r[:, 3:]
         num = np.einsum("ij,ij->i", r[:, :3] - o, nrm)
         den = np.einsum("ij,ij->i", d, nrm)
         with np.errstate(divide="ignore", invalid="ignore"):
-            return num / den
+            return num / den, nrm
 
     def _run(self, o, d, **kwargs):
         """Embree's own call on float64 rays: origins into its scaled float32 frame (as trimesh does)."""
@@ -304,16 +307,17 @@ class RayCaster:
         return wrap.scene.run(((o - wrap.origin) * wrap.scale).astype(np.float32), d.astype(np.float32), **kwargs)
 
     def _cast_embree(self, o, d, tmin):
-        """First hits at t >= tmin: Embree (float32) picks the triangle, Moller-Trumbore (float64) the distance."""
+        """First hits at t >= tmin: Embree (float32) picks the triangle, Moller-Trumbore (float64) the distance.
+        Returns t (n,), tri (n,) and the unit normals (n, 3) of the triangles (None after a re-cast)."""
         zero = not np.any(tmin)
         start = o if zero else o + d * tmin[:, None]
         tri = np.asarray(self._run(start, d), dtype=np.int64)  # -1 on a miss
         hit = tri >= 0
-        t = self._refine_t(o, d, np.where(hit, tri, 0))
+        t, nrm = self._refine_t(o, d, np.where(hit, tri, 0))
         t = np.where(hit & np.isfinite(t), t, np.inf)
         bad = np.flatnonzero(hit & (t < tmin))
         if len(bad) == 0:
-            return t, tri
+            return t, tri, nrm
         # a float32 hit behind tmin (the start surface itself): step past it and cast again (few rays)
         t_out = t.copy()
         tri_out = np.where(hit, tri, -1)
@@ -324,7 +328,7 @@ class RayCaster:
             tri = np.asarray(self._run(o[todo] + d[todo] * shift[:, None], d[todo]), dtype=np.int64)
             hit = tri >= 0
             idx, sh = todo[hit], shift[hit]
-            tt = self._refine_t(o[idx], d[idx], tri[hit])
+            tt = self._refine_t(o[idx], d[idx], tri[hit])[0]
             tt = np.where(np.isfinite(tt), tt, np.inf)
             good = tt >= tmin[idx]
             t_out[idx[good]] = tt[good]
@@ -333,7 +337,7 @@ class RayCaster:
             if len(todo) == 0:
                 break
             shift = np.maximum(sh[~good] * 2.0, np.maximum(tt[~good], 0.0) + self.epsilon_m)
-        return t_out, tri_out
+        return t_out, tri_out, None
 
     def _segment_box(self, o, d, tmax):
         """Clip rays to the scene's bounding box (slab method): returns t_enter, t_exit (n,)."""
