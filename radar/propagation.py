@@ -424,8 +424,11 @@ def _dot(a, b):
 
 
 def _unit(v):
+    """Unit vectors and norms of v (..., 3), normalised in place: pass a temporary (every caller here does;
+    a fresh large temporary costs its page faults, about as much as the arithmetic)."""
     norm = np.sqrt(np.einsum("...i,...i->...", v, v))
-    return v / np.where(norm > 0, norm, 1.0)[..., None], norm
+    np.divide(v, np.where(norm > 0, norm, 1.0)[..., None], out=v)
+    return v, norm
 
 
 # ------------------------------------------------------------------------------------------ the stage
@@ -1030,12 +1033,14 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
         s_e = s_ep[:, j].T  # (K, n_e)
         with np.errstate(divide="ignore", invalid="ignore"):
             frac = s_s / (s_s + s_e)  # in (0, 1) where s and the element are on the same side
-        w = e_img_p[j] - pos_k[:, None, :]  # scatterer -> element image, (K, n_e, 3)
-        q_k = w * frac[:, :, None]
-        q_k += pos_k[:, None, :]
-        # same side, Q inside the plane's beam-lit box, Q in front of the scatterer's facet (n . (Q - s) has
-        # the sign of n . w as frac > 0)
+        w = e_img_p[j]
+        w -= pos_k[:, None, :]  # scatterer -> element image, (K, n_e, 3)
+        # same side, Q in front of the scatterer's facet (n . (Q - s) has the sign of n . w as frac > 0), Q
+        # inside the plane's beam-lit box
         ok = (s_e * s_s > 0) & (np.einsum("ki,kei->ke", sc.normal[si], w) > 0)
+        q_k = w
+        q_k *= frac[:, :, None]
+        q_k += pos_k[:, None, :]
         ok &= np.all((q_k >= refl.lo[j][:, None, :]) & (q_k <= refl.hi[j][:, None, :]), axis=2)
         flat = np.flatnonzero(ok)
         k_idx, ee = np.divmod(flat, n_e)

@@ -295,16 +295,20 @@ class RayCaster:
         triple product), and any positive multiple of N will do: the unit normal, fixed per scene, so one
         row gather and two dot products per ray."""
         r = np.take(self._plane, tri, axis=0)
-        nrm = r[:, 3:]
-        num = np.einsum("ij,ij->i", r[:, :3] - o, nrm)
+        nrm, s = r[:, 3:], r[:, :3]
+        s -= o  # v0 - o, in the gathered rows (no further temporary)
+        num = np.einsum("ij,ij->i", s, nrm)
         den = np.einsum("ij,ij->i", d, nrm)
         with np.errstate(divide="ignore", invalid="ignore"):
-            return num / den, nrm
+            num /= den
+        return num, nrm
 
     def _run(self, o, d, **kwargs):
         """Embree's own call on float64 rays: origins into its scaled float32 frame (as trimesh does)."""
         wrap = self._embree
-        return wrap.scene.run(((o - wrap.origin) * wrap.scale).astype(np.float32), d.astype(np.float32), **kwargs)
+        start = o - wrap.origin
+        start *= wrap.scale
+        return wrap.scene.run(start.astype(np.float32), d.astype(np.float32), **kwargs)
 
     def _cast_embree(self, o, d, tmin):
         """First hits at t >= tmin: Embree (float32) picks the triangle, Moller-Trumbore (float64) the distance.
