@@ -813,8 +813,9 @@ def _on_plane(hits, refl: _Reflectors, j: np.ndarray, expected: np.ndarray, scal
     """Whether the hits land at the expected distance on reflector plane j."""
     d = np.asarray(hits.distance, dtype=float)
     ok = np.isfinite(d) & (np.abs(d - expected) <= 1e-7 * scale + 1e-7)
-    nh = np.asarray(hits.normal, dtype=float)
-    ok &= np.abs(np.abs(_dot(nh, refl.normal[j])) - 1.0) < 1e-9
+    at = np.flatnonzero(ok)  # the normal test only where the distance matched
+    nh = np.asarray(hits.normal, dtype=float)[at]
+    ok[at] = np.abs(np.abs(_dot(nh, refl.normal[j[at]])) - 1.0) < 1e-9
     return ok
 
 
@@ -1047,7 +1048,7 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
         jj = j[k_idx]
         q_k = q_k.reshape(-1, 3)
         rx_e = rx[ee]
-        u_eq, r_eq = _unit(q_k[flat] - rx_e)
+        u_eq, r_eq = _unit((q_k.reshape(-1, n_e, 3) - rx[None, :, :]).reshape(-1, 3)[flat])
         good = np.zeros(len(jj), dtype=bool)
         if len(jj):
             hits = counter.cast(rx_e, u_eq)
