@@ -423,6 +423,13 @@ def _dot(a, b):
     return np.einsum("...i,...i->...", a, b)
 
 
+def _rows(a: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """a[index] along the first axis for an integer index array or a boolean mask: np.take / np.compress,
+    several times faster than fancy indexing for rows of three (same values)."""
+    index = np.asarray(index)
+    return np.compress(index, a, axis=0) if index.dtype == bool else np.take(a, index, axis=0)
+
+
 def _unit(v):
     """Unit vectors and norms of v (..., 3), normalised in place: pass a temporary (every caller here does;
     a fresh large temporary costs its page faults, about as much as the arithmetic)."""
@@ -762,25 +769,26 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
     vis = np.zeros(m * n_e, dtype=bool)
     if len(front_side):
         s_f, e_f = np.divmod(front_side, n_e)
-        vis[front_side] = ~np.asarray(counter.occluded(sc.position[s_f], rx[e_f]))
+        vis[front_side] = ~np.asarray(counter.occluded(_rows(sc.position, s_f), _rows(rx, e_f)))
     pair = np.flatnonzero(vis)
     s_idx, e_idx = np.divmod(pair, n_e)
-    vr, rr = vr_all[pair], rr_all[pair]
+    vr, rr = _rows(vr_all, pair), rr_all[pair]
     g_r = _rx_gain(front, e_idx, vr, rot)
     g_r_all = np.zeros(m * n_e)  # receive gain towards each visible scatterer (the double bounces reuse it)
     g_r_all[pair] = g_r
     power = (front.tx_power_w * lam**2 * g_t[s_idx] * g_r * sig[s_idx] * sc.area_m2[s_idx]
              / (FOUR_PI_CUBED * rt[s_idx] ** 2 * rr**2 * loss))
     keep = np.flatnonzero(power > 0)
-    s_idx, e_idx, vr, rr, power = s_idx[keep], e_idx[keep], vr[keep], rr[keep], power[keep]
+    s_idx, e_idx, vr, rr, power = s_idx[keep], e_idx[keep], _rows(vr, keep), rr[keep], power[keep]
     rt_k = rt[s_idx]
-    rate = (-_dot(vt[s_idx], v_tx[None, :]) - _dot(vr, v_rx[e_idx])) / c
+    rate = (-_dot(_rows(vt, s_idx), v_tx[None, :]) - _dot(vr, _rows(v_rx, e_idx))) / c
     cls = _class_of(materials, sc.material)
     obj_k = sc.object[s_idx]
     parts.append(dict(element=e_idx, delay_s=(rt_k + rr) / c, delay_rate=rate,
                       amplitude=np.sqrt(power) * np.exp(1j * sc.phase_rad[s_idx]), direction=vr @ rot,
                       bounces=np.ones(len(s_idx), np.int64), target_class=cls[s_idx], object_id=obj_k,
-                      point=sc.position[s_idx], is_los=(obj_k == below_obj) & (rt_k - below_h <= settings.los_range_m)))
+                      point=_rows(sc.position, s_idx),
+                      is_los=(obj_k == below_obj) & (rt_k - below_h <= settings.los_range_m)))
     vis_se = vis.reshape(m, n_e) if m else np.zeros((0, n_e), dtype=bool)
 
     refl = _reflectors(sc, settings.max_reflectors, float(np.max(rt, initial=1.0)), g_t * sig * sc.area_m2 / rt**4)
@@ -814,8 +822,8 @@ def _on_plane(hits, refl: _Reflectors, j: np.ndarray, expected: np.ndarray, scal
     d = np.asarray(hits.distance, dtype=float)
     ok = np.isfinite(d) & (np.abs(d - expected) <= 1e-7 * scale + 1e-7)
     at = np.flatnonzero(ok)  # the normal test only where the distance matched
-    nh = np.asarray(hits.normal, dtype=float)[at]
-    ok[at] = np.abs(np.abs(_dot(nh, refl.normal[j[at]])) - 1.0) < 1e-9
+    nh = _rows(np.asarray(hits.normal, dtype=float), at)
+    ok[at] = np.abs(np.abs(_dot(nh, _rows(refl.normal, j[at]))) - 1.0) < 1e-9
     return ok
 
 
@@ -967,19 +975,20 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
     # ---- wall -> ground -> receiver: tx -> Q on P -> s -> element ---------------------------------
     si, j = np.nonzero(off_plane & (s_sp * s_tp[None, :] > 0) & (np.abs(s_tp) > 1e-9)[None, :])
     if len(si):
-        n, pos, s_s, s_t = big_n[j], sc.position[si], s_sp[si, j], s_tp[j]
+        n, pos, s_s, s_t = _rows(big_n, j), _rows(sc.position, si), s_sp[si, j], s_tp[j]
         t_img = tx[None, :] - 2.0 * s_t[:, None] * n
         q = pos + (s_s / (s_s + s_t))[:, None] * (t_img - pos)
         keep = inside(q, j)
-        keep[keep] = _dot(sc.normal[si[keep]], q[keep] - pos[keep]) > 0
-        si, j, n, pos, t_img, q = si[keep], j[keep], n[keep], pos[keep], t_img[keep], q[keep]
+        keep[keep] = _dot(_rows(sc.normal, si[keep]), _rows(q, keep) - _rows(pos, keep)) > 0
+        si, j = si[keep], j[keep]
+        n, pos, t_img, q = _rows(n, keep), _rows(pos, keep), _rows(t_img, keep), _rows(q, keep)
     if len(si):
         u_sq, r_sq = _unit(q - pos)
         step = 1e-9 * r_sq + 1e-9
         hits = counter.cast(pos + u_sq * step[:, None], u_sq)
         good = _on_plane(hits, refl, j, r_sq - step, r_sq)
         if np.any(good):
-            good[good] = ~np.asarray(counter.occluded(np.broadcast_to(tx, (int(good.sum()), 3)).copy(), q[good]))
+            good[good] = ~np.asarray(counter.occluded(np.broadcast_to(tx, (int(good.sum()), 3)).copy(), _rows(q, good)))
         g_idx = np.flatnonzero(good)
         # per reflection (tx -> Q -> s) first, then per visible element: the element -> scatterer legs and
         # receive gains are the direct paths' own
@@ -988,96 +997,98 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
         gk, ee = np.divmod(flat, n_e)
         if len(flat):
             gs, gj = si[g_idx], j[g_idx]
-            gn, gu_sq = n[g_idx], u_sq[g_idx]
-            u_tq, _ = _unit(q[g_idx] - tx[None, :])
-            u_img, r_img = _unit(t_img[g_idx] - sc.position[gs])
+            gn, gu_sq = _rows(n, g_idx), _rows(u_sq, g_idx)
+            u_tq, _ = _unit(_rows(q, g_idx) - tx[None, :])
+            u_img, r_img = _unit(_rows(t_img, g_idx) - _rows(sc.position, gs))
             gam = _gamma(materials, refl.material[gj], np.abs(_dot(gn, gu_sq)), settings.polarization)
-            sig_in = _sigma0(materials, sc.material[gs], np.arccos(np.clip(_dot(sc.normal[gs], gu_sq), 0.0, 1.0)))
+            th_in = np.arccos(np.clip(_dot(_rows(sc.normal, gs), gu_sq), 0.0, 1.0))
+            sig_in = _sigma0(materials, sc.material[gs], th_in)
             g_tq = _gain(front.tx_pattern, u_tq, rot)
             v_img = v_tx[None, :] - 2.0 * _dot(v_tx[None, :], gn)[:, None] * gn
             rate_in = _dot(u_img, v_img)
             ss = gs[gk]
             se = ss * n_e + ee
             vr_all, rr_all, g_r_all = element_rays
-            u_er, r_er = vr_all[se], rr_all[se]  # element -> scatterer
-            th_out = np.arccos(np.clip(-_dot(sc.normal[ss], u_er), 0.0, 1.0))
+            u_er, r_er = _rows(vr_all, se), rr_all[se]  # element -> scatterer
+            th_out = np.arccos(np.clip(-_dot(_rows(sc.normal, ss), u_er), 0.0, 1.0))
             sig_b = np.sqrt(sig_in[gk] * _sigma0(materials, sc.material[ss], th_out))
             gam, r_img = gam[gk], r_img[gk]
             power = (front.tx_power_w * lam**2 * g_tq[gk] * g_r_all[se]
                      * sig_b * sc.area_m2[ss] * np.abs(gam) ** 2 / (FOUR_PI_CUBED * r_img**2 * r_er**2 * loss))
             live = power > 0
-            rate = (rate_in[gk] - _dot(u_er, v_rx[ee])) / c
+            rate = (rate_in[gk] - _dot(u_er, _rows(v_rx, ee))) / c
             phase = sc.phase_rad[ss] + np.angle(gam)
             out.append(dict(element=ee[live], delay_s=((r_img + r_er) / c)[live], delay_rate=rate[live],
                             amplitude=(np.sqrt(power) * np.exp(1j * phase))[live], direction=(u_er @ rot)[live],
                             bounces=np.full(int(live.sum()), 2, np.int64),
                             target_class=_class_of(materials, sc.material[ss][live]),
-                            object_id=sc.object[ss][live], point=sc.position[ss][live],
+                            object_id=sc.object[ss][live], point=_rows(sc.position, ss[live]),
                             is_los=np.zeros(int(live.sum()), bool)))
 
     # ---- ground -> wall -> receiver: tx -> s -> Q on P -> element ---------------------------------
     # screened with the array centre, then exact per element
     si, j = np.nonzero(off_plane & (s_sp * s_cp[None, :] > 0))
     if len(si):
-        n, pos, s_s, s_c = big_n[j], sc.position[si], s_sp[si, j], s_cp[j]
+        n, pos, s_s, s_c = _rows(big_n, j), _rows(sc.position, si), s_sp[si, j], s_cp[j]
         q_c = pos + (s_s / (s_s + s_c))[:, None] * (centre[None, :] - 2.0 * s_c[:, None] * n - pos)
         keep = inside(q_c, j, spread)
-        keep[keep] = _dot(sc.normal[si[keep]], q_c[keep] - pos[keep]) > 0
+        keep[keep] = _dot(_rows(sc.normal, si[keep]), _rows(q_c, keep) - _rows(pos, keep)) > 0
         si, j = si[keep], j[keep]
     if len(si):
         # per (scatterer, plane) pair k and element e on (K, n_e) arrays; the element images in every plane
         # are fixed for the frame, so nothing is repeated per element but the reflection point itself
         s_ep = rx @ big_n.T - big_d[None, :]  # (n_e, p) signed distance of the elements to the planes
         e_img_p = rx[None, :, :] - 2.0 * s_ep.T[:, :, None] * big_n[:, None, :]  # (p, n_e, 3)
-        pos_k = sc.position[si]
+        pos_k = _rows(sc.position, si)
         s_s = s_sp[si, j][:, None]
         s_e = s_ep[:, j].T  # (K, n_e)
         with np.errstate(divide="ignore", invalid="ignore"):
             frac = s_s / (s_s + s_e)  # in (0, 1) where s and the element are on the same side
-        w = e_img_p[j]
+        w = _rows(e_img_p, j)
         w -= pos_k[:, None, :]  # scatterer -> element image, (K, n_e, 3)
         # same side, Q in front of the scatterer's facet (n . (Q - s) has the sign of n . w as frac > 0), Q
         # inside the plane's beam-lit box
-        ok = (s_e * s_s > 0) & (np.einsum("ki,kei->ke", sc.normal[si], w) > 0)
+        ok = (s_e * s_s > 0) & (np.einsum("ki,kei->ke", _rows(sc.normal, si), w) > 0)
         q_k = w
         q_k *= frac[:, :, None]
         q_k += pos_k[:, None, :]
-        ok &= np.all((q_k >= refl.lo[j][:, None, :]) & (q_k <= refl.hi[j][:, None, :]), axis=2)
+        ok &= np.all((q_k >= _rows(refl.lo, j)[:, None, :]) & (q_k <= _rows(refl.hi, j)[:, None, :]), axis=2)
         flat = np.flatnonzero(ok)
         k_idx, ee = np.divmod(flat, n_e)
         jj = j[k_idx]
         q_k = q_k.reshape(-1, 3)
-        rx_e = rx[ee]
-        u_eq, r_eq = _unit((q_k.reshape(-1, n_e, 3) - rx[None, :, :]).reshape(-1, 3)[flat])
+        rx_e = _rows(rx, ee)
+        u_eq, r_eq = _unit(_rows((q_k.reshape(-1, n_e, 3) - rx[None, :, :]).reshape(-1, 3), flat))
         good = np.zeros(len(jj), dtype=bool)
         if len(jj):
             hits = counter.cast(rx_e, u_eq)
             good = _on_plane(hits, refl, jj, r_eq, r_eq)
         g = np.flatnonzero(good)
         if len(g):
-            g = g[~np.asarray(counter.occluded(pos_k[k_idx[g]], q_k[flat[g]]))]
+            g = g[~np.asarray(counter.occluded(_rows(pos_k, k_idx[g]), _rows(q_k, flat[g])))]
         if len(g):
             # the rest of the path only for the candidates that passed both checks
-            ss, jj, ee, q, u_eq = si[k_idx[g]], jj[g], ee[g], q_k[flat[g]], u_eq[g]
-            nn, pos, e_img = big_n[jj], pos_k[k_idx[g]], e_img_p[jj, ee]
+            ss, jj, ee, q, u_eq = si[k_idx[g]], jj[g], ee[g], _rows(q_k, flat[g]), _rows(u_eq, g)
+            nn, pos, e_img = _rows(big_n, jj), _rows(pos_k, k_idx[g]), e_img_p[jj, ee]
             u_sq, _ = _unit(q - pos)
             u_img, r_img = _unit(e_img - pos)
             cos_q = np.abs(_dot(nn, u_sq))
             gam = _gamma(materials, refl.material[jj], cos_q, settings.polarization)
-            th_out = np.arccos(np.clip(_dot(sc.normal[ss], u_sq), 0.0, 1.0))
+            th_out = np.arccos(np.clip(_dot(_rows(sc.normal, ss), u_sq), 0.0, 1.0))
             sig_b = np.sqrt(sig[ss] * _sigma0(materials, sc.material[ss], th_out))
             power = (front.tx_power_w * lam**2 * g_t[ss] * _rx_gain(front, ee, u_eq, rot) * sig_b
                      * sc.area_m2[ss] * np.abs(gam) ** 2 / (FOUR_PI_CUBED * rt[ss] ** 2 * r_img**2 * loss))
             live = power > 0
-            v_e = v_rx[ee]
+            v_e = _rows(v_rx, ee)
             v_img = v_e - 2.0 * _dot(v_e, nn)[:, None] * nn
-            rate = (-_dot(vt[ss], v_tx[None, :]) + _dot(u_img, v_img)) / c
+            rate = (-_dot(_rows(vt, ss), v_tx[None, :]) + _dot(u_img, v_img)) / c
             phase = sc.phase_rad[ss] + np.angle(gam)
             out.append(dict(element=ee[live], delay_s=((rt[ss] + r_img) / c)[live], delay_rate=rate[live],
                             amplitude=(np.sqrt(power) * np.exp(1j * phase))[live], direction=(u_eq @ rot)[live],
                             bounces=np.full(int(live.sum()), 2, np.int64),
                             target_class=_class_of(materials, refl.material[jj][live]),
-                            object_id=refl.object[jj][live], point=q[live], is_los=np.zeros(int(live.sum()), bool)))
+                            object_id=refl.object[jj][live], point=_rows(q, live),
+                            is_los=np.zeros(int(live.sum()), bool)))
     return out
 
 

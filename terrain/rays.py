@@ -70,7 +70,7 @@ class RayHits:
         return self._o + self._d * np.where(self._hit, self.distance, np.nan)[:, None]
 
     def _make_normal(self):
-        nrm = self._owner._normal[self._tc] if self._nrm is None else self._nrm
+        nrm = np.take(self._owner._normal, self._tc, axis=0) if self._nrm is None else self._nrm
         sign = np.where(np.einsum("ij,ij->i", nrm, self._d) > 0, -1.0, 1.0)
         return nrm * np.where(self._hit, sign, np.nan)[:, None]
 
@@ -248,7 +248,7 @@ class RayCaster:
         if np.all(live):
             ol, dl, ll = o, d, length
         else:
-            ol, dl, ll = o[live], d[live], length[live]
+            ol, dl, ll = np.compress(live, o, axis=0), np.compress(live, d, axis=0), length[live]
         if self.backend == "embree":
             # fast any-hit query in float32 on the segment shortened by eps at both ends, then confirm the
             # candidates with the float64-refined first hit
