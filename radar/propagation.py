@@ -504,7 +504,8 @@ def select_scatterers(scene, tx_world: np.ndarray, dirs_world: np.ndarray, solid
     obj = _hits_object(hits, n)[idx]
     cos_i = np.abs(_dot(normal_view, dirs_world[idx]))
     keep = cos_i > 1e-9
-    idx, point, normal_view, tri, mat, obj, cos_i = (a[keep] for a in (idx, point, normal_view, tri, mat, obj, cos_i))
+    idx, point, normal_view, tri, mat, obj, cos_i = (
+        _rows(a, keep) for a in (idx, point, normal_view, tri, mat, obj, cos_i))
     area = dist[idx] ** 2 * solid_angle[idx] / cos_i
     omega = solid_angle[idx].copy()
 
@@ -1015,15 +1016,15 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
             gam, r_img = gam[gk], r_img[gk]
             power = (front.tx_power_w * lam**2 * g_tq[gk] * g_r_all[se]
                      * sig_b * sc.area_m2[ss] * np.abs(gam) ** 2 / (FOUR_PI_CUBED * r_img**2 * r_er**2 * loss))
-            live = power > 0
+            live = np.flatnonzero(power > 0)
             rate = (rate_in[gk] - _dot(u_er, _rows(v_rx, ee))) / c
             phase = sc.phase_rad[ss] + np.angle(gam)
             out.append(dict(element=ee[live], delay_s=((r_img + r_er) / c)[live], delay_rate=rate[live],
-                            amplitude=(np.sqrt(power) * np.exp(1j * phase))[live], direction=(u_er @ rot)[live],
-                            bounces=np.full(int(live.sum()), 2, np.int64),
+                            amplitude=(np.sqrt(power) * np.exp(1j * phase))[live],
+                            direction=_rows(u_er, live) @ rot, bounces=np.full(len(live), 2, np.int64),
                             target_class=_class_of(materials, sc.material[ss][live]),
                             object_id=sc.object[ss][live], point=_rows(sc.position, ss[live]),
-                            is_los=np.zeros(int(live.sum()), bool)))
+                            is_los=np.zeros(len(live), bool)))
 
     # ---- ground -> wall -> receiver: tx -> s -> Q on P -> element ---------------------------------
     # screened with the array centre, then exact per element
@@ -1078,17 +1079,17 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
             sig_b = np.sqrt(sig[ss] * _sigma0(materials, sc.material[ss], th_out))
             power = (front.tx_power_w * lam**2 * g_t[ss] * _rx_gain(front, ee, u_eq, rot) * sig_b
                      * sc.area_m2[ss] * np.abs(gam) ** 2 / (FOUR_PI_CUBED * rt[ss] ** 2 * r_img**2 * loss))
-            live = power > 0
+            live = np.flatnonzero(power > 0)
             v_e = _rows(v_rx, ee)
             v_img = v_e - 2.0 * _dot(v_e, nn)[:, None] * nn
             rate = (-_dot(_rows(vt, ss), v_tx[None, :]) + _dot(u_img, v_img)) / c
             phase = sc.phase_rad[ss] + np.angle(gam)
             out.append(dict(element=ee[live], delay_s=((rt[ss] + r_img) / c)[live], delay_rate=rate[live],
-                            amplitude=(np.sqrt(power) * np.exp(1j * phase))[live], direction=(u_eq @ rot)[live],
-                            bounces=np.full(int(live.sum()), 2, np.int64),
+                            amplitude=(np.sqrt(power) * np.exp(1j * phase))[live],
+                            direction=_rows(u_eq, live) @ rot, bounces=np.full(len(live), 2, np.int64),
                             target_class=_class_of(materials, refl.material[jj][live]),
                             object_id=refl.object[jj][live], point=_rows(q, live),
-                            is_los=np.zeros(int(live.sum()), bool)))
+                            is_los=np.zeros(len(live), bool)))
     return out
 
 
