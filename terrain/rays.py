@@ -194,6 +194,7 @@ class RayCaster:
             from trimesh.ray.ray_pyembree import RayMeshIntersector
 
             self._embree = RayMeshIntersector(mesh, scale_to_box=True)._scene
+            self._origin_tile = np.zeros(0)
         else:
             import fcl
 
@@ -304,11 +305,17 @@ class RayCaster:
         return num, nrm
 
     def _run(self, o, d, **kwargs):
-        """Embree's own call on float64 rays: origins into its scaled float32 frame (as trimesh does)."""
+        """Embree's own call on float64 rays: origins into its scaled float32 frame, (o - origin) * scale
+        rounded to float32 as trimesh does. The origin is subtracted as a flat array against a tiled copy
+        kept per scene (a (n, 3) - (3,) broadcast runs an inner loop of three)."""
         wrap = self._embree
-        start = o - wrap.origin
+        n = len(o)
+        if len(self._origin_tile) < 3 * n:
+            reps = max(n, 2 * len(self._origin_tile) // 3)
+            self._origin_tile = np.tile(np.asarray(wrap.origin, dtype=np.float64), reps)
+        start = np.subtract(np.ascontiguousarray(o).reshape(-1), self._origin_tile[: 3 * n])
         start *= wrap.scale
-        return wrap.scene.run(start.astype(np.float32), d.astype(np.float32), **kwargs)
+        return wrap.scene.run(start.astype(np.float32).reshape(n, 3), d.astype(np.float32), **kwargs)
 
     def _cast_embree(self, o, d, tmin):
         """First hits at t >= tmin: Embree (float32) picks the triangle, Moller-Trumbore (float64) the distance.
