@@ -1036,41 +1036,50 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
         keep[keep] = _dot(_rows(sc.normal, si[keep]), _rows(q_c, keep) - _rows(pos, keep)) > 0
         si, j = si[keep], j[keep]
     if len(si):
-        # per (scatterer, plane) pair k and element e on (K, n_e) arrays; the element images in every plane
-        # are fixed for the frame, so nothing is repeated per element but the reflection point itself
+        # per (scatterer, plane) pair k and element e; the element images in every plane are fixed for the
+        # frame, so nothing is repeated per element but the reflection point itself. Column layout
+        # (coordinate, element, pair): every broadcast runs along the pairs, not three at a time.
         s_ep = rx @ big_n.T - big_d[None, :]  # (n_e, p) signed distance of the elements to the planes
         e_img_p = rx[None, :, :] - 2.0 * s_ep.T[:, :, None] * big_n[:, None, :]  # (p, n_e, 3)
-        pos_k = _rows(sc.position, si)
-        s_s = s_sp[si, j][:, None]
-        s_e = s_ep[:, j].T  # (K, n_e)
+        n_k = len(si)
+        pos_c = np.ascontiguousarray(_rows(sc.position, si).T)  # (3, K)
+        nrm_c = np.ascontiguousarray(_rows(sc.normal, si).T)
+        s_s = s_sp[si, j]  # (K,)
+        s_e = np.take(s_ep, j, axis=1)  # (n_e, K)
         with np.errstate(divide="ignore", invalid="ignore"):
             frac = s_s / (s_s + s_e)  # in (0, 1) where s and the element are on the same side
-        w = _rows(e_img_p, j)
-        w -= pos_k[:, None, :]  # scatterer -> element image, (K, n_e, 3)
+        w = np.take(np.ascontiguousarray(e_img_p.transpose(2, 1, 0)), j, axis=2)  # (3, n_e, K)
+        w -= pos_c[:, None, :]  # scatterer -> element image
         # same side, Q in front of the scatterer's facet (n . (Q - s) has the sign of n . w as frac > 0), Q
         # inside the plane's beam-lit box
-        ok = (s_e * s_s > 0) & (np.einsum("ki,kei->ke", _rows(sc.normal, si), w) > 0)
-        q_k = w
-        q_k *= frac[:, :, None]
-        q_k += pos_k[:, None, :]
-        ok &= np.all((q_k >= _rows(refl.lo, j)[:, None, :]) & (q_k <= _rows(refl.hi, j)[:, None, :]), axis=2)
-        flat = np.flatnonzero(ok)
+        ok = (s_e * s_s > 0) & (nrm_c[0] * w[0] + nrm_c[1] * w[1] + nrm_c[2] * w[2] > 0)
+        q_c = w
+        q_c *= frac
+        q_c += pos_c[:, None, :]  # (3, n_e, K) reflection points
+        lo_c, hi_c = _rows(refl.lo, j).T, _rows(refl.hi, j).T
+        ok &= np.all((q_c >= lo_c[:, None, :]) & (q_c <= hi_c[:, None, :]), axis=0)
+        flat = np.flatnonzero(ok.T)  # candidates in (pair, element) order
         k_idx, ee = np.divmod(flat, n_e)
+        col = ee * n_k + k_idx  # the candidates in the flattened (element, pair) axis
         jj = j[k_idx]
-        q_k = q_k.reshape(-1, 3)
+        q_c = q_c.reshape(3, -1)
         rx_e = _rows(rx, ee)
-        u_eq, r_eq = _unit(_rows((q_k.reshape(-1, n_e, 3) - rx[None, :, :]).reshape(-1, 3), flat))
+        v_c = np.take((q_c.reshape(3, n_e, n_k) - rx.T[:, :, None]).reshape(3, -1), col, axis=1)  # (3, N)
+        r_eq = np.sqrt(v_c[0] * v_c[0] + v_c[1] * v_c[1] + v_c[2] * v_c[2])
+        v_c /= np.where(r_eq > 0, r_eq, 1.0)
+        u_eq = np.ascontiguousarray(v_c.T)
         good = np.zeros(len(jj), dtype=bool)
         if len(jj):
             hits = counter.cast(rx_e, u_eq)
             good = _on_plane(hits, refl, jj, r_eq, r_eq)
         g = np.flatnonzero(good)
         if len(g):
-            g = g[~np.asarray(counter.occluded(_rows(pos_k, k_idx[g]), _rows(q_k, flat[g])))]
+            g = g[~np.asarray(counter.occluded(np.take(pos_c, k_idx[g], axis=1).T, np.take(q_c, col[g], axis=1).T))]
         if len(g):
             # the rest of the path only for the candidates that passed both checks
-            ss, jj, ee, q, u_eq = si[k_idx[g]], jj[g], ee[g], _rows(q_k, flat[g]), _rows(u_eq, g)
-            nn, pos, e_img = _rows(big_n, jj), _rows(pos_k, k_idx[g]), e_img_p[jj, ee]
+            ss, jj, ee, u_eq = si[k_idx[g]], jj[g], ee[g], _rows(u_eq, g)
+            q, pos = np.take(q_c, col[g], axis=1).T, np.take(pos_c, k_idx[g], axis=1).T
+            nn, e_img = _rows(big_n, jj), e_img_p[jj, ee]
             u_sq, _ = _unit(q - pos)
             u_img, r_img = _unit(e_img - pos)
             cos_q = np.abs(_dot(nn, u_sq))

@@ -315,7 +315,8 @@ class RayCaster:
             self._origin_tile = np.tile(np.asarray(wrap.origin, dtype=np.float64), reps)
         start = np.subtract(np.ascontiguousarray(o).reshape(-1), self._origin_tile[: 3 * n])
         start *= wrap.scale
-        return wrap.scene.run(start.astype(np.float32).reshape(n, 3), d.astype(np.float32), **kwargs)
+        return wrap.scene.run(start.astype(np.float32).reshape(n, 3), np.ascontiguousarray(d, dtype=np.float32),
+                              **kwargs)
 
     def _cast_embree(self, o, d, tmin):
         """First hits at t >= tmin: Embree (float32) picks the triangle, Moller-Trumbore (float64) the distance.
