@@ -765,15 +765,23 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
     g_t = _gain(front.tx_pattern, vt, rot) if m else np.zeros(0)
     # every scatterer against every element, flat in (scatterer, element) order; occlusion rays for the pairs
     # on the scatterer's front side, the rest of the path only for the visible ones
-    vr_all, rr_all = _unit((sc.position[:, None, :] - rx[None, :, :]).reshape(-1, 3))  # element -> scatterer
-    front_side = np.flatnonzero(np.einsum("mi,mei->me", sc.normal, vr_all.reshape(m, n_e, 3)).ravel() < 0)
+    # element -> scatterer unit vectors in column layout (coordinate, element, scatterer), so the broadcasts
+    # run along the scatterers: pair s * n_e + e is column e * m + s
+    vr_c = (np.ascontiguousarray(sc.position.T)[:, None, :] - rx.T[:, :, None]).reshape(3, -1)
+    rr_c = np.sqrt(vr_c[0] * vr_c[0] + vr_c[1] * vr_c[1] + vr_c[2] * vr_c[2])
+    vr_c /= np.where(rr_c > 0, rr_c, 1.0)
+    nrm_c = np.ascontiguousarray(sc.normal.T)[:, None, :]
+    v3 = vr_c.reshape(3, n_e, m)
+    facing = nrm_c[0] * v3[0] + nrm_c[1] * v3[1] + nrm_c[2] * v3[2]  # (n_e, m)
+    front_side = np.flatnonzero((facing < 0).T)
     vis = np.zeros(m * n_e, dtype=bool)
     if len(front_side):
         s_f, e_f = np.divmod(front_side, n_e)
         vis[front_side] = ~np.asarray(counter.occluded(_rows(sc.position, s_f), _rows(rx, e_f)))
     pair = np.flatnonzero(vis)
     s_idx, e_idx = np.divmod(pair, n_e)
-    vr, rr = _rows(vr_all, pair), rr_all[pair]
+    col = e_idx * m + s_idx
+    vr, rr = np.take(vr_c, col, axis=1).T, rr_c[col]
     g_r = _rx_gain(front, e_idx, vr, rot)
     g_r_all = np.zeros(m * n_e)  # receive gain towards each visible scatterer (the double bounces reuse it)
     g_r_all[pair] = g_r
@@ -803,7 +811,7 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
     # ---------------------------------------------------------------------- double bounces
     if settings.max_bounces >= 2 and len(refl.offset) and m:
         parts.extend(_double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot, lam, loss,
-                                     settings, sig, g_t, rt, vt, theta_t, vis_se, (vr_all, rr_all, g_r_all)))
+                                     settings, sig, g_t, rt, vt, theta_t, vis_se, (vr_c, rr_c, g_r_all)))
     if settings.max_bounces >= 2 and int(spec.sum()) >= 2:
         parts.append(_double_specular(counter, materials, front, refl, spec, tx, rx, v_tx, v_rx, rot, lam, loss,
                                       settings))
@@ -1009,8 +1017,9 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
             rate_in = _dot(u_img, v_img)
             ss = gs[gk]
             se = ss * n_e + ee
-            vr_all, rr_all, g_r_all = element_rays
-            u_er, r_er = _rows(vr_all, se), rr_all[se]  # element -> scatterer
+            vr_c, rr_c, g_r_all = element_rays
+            col = ee * len(sc.area_m2) + ss
+            u_er, r_er = np.take(vr_c, col, axis=1).T, rr_c[col]  # element -> scatterer
             th_out = np.arccos(np.clip(-_dot(_rows(sc.normal, ss), u_er), 0.0, 1.0))
             sig_b = np.sqrt(sig_in[gk] * _sigma0(materials, sc.material[ss], th_out))
             gam, r_img = gam[gk], r_img[gk]
