@@ -960,6 +960,31 @@ def _empty_parts():
                 bounces=zi, target_class=zi, object_id=zi, point=np.zeros((0, 3)), is_los=np.zeros(0, bool))
 
 
+def _plane_screen(sc: Scatterers, refl: _Reflectors, s_sp: np.ndarray, s_xp: np.ndarray, img: np.ndarray,
+                  cond: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(scatterer, plane) pairs whose specular point towards an image lies on the plane's beam-lit box.
+
+    The point is q = s + f (X' - s), f = s_s / (s_s + s_x), on the segment from scatterer s to the image
+    X' of a point X in plane P (X' = img[P], s_s and s_x the signed distances of s and X to P). Kept: the
+    pairs with ``cond`` (m, p), q inside P's box grown by ``margin`` and q in front of the scatterer's facet.
+    Evaluated on (coordinate, plane, scatterer) columns. Returns si, j (scatterer-major order) and q (K, 3).
+    """
+    pos_c = np.ascontiguousarray(sc.position.T)[:, None, :]  # (3, 1, m)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        s_ps = s_sp.T
+        frac = s_ps / (s_ps + s_xp[:, None])  # (p, m)
+        q = img.T[:, :, None] - pos_c
+        q *= frac
+        q += pos_c  # (3, p, m)
+        keep = cond.T & np.all((q >= (refl.lo - margin).T[:, :, None]) & (q <= (refl.hi + margin).T[:, :, None]),
+                               axis=0)
+        qd = q - pos_c
+        nrm = np.ascontiguousarray(sc.normal.T)
+        keep &= nrm[0] * qd[0] + nrm[1] * qd[1] + nrm[2] * qd[2] > 0
+    si, j = np.nonzero(keep.T)
+    return si, j, q[:, j, si].T
+
+
 def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot, lam, loss, settings, sig, g_t,
                     rt, vt, theta_t, vis_se, element_rays):
     """Diffuse + specular double bounces (module docstring, step 4): a list of path-array dicts.
@@ -978,20 +1003,12 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
     spread = float(np.max(np.linalg.norm(rx - centre, axis=1), initial=0.0))
     out = []
 
-    def inside(q, j, margin=0.0):
-        return np.all((q >= refl.lo[j] - margin) & (q <= refl.hi[j] + margin), axis=1)
-
     # ---- wall -> ground -> receiver: tx -> Q on P -> s -> element ---------------------------------
-    si, j = np.nonzero(off_plane & (s_sp * s_tp[None, :] > 0) & (np.abs(s_tp) > 1e-9)[None, :])
+    t_img_p = tx[None, :] - 2.0 * s_tp[:, None] * big_n  # (p, 3) transmitter mirrored in each plane
+    si, j, q = _plane_screen(sc, refl, s_sp, s_tp, t_img_p,
+                             off_plane & (s_sp * s_tp[None, :] > 0) & (np.abs(s_tp) > 1e-9)[None, :], 0.0)
     if len(si):
-        n, pos, s_s, s_t = _rows(big_n, j), _rows(sc.position, si), s_sp[si, j], s_tp[j]
-        t_img = tx[None, :] - 2.0 * s_t[:, None] * n
-        q = pos + (s_s / (s_s + s_t))[:, None] * (t_img - pos)
-        keep = inside(q, j)
-        keep[keep] = _dot(_rows(sc.normal, si[keep]), _rows(q, keep) - _rows(pos, keep)) > 0
-        si, j = si[keep], j[keep]
-        n, pos, t_img, q = _rows(n, keep), _rows(pos, keep), _rows(t_img, keep), _rows(q, keep)
-    if len(si):
+        n, pos, t_img = _rows(big_n, j), _rows(sc.position, si), _rows(t_img_p, j)
         u_sq, r_sq = _unit(q - pos)
         step = 1e-9 * r_sq + 1e-9
         hits = counter.cast(pos + u_sq * step[:, None], u_sq)
@@ -1037,13 +1054,8 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
 
     # ---- ground -> wall -> receiver: tx -> s -> Q on P -> element ---------------------------------
     # screened with the array centre, then exact per element
-    si, j = np.nonzero(off_plane & (s_sp * s_cp[None, :] > 0))
-    if len(si):
-        n, pos, s_s, s_c = _rows(big_n, j), _rows(sc.position, si), s_sp[si, j], s_cp[j]
-        q_c = pos + (s_s / (s_s + s_c))[:, None] * (centre[None, :] - 2.0 * s_c[:, None] * n - pos)
-        keep = inside(q_c, j, spread)
-        keep[keep] = _dot(_rows(sc.normal, si[keep]), _rows(q_c, keep) - _rows(pos, keep)) > 0
-        si, j = si[keep], j[keep]
+    si, j, _ = _plane_screen(sc, refl, s_sp, s_cp, centre[None, :] - 2.0 * s_cp[:, None] * big_n,
+                             off_plane & (s_sp * s_cp[None, :] > 0), spread)
     if len(si):
         # per (scatterer, plane) pair k and element e; the element images in every plane are fixed for the
         # frame, so nothing is repeated per element but the reflection point itself. Column layout
