@@ -48,15 +48,16 @@ class RayHits:
     needs distances pays for distances only) and then kept; the arrays are read-only.
     """
 
-    __slots__ = ("_cache", "_d", "_hit", "_nrm", "_o", "_owner", "_tc", "distance", "triangle")
+    __slots__ = ("_cache", "_d", "_dn", "_hit", "_nrm", "_o", "_owner", "_tc", "distance", "triangle")
 
-    def __init__(self, owner, origins, directions, t, tri, normals=None):
+    def __init__(self, owner, origins, directions, t, tri, normals=None, d_dot_n=None):
         # t and tri come from a backend with inf and -1 on the misses already (fresh arrays, kept)
         hit = tri >= 0
         # origins may be the caller's array: keep a copy, so a later change there cannot move the points
         self._owner, self._o, self._d, self._hit = owner, origins.copy(), directions, hit
         self._tc = np.where(hit, tri, 0)
         self._nrm = normals  # (n, 3) unit normals of the triangles tc when the backend gathered them already
+        self._dn = d_dot_n  # (n,) direction . normal with them
         self.distance = _frozen(t)
         self.triangle = _frozen(tri)
         self._cache = {}
@@ -70,8 +71,12 @@ class RayHits:
         return self._o + self._d * np.where(self._hit, self.distance, np.nan)[:, None]
 
     def _make_normal(self):
-        nrm = np.take(self._owner._normal, self._tc, axis=0) if self._nrm is None else self._nrm
-        sign = np.where(np.einsum("ij,ij->i", nrm, self._d) > 0, -1.0, 1.0)
+        if self._nrm is None:
+            nrm = np.take(self._owner._normal, self._tc, axis=0)
+            dn = np.einsum("ij,ij->i", nrm, self._d)
+        else:
+            nrm, dn = self._nrm, self._dn
+        sign = np.where(dn > 0, -1.0, 1.0)
         return nrm * np.where(self._hit, sign, np.nan)[:, None]
 
     def _make_material(self):
@@ -183,9 +188,10 @@ class RayCaster:
         n = np.cross(self._e1, self._e2)
         norm = np.linalg.norm(n, axis=1)
         self._normal = n / np.where(norm > 0, norm, 1.0)[:, None]
-        # per triangle, one row: first vertex and unit normal (the float64 refinement of an Embree hit
+        # per triangle, one row: unit normal and plane offset n . v0 (the float64 refinement of an Embree hit
         # gathers one row per ray, and the hit normals come from the same rows)
-        self._plane = np.ascontiguousarray(np.column_stack([self._v0, self._normal]))
+        offset = np.einsum("ij,ij->i", self._normal, self._v0)
+        self._plane = np.ascontiguousarray(np.column_stack([self._normal, offset]))
         self.bounds = np.asarray(mesh.bounds, dtype=np.float64)
         self.scale = float(np.linalg.norm(self.bounds[1] - self.bounds[0])) or 1.0
         #: distance the open segments of :meth:`occluded` leave out at each end (float32 self-hits)
@@ -223,8 +229,8 @@ class RayCaster:
         o, d = self._check_rays(origins, directions)
         tmin = np.broadcast_to(np.asarray(tmin, dtype=np.float64), (len(o),))
         if self.backend == "embree":
-            t, tri, nrm = self._cast_embree(o, d, tmin)
-            return RayHits(self, o, d, t, tri, nrm)
+            t, tri, nrm, dn = self._cast_embree(o, d, tmin)
+            return RayHits(self, o, d, t, tri, nrm, dn)
         t, tri = self._cast_fcl(o, d, tmin, np.full(len(o), np.inf))
         return self._hits(o, d, t, tri)
 
@@ -291,18 +297,17 @@ class RayCaster:
 
     def _refine_t(self, o, d, tri):
         """Exact float64 distance of rays (n, 3) on their triangles tri (n,) >= 0: t (n,) metres (non-finite
-        when parallel) and the triangles' unit normals (n, 3). Moller-Trumbore's
+        when parallel), the triangles' unit normals (n, 3) and d . n (n,). Moller-Trumbore's
         t = ((o - v0) x e1) . e2 / ((d x e2) . e1) equals (v0 - o) . N / (d . N) with N = e1 x e2 (scalar
-        triple product), and any positive multiple of N will do: the unit normal, fixed per scene, so one
-        row gather and two dot products per ray."""
+        triple product); any positive multiple of N will do, so with the unit normal n and the plane offset
+        n . v0, both fixed per scene, t = (n . v0 - n . o) / (n . d): one row gather and two dot products."""
         r = np.take(self._plane, tri, axis=0)
-        nrm, s = r[:, 3:], r[:, :3]
-        s -= o  # v0 - o, in the gathered rows (no further temporary)
-        num = np.einsum("ij,ij->i", s, nrm)
+        nrm = r[:, :3]
+        num = r[:, 3] - np.einsum("ij,ij->i", o, nrm)
         den = np.einsum("ij,ij->i", d, nrm)
         with np.errstate(divide="ignore", invalid="ignore"):
             num /= den
-        return num, nrm
+        return num, nrm, den
 
     def _run(self, o, d, **kwargs):
         """Embree's own call on float64 rays: origins into its scaled float32 frame, (o - origin) * scale
@@ -325,11 +330,11 @@ class RayCaster:
         start = o if zero else o + d * tmin[:, None]
         tri = np.asarray(self._run(start, d), dtype=np.int64)  # -1 on a miss
         hit = tri >= 0
-        t, nrm = self._refine_t(o, d, np.where(hit, tri, 0))
+        t, nrm, dn = self._refine_t(o, d, np.where(hit, tri, 0))
         t = np.where(hit & np.isfinite(t), t, np.inf)
         bad = np.flatnonzero(hit & (t < tmin))
         if len(bad) == 0:
-            return t, tri, nrm
+            return t, tri, nrm, dn
         # a float32 hit behind tmin (the start surface itself): step past it and cast again (few rays)
         t_out = t.copy()
         tri_out = np.where(hit, tri, -1)
@@ -349,7 +354,7 @@ class RayCaster:
             if len(todo) == 0:
                 break
             shift = np.maximum(sh[~good] * 2.0, np.maximum(tt[~good], 0.0) + self.epsilon_m)
-        return t_out, tri_out, None
+        return t_out, tri_out, None, None
 
     def _segment_box(self, o, d, tmax):
         """Clip rays to the scene's bounding box (slab method): returns t_enter, t_exit (n,)."""
