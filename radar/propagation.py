@@ -627,17 +627,22 @@ def _reflectors(sc: Scatterers, max_reflectors: int, scale_m: float, weight: np.
     n_groups = len(first)
     total = np.bincount(inverse, weights=weight)
     order = np.argsort(-total, kind="stable")[:max_reflectors]
-    lo = np.full((n_groups, 3), np.inf)
-    hi = np.full((n_groups, 3), -np.inf)
-    np.minimum.at(lo, inverse, sc.position)
-    np.maximum.at(hi, inverse, sc.position)
+    # box of the kept groups' scatterers: their members sorted by rank, then one reduceat per quantity
+    rank = np.full(n_groups, -1)
+    rank[order] = np.arange(len(order))
+    r = rank[inverse]
+    members = np.flatnonzero(r >= 0)
+    members = members[np.argsort(r[members], kind="stable")]
+    starts = np.flatnonzero(np.diff(r[members], prepend=-1))
+    pos = np.take(sc.position, members, axis=0)
+    lo = np.minimum.reduceat(pos, starts, axis=0)
+    hi = np.maximum.reduceat(pos, starts, axis=0)
     # reflection points are searched within the beam-lit part of the plane, grown by two of its largest cells
-    largest = np.zeros(n_groups)
-    np.maximum.at(largest, inverse, sc.cell_m)
+    largest = np.maximum.reduceat(sc.cell_m[members], starts)
     margin = 2.0 * largest + 1e-9 * scale_m
     f = first[order]
     return _Reflectors(sc.plane_normal[f], sc.plane_offset[f], sc.material[f], sc.object[f],
-                       lo[order] - margin[order, None], hi[order] + margin[order, None])
+                       lo - margin[:, None], hi + margin[:, None])
 
 
 def _material_table(materials: Mapping[int, RadioMaterial], ids: np.ndarray):
