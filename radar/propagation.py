@@ -799,7 +799,7 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
     cls = _class_of(materials, sc.material)
     obj_k = sc.object[s_idx]
     parts.append(dict(element=e_idx, delay_s=(rt_k + rr) / c, delay_rate=rate,
-                      amplitude=np.sqrt(power) * np.exp(1j * sc.phase_rad[s_idx]), direction=vr @ rot,
+                      amplitude=np.sqrt(power) * np.exp(1j * sc.phase_rad)[s_idx], direction=vr @ rot,
                       bounces=np.ones(len(s_idx), np.int64), target_class=cls[s_idx], object_id=obj_k,
                       point=_rows(sc.position, s_idx),
                       is_los=(obj_k == below_obj) & (rt_k - below_h <= settings.los_range_m)))

@@ -76,8 +76,10 @@ class RayHits:
             dn = np.einsum("ij,ij->i", nrm, self._d)
         else:
             nrm, dn = self._nrm, self._dn
-        sign = np.where(dn > 0, -1.0, 1.0)
-        return nrm * np.where(self._hit, sign, np.nan)[:, None]
+        factor = np.where(self._hit, np.where(dn > 0, -1.0, 1.0), np.nan)
+        out = np.empty((3, len(factor)))  # columns: the broadcast runs along the rays, not three at a time
+        np.multiply(nrm.T, factor, out=out)
+        return out.T
 
     def _make_material(self):
         return np.where(self._hit, np.take(self._owner.triangle_material, self._tc), -1)
@@ -262,12 +264,15 @@ class RayCaster:
             tfar = ((ll - 2.0 * eps) * self._embree.scale).astype(np.float32)
             res = self._run(ol + dl * eps, dl, dists=tfar, query="OCCLUDED")
             maybe = np.flatnonzero(np.asarray(res) != -1)
-            t = np.full(len(ol), np.inf)
-            if len(maybe):
-                t[maybe] = self._cast_embree(ol[maybe], dl[maybe], np.full(len(maybe), eps))[0]
+            if len(maybe) == 0:  # the usual case: nothing in the way of any segment
+                return out
+            blocked = np.zeros(len(ol), dtype=bool)
+            t = self._cast_embree(np.take(ol, maybe, axis=0), np.take(dl, maybe, axis=0), np.full(len(maybe), eps))[0]
+            blocked[maybe] = t < ll[maybe] - eps
         else:
             t, _ = self._cast_fcl(ol, dl, np.full(len(ol), eps), ll - eps)
-        out[live] = t < ll - eps
+            blocked = t < ll - eps
+        out[live] = blocked
         return out
 
     # ---------------------------------------------------------------------------------------- internals
