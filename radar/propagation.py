@@ -1131,7 +1131,9 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
 def stage_rays_per_second(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEnd, pose: Pose,
                           seed: int, settings: PropagationSettings | None = None, repeats: int = 3) -> dict:
     """Throughput of :func:`propagate`: rays it hands to the scene (beam, checks, occlusion, multipath) per
-    second of the whole stage, best of ``repeats`` (benchmark helper, not a test)."""
+    second of the whole stage, best of ``repeats`` (benchmark helper, not a test). The benchmark's
+    ray_efficiency pairs a frame with raw Embree in one run: ``terrain.bench.ray_stage_benchmark`` with
+    :func:`benchmark_frame`."""
     import time
 
     propagate(scene, materials, front, pose, seed, settings)  # warm caches (beam rays)

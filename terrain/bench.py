@@ -1,6 +1,7 @@
 """Benchmark helpers (for ``flightsim bench``): raw Embree first-hit rays per second on a reference scene,
-and the load time of a large generated scene. The propagation stage's own rays per second is measured by
-:func:`radar.propagation.stage_rays_per_second` on the same scene, so ray_efficiency = stage / raw.
+and the load time of a large generated scene. :func:`ray_stage_benchmark` measures raw Embree and the
+propagation stage (a frame built by the radar side, e.g. ``radar.propagation.benchmark_frame``) on the same
+scene in one run, back to back, so ray_efficiency = stage / raw holds on a shared machine.
 """
 
 from __future__ import annotations
