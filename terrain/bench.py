@@ -113,8 +113,9 @@ def ray_stage_benchmark(make_stage, quick: bool = False, seed: int = 0, repeats:
     Returns
     -------
     dict with ``raw_embree_rays_per_s`` (first-hit rays per second of Embree's own call on float32 rays
-    already in its frame, median), ``propagation_rays_per_s`` (rays per frame / median frame time),
-    ``ray_efficiency`` (median over the repeats of stage / raw, each pair taken back to back),
+    already in its frame, median), ``propagation_rays_per_s`` (rays per frame / frame time, median),
+    ``ray_efficiency`` (median over the repeats of stage / raw, each pair taken back to back, each timed
+    run right after an untimed run of the same work),
     ``rays_per_frame``, ``n_elements``, ``heightfield_city_load_s`` (median total) and the medians' inputs.
     """
     import statistics
@@ -129,17 +130,22 @@ def ray_stage_benchmark(make_stage, quick: bool = False, seed: int = 0, repeats:
     rays = int(frame())
     raw, stage, ratio, frame_s = [], [], [], []
     for _ in range(repeats):
+        # each timed run right after an untimed run of the same work (its own warm-up), raw and stage
+        # back to back so that both see the same machine load
+        run(o32, d32)
         t0 = time.perf_counter()
         run(o32, d32)
         t1 = time.perf_counter()
-        n = int(frame())
+        frame()
         t2 = time.perf_counter()
+        n = int(frame())
+        t3 = time.perf_counter()
         if n != rays:
             raise RuntimeError("frame: ray count changed between repeats of the same frame")
         raw.append(len(o32) / (t1 - t0))
-        stage.append(rays / (t2 - t1))
+        stage.append(rays / (t3 - t2))
         ratio.append(stage[-1] / raw[-1])
-        frame_s.append(t2 - t1)
+        frame_s.append(t3 - t2)
     out = {"raw_embree_rays_per_s": statistics.median(raw), "propagation_rays_per_s": statistics.median(stage),
            "ray_efficiency": statistics.median(ratio), "rays_per_frame": rays, "n_elements": int(n_elements),
            "propagation_frame_s": statistics.median(frame_s), "reference_triangles": scene.n_triangles}
