@@ -289,10 +289,14 @@ class RayCaster:
         d = self._check_points(directions, "directions")
         if o.shape != d.shape:
             raise TerrainError(f"directions: shape {d.shape} differs from origins {o.shape}")
-        norm = np.sqrt(np.einsum("ij,ij->i", d, d))
-        if np.any(norm == 0):
+        sq = np.einsum("ij,ij->i", d, d)
+        if np.any(sq == 0):
             raise TerrainError("directions: zero-length direction")
-        return o, d / norm[:, None]
+        if np.all(np.abs(sq - 1.0) <= 1e-15):
+            # unit to rounding already (the radar's rays are): dividing would only move the last bit; a copy
+            # keeps the hits independent of the caller's array
+            return o, d.copy()
+        return o, d / np.sqrt(sq)[:, None]
 
     def _refine(self, o, d, tri):
         """Exact float64 distance of rays (n, 3) on their triangles tri (n,) >= 0: (t, u, v)."""
