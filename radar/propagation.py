@@ -795,7 +795,10 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
     keep = np.flatnonzero(power > 0)
     s_idx, e_idx, vr, rr, power = s_idx[keep], e_idx[keep], _rows(vr, keep), rr[keep], power[keep]
     rt_k = rt[s_idx]
-    rate = (-_dot(_rows(vt, s_idx), v_tx[None, :]) - _dot(vr, _rows(v_rx, e_idx))) / c
+    vt_vtx = _dot(vt, v_tx[None, :])  # per scatterer, shared by its elements
+    v3 = vr_c.reshape(3, n_e, m)
+    vr_vrx = (v3[0] * v_rx[:, 0, None] + v3[1] * v_rx[:, 1, None] + v3[2] * v_rx[:, 2, None]).reshape(-1)
+    rate = (-vt_vtx[s_idx] - vr_vrx[e_idx * m + s_idx]) / c
     cls = _class_of(materials, sc.material)
     obj_k = sc.object[s_idx]
     parts.append(dict(element=e_idx, delay_s=(rt_k + rr) / c, delay_rate=rate,
@@ -816,7 +819,7 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
     # ---------------------------------------------------------------------- double bounces
     if settings.max_bounces >= 2 and len(refl.offset) and m:
         parts.extend(_double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot, lam, loss,
-                                     settings, sig, g_t, rt, vt, theta_t, vis_se, (vr_c, rr_c, g_r_all)))
+                                     settings, sig, g_t, rt, vt_vtx, theta_t, vis_se, (vr_c, rr_c, g_r_all, vr_vrx)))
     if settings.max_bounces >= 2 and int(spec.sum()) >= 2:
         parts.append(_double_specular(counter, materials, front, refl, spec, tx, rx, v_tx, v_rx, rot, lam, loss,
                                       settings))
@@ -991,7 +994,7 @@ def _plane_screen(sc: Scatterers, refl: _Reflectors, s_sp: np.ndarray, s_xp: np.
 
 
 def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot, lam, loss, settings, sig, g_t,
-                    rt, vt, theta_t, vis_se, element_rays):
+                    rt, vt_vtx, theta_t, vis_se, element_rays):
     """Diffuse + specular double bounces (module docstring, step 4): a list of path-array dicts.
 
     Candidates are screened on the (scatterer, reflector) matrix first (sides of the plane, reflection point
@@ -1039,7 +1042,7 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
             rate_in = _dot(u_img, v_img)
             ss = gs[gk]
             se = ss * n_e + ee
-            vr_c, rr_c, g_r_all = element_rays
+            vr_c, rr_c, g_r_all, vr_vrx = element_rays
             col = ee * len(sc.area_m2) + ss
             u_er, r_er = np.take(vr_c, col, axis=1).T, rr_c[col]  # element -> scatterer
             th_out = np.arccos(np.clip(-_dot(_rows(sc.normal, ss), u_er), 0.0, 1.0))
@@ -1048,7 +1051,7 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
             power = (front.tx_power_w * lam**2 * g_tq[gk] * g_r_all[se]
                      * sig_b * sc.area_m2[ss] * np.abs(gam) ** 2 / (FOUR_PI_CUBED * r_img**2 * r_er**2 * loss))
             live = np.flatnonzero(power > 0)
-            rate = (rate_in[gk] - _dot(u_er, _rows(v_rx, ee))) / c
+            rate = (rate_in[gk] - vr_vrx[col]) / c
             phase = sc.phase_rad[ss] + np.angle(gam)
             out.append(dict(element=ee[live], delay_s=((r_img + r_er) / c)[live], delay_rate=rate[live],
                             amplitude=(np.sqrt(power) * np.exp(1j * phase))[live],
@@ -1117,7 +1120,7 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
             live = np.flatnonzero(power > 0)
             v_e = _rows(v_rx, ee)
             v_img = v_e - 2.0 * _dot(v_e, nn)[:, None] * nn
-            rate = (-_dot(_rows(vt, ss), v_tx[None, :]) + _dot(u_img, v_img)) / c
+            rate = (-vt_vtx[ss] + _dot(u_img, v_img)) / c
             phase = sc.phase_rad[ss] + np.angle(gam)
             out.append(dict(element=ee[live], delay_s=((rt[ss] + r_img) / c)[live], delay_rate=rate[live],
                             amplitude=(np.sqrt(power) * np.exp(1j * phase))[live],
