@@ -423,9 +423,19 @@ def _dot(a, b):
     return np.einsum("...i,...i->...", a, b)
 
 
+def _rows(a: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """a[index] along the first axis for an integer index array or a boolean mask: np.take / np.compress,
+    several times faster than fancy indexing for rows of three (same values)."""
+    index = np.asarray(index)
+    return np.compress(index, a, axis=0) if index.dtype == bool else np.take(a, index, axis=0)
+
+
 def _unit(v):
+    """Unit vectors and norms of v (..., 3), normalised in place: pass a temporary (every caller here does;
+    a fresh large temporary costs its page faults, about as much as the arithmetic)."""
     norm = np.sqrt(np.einsum("...i,...i->...", v, v))
-    return v / np.where(norm > 0, norm, 1.0)[..., None], norm
+    np.divide(v, np.where(norm > 0, norm, 1.0)[..., None], out=v)
+    return v, norm
 
 
 # ------------------------------------------------------------------------------------------ the stage
@@ -494,7 +504,8 @@ def select_scatterers(scene, tx_world: np.ndarray, dirs_world: np.ndarray, solid
     obj = _hits_object(hits, n)[idx]
     cos_i = np.abs(_dot(normal_view, dirs_world[idx]))
     keep = cos_i > 1e-9
-    idx, point, normal_view, tri, mat, obj, cos_i = (a[keep] for a in (idx, point, normal_view, tri, mat, obj, cos_i))
+    idx, point, normal_view, tri, mat, obj, cos_i = (
+        _rows(a, keep) for a in (idx, point, normal_view, tri, mat, obj, cos_i))
     area = dist[idx] ** 2 * solid_angle[idx] / cos_i
     omega = solid_angle[idx].copy()
 
@@ -616,17 +627,22 @@ def _reflectors(sc: Scatterers, max_reflectors: int, scale_m: float, weight: np.
     n_groups = len(first)
     total = np.bincount(inverse, weights=weight)
     order = np.argsort(-total, kind="stable")[:max_reflectors]
-    lo = np.full((n_groups, 3), np.inf)
-    hi = np.full((n_groups, 3), -np.inf)
-    np.minimum.at(lo, inverse, sc.position)
-    np.maximum.at(hi, inverse, sc.position)
+    # box of the kept groups' scatterers: their members sorted by rank, then one reduceat per quantity
+    rank = np.full(n_groups, -1)
+    rank[order] = np.arange(len(order))
+    r = rank[inverse]
+    members = np.flatnonzero(r >= 0)
+    members = members[np.argsort(r[members], kind="stable")]
+    starts = np.flatnonzero(np.diff(r[members], prepend=-1))
+    pos = np.take(sc.position, members, axis=0)
+    lo = np.minimum.reduceat(pos, starts, axis=0)
+    hi = np.maximum.reduceat(pos, starts, axis=0)
     # reflection points are searched within the beam-lit part of the plane, grown by two of its largest cells
-    largest = np.zeros(n_groups)
-    np.maximum.at(largest, inverse, sc.cell_m)
+    largest = np.maximum.reduceat(sc.cell_m[members], starts)
     margin = 2.0 * largest + 1e-9 * scale_m
     f = first[order]
     return _Reflectors(sc.plane_normal[f], sc.plane_offset[f], sc.material[f], sc.object[f],
-                       lo[order] - margin[order, None], hi[order] + margin[order, None])
+                       lo - margin[:, None], hi + margin[:, None])
 
 
 def _material_table(materials: Mapping[int, RadioMaterial], ids: np.ndarray):
@@ -637,17 +653,34 @@ def _material_table(materials: Mapping[int, RadioMaterial], ids: np.ndarray):
         raise ConfigError(f"materials: no RadioMaterial for material id {missing[0]} hit by the beam")
 
 
+def _material_ids(mat_ids: np.ndarray) -> np.ndarray:
+    """The distinct material ids present, ascending (a bincount: a handful of materials, not a sort)."""
+    ids = np.asarray(mat_ids, dtype=np.int64)
+    if len(ids) == 0:
+        return ids
+    lo = int(ids.min())
+    return np.flatnonzero(np.bincount(ids - lo)) + lo
+
+
 def _sigma0(materials, mat_ids: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    present = _material_ids(mat_ids)
     out = np.zeros(len(mat_ids))
-    for mid in np.unique(mat_ids):  # a handful of materials, not scatterers
+    if len(present) == 1:
+        out[:] = materials[int(present[0])].sigma0_of(theta)
+        return out
+    for mid in present:  # a handful of materials, not scatterers
         sel = mat_ids == mid
         out[sel] = materials[int(mid)].sigma0_of(theta[sel])
     return out
 
 
 def _gamma(materials, mat_ids, cos_inc, polarization):
+    present = _material_ids(mat_ids)
+    if len(present) == 1:
+        te, tm = fresnel_coefficients(cos_inc, materials[int(present[0])].permittivity)
+        return np.asarray(te if polarization == "te" else tm, dtype=complex)
     out = np.zeros(len(mat_ids), dtype=complex)
-    for mid in np.unique(mat_ids):
+    for mid in present:
         sel = mat_ids == mid
         te, tm = fresnel_coefficients(cos_inc[sel], materials[int(mid)].permittivity)
         out[sel] = te if polarization == "te" else tm
@@ -735,26 +768,44 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
     theta_t = np.arccos(cos_t)
     sig = _sigma0(materials, sc.material, theta_t) if m else np.zeros(0)
     g_t = _gain(front.tx_pattern, vt, rot) if m else np.zeros(0)
-    s_idx = np.repeat(np.arange(m), n_e)
-    e_idx = np.tile(np.arange(n_e), m)
-    vr, rr = _unit(sc.position[s_idx] - rx[e_idx])  # element -> scatterer
-    front_side = _dot(sc.normal[s_idx], -vr) > 0
-    vis = np.zeros(len(s_idx), dtype=bool)
-    if np.any(front_side):
-        vis[front_side] = ~np.asarray(counter.occluded(sc.position[s_idx[front_side]], rx[e_idx[front_side]]))
+    # every scatterer against every element, flat in (scatterer, element) order; occlusion rays for the pairs
+    # on the scatterer's front side, the rest of the path only for the visible ones
+    # element -> scatterer unit vectors in column layout (coordinate, element, scatterer), so the broadcasts
+    # run along the scatterers: pair s * n_e + e is column e * m + s
+    vr_c = (np.ascontiguousarray(sc.position.T)[:, None, :] - rx.T[:, :, None]).reshape(3, -1)
+    rr_c = np.sqrt(vr_c[0] * vr_c[0] + vr_c[1] * vr_c[1] + vr_c[2] * vr_c[2])
+    vr_c /= np.where(rr_c > 0, rr_c, 1.0)
+    nrm_c = np.ascontiguousarray(sc.normal.T)[:, None, :]
+    v3 = vr_c.reshape(3, n_e, m)
+    facing = nrm_c[0] * v3[0] + nrm_c[1] * v3[1] + nrm_c[2] * v3[2]  # (n_e, m)
+    front_side = np.flatnonzero((facing < 0).T)
+    vis = np.zeros(m * n_e, dtype=bool)
+    if len(front_side):
+        s_f, e_f = np.divmod(front_side, n_e)
+        vis[front_side] = ~np.asarray(counter.occluded(_rows(sc.position, s_f), _rows(rx, e_f)))
+    pair = np.flatnonzero(vis)
+    s_idx, e_idx = np.divmod(pair, n_e)
+    col = e_idx * m + s_idx
+    vr, rr = np.take(vr_c, col, axis=1).T, rr_c[col]
     g_r = _rx_gain(front, e_idx, vr, rot)
+    g_r_all = np.zeros(m * n_e)  # receive gain towards each visible scatterer (the double bounces reuse it)
+    g_r_all[pair] = g_r
     power = (front.tx_power_w * lam**2 * g_t[s_idx] * g_r * sig[s_idx] * sc.area_m2[s_idx]
              / (FOUR_PI_CUBED * rt[s_idx] ** 2 * rr**2 * loss))
-    keep = vis & (power > 0)
-    delay = (rt[s_idx] + rr) / c
-    rate = (-_dot(vt[s_idx], v_tx[None, :]) - _dot(vr, v_rx[e_idx])) / c
+    keep = np.flatnonzero(power > 0)
+    s_idx, e_idx, vr, rr, power = s_idx[keep], e_idx[keep], _rows(vr, keep), rr[keep], power[keep]
+    rt_k = rt[s_idx]
+    vt_vtx = _dot(vt, v_tx[None, :])  # per scatterer, shared by its elements
+    v3 = vr_c.reshape(3, n_e, m)
+    vr_vrx = (v3[0] * v_rx[:, 0, None] + v3[1] * v_rx[:, 1, None] + v3[2] * v_rx[:, 2, None]).reshape(-1)
+    rate = (-vt_vtx[s_idx] - vr_vrx[e_idx * m + s_idx]) / c
     cls = _class_of(materials, sc.material)
-    los = (sc.object[s_idx] == below_obj) & (rt[s_idx] - below_h <= settings.los_range_m)
-    parts.append(dict(element=e_idx[keep], delay_s=delay[keep], delay_rate=rate[keep],
-                      amplitude=np.sqrt(power[keep]) * np.exp(1j * sc.phase_rad[s_idx][keep]),
-                      direction=(vr[keep] @ rot), bounces=np.ones(keep.sum(), np.int64),
-                      target_class=cls[s_idx][keep], object_id=sc.object[s_idx][keep],
-                      point=sc.position[s_idx][keep], is_los=los[keep]))
+    obj_k = sc.object[s_idx]
+    parts.append(dict(element=e_idx, delay_s=(rt_k + rr) / c, delay_rate=rate,
+                      amplitude=np.sqrt(power) * np.exp(1j * sc.phase_rad)[s_idx], direction=vr @ rot,
+                      bounces=np.ones(len(s_idx), np.int64), target_class=cls[s_idx], object_id=obj_k,
+                      point=_rows(sc.position, s_idx),
+                      is_los=(obj_k == below_obj) & (rt_k - below_h <= settings.los_range_m)))
     vis_se = vis.reshape(m, n_e) if m else np.zeros((0, n_e), dtype=bool)
 
     refl = _reflectors(sc, settings.max_reflectors, float(np.max(rt, initial=1.0)), g_t * sig * sc.area_m2 / rt**4)
@@ -768,7 +819,7 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
     # ---------------------------------------------------------------------- double bounces
     if settings.max_bounces >= 2 and len(refl.offset) and m:
         parts.extend(_double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot, lam, loss,
-                                     settings, sig, g_t, rt, vt, theta_t, vis_se))
+                                     settings, sig, g_t, rt, vt_vtx, theta_t, vis_se, (vr_c, rr_c, g_r_all, vr_vrx)))
     if settings.max_bounces >= 2 and int(spec.sum()) >= 2:
         parts.append(_double_specular(counter, materials, front, refl, spec, tx, rx, v_tx, v_rx, rot, lam, loss,
                                       settings))
@@ -787,8 +838,9 @@ def _on_plane(hits, refl: _Reflectors, j: np.ndarray, expected: np.ndarray, scal
     """Whether the hits land at the expected distance on reflector plane j."""
     d = np.asarray(hits.distance, dtype=float)
     ok = np.isfinite(d) & (np.abs(d - expected) <= 1e-7 * scale + 1e-7)
-    nh = np.asarray(hits.normal, dtype=float)
-    ok &= np.abs(np.abs(_dot(nh, refl.normal[j])) - 1.0) < 1e-9
+    at = np.flatnonzero(ok)  # the normal test only where the distance matched
+    nh = _rows(np.asarray(hits.normal, dtype=float), at)
+    ok[at] = np.abs(np.abs(_dot(nh, _rows(refl.normal, j[at]))) - 1.0) < 1e-9
     return ok
 
 
@@ -916,8 +968,33 @@ def _empty_parts():
                 bounces=zi, target_class=zi, object_id=zi, point=np.zeros((0, 3)), is_los=np.zeros(0, bool))
 
 
+def _plane_screen(sc: Scatterers, refl: _Reflectors, s_sp: np.ndarray, s_xp: np.ndarray, img: np.ndarray,
+                  cond: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(scatterer, plane) pairs whose specular point towards an image lies on the plane's beam-lit box.
+
+    The point is q = s + f (X' - s), f = s_s / (s_s + s_x), on the segment from scatterer s to the image
+    X' of a point X in plane P (X' = img[P], s_s and s_x the signed distances of s and X to P). Kept: the
+    pairs with ``cond`` (m, p), q inside P's box grown by ``margin`` and q in front of the scatterer's facet.
+    Evaluated on (coordinate, plane, scatterer) columns. Returns si, j (scatterer-major order) and q (K, 3).
+    """
+    pos_c = np.ascontiguousarray(sc.position.T)[:, None, :]  # (3, 1, m)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        s_ps = s_sp.T
+        frac = s_ps / (s_ps + s_xp[:, None])  # (p, m)
+        q = img.T[:, :, None] - pos_c
+        q *= frac
+        q += pos_c  # (3, p, m)
+        keep = cond.T & np.all((q >= (refl.lo - margin).T[:, :, None]) & (q <= (refl.hi + margin).T[:, :, None]),
+                               axis=0)
+        qd = q - pos_c
+        nrm = np.ascontiguousarray(sc.normal.T)
+        keep &= nrm[0] * qd[0] + nrm[1] * qd[1] + nrm[2] * qd[2] > 0
+    si, j = np.nonzero(keep.T)
+    return si, j, q[:, j, si].T
+
+
 def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot, lam, loss, settings, sig, g_t,
-                    rt, vt, theta_t, vis_se):
+                    rt, vt_vtx, theta_t, vis_se, element_rays):
     """Diffuse + specular double bounces (module docstring, step 4): a list of path-array dicts.
 
     Candidates are screened on the (scatterer, reflector) matrix first (sides of the plane, reflection point
@@ -934,109 +1011,132 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
     spread = float(np.max(np.linalg.norm(rx - centre, axis=1), initial=0.0))
     out = []
 
-    def inside(q, j, margin=0.0):
-        return np.all((q >= refl.lo[j] - margin) & (q <= refl.hi[j] + margin), axis=1)
-
     # ---- wall -> ground -> receiver: tx -> Q on P -> s -> element ---------------------------------
-    si, j = np.nonzero(off_plane & (s_sp * s_tp[None, :] > 0) & (np.abs(s_tp) > 1e-9)[None, :])
+    t_img_p = tx[None, :] - 2.0 * s_tp[:, None] * big_n  # (p, 3) transmitter mirrored in each plane
+    si, j, q = _plane_screen(sc, refl, s_sp, s_tp, t_img_p,
+                             off_plane & (s_sp * s_tp[None, :] > 0) & (np.abs(s_tp) > 1e-9)[None, :], 0.0)
     if len(si):
-        n, pos, s_s, s_t = big_n[j], sc.position[si], s_sp[si, j], s_tp[j]
-        t_img = tx[None, :] - 2.0 * s_t[:, None] * n
-        q = pos + (s_s / (s_s + s_t))[:, None] * (t_img - pos)
-        keep = inside(q, j)
-        keep[keep] = _dot(sc.normal[si[keep]], q[keep] - pos[keep]) > 0
-        si, j, n, pos, t_img, q = si[keep], j[keep], n[keep], pos[keep], t_img[keep], q[keep]
-    if len(si):
+        n, pos, t_img = _rows(big_n, j), _rows(sc.position, si), _rows(t_img_p, j)
         u_sq, r_sq = _unit(q - pos)
         step = 1e-9 * r_sq + 1e-9
         hits = counter.cast(pos + u_sq * step[:, None], u_sq)
         good = _on_plane(hits, refl, j, r_sq - step, r_sq)
         if np.any(good):
-            good[good] = ~np.asarray(counter.occluded(np.broadcast_to(tx, (int(good.sum()), 3)).copy(), q[good]))
+            good[good] = ~np.asarray(counter.occluded(np.broadcast_to(tx, (int(good.sum()), 3)).copy(), _rows(q, good)))
         g_idx = np.flatnonzero(good)
-        pair = np.repeat(g_idx, n_e)
-        ee = np.tile(np.arange(n_e), len(g_idx))
-        seen = vis_se[si[pair], ee]
-        pair, ee = pair[seen], ee[seen]
-        if len(pair):
-            ss, jj, nn = si[pair], j[pair], n[pair]
-            u_tq, _ = _unit(q[pair] - tx[None, :])
-            u_er, r_er = _unit(sc.position[ss] - rx[ee])  # element -> scatterer
-            u_img, r_img = _unit(t_img[pair] - sc.position[ss])
-            cos_q = np.abs(_dot(nn, u_sq[pair]))
-            gam = _gamma(materials, refl.material[jj], cos_q, settings.polarization)
-            th_in = np.arccos(np.clip(_dot(sc.normal[ss], u_sq[pair]), 0.0, 1.0))
-            th_out = np.arccos(np.clip(-_dot(sc.normal[ss], u_er), 0.0, 1.0))
-            sig_b = np.sqrt(_sigma0(materials, sc.material[ss], th_in) * _sigma0(materials, sc.material[ss], th_out))
-            power = (front.tx_power_w * lam**2 * _gain(front.tx_pattern, u_tq, rot) * _rx_gain(front, ee, u_er, rot)
+        # per reflection (tx -> Q -> s) first, then per visible element: the element -> scatterer legs and
+        # receive gains are the direct paths' own
+        seen = vis_se[si[g_idx]]  # (G, n_e)
+        flat = np.flatnonzero(seen)
+        gk, ee = np.divmod(flat, n_e)
+        if len(flat):
+            gs, gj = si[g_idx], j[g_idx]
+            gn, gu_sq = _rows(n, g_idx), _rows(u_sq, g_idx)
+            u_tq, _ = _unit(_rows(q, g_idx) - tx[None, :])
+            u_img, r_img = _unit(_rows(t_img, g_idx) - _rows(sc.position, gs))
+            gam = _gamma(materials, refl.material[gj], np.abs(_dot(gn, gu_sq)), settings.polarization)
+            th_in = np.arccos(np.clip(_dot(_rows(sc.normal, gs), gu_sq), 0.0, 1.0))
+            sig_in = _sigma0(materials, sc.material[gs], th_in)
+            g_tq = _gain(front.tx_pattern, u_tq, rot)
+            v_img = v_tx[None, :] - 2.0 * _dot(v_tx[None, :], gn)[:, None] * gn
+            rate_in = _dot(u_img, v_img)
+            ss = gs[gk]
+            se = ss * n_e + ee
+            vr_c, rr_c, g_r_all, vr_vrx = element_rays
+            col = ee * len(sc.area_m2) + ss
+            u_er, r_er = np.take(vr_c, col, axis=1).T, rr_c[col]  # element -> scatterer
+            th_out = np.arccos(np.clip(-_dot(_rows(sc.normal, ss), u_er), 0.0, 1.0))
+            sig_b = np.sqrt(sig_in[gk] * _sigma0(materials, sc.material[ss], th_out))
+            gam, r_img = gam[gk], r_img[gk]
+            power = (front.tx_power_w * lam**2 * g_tq[gk] * g_r_all[se]
                      * sig_b * sc.area_m2[ss] * np.abs(gam) ** 2 / (FOUR_PI_CUBED * r_img**2 * r_er**2 * loss))
-            live = power > 0
-            v_img = v_tx[None, :] - 2.0 * _dot(v_tx[None, :], nn)[:, None] * nn
-            rate = (_dot(u_img, v_img) - _dot(u_er, v_rx[ee])) / c
+            live = np.flatnonzero(power > 0)
+            rate = (rate_in[gk] - vr_vrx[col]) / c
             phase = sc.phase_rad[ss] + np.angle(gam)
             out.append(dict(element=ee[live], delay_s=((r_img + r_er) / c)[live], delay_rate=rate[live],
-                            amplitude=(np.sqrt(power) * np.exp(1j * phase))[live], direction=(u_er @ rot)[live],
-                            bounces=np.full(int(live.sum()), 2, np.int64),
+                            amplitude=(np.sqrt(power) * np.exp(1j * phase))[live],
+                            direction=_rows(u_er, live) @ rot, bounces=np.full(len(live), 2, np.int64),
                             target_class=_class_of(materials, sc.material[ss][live]),
-                            object_id=sc.object[ss][live], point=sc.position[ss][live],
-                            is_los=np.zeros(int(live.sum()), bool)))
+                            object_id=sc.object[ss][live], point=_rows(sc.position, ss[live]),
+                            is_los=np.zeros(len(live), bool)))
 
     # ---- ground -> wall -> receiver: tx -> s -> Q on P -> element ---------------------------------
     # screened with the array centre, then exact per element
-    si, j = np.nonzero(off_plane & (s_sp * s_cp[None, :] > 0))
+    si, j, _ = _plane_screen(sc, refl, s_sp, s_cp, centre[None, :] - 2.0 * s_cp[:, None] * big_n,
+                             off_plane & (s_sp * s_cp[None, :] > 0), spread)
     if len(si):
-        n, pos, s_s, s_c = big_n[j], sc.position[si], s_sp[si, j], s_cp[j]
-        q_c = pos + (s_s / (s_s + s_c))[:, None] * (centre[None, :] - 2.0 * s_c[:, None] * n - pos)
-        keep = inside(q_c, j, spread)
-        keep[keep] = _dot(sc.normal[si[keep]], q_c[keep] - pos[keep]) > 0
-        si, j = si[keep], j[keep]
-    if len(si):
-        cand = np.repeat(np.arange(len(si)), n_e)
-        ee = np.tile(np.arange(n_e), len(si))
-        ss, jj = si[cand], j[cand]
-        nn, dd = big_n[jj], big_d[jj]
-        pos = sc.position[ss]
-        s_s = s_sp[ss, jj]
-        s_e = _dot(nn, rx[ee]) - dd
-        e_img = rx[ee] - 2.0 * s_e[:, None] * nn
-        q = pos + (s_s / (s_s + s_e))[:, None] * (e_img - pos)
-        ok = (s_e * s_s > 0) & inside(q, jj) & (_dot(sc.normal[ss], q - pos) > 0)
-        ss, jj, ee, nn, pos, e_img, q = ss[ok], jj[ok], ee[ok], nn[ok], pos[ok], e_img[ok], q[ok]
-        u_eq, r_eq = _unit(q - rx[ee])
-        good = np.zeros(len(ss), dtype=bool)
-        if len(ss):
-            hits = counter.cast(rx[ee], u_eq)
+        # per (scatterer, plane) pair k and element e; the element images in every plane are fixed for the
+        # frame, so nothing is repeated per element but the reflection point itself. Column layout
+        # (coordinate, element, pair): every broadcast runs along the pairs, not three at a time.
+        s_ep = rx @ big_n.T - big_d[None, :]  # (n_e, p) signed distance of the elements to the planes
+        e_img_p = rx[None, :, :] - 2.0 * s_ep.T[:, :, None] * big_n[:, None, :]  # (p, n_e, 3)
+        n_k = len(si)
+        pos_c = np.ascontiguousarray(_rows(sc.position, si).T)  # (3, K)
+        nrm_c = np.ascontiguousarray(_rows(sc.normal, si).T)
+        s_s = s_sp[si, j]  # (K,)
+        s_e = np.take(s_ep, j, axis=1)  # (n_e, K)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            frac = s_s / (s_s + s_e)  # in (0, 1) where s and the element are on the same side
+        w = np.take(np.ascontiguousarray(e_img_p.transpose(2, 1, 0)), j, axis=2)  # (3, n_e, K)
+        w -= pos_c[:, None, :]  # scatterer -> element image
+        # same side, Q in front of the scatterer's facet (n . (Q - s) has the sign of n . w as frac > 0), Q
+        # inside the plane's beam-lit box
+        ok = (s_e * s_s > 0) & (nrm_c[0] * w[0] + nrm_c[1] * w[1] + nrm_c[2] * w[2] > 0)
+        q_c = w
+        q_c *= frac
+        q_c += pos_c[:, None, :]  # (3, n_e, K) reflection points
+        lo_c, hi_c = _rows(refl.lo, j).T, _rows(refl.hi, j).T
+        ok &= np.all((q_c >= lo_c[:, None, :]) & (q_c <= hi_c[:, None, :]), axis=0)
+        flat = np.flatnonzero(ok.T)  # candidates in (pair, element) order
+        k_idx, ee = np.divmod(flat, n_e)
+        col = ee * n_k + k_idx  # the candidates in the flattened (element, pair) axis
+        jj = j[k_idx]
+        q_c = q_c.reshape(3, -1)
+        rx_e = _rows(rx, ee)
+        v_c = np.take((q_c.reshape(3, n_e, n_k) - rx.T[:, :, None]).reshape(3, -1), col, axis=1)  # (3, N)
+        r_eq = np.sqrt(v_c[0] * v_c[0] + v_c[1] * v_c[1] + v_c[2] * v_c[2])
+        v_c /= np.where(r_eq > 0, r_eq, 1.0)
+        u_eq = np.ascontiguousarray(v_c.T)
+        good = np.zeros(len(jj), dtype=bool)
+        if len(jj):
+            hits = counter.cast(rx_e, u_eq)
             good = _on_plane(hits, refl, jj, r_eq, r_eq)
-        if np.any(good):
-            good[good] = ~np.asarray(counter.occluded(pos[good], q[good]))
-        if np.any(good):
-            g = good
-            ss, jj, ee, nn, pos, e_img, q, u_eq = ss[g], jj[g], ee[g], nn[g], pos[g], e_img[g], q[g], u_eq[g]
+        g = np.flatnonzero(good)
+        if len(g):
+            g = g[~np.asarray(counter.occluded(np.take(pos_c, k_idx[g], axis=1).T, np.take(q_c, col[g], axis=1).T))]
+        if len(g):
+            # the rest of the path only for the candidates that passed both checks
+            ss, jj, ee, u_eq = si[k_idx[g]], jj[g], ee[g], _rows(u_eq, g)
+            q, pos = np.take(q_c, col[g], axis=1).T, np.take(pos_c, k_idx[g], axis=1).T
+            nn, e_img = _rows(big_n, jj), e_img_p[jj, ee]
             u_sq, _ = _unit(q - pos)
             u_img, r_img = _unit(e_img - pos)
             cos_q = np.abs(_dot(nn, u_sq))
             gam = _gamma(materials, refl.material[jj], cos_q, settings.polarization)
-            th_out = np.arccos(np.clip(_dot(sc.normal[ss], u_sq), 0.0, 1.0))
+            th_out = np.arccos(np.clip(_dot(_rows(sc.normal, ss), u_sq), 0.0, 1.0))
             sig_b = np.sqrt(sig[ss] * _sigma0(materials, sc.material[ss], th_out))
             power = (front.tx_power_w * lam**2 * g_t[ss] * _rx_gain(front, ee, u_eq, rot) * sig_b
                      * sc.area_m2[ss] * np.abs(gam) ** 2 / (FOUR_PI_CUBED * rt[ss] ** 2 * r_img**2 * loss))
-            live = power > 0
-            v_e = v_rx[ee]
+            live = np.flatnonzero(power > 0)
+            v_e = _rows(v_rx, ee)
             v_img = v_e - 2.0 * _dot(v_e, nn)[:, None] * nn
-            rate = (-_dot(vt[ss], v_tx[None, :]) + _dot(u_img, v_img)) / c
+            rate = (-vt_vtx[ss] + _dot(u_img, v_img)) / c
             phase = sc.phase_rad[ss] + np.angle(gam)
             out.append(dict(element=ee[live], delay_s=((rt[ss] + r_img) / c)[live], delay_rate=rate[live],
-                            amplitude=(np.sqrt(power) * np.exp(1j * phase))[live], direction=(u_eq @ rot)[live],
-                            bounces=np.full(int(live.sum()), 2, np.int64),
+                            amplitude=(np.sqrt(power) * np.exp(1j * phase))[live],
+                            direction=_rows(u_eq, live) @ rot, bounces=np.full(len(live), 2, np.int64),
                             target_class=_class_of(materials, refl.material[jj][live]),
-                            object_id=refl.object[jj][live], point=q[live], is_los=np.zeros(int(live.sum()), bool)))
+                            object_id=refl.object[jj][live], point=_rows(q, live),
+                            is_los=np.zeros(len(live), bool)))
     return out
 
 
 def stage_rays_per_second(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEnd, pose: Pose,
                           seed: int, settings: PropagationSettings | None = None, repeats: int = 3) -> dict:
     """Throughput of :func:`propagate`: rays it hands to the scene (beam, checks, occlusion, multipath) per
-    second of the whole stage, best of ``repeats`` (benchmark helper, not a test)."""
+    second of the whole stage, best of ``repeats`` (benchmark helper, not a test). The benchmark's
+    ray_efficiency pairs a frame with raw Embree in one run: ``terrain.bench.ray_stage_benchmark`` with
+    :func:`benchmark_frame`."""
     import time
 
     propagate(scene, materials, front, pose, seed, settings)  # warm caches (beam rays)
@@ -1046,3 +1146,47 @@ def stage_rays_per_second(scene, materials: Mapping[int, RadioMaterial], front: 
         _, stats = propagate(scene, materials, front, pose, seed, settings, return_stats=True)
         best = min(best, time.perf_counter() - t0)
     return {"rays_per_s": stats["rays"] / best, "seconds": best, **stats}
+
+
+def benchmark_frame(caster, material_specs: Mapping[int, Mapping], seed: int, n_elements: int = 8,
+                    preset: str = "landing_paper", position_m=(7.0, -3.0, 60.0),
+                    settings: PropagationSettings | None = None):
+    """One reference propagation frame for the ray-stage benchmark (``terrain.bench.ray_stage_benchmark``).
+
+    Parameters
+    ----------
+    caster : object with ``cast`` and ``occluded`` (:mod:`radar.geometry`)
+    material_specs : mapping int -> dict
+        The scene's materials as plain data (``Scene.material_specs()``), see :meth:`RadioMaterial.from_spec`.
+    seed : int
+        The scene's seed.
+    n_elements : int
+        Receive elements of a uniform linear array at half a wavelength along body y.
+    preset : str
+        Radar preset (:mod:`radar.presets`) giving carrier, power, patterns and loss.
+    position_m : (3,) float, metres
+        Aircraft position (level, heading north, at rest).
+
+    Returns
+    -------
+    (frame, n_elements): ``frame()`` runs :func:`propagate` once and returns the rays it handed to the scene
+    (beam, checks, multipath and occlusion rays).
+    """
+    from radar import presets
+
+    pre = presets.get(preset)
+    tx, rx = pre.budget.antenna_patterns()
+    lam = SPEED_OF_LIGHT_M_S / pre.fmcw.carrier_hz
+    pos = np.zeros((int(n_elements), 3))
+    pos[:, 1] = (np.arange(n_elements) - 0.5 * (n_elements - 1)) * 0.5 * lam
+    front = RadarFrontEnd(pre.fmcw.carrier_hz, pre.budget.tx_power_w, tx, rx, rx_positions_m=pos,
+                          loss_db=pre.budget.feeder_loss_db)
+    materials = {int(i): RadioMaterial.from_spec(spec, pre.fmcw.carrier_hz) for i, spec in material_specs.items()}
+    pose = Pose(np.asarray(position_m, dtype=float))
+    settings = settings or PropagationSettings()
+
+    def frame() -> int:
+        _, stats = propagate(caster, materials, front, pose, int(seed), settings, return_stats=True)
+        return stats["rays"]
+
+    return frame, front.n_elements

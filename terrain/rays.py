@@ -48,15 +48,18 @@ class RayHits:
     needs distances pays for distances only) and then kept; the arrays are read-only.
     """
 
-    __slots__ = ("_cache", "_d", "_hit", "_o", "_owner", "_tc", "distance", "triangle")
+    __slots__ = ("_cache", "_d", "_dn", "_hit", "_nrm", "_o", "_owner", "_tc", "distance", "triangle")
 
-    def __init__(self, owner, origins, directions, t, tri):
+    def __init__(self, owner, origins, directions, t, tri, normals=None, d_dot_n=None):
+        # t and tri come from a backend with inf and -1 on the misses already (fresh arrays, kept)
         hit = tri >= 0
         # origins may be the caller's array: keep a copy, so a later change there cannot move the points
         self._owner, self._o, self._d, self._hit = owner, origins.copy(), directions, hit
         self._tc = np.where(hit, tri, 0)
-        self.distance = _frozen(np.where(hit, t, np.inf))
-        self.triangle = _frozen(np.where(hit, tri, -1))
+        self._nrm = normals  # (n, 3) unit normals of the triangles tc when the backend gathered them already
+        self._dn = d_dot_n  # (n,) direction . normal with them
+        self.distance = _frozen(t)
+        self.triangle = _frozen(tri)
         self._cache = {}
 
     def _get(self, name):
@@ -68,9 +71,15 @@ class RayHits:
         return self._o + self._d * np.where(self._hit, self.distance, np.nan)[:, None]
 
     def _make_normal(self):
-        nrm = self._owner._normal[self._tc]
-        sign = np.where(np.einsum("ij,ij->i", nrm, self._d) > 0, -1.0, 1.0)
-        return nrm * np.where(self._hit, sign, np.nan)[:, None]
+        if self._nrm is None:
+            nrm = np.take(self._owner._normal, self._tc, axis=0)
+            dn = np.einsum("ij,ij->i", nrm, self._d)
+        else:
+            nrm, dn = self._nrm, self._dn
+        factor = np.where(self._hit, np.where(dn > 0, -1.0, 1.0), np.nan)
+        out = np.empty((3, len(factor)))  # columns: the broadcast runs along the rays, not three at a time
+        np.multiply(nrm.T, factor, out=out)
+        return out.T
 
     def _make_material(self):
         return np.where(self._hit, np.take(self._owner.triangle_material, self._tc), -1)
@@ -181,6 +190,10 @@ class RayCaster:
         n = np.cross(self._e1, self._e2)
         norm = np.linalg.norm(n, axis=1)
         self._normal = n / np.where(norm > 0, norm, 1.0)[:, None]
+        # per triangle, one row: unit normal and plane offset n . v0 (the float64 refinement of an Embree hit
+        # gathers one row per ray, and the hit normals come from the same rows)
+        offset = np.einsum("ij,ij->i", self._normal, self._v0)
+        self._plane = np.ascontiguousarray(np.column_stack([self._normal, offset]))
         self.bounds = np.asarray(mesh.bounds, dtype=np.float64)
         self.scale = float(np.linalg.norm(self.bounds[1] - self.bounds[0])) or 1.0
         #: distance the open segments of :meth:`occluded` leave out at each end (float32 self-hits)
@@ -189,6 +202,7 @@ class RayCaster:
             from trimesh.ray.ray_pyembree import RayMeshIntersector
 
             self._embree = RayMeshIntersector(mesh, scale_to_box=True)._scene
+            self._origin_tile = np.zeros(0)
         else:
             import fcl
 
@@ -217,9 +231,9 @@ class RayCaster:
         o, d = self._check_rays(origins, directions)
         tmin = np.broadcast_to(np.asarray(tmin, dtype=np.float64), (len(o),))
         if self.backend == "embree":
-            t, tri = self._cast_embree(o, d, tmin)
-        else:
-            t, tri = self._cast_fcl(o, d, tmin, np.full(len(o), np.inf))
+            t, tri, nrm, dn = self._cast_embree(o, d, tmin)
+            return RayHits(self, o, d, t, tri, nrm, dn)
+        t, tri = self._cast_fcl(o, d, tmin, np.full(len(o), np.inf))
         return self._hits(o, d, t, tri)
 
     def occluded(self, origins: np.ndarray, targets: np.ndarray) -> np.ndarray:
@@ -240,21 +254,25 @@ class RayCaster:
         out = np.zeros(len(o), dtype=bool)
         if not np.any(live):
             return out
-        ol, dl, ll = o[live], d[live], length[live]
+        if np.all(live):
+            ol, dl, ll = o, d, length
+        else:
+            ol, dl, ll = np.compress(live, o, axis=0), np.compress(live, d, axis=0), length[live]
         if self.backend == "embree":
             # fast any-hit query in float32 on the segment shortened by eps at both ends, then confirm the
             # candidates with the float64-refined first hit
-            wrap = self._embree
-            start = ((ol + dl * eps) - wrap.origin) * wrap.scale
-            tfar = ((ll - 2.0 * eps) * wrap.scale).astype(np.float32)
-            res = wrap.scene.run(start.astype(np.float32), dl.astype(np.float32), dists=tfar, query="OCCLUDED")
+            tfar = ((ll - 2.0 * eps) * self._embree.scale).astype(np.float32)
+            res = self._run(ol + dl * eps, dl, dists=tfar, query="OCCLUDED")
             maybe = np.flatnonzero(np.asarray(res) != -1)
-            t = np.full(len(ol), np.inf)
-            if len(maybe):
-                t[maybe], _ = self._cast_embree(ol[maybe], dl[maybe], np.full(len(maybe), eps))
+            if len(maybe) == 0:  # the usual case: nothing in the way of any segment
+                return out
+            blocked = np.zeros(len(ol), dtype=bool)
+            t = self._cast_embree(np.take(ol, maybe, axis=0), np.take(dl, maybe, axis=0), np.full(len(maybe), eps))[0]
+            blocked[maybe] = t < ll[maybe] - eps
         else:
             t, _ = self._cast_fcl(ol, dl, np.full(len(ol), eps), ll - eps)
-        out[live] = t < ll - eps
+            blocked = t < ll - eps
+        out[live] = blocked
         return out
 
     # ---------------------------------------------------------------------------------------- internals
@@ -271,10 +289,14 @@ class RayCaster:
         d = self._check_points(directions, "directions")
         if o.shape != d.shape:
             raise TerrainError(f"directions: shape {d.shape} differs from origins {o.shape}")
-        norm = np.sqrt(np.einsum("ij,ij->i", d, d))
-        if np.any(norm == 0):
+        sq = np.einsum("ij,ij->i", d, d)
+        if np.any(sq == 0):
             raise TerrainError("directions: zero-length direction")
-        return o, d / norm[:, None]
+        if np.all(np.abs(sq - 1.0) <= 1e-15):
+            # unit to rounding already (the radar's rays are): dividing would only move the last bit; a copy
+            # keeps the hits independent of the caller's array
+            return o, d.copy()
+        return o, d / np.sqrt(sq)[:, None]
 
     def _refine(self, o, d, tri):
         """Exact float64 distance of rays (n, 3) on their triangles tri (n,) >= 0: (t, u, v)."""
@@ -282,17 +304,46 @@ class RayCaster:
         oc, dc = np.ascontiguousarray(o.T), np.ascontiguousarray(d.T)
         return _mt_columns(oc, dc, cols)
 
+    def _refine_t(self, o, d, tri):
+        """Exact float64 distance of rays (n, 3) on their triangles tri (n,) >= 0: t (n,) metres (non-finite
+        when parallel), the triangles' unit normals (n, 3) and d . n (n,). Moller-Trumbore's
+        t = ((o - v0) x e1) . e2 / ((d x e2) . e1) equals (v0 - o) . N / (d . N) with N = e1 x e2 (scalar
+        triple product); any positive multiple of N will do, so with the unit normal n and the plane offset
+        n . v0, both fixed per scene, t = (n . v0 - n . o) / (n . d): one row gather and two dot products."""
+        r = np.take(self._plane, tri, axis=0)
+        nrm = r[:, :3]
+        num = r[:, 3] - np.einsum("ij,ij->i", o, nrm)
+        den = np.einsum("ij,ij->i", d, nrm)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            num /= den
+        return num, nrm, den
+
+    def _run(self, o, d, **kwargs):
+        """Embree's own call on float64 rays: origins into its scaled float32 frame, (o - origin) * scale
+        rounded to float32 as trimesh does. The origin is subtracted as a flat array against a tiled copy
+        kept per scene (a (n, 3) - (3,) broadcast runs an inner loop of three)."""
+        wrap = self._embree
+        n = len(o)
+        if len(self._origin_tile) < 3 * n:
+            reps = max(n, 2 * len(self._origin_tile) // 3)
+            self._origin_tile = np.tile(np.asarray(wrap.origin, dtype=np.float64), reps)
+        start = np.subtract(np.ascontiguousarray(o).reshape(-1), self._origin_tile[: 3 * n])
+        start *= wrap.scale
+        return wrap.scene.run(start.astype(np.float32).reshape(n, 3), np.ascontiguousarray(d, dtype=np.float32),
+                              **kwargs)
+
     def _cast_embree(self, o, d, tmin):
-        """First hits at t >= tmin: Embree (float32) picks the triangle, Moller-Trumbore (float64) the distance."""
+        """First hits at t >= tmin: Embree (float32) picks the triangle, Moller-Trumbore (float64) the distance.
+        Returns t (n,), tri (n,) and the unit normals (n, 3) of the triangles (None after a re-cast)."""
         zero = not np.any(tmin)
         start = o if zero else o + d * tmin[:, None]
-        tri = np.asarray(self._embree.run(start, d), dtype=np.int64)
+        tri = np.asarray(self._run(start, d), dtype=np.int64)  # -1 on a miss
         hit = tri >= 0
-        t, _, _ = self._refine(o, d, np.where(hit, tri, 0))
-        t = np.where(hit, t, np.inf)
+        t, nrm, dn = self._refine_t(o, d, np.where(hit, tri, 0))
+        t = np.where(hit & np.isfinite(t), t, np.inf)
         bad = np.flatnonzero(hit & (t < tmin))
         if len(bad) == 0:
-            return t, np.where(hit, tri, -1)
+            return t, tri, nrm, dn
         # a float32 hit behind tmin (the start surface itself): step past it and cast again (few rays)
         t_out = t.copy()
         tri_out = np.where(hit, tri, -1)
@@ -300,10 +351,11 @@ class RayCaster:
         todo = bad
         shift = np.maximum(tmin[todo], np.maximum(t[todo], 0.0)) + self.epsilon_m
         for _ in range(6):
-            tri = np.asarray(self._embree.run(o[todo] + d[todo] * shift[:, None], d[todo]), dtype=np.int64)
+            tri = np.asarray(self._run(o[todo] + d[todo] * shift[:, None], d[todo]), dtype=np.int64)
             hit = tri >= 0
             idx, sh = todo[hit], shift[hit]
-            tt, _, _ = self._refine(o[idx], d[idx], tri[hit])
+            tt = self._refine_t(o[idx], d[idx], tri[hit])[0]
+            tt = np.where(np.isfinite(tt), tt, np.inf)
             good = tt >= tmin[idx]
             t_out[idx[good]] = tt[good]
             tri_out[idx[good]] = tri[hit][good]
@@ -311,7 +363,7 @@ class RayCaster:
             if len(todo) == 0:
                 break
             shift = np.maximum(sh[~good] * 2.0, np.maximum(tt[~good], 0.0) + self.epsilon_m)
-        return t_out, tri_out
+        return t_out, tri_out, None, None
 
     def _segment_box(self, o, d, tmax):
         """Clip rays to the scene's bounding box (slab method): returns t_enter, t_exit (n,)."""
