@@ -68,6 +68,16 @@ GOALS = (
 
 
 # --- stages -------------------------------------------------------------------------------------------
+@stage("rays")
+def _rays(quick: bool) -> dict:
+    """Raw Embree first-hit rays/s and the propagation stage's rays/s (beam, occlusion and multipath rays)
+    on the same reference city scene, in one run: ``ray_efficiency`` = stage / raw."""
+    from radar.propagation import benchmark_frame
+    from terrain.bench import ray_stage_benchmark
+
+    return ray_stage_benchmark(lambda s, c: benchmark_frame(c, s.material_specs(), s.seed), quick=quick)
+
+
 @stage("synthesis")
 def _synthesis(quick: bool) -> dict:
     from radar.synthesis import benchmark_synthesis

@@ -13,6 +13,7 @@ def test_bench_quick_json_keys_are_finite(capsys):
     failed = {k: v for k, v in result["stages"].items() if v["status"] != "ok"}
     assert not failed, failed
     for key in ("synthesis_speedup", "synthesis_vs_fft", "telemetry_per_frame_s", "rerun_per_frame_s",
-                "fdm_steps_per_s", "music_s", "esprit_s", "sweep_scaling"):
+                "fdm_steps_per_s", "music_s", "esprit_s", "sweep_scaling",
+                "ray_efficiency", "raw_embree_rays_per_s", "propagation_rays_per_s", "heightfield_city_load_s"):
         assert math.isfinite(result[key]) and result[key] > 0, key
     assert {g["key"] for g in result["goals"]} >= {"ray_efficiency", "synthesis_speedup", "realtime_factor"}
