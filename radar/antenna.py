@@ -60,11 +60,14 @@ def off_boresight_rad(directions, boresight=NADIR_BODY) -> np.ndarray:
     d = np.asarray(directions, dtype=float)
     b = np.asarray(boresight, dtype=float)
     b = b / np.linalg.norm(b)
-    norm = np.linalg.norm(d, axis=-1)
-    cos_psi = np.clip((d @ b) / norm, -1.0, 1.0)
-    # arctan2 of |d x b| and d.b keeps precision near boresight (arccos loses it)
-    sin_psi = np.linalg.norm(np.cross(d, b), axis=-1) / norm
-    return np.arctan2(sin_psi, cos_psi)
+    x, y, z = d[..., 0], d[..., 1], d[..., 2]
+    # arctan2 of |d x b| and d.b keeps precision near boresight (arccos loses it); written out per
+    # component, which is several times faster than np.cross and np.linalg.norm on (n, 3) rows
+    dot = x * b[0] + y * b[1] + z * b[2]
+    cx = y * b[2] - z * b[1]
+    cy = z * b[0] - x * b[2]
+    cz = x * b[1] - y * b[0]
+    return np.arctan2(np.sqrt(cx * cx + cy * cy + cz * cz), dot)
 
 
 class _Pattern:
