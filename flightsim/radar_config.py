@@ -42,6 +42,11 @@ _REQUIRED_WITHOUT_PRESET = ("carrier_hz", "sweep_bandwidth_hz", "modulation_hz",
                             "tx_gain_dbi", "beamwidth_deg")
 
 
+#: Keys a scenario's ``[radar]`` table adds (flightsim.scenario.schema.ScenarioRadarConfig); the budget
+#: ignores them.
+SCENARIO_ONLY_KEYS = ("array", "mount", "frame_rate_hz", "ramps_per_frame", "coupling_power_dbm")
+
+
 class RadarConfig(BaseModel):
     """The ``[radar]`` table. Every field is optional; see the module docstring for what is required."""
 
@@ -154,4 +159,7 @@ def load_radar_file(path: str | Path) -> RadarPreset:
     if "radar" not in data:
         raise UserError(f"{path}: radar: no [radar] table in the file")
     where = f"{path}: radar"
-    return radar_from_config(radar_config_from_table(data["radar"], where), where)
+    table = data["radar"]
+    if isinstance(table, dict):  # a scenario's [radar] also holds the array, mount and frame keys
+        table = {k: v for k, v in table.items() if k not in SCENARIO_ONLY_KEYS}
+    return radar_from_config(radar_config_from_table(table, where), where)

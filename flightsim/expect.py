@@ -1,0 +1,176 @@
+"""``[expect]`` verdicts: metric bounds on the telemetry and the naive baseline that must fail them.
+
+A bound scores one estimate column against a truth column over the frames selected by a column range and a
+time window: ``rmse``, ``max_abs``, ``bias`` (mean error), ``std`` (of the estimate alone),
+``fraction_valid`` (finite estimates) or ``false_rate`` (fraction of frames whose error exceeds
+``tolerance_m``, invalid frames counted false). An invalid (NaN) estimate in an error metric counts as a
+miss: the metric is NaN and the bound fails, unless fewer than 5 % of the frames are invalid, which are then
+left out (and the count reported).
+
+The baseline is evaluated on the same telemetry: ``constant_initial_altitude`` replaces every AGL estimate
+by the first frame's agl_true_m, ``zero_vertical_speed`` every vertical-speed estimate by 0,
+``uncorrected_single`` every AGL estimate by the raw single antenna (agl_single_m). It must FAIL at least
+one bound it applies to: a scenario whose naive answer also passes proves nothing.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pyarrow as pa
+
+from flightsim.runner import ESTIMATOR_TRUTH
+
+_AGL = ("agl_single_m", "agl_slant_corrected_m", "agl_array_m")
+_VZ = ("vz_single_mps", "vz_array_mps")
+
+
+def _col(table: pa.Table, name: str) -> np.ndarray:
+    if name not in table.column_names:
+        from flightsim.errors import UserError
+
+        raise UserError(f"expect: unknown telemetry column {name!r}")
+    return np.asarray(table.column(name).to_numpy(zero_copy_only=False), dtype=float)
+
+
+def _finite(x):
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
+def _metric(bound, est: np.ndarray, truth: np.ndarray | None) -> tuple[float, int, int]:
+    """(value, frames scored, invalid frames)."""
+    n = est.size
+    if n == 0:
+        return math.nan, 0, 0
+    bad = ~np.isfinite(est) | (truth is not None and ~np.isfinite(truth))
+    n_bad = int(np.sum(bad))
+    if bound.metric == "fraction_valid":
+        return float(1.0 - np.mean(~np.isfinite(est))), n, n_bad
+    if bound.metric == "std":
+        e = est[np.isfinite(est)]
+        return (float(np.std(e)) if e.size > 1 else math.nan), int(e.size), n_bad
+    if bound.metric == "false_rate":
+        err = np.abs(est - truth)
+        false = ~np.isfinite(err) | (err > (bound.tolerance_m or 1.0))
+        return float(np.mean(false)), n, n_bad
+    if n_bad > 0.05 * n:
+        return math.nan, n, n_bad
+    ok = ~bad
+    err = est[ok] - truth[ok]
+    if err.size == 0:
+        return math.nan, 0, n_bad
+    if bound.metric == "rmse":
+        return float(np.sqrt(np.mean(err**2))), int(err.size), n_bad
+    if bound.metric == "max_abs":
+        return float(np.max(np.abs(err))), int(err.size), n_bad
+    return float(np.mean(err)), int(err.size), n_bad  # bias
+
+
+def bound_label(b) -> str:
+    core = f"{b.metric}({b.estimate}" + (f" - {b.truth}" if b.truth else "") + ")"
+    cond = []
+    if b.where_column:
+        if b.where_min is not None:
+            cond.append(f"{b.where_column} >= {b.where_min:g}")
+        if b.where_max is not None:
+            cond.append(f"{b.where_column} <= {b.where_max:g}")
+    if b.time_min_s is not None:
+        cond.append(f"t >= {b.time_min_s:g} s")
+    if b.time_max_s is not None:
+        cond.append(f"t <= {b.time_max_s:g} s")
+    lim = []
+    if b.max is not None:
+        lim.append(f"< {b.max:g}")
+    if b.min is not None:
+        lim.append(f">= {b.min:g}")
+    return core + (" | " + ", ".join(cond) if cond else "") + " " + " and ".join(lim)
+
+
+def _select(b, table: pa.Table) -> np.ndarray:
+    t = _col(table, "sim_time_s")
+    sel = np.ones(t.size, dtype=bool)
+    if b.where_column:
+        w = _col(table, b.where_column)
+        if b.where_min is not None:
+            sel &= w >= b.where_min
+        if b.where_max is not None:
+            sel &= w <= b.where_max
+    if b.time_min_s is not None:
+        sel &= t >= b.time_min_s
+    if b.time_max_s is not None:
+        sel &= t <= b.time_max_s
+    return sel
+
+
+def _score(b, table: pa.Table, est: np.ndarray) -> dict:
+    sel = _select(b, table)
+    truth = _col(table, b.truth)[sel] if b.truth else None
+    value, n, n_bad = _metric(b, est[sel], truth)
+    ok = math.isfinite(value) and n > 0
+    if b.max is not None:
+        ok = ok and value < b.max
+    if b.min is not None:
+        ok = ok and value >= b.min
+    return {"bound": bound_label(b), "value": _finite(value), "frames": n, "invalid_frames": n_bad,
+            "pass": bool(ok)}
+
+
+def baseline_estimate(name: str, column: str, table: pa.Table) -> np.ndarray | None:
+    """The naive baseline's stand-in for ``column``, or None when the baseline does not replace it."""
+    n = table.num_rows
+    if name == "constant_initial_altitude" and column in _AGL:
+        first = _col(table, "agl_true_m")[:1]
+        return np.full(n, first[0] if first.size else math.nan)
+    if name == "zero_vertical_speed" and column in _VZ:
+        return np.zeros(n)
+    if name == "uncorrected_single" and column in _AGL:
+        return _col(table, "agl_single_m")
+    return None
+
+
+def evaluate_expect(expect, table: pa.Table, sim=None) -> dict:
+    """Score ``[expect]`` on a telemetry table: each bound, the touchdown/crash expectations and the
+    baseline. Returns ``{"pass": bool, "bounds": [...], "events": [...], "baseline": {...} or None}``."""
+    bounds = [_score(b, table, _col(table, b.estimate)) for b in expect.bounds]
+    events = []
+    for key in ("touchdown", "crash"):
+        want = getattr(expect, key)
+        if want is None:
+            continue
+        got = getattr(sim, key, None) is not None if sim is not None else None
+        events.append({"bound": f"{key} = {str(want).lower()}", "value": got, "pass": bool(got == want)})
+    ok = all(b["pass"] for b in bounds) and all(e["pass"] for e in events)
+    base = None
+    if expect.baseline is not None:
+        scored = []
+        for b in expect.bounds:
+            est = baseline_estimate(expect.baseline, b.estimate, table)
+            if est is not None:
+                scored.append(_score(b, table, est))
+        fails = any(not s["pass"] for s in scored)
+        base = {"name": expect.baseline, "bounds": scored, "fails": bool(fails), "pass": bool(fails)}
+        ok = ok and fails
+    return {"pass": bool(ok), "bounds": bounds, "events": events, "baseline": base}
+
+
+def estimator_rmse(table: pa.Table) -> dict:
+    """Each estimator's RMSE against the truth it claims to measure (finite frames), plus the single
+    antenna against agl_true_m (what it misses)."""
+    out = {}
+    pairs = dict(ESTIMATOR_TRUTH)
+    pairs["agl_single_m vs agl_true_m"] = None
+    for est, truth in pairs.items():
+        if truth is None:
+            est, truth = "agl_single_m", "agl_true_m"
+            key = "agl_single_m_vs_agl_true_m"
+        else:
+            key = est
+        if table.num_rows == 0:
+            out[key] = {"truth": truth, "rmse": None, "frames": 0}
+            continue
+        e, t = _col(table, est), _col(table, truth)
+        ok = np.isfinite(e) & np.isfinite(t)
+        rmse = float(np.sqrt(np.mean((e[ok] - t[ok]) ** 2))) if ok.any() else math.nan
+        out[key] = {"truth": truth, "rmse": _finite(rmse), "frames": int(ok.sum())}
+    return out

@@ -1,0 +1,752 @@
+"""The scenario runner: :class:`Simulation` flies a scenario and measures it frame by frame.
+
+Per scenario (once): the scene (terrain layers, buildings, materials), the ray caster, the radio
+materials, the radar (waveform, link budget, receive chain), the antenna patterns and the receive array,
+the collision world and the FDM. Per radar frame (at the radar's frame rate, the FDM stepping at its own):
+
+    pose -> radar.propagation.propagate (PathSet) -> radar.channel.receive over the frame's ramps
+         -> single antenna raw (FFT beat of element 0, triangle range/velocity)
+         -> single antenna with the slant correction from the attitude *estimate*
+         -> array altimeter (radar.imaging.array_altitude along the nadir of the attitude estimate)
+         -> truth (agl_true_m, nearest_in_beam_m in the -3 dB two-way beam), clearance, contact
+         -> a telemetry row and the Rerun log.
+
+Element 0 of the front end is the single antenna (co-located with the transmitter, the link budget's rx
+pattern); elements 1..M are the receive array. The seed fixes every draw through independent
+``numpy.random.SeedSequence`` sub-streams (scene generation, attitude-estimate noise, receiver noise,
+turbulence).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from flightsim.errors import UserError
+from flightsim.scenario.loader import Scenario
+from flightsim.scenario.schema import BUILDING_LAYERS, SCHEMA_VERSION, ScenarioConfig
+
+END_REASONS = ("duration", "touchdown", "crash", "diverged", "interrupted", "error")
+#: Each estimator's telemetry column and the truth it claims to measure.
+ESTIMATOR_TRUTH = {
+    "agl_single_m": "nearest_in_beam_m",
+    "agl_slant_corrected_m": "agl_true_m",
+    "agl_array_m": "agl_true_m",
+    "vz_single_mps": "vz_true_mps",
+    "vz_array_mps": "vz_true_mps",
+}
+_SEGMENTS = {
+    "cruise": "Cruise", "climb": "Climb", "glide": "Glide", "pitch_step": "PitchStep", "bank_step": "BankStep",
+    "approach": "Approach", "hover": "Hover", "translate": "Translate", "vertical_descent": "VerticalDescent",
+}
+
+
+# ------------------------------------------------------------------------------------------- building
+def _deg_to_rad_fields(d: dict) -> dict:
+    out = {}
+    for k, v in d.items():
+        if k.endswith("_deg"):
+            out[k[:-4] + "_rad"] = None if v is None else math.radians(v)
+        else:
+            out[k] = v
+    return out
+
+
+def build_plan(cfg: ScenarioConfig) -> list:
+    """The fdm segments of ``[[aircraft.plan]]`` (degrees converted to radians)."""
+    import flightsim.fdm as fdm
+
+    plan = []
+    for seg in cfg.aircraft.plan:
+        kw = seg.model_dump()
+        kind = kw.pop("type")
+        plan.append(getattr(fdm, _SEGMENTS[kind])(**_deg_to_rad_fields(kw)))
+    return plan
+
+
+def build_scene(cfg: ScenarioConfig, rng: np.random.Generator, base_dir: Path):
+    """The terrain Scene of ``[terrain]`` and the names of its building objects."""
+    from terrain import generators as gen
+    from terrain import loaders
+    from terrain.materials import material
+    from terrain.scene import Scene
+
+    t = cfg.terrain
+    scene = Scene(seed=cfg.simulation.seed)
+    mats = {}
+    for name, m in t.materials.items():
+        changes = {k: v for k, v in (("backscatter", m.backscatter), ("near_nadir", m.near_nadir),
+                                     ("target_class", m.target_class)) if v is not None}
+        mats[name] = material(m.base, name=name, **changes)
+    ground_hf = None
+    buildings = []
+    for i, layer in enumerate(t.layers):
+        if layer.type in BUILDING_LAYERS and not t.include_buildings:
+            continue
+        name = layer.name or f"{layer.type}_{i}"
+        default_mat = "concrete" if layer.type in BUILDING_LAYERS else (
+            "mars_regolith" if cfg.simulation.planet == "mars" else "medium_dry_ground")
+        mat_name = layer.material or default_mat
+        mat = mats.get(mat_name, mat_name)
+        if layer.type == "flat":
+            mesh = gen.flat_ground(layer.size_m, layer.height_m, layer.center_m, layer.pixel_m)
+        elif layer.type == "tilted":
+            mesh = gen.tilted_plane(layer.size_m, math.radians(layer.slope_deg), math.radians(layer.aspect_deg),
+                                    layer.height_m, layer.center_m, layer.pixel_m)
+        elif layer.type == "fractal":
+            hf = gen.fractal_heightfield(rng, layer.size_m, layer.pixel_m, layer.hurst, layer.rms_height_m)
+            if layer.height_m:
+                hf = type(hf)(hf.z + layer.height_m, hf.origin, hf.pixel_m)
+            ground_hf = hf
+            mesh = hf.to_mesh()
+        elif layer.type == "craters":
+            base = None
+            if layer.base_rms_height_m > 0:
+                base = gen.fractal_heightfield(rng, layer.size_m, layer.pixel_m, 0.8, layer.base_rms_height_m)
+            hf = gen.crater_field(rng, layer.size_m, layer.pixel_m, layer.d_min_m, layer.d_max_m,
+                                  layer.density_per_km2, layer.slope, layer.depth_ratio, layer.rim_ratio, base)
+            ground_hf = hf
+            mesh = hf.to_mesh()
+        elif layer.type == "heightfield_file":
+            hf = loaders.load_heightfield(base_dir / layer.path, pixel_m=layer.pixel_m, z_scale=layer.z_scale)
+            ground_hf = hf
+            mesh = hf.to_mesh()
+        elif layer.type == "mesh_file":
+            mesh = loaders.load_mesh(base_dir / layer.path)
+        elif layer.type == "city_blocks":
+            mesh = gen.city_blocks(rng, layer.size_m, layer.block_m, layer.street_m, layer.lots_per_side, layer.fill,
+                                   layer.height_median_m, layer.height_sigma, layer.max_height_m, layer.occupancy,
+                                   ground_hf, layer.center_m)
+        elif layer.type == "boxes":
+            b = layer.boxes
+            mesh = gen.boxes(np.array([x.center_m for x in b]), np.array([x.size_m for x in b]),
+                             np.array([x.base_m for x in b]), np.array([x.height_m - x.base_m for x in b]))
+        elif layer.type == "wall":
+            mesh = gen.vertical_wall(layer.start_m, layer.end_m, layer.height_m, layer.base_m, layer.thickness_m)
+        else:  # pragma: no cover - the schema lists every type
+            raise UserError(f"terrain.layers.{i}.type: unknown layer {layer.type!r}")
+        scene.add(name, mesh, mat)
+        if layer.type in BUILDING_LAYERS or (layer.type == "mesh_file" and layer.building):
+            buildings.append(name)
+    return scene, tuple(buildings)
+
+
+def _rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    from radar.imaging import body_to_scene
+
+    return body_to_scene(roll, pitch, yaw)
+
+
+# ----------------------------------------------------------------------------------------------- frame
+@dataclass
+class Frame:
+    """What :meth:`Simulation.frames` yields for one radar frame.
+
+    Attributes
+    ----------
+    index : int
+    state : flightsim.fdm.FlightState
+        The aircraft's true state at the frame.
+    attitude_estimate_rad : (3,) float
+        Roll, pitch, yaw of the attitude estimate the estimators used.
+    paths : radar.paths.PathSet
+    beat : (1 + M, R, N) float or complex
+        ADC samples of the single antenna (0) and the array elements, over the frame's R ramps.
+    estimates : dict
+        The telemetry row (column -> value).
+    extras : dict
+        Per-frame arrays for the recording (beat spectrum, nadir profile, DOA image, obstacles).
+    events : list of (level, text)
+    """
+
+    index: int
+    state: object
+    attitude_estimate_rad: np.ndarray
+    paths: object
+    beat: np.ndarray
+    estimates: dict
+    extras: dict = field(default_factory=dict)
+    events: list = field(default_factory=list)
+
+
+class _Stop(Exception):
+    def __init__(self, reason: str, detail: str = ""):
+        super().__init__(detail or reason)
+        self.reason = reason
+
+
+class Simulation:
+    """A scenario ready to run: everything fixed per scenario is built here, once.
+
+    ``frames()`` yields :class:`Frame` objects; ``run(out_dir)`` writes the run directory and returns the
+    telemetry table and the summary dict.
+    """
+
+    def __init__(self, scenario: Scenario):
+        from flightsim.fdm import EARTH, FDM, MARS, SceneFrame
+        from flightsim.radar_config import RadarConfig, radar_from_config
+        from radar.antenna import CosinePowerPattern, two_way_half_angle_rad
+        from radar.array import URA
+        from radar.propagation import PropagationSettings, RadarFrontEnd, RadioMaterial
+        from terrain.collision import Airframe, CollisionWorld
+        from terrain.rays import RayCaster
+
+        if not isinstance(scenario, Scenario):
+            raise UserError(f"scenario: expected a flightsim Scenario (load_scenario), got {type(scenario).__name__}")
+        self.scenario = scenario
+        cfg = self.cfg = scenario.config
+        where = f"{scenario.source}: radar"
+        seed = cfg.simulation.seed
+        ss = np.random.SeedSequence(seed)
+        s_scene, s_nav, s_noise, s_turb = ss.spawn(4)
+        self._nav_seed, self._noise_seed = s_nav, s_noise
+        self.turbulence_seed = int(s_turb.generate_state(1)[0] % (2**31 - 1))
+
+        # scene, rays, materials
+        self.scene, self.building_names = build_scene(cfg, np.random.default_rng(s_scene), scenario.base_dir)
+        self.ray_backend = cfg.terrain.ray_backend
+        self.caster = RayCaster(self.scene, backend=self.ray_backend)
+        radar_fields = {k: v for k, v in cfg.radar.model_dump().items() if k in RadarConfig.model_fields}
+        self.radar = radar_from_config(RadarConfig(**radar_fields), where)
+        self.fmcw = self.radar.fmcw
+        budget = self.radar.budget
+        carrier = self.fmcw.carrier_hz
+        self.materials = {i: RadioMaterial.from_spec(spec, carrier) for i, spec in self.scene.material_specs().items()}
+        rcv = {}
+        if cfg.radar.coupling_power_dbm is not None:
+            rcv = dict(coupling_range_m=0.0, coupling_power_w=10 ** (cfg.radar.coupling_power_dbm / 10) * 1e-3)
+        self.receiver = self.radar.receiver(**rcv)
+        tx_pat, rx_pat = budget.antenna_patterns()
+        self.half_angle_rad = float(two_way_half_angle_rad(tx_pat, rx_pat))
+        # mount and array, in the radar frame (body frame rotated by the mount orientation)
+        m = cfg.radar.mount
+        self.r_mount = _rotation(*np.radians(m.orientation_deg))
+        # _rotation gives body->ENU for level-north; the mount rotation is body->radar relative: strip NED->ENU
+        ned_to_enu = _rotation(0.0, 0.0, 0.0)
+        self.r_mount = ned_to_enu.T @ self.r_mount
+        self.antenna_offset_body_m = np.asarray(m.position_m, float)
+        tx_radar = self.r_mount.T @ self.antenna_offset_body_m
+        a = cfg.radar.array
+        self.array = None
+        rx_positions = [tx_radar]
+        patterns = [rx_pat]
+        if a.type != "none":
+            elem = CosinePowerPattern.from_beamwidth(math.radians(a.element_beamwidth_deg), a.element_gain_dbi)
+            nx, ny = (a.nx, a.ny) if a.type == "ura" else (a.nx, 1)
+            if a.type == "ula":
+                from radar.array import ULA
+
+                self.array = ULA(a.nx, a.spacing_wavelengths, carrier)
+            else:
+                centre = tuple(tx_radar + np.asarray(a.centre_m))
+                self.array = URA(nx, ny, a.spacing_wavelengths, carrier, centre_m=centre)
+            rx_positions.extend(self.array.positions_m)
+            patterns.extend([elem] * self.array.n_elements)
+        self.front = RadarFrontEnd(carrier, budget.tx_power_w, tx_pat, tuple(patterns), np.array(rx_positions),
+                                   tx_radar, 0.0)
+        p = cfg.processing
+        self.settings = PropagationSettings(n_rays=p.n_rays, max_bounces=p.max_bounces, max_reflectors=p.max_reflectors)
+        self.ramps = cfg.radar.ramps_per_frame
+        if self.fmcw.shape == "triangle" and self.ramps % 2:
+            raise UserError(f"{where}.ramps_per_frame: a triangle needs an even number of ramps, got {self.ramps}")
+        self.frame_dt_s = 1.0 / cfg.radar.frame_rate_hz
+        frame_time = self.ramps * self.fmcw.ramp_duration_s
+        if frame_time > self.frame_dt_s + 1e-12:
+            raise UserError(f"{where}.ramps_per_frame: {self.ramps} ramps last {frame_time:.4g} s, longer than a "
+                            f"frame at {cfg.radar.frame_rate_hz} Hz")
+        # FDM
+        planet = MARS if cfg.simulation.planet == "mars" else EARTH
+        s = cfg.simulation
+        self.scene_frame = SceneFrame(planet, math.radians(s.origin_lat_deg), math.radians(s.origin_lon_deg),
+                                      s.origin_alt_m)
+        self.fdm_dt_s = 1.0 / s.fdm_rate_hz
+        self._fdm_cls = FDM
+        from flightsim.fdm import aircraft_spec
+
+        spec = aircraft_spec(cfg.aircraft.model)
+        if spec.planet != s.planet:
+            raise UserError(f"{scenario.source}: aircraft.model = {cfg.aircraft.model!r}: flies on {spec.planet}, "
+                            f"the scenario is on {s.planet}")
+        self.spec = spec
+        if not cfg.aircraft.plan and cfg.aircraft.trajectory_file is None:
+            raise UserError(f"{scenario.source}: aircraft.plan: give [[aircraft.plan]] segments or trajectory_file")
+        if cfg.aircraft.trajectory_file is None and cfg.aircraft.initial is None:
+            raise UserError(f"{scenario.source}: aircraft.initial: required with a plan")
+        self.plan = build_plan(cfg)
+        box = cfg.aircraft.airframe_box_m or (max(spec.chord_m, 0.3), spec.span_m, 0.12)
+        self._airframe_box = box
+        self._Airframe = Airframe
+        self.collision = CollisionWorld(self.scene)
+        self.truth_rays = 1024
+        self.summary_partial: dict = {}
+
+    # -------------------------------------------------------------------------------------------- flight
+    def _terrain_fn(self):
+        scene = self.scene
+        top = float(scene.mesh.bounds[1, 2]) + 1.0
+
+        def height(east_m: float, north_m: float) -> float:
+            h = scene.height_below(np.array([[east_m, north_m, top]]))[0]
+            return float(h) if np.isfinite(h) else 0.0
+
+        return height
+
+    def _flight(self):
+        """Yields FlightState objects at every FDM step (the kinematic trajectory or the autopilot flying
+        the plan); returns the end reason of the plan ("completed" or "touchdown")."""
+        from flightsim.fdm import InitialState, WindModel
+        from flightsim.fdm.autopilot import make_autopilot
+        from flightsim.fdm.wind import CosineGust, SteadyWind, Turbulence
+
+        cfg = self.cfg
+        if cfg.aircraft.trajectory_file is not None:
+            from flightsim.fdm import KinematicFlight, read_trajectory_csv
+
+            traj = read_trajectory_csv(self.scenario.base_dir / cfg.aircraft.trajectory_file, self.scene_frame)
+            kf = KinematicFlight(traj, self.scene_frame, self._terrain_fn(), self.fdm_dt_s)
+            self.gear_body = np.zeros((0, 3))
+            self.initial_atmosphere = (float("nan"),) * 3
+            self.gravity = float("nan")
+            s = kf.state()
+            self.initial_atmosphere = (s.temperature_k, s.pressure_pa, s.density_kg_m3)
+            yield s
+            while not kf.done:
+                kf.step()
+                yield kf.state()
+            return "completed"
+        fdm = self._fdm_cls(cfg.aircraft.model, self.scene_frame, terrain=self._terrain_fn(), dt_s=self.fdm_dt_s)
+        self.fdm = fdm
+        i = cfg.aircraft.initial
+        s = fdm.initialize(InitialState(tuple(i.position_enu_m), math.radians(i.heading_deg), i.airspeed_m_s,
+                                        math.radians(i.flight_path_deg), math.radians(i.bank_deg), i.trim))
+        self.gear_body = np.asarray(fdm.gear_points_body(), float)
+        self.gravity = fdm.gravity_m_s2()
+        self.initial_atmosphere = fdm.atmosphere()
+        w = cfg.wind
+        wind = None
+        if any(w.steady_enu_m_s) or w.gusts or w.turbulence is not None:
+            turb = None
+            if w.turbulence is not None:
+                turb = Turbulence(w.turbulence.severity, self.turbulence_seed, w.turbulence.wind_at_20ft_m_s)
+            wind = WindModel(SteadyWind(tuple(w.steady_enu_m_s)),
+                             tuple(CosineGust(g.start_s, g.magnitude_m_s, tuple(g.direction_enu), g.ramp_s, g.steady_s,
+                                              g.end_s) for g in w.gusts), turb)
+            wind.apply_initial(fdm)
+        ap = make_autopilot(fdm)
+        ap.reset(s)
+        yield s
+        multirotor = self.spec.kind == "multirotor"
+        for k, seg in enumerate(self.plan):
+            t0 = s.time_s
+            ap.start_segment(s)
+            while not ap.segment_step(seg, s, fdm.dt_s, s.time_s - t0):
+                if wind is not None:
+                    wind.update(fdm, s.time_s)
+                fdm.step()
+                s = fdm.state()
+                yield s
+                if multirotor and s.wow and s.velocity_enu_m_s[2] > -0.05:
+                    return "touchdown"
+            if s.wow and k == len(self.plan) - 1:
+                return "touchdown"
+        return "completed"
+
+    # --------------------------------------------------------------------------------------------- radar
+    def _attitude_estimate(self, state, rng: np.random.Generator) -> np.ndarray:
+        nav = self.cfg.navigation
+        noise = rng.standard_normal(2) * math.radians(nav.attitude_noise_deg)
+        bias = math.radians(nav.attitude_bias_deg)
+        return np.array([state.roll_rad + bias + noise[0], state.pitch_rad + bias + noise[1], state.yaw_rad])
+
+    def _radar_frame(self, k: int, state, rng_nav, rng_noise) -> Frame:
+        from radar.channel import noise_variance_w, receive
+        from radar.detection import (
+            boresight_tilt_rad,
+            estimate_beats,
+            sawtooth_range_m,
+            triangle_range_velocity,
+            vertical_range_m,
+        )
+        from radar.imaging import array_altitude, beam_profiles, discrete_returns, range_cube
+        from radar.propagation import Pose, propagate
+
+        cfg, fm = self.cfg, self.fmcw
+        r_body = _rotation(state.roll_rad, state.pitch_rad, state.yaw_rad)
+        r_radar = r_body @ self.r_mount
+        att = self._attitude_estimate(state, rng_nav)
+        r_radar_est = _rotation(*att) @ self.r_mount
+        cg = np.asarray(state.position_enu_m, float)
+        antenna = cg + r_body @ self.antenna_offset_body_m
+        pose = Pose(cg, r_radar, np.asarray(state.velocity_enu_m_s, float), self.r_mount.T @ state.body_rates_rad_s)
+        paths = propagate(self.caster, self.materials, self.front, pose, self.scene.seed, self.settings)
+        x = receive(fm, paths, self.receiver, rng_noise, n_ramps=self.ramps)
+        row: dict = {"frame": k, "sim_time_s": float(state.time_s), "east_m": antenna[0], "north_m": antenna[1],
+                     "up_m": antenna[2], "roll_rad": state.roll_rad, "pitch_rad": state.pitch_rad,
+                     "yaw_rad": state.yaw_rad}
+        # ---- truth
+        agl = float(self.scene.agl_true_m(antenna[None])[0])
+        boresight = r_radar @ np.array([0.0, 0.0, 1.0])
+        nib = float(self.scene.nearest_in_beam_m(antenna, boresight, self.half_angle_rad, self.truth_rays))
+        row["agl_true_m"] = agl if np.isfinite(agl) else math.nan
+        row["nearest_in_beam_m"] = nib if np.isfinite(nib) else math.nan
+        vel = np.asarray(state.velocity_enu_m_s, float)
+        row["vz_true_mps"] = float(vel[2])
+        # ---- single antenna (element 0)
+        gate = fm.beat_hz(cfg.processing.single_min_range_m) if cfg.processing.single_min_range_m > 0 else 0.0
+        gate = max(gate, self.receiver.highpass_hz or 0.0)
+        beats = estimate_beats(x[0], fm.sample_rate_hz, window="hann", min_beat_hz=float(gate))
+        up = np.array([fm.ramp_slope_hz_per_s(i) > 0 for i in range(self.ramps)])
+        b_est = r_radar_est @ np.array([0.0, 0.0, 1.0])  # boresight from the attitude estimate
+        if fm.shape == "triangle" and up.any() and (~up).any():
+            rng_single, vr_single = triangle_range_velocity(np.mean(beats[up]), np.mean(beats[~up]), fm)
+        else:
+            rng_single, vr_single = sawtooth_range_m(np.mean(beats), fm), math.nan
+        rng_single = float(rng_single)
+        valid = bool(np.isfinite(rng_single) and 0.0 < rng_single <= self.radar.max_range_m)
+        row["agl_single_m"] = rng_single if valid else math.nan
+        row["agl_single_valid"] = valid
+        tilt = float(boresight_tilt_rad(att[0], att[1]))
+        row["agl_slant_corrected_m"] = float(vertical_range_m(rng_single, tilt)) if valid else math.nan
+        row["vz_single_mps"] = self._vz(vr_single, b_est, vel) if valid else math.nan
+        # ---- SNR: incoherent signal power of element 0 over the noise variance
+        sel = paths.element == 0
+        p_sig = float(np.sum(np.abs(paths.amplitude[sel]) ** 2)) * 10 ** (-self.receiver.loss_db / 10)
+        p_noise = noise_variance_w(fm, self.receiver)
+        row["snr_db"] = 10 * math.log10(p_sig / p_noise) if p_sig > 0 else math.nan
+        row["n_paths"] = int(paths.n_paths)
+        row["n_nlos_paths"] = int(np.sum(~paths.is_los))
+        extras: dict = {}
+        # ---- array
+        p = cfg.processing
+        n_obst = 0
+        if self.array is not None:
+            cube = range_cube(x[1:], fm, p.window, p.sidelobe_db, p.oversample)
+            est = array_altitude(cube, self.array, rotation=r_radar_est, threshold_db=p.threshold_db,
+                                 min_rho=p.min_rho)
+            ok = bool(np.isfinite(est.altitude_m))
+            row["agl_array_m"] = float(est.altitude_m) if ok else math.nan
+            row["agl_array_valid"] = ok
+            nadir_scene = np.array([0.0, 0.0, -1.0])
+            row["vz_array_mps"] = self._vz(est.radial_velocity_m_s, nadir_scene, vel) if ok else math.nan
+            if p.obstacles:
+                try:
+                    dr = discrete_returns(cube, self.array, rotation=r_radar_est,
+                                          altitude_m=est.altitude_m if ok else None, position_m=antenna)
+                    obst = dr.target_class == 1
+                    n_obst = int(obst.sum())
+                    extras["obstacles"] = dr.point_scene[obst]
+                except Exception as err:
+                    extras["obstacle_error"] = str(err)
+            power, _ = beam_profiles(cube, self.array, est.nadir_body[None])
+            extras["range_time_row"] = 10 * np.log10(np.maximum(power[0], 1e-30))
+            extras["range_axis_m"] = cube.range_m
+            extras["cube"] = cube
+        else:
+            row["agl_array_valid"] = False
+        row["n_obstacles"] = n_obst
+        # ---- clearance
+        af = self._Airframe(box_m=self._airframe_box, gear_points_m=self.gear_body)
+        clear = self.collision.clearance(af, cg, r_body)
+        row["clearance_m"] = float(min(clear.airframe_m, np.min(clear.gear_m, initial=np.inf)))
+        extras["beat_spectrum"] = beats
+        extras["antenna"] = antenna
+        extras["r_body"] = r_body
+        extras["airframe"] = af
+        return Frame(k, state, att, paths, x, row, extras)
+
+    @staticmethod
+    def _vz(v_r: float, b_scene: np.ndarray, vel: np.ndarray) -> float:
+        """Vertical speed from a radial velocity (> 0 closing) along the unit look direction b (scene):
+        v_r = v . b, so v_z = (v_r - v_h . b_h) / b_z, with the horizontal velocity from navigation."""
+        if not np.isfinite(v_r) or abs(b_scene[2]) < 1e-6:
+            return math.nan
+        return float((v_r - vel[0] * b_scene[0] - vel[1] * b_scene[1]) / b_scene[2])
+
+    # ------------------------------------------------------------------------------------------- frames
+    def frames(self, duration_s: float | None = None) -> Iterator[Frame]:
+        """Fly the scenario and yield each radar frame. ``self.end_reason`` holds why it ended."""
+        from flightsim.fdm import DivergedError
+
+        duration = self.cfg.simulation.duration_s if duration_s is None else duration_s
+        rng_nav = np.random.default_rng(self._nav_seed)
+        rng_noise = np.random.default_rng(self._noise_seed)
+        self.end_reason = "duration"
+        self.touchdown = None
+        self.crash = None
+        flight = self._flight()
+        k = 0
+        next_t = None
+        try:
+            while True:
+                try:
+                    s = next(flight)
+                except StopIteration as stop:
+                    if stop.value == "touchdown" and self.touchdown is None:
+                        self._set_touchdown(s)
+                        self.end_reason = "touchdown"
+                    break
+                if next_t is None:
+                    next_t = s.time_s
+                if s.time_s > duration + 1e-9:
+                    break
+                if s.time_s + 1e-9 < next_t:
+                    continue
+                f = self._radar_frame(k, s, rng_nav, rng_noise)
+                contact = self.collision.contact(f.extras["airframe"], np.asarray(s.position_enu_m, float),
+                                                 f.extras["r_body"])
+                if contact.kind == "crash":
+                    self.crash = {"time_s": float(s.time_s), "object": ", ".join(contact.objects) or "unknown"}
+                    f.events.append(("ERROR", f"crash at t = {s.time_s:.2f} s into {self.crash['object']}"))
+                    self.end_reason = "crash"
+                elif (contact.kind == "touchdown" or s.wow) and s.velocity_enu_m_s[2] > -0.5 and k > 0:
+                    self._set_touchdown(s)
+                    f.events.append(("INFO", f"touchdown at t = {s.time_s:.2f} s, v_z = "
+                                             f"{s.velocity_enu_m_s[2]:.2f} m/s"))
+                    self.end_reason = "touchdown"
+                if f.estimates["n_obstacles"]:
+                    f.events.append(("WARN", f"{f.estimates['n_obstacles']} obstacle(s) in the beam"))
+                yield f
+                k += 1
+                next_t += self.frame_dt_s
+                if self.end_reason in ("crash", "touchdown"):
+                    break
+        except DivergedError as err:
+            self.end_reason = "diverged"
+            self.diverged = str(err)
+
+    def _set_touchdown(self, s) -> None:
+        self.touchdown = {"time_s": float(s.time_s), "vertical_speed_mps": float(s.velocity_enu_m_s[2]),
+                          "position_enu_m": [float(v) for v in s.position_enu_m]}
+
+    # ---------------------------------------------------------------------------------------------- run
+    def run(self, out_dir, *, overwrite: bool = False, progress: bool = False, spawn: bool = False,
+            connect_url: str | None = None, duration_s: float | None = None):
+        """Run the scenario into ``out_dir``: telemetry.parquet, summary.json, scenario.resolved.toml and
+        recording.rrd. Returns (telemetry table, summary dict). A failure mid-run keeps the frames
+        computed so far (the telemetry stream is compacted) and writes a partial summary with end_reason
+        "error" (or "interrupted" on Ctrl-C) before re-raising."""
+        from flightsim.expect import estimator_rmse, evaluate_expect
+        from flightsim.record.rerun_log import RerunRecorder
+        from flightsim.record.telemetry import TelemetryWriter
+
+        out = prepare_out_dir(out_dir, overwrite)
+        (out / "scenario.resolved.toml").write_text(self.scenario.to_toml())
+        wall0 = time.perf_counter()
+        writer = TelemetryWriter(out)
+        rec = None
+        if self.cfg.output.rerun:
+            rec = RerunRecorder(out / "recording.rrd", recording_id=f"{self.cfg.simulation.name}-"
+                                f"{self.cfg.simulation.seed}-{self.scenario.hash[:12]}", spawn=spawn,
+                                connect_url=connect_url)
+            self._log_static(rec)
+        duration = self.cfg.simulation.duration_s if duration_s is None else duration_s
+        bar = _progress(duration) if progress else None
+        error: BaseException | None = None
+        self.end_reason = "duration"
+        n = 0
+        last_t = 0.0
+        try:
+            for f in self.frames(duration):
+                writer.write(f.estimates)
+                if rec is not None:
+                    rec.log_frame(self._frame_log(f))
+                n += 1
+                if bar is not None:
+                    bar.update(f.estimates["sim_time_s"] - last_t)
+                last_t = f.estimates["sim_time_s"]
+        except KeyboardInterrupt as err:
+            self.end_reason, error = "interrupted", err
+        except Exception as err:
+            self.end_reason, error = "error", err
+        finally:
+            if bar is not None:
+                bar.close()
+            table = writer.close()
+            if rec is not None:
+                rec.close()
+        summary = {
+            "schema_version": SCHEMA_VERSION,
+            "scenario": self.cfg.simulation.name,
+            "frames": int(table.num_rows),
+            "sim_time_s": float(last_t),
+            "wall_time_s": time.perf_counter() - wall0,
+            "seed": int(self.cfg.simulation.seed),
+            "planet": self.cfg.simulation.planet,
+            "end_reason": self.end_reason,
+            "touchdown": self.touchdown if hasattr(self, "touchdown") else None,
+            "crash": self.crash if hasattr(self, "crash") else None,
+            "gravity_mps2": _finite_or_none(getattr(self, "gravity", float("nan"))),
+            "initial_atmosphere": _atmosphere(getattr(self, "initial_atmosphere", (float("nan"),) * 3)),
+            "rmse": estimator_rmse(table),
+            "expect": evaluate_expect(self.cfg.expect, table, self),
+            "provenance": provenance(self),
+        }
+        if error is not None:
+            summary["error"] = f"{type(error).__name__}: {error}"
+        if getattr(self, "diverged", None):
+            summary["diverged"] = self.diverged
+        summary["realtime_factor"] = summary["sim_time_s"] / summary["wall_time_s"] if summary["wall_time_s"] else None
+        (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False, default=_json_default))
+        if error is not None:
+            raise error
+        return table, summary
+
+    # ------------------------------------------------------------------------------------------- rerun
+    def _log_static(self, rec) -> None:
+        names = self.building_names
+        objs = self.scene.objects
+        for kind, sel in (("terrain", [o for o in objs if o.name not in names]), ("buildings",
+                                                                                [o for o in objs if o.name in names])):
+            if not sel:
+                continue
+            verts, faces, off = [], [], 0
+            for o in sel:
+                verts.append(np.asarray(o.mesh.vertices))
+                faces.append(np.asarray(o.mesh.faces) + off)
+                off += len(o.mesh.vertices)
+            color = (140, 120, 100) if kind == "terrain" else (170, 170, 190)
+            rec.log_mesh(kind, np.concatenate(verts), np.concatenate(faces), color)
+        rec.log_array(self.front.rx_positions_m @ self.r_mount.T)
+
+    def _frame_log(self, f: Frame):
+        from flightsim.record.rerun_log import FrameLog
+
+        out = self.cfg.output
+        heavy = f.index % out.every_n_frames == 0
+        e = f.extras
+        kw: dict = {}
+        if heavy:
+            paths = f.paths
+            sel0 = np.flatnonzero(paths.element == 0)
+            if sel0.size and out.max_rays:
+                pick = sel0[np.linspace(0, sel0.size - 1, min(out.max_rays, sel0.size)).astype(int)]
+                ant = e["antenna"]
+                pts = paths.point[pick]
+                seg = np.stack([np.broadcast_to(ant, pts.shape), pts], axis=1)
+                los = paths.is_los[pick]
+                kw["rays_los"] = seg[los]
+                kw["rays_nlos"] = seg[~los]
+                kw["hits"] = pts
+            if "obstacles" in e:
+                kw["obstacles"] = e["obstacles"]
+            # beam footprint: the -3 dB cone on a horizontal plane at the true AGL
+            agl = f.estimates["agl_true_m"]
+            if np.isfinite(agl):
+                ang = np.linspace(0, 2 * np.pi, 33)
+                rad = agl * math.tan(self.half_angle_rad)
+                ant = e["antenna"]
+                kw["beam_footprint"] = np.column_stack([ant[0] + rad * np.cos(ang), ant[1] + rad * np.sin(ang),
+                                                        np.full(ang.size, ant[2] - agl)])
+            if "range_time_row" in e:
+                kw["beat_spectrum_db"] = e["range_time_row"][:: max(1, len(e["range_time_row"]) // 512)]
+                kw["beat_range_axis_m"] = e["range_axis_m"][:: max(1, len(e["range_axis_m"]) // 512)]
+                kw["range_time_row"] = kw["beat_spectrum_db"]
+                kw["doa_spectrum"] = self._doa_image(e["cube"], f)
+        return FrameLog(frame=f.index, sim_time_s=f.estimates["sim_time_s"], position_m=e["antenna"],
+                        rotation_body_to_scene=e["r_body"], scalars=f.estimates, events=f.events, **kw)
+
+    def _doa_image(self, cube, f: Frame) -> np.ndarray:
+        """Beam power (dB) over an (el, az) grid at the array's return bin: the DOA view of the frame."""
+        from radar.array import direction_from_azel
+        from radar.imaging import beam_profiles
+
+        n = self.cfg.processing.doa_grid
+        az = np.linspace(-np.pi, np.pi, 2 * n, endpoint=False)
+        el = np.linspace(np.radians(30.0), np.radians(90.0), n)
+        aa, ee = np.meshgrid(az, el)
+        d = direction_from_azel(aa.ravel(), ee.ravel())
+        r = f.estimates["agl_array_m"]
+        if np.isfinite(r):
+            b = int(np.argmin(np.abs(cube.range_m - r)))
+        else:
+            b = int(np.argmax(np.abs(cube.spectra).sum((0, 1))))
+        sub = type(cube)(cube.spectra[:, :, b:b + 1], cube.range_m[b:b + 1], cube.carrier_hz, cube.kernel_width_m,
+                         cube.bin_m)
+        power, _ = beam_profiles(sub, self.array, d)
+        return (10 * np.log10(np.maximum(power[:, 0], 1e-30))).reshape(n, 2 * n)
+
+
+# ------------------------------------------------------------------------------------------ helpers
+def prepare_out_dir(out_dir, overwrite: bool) -> Path:
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: exists and is not a directory")
+    if out.exists() and any(out.iterdir()):
+        if not overwrite:
+            raise UserError(f"--out {out}: directory is not empty (use --overwrite)")
+        for name in ("telemetry.parquet", "telemetry.arrows", "summary.json", "scenario.resolved.toml",
+                     "recording.rrd"):
+            (out / name).unlink(missing_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _finite_or_none(v):
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+def _atmosphere(t_p_rho) -> dict:
+    t, p, rho = t_p_rho
+    return {"density_kg_m3": _finite_or_none(rho), "pressure_pa": _finite_or_none(p),
+            "temperature_k": _finite_or_none(t)}
+
+
+def _json_default(o):
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(type(o).__name__)
+
+
+def provenance(sim: Simulation) -> dict:
+    import importlib.metadata as md
+
+    versions = {"python": sys.version.split()[0]}
+    for pkg in ("flightsim", "numpy", "scipy", "jsbsim", "trimesh", "embreex", "python-fcl", "rerun-sdk", "pyarrow",
+                "pydantic", "finufft"):
+        try:
+            versions[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            versions[pkg] = None
+    try:
+        rev = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
+                             cwd=Path(__file__).resolve().parent).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        rev = None
+    return {"versions": versions, "git_revision": rev, "ray_backend": sim.ray_backend,
+            "scenario_hash": sim.scenario.hash}
+
+
+class _StderrBar:
+    def __init__(self, total: float):
+        self.total, self.done, self._last = total, 0.0, -1
+
+    def update(self, dt: float) -> None:
+        self.done += dt
+        pct = int(100 * self.done / self.total) if self.total else 100
+        if pct != self._last:
+            self._last = pct
+            print(f"\r  sim time {self.done:7.1f} / {self.total:.1f} s  [{pct:3d} %]", end="", file=sys.stderr)
+
+    def close(self) -> None:
+        print(file=sys.stderr)
+
+
+def _progress(total_s: float):
+    try:
+        from tqdm import tqdm
+
+        return tqdm(total=total_s, unit="sim s", file=sys.stderr, bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s "
+                    "[{elapsed}<{remaining}]")
+    except ImportError:  # pragma: no cover
+        return _StderrBar(total_s)
