@@ -370,9 +370,6 @@ class Simulation:
         from radar.channel import noise_variance_w, receive
         from radar.detection import (
             boresight_tilt_rad,
-            estimate_beats,
-            sawtooth_range_m,
-            triangle_range_velocity,
             vertical_range_m,
         )
         from radar.imaging import array_altitude, beam_profiles, discrete_returns, range_cube
@@ -399,18 +396,13 @@ class Simulation:
         row["nearest_in_beam_m"] = nib if np.isfinite(nib) else math.nan
         vel = np.asarray(state.velocity_enu_m_s, float)
         row["vz_true_mps"] = float(vel[2])
-        # ---- single antenna (element 0)
-        gate = fm.beat_hz(cfg.processing.single_min_range_m) if cfg.processing.single_min_range_m > 0 else 0.0
-        gate = max(gate, self.receiver.highpass_hz or 0.0)
-        beats = estimate_beats(x[0], fm.sample_rate_hz, window="hann", min_beat_hz=float(gate))
-        up = np.array([fm.ramp_slope_hz_per_s(i) > 0 for i in range(self.ramps)])
+        # ---- single antenna (element 0): leading edge of its range profile, up and down ramps apart
+        p = cfg.processing
+        cube0 = range_cube(x[:1], fm, p.window, p.sidelobe_db, p.oversample)
         b_est = r_radar_est @ np.array([0.0, 0.0, 1.0])  # boresight from the attitude estimate
-        if fm.shape == "triangle" and up.any() and (~up).any():
-            rng_single, vr_single = triangle_range_velocity(np.mean(beats[up]), np.mean(beats[~up]), fm)
-        else:
-            rng_single, vr_single = sawtooth_range_m(np.mean(beats), fm), math.nan
-        rng_single = float(rng_single)
-        valid = bool(np.isfinite(rng_single) and 0.0 < rng_single <= self.radar.max_range_m)
+        rng_single, vr_single, prof0 = self._single_antenna(cube0)
+        valid = bool(np.isfinite(rng_single) and p.single_min_range_m < rng_single <= self.radar.max_range_m
+                     and not abs(vr_single) > p.max_radial_speed_m_s)
         row["agl_single_m"] = rng_single if valid else math.nan
         row["agl_single_valid"] = valid
         tilt = float(boresight_tilt_rad(att[0], att[1]))
@@ -425,12 +417,12 @@ class Simulation:
         row["n_nlos_paths"] = int(np.sum(~paths.is_los))
         extras: dict = {}
         # ---- array
-        p = cfg.processing
         n_obst = 0
         if self.array is not None:
             cube = range_cube(x[1:], fm, p.window, p.sidelobe_db, p.oversample)
+            tol = None if p.nadir_tolerance_deg is None else math.radians(p.nadir_tolerance_deg)
             est = array_altitude(cube, self.array, rotation=r_radar_est, threshold_db=p.threshold_db,
-                                 min_rho=p.min_rho)
+                                 min_rho=p.min_rho, nadir_tolerance_rad=tol, max_candidates=p.max_candidates)
             ok = bool(np.isfinite(est.altitude_m))
             row["agl_array_m"] = float(est.altitude_m) if ok else math.nan
             row["agl_array_valid"] = ok
@@ -443,6 +435,7 @@ class Simulation:
                     obst = dr.target_class == 1
                     n_obst = int(obst.sum())
                     extras["obstacles"] = dr.point_scene[obst]
+                    extras["terrain_map"] = dr.point_scene[~obst]
                 except Exception as err:
                     extras["obstacle_error"] = str(err)
             power, _ = beam_profiles(cube, self.array, est.nadir_body[None])
@@ -456,11 +449,36 @@ class Simulation:
         af = self._Airframe(box_m=self._airframe_box, gear_points_m=self.gear_body)
         clear = self.collision.clearance(af, cg, r_body)
         row["clearance_m"] = float(min(clear.airframe_m, np.min(clear.gear_m, initial=np.inf)))
-        extras["beat_spectrum"] = beats
+        extras["beat_spectrum_db"] = 10 * np.log10(np.maximum(prof0, 1e-30))
+        extras["beat_range_axis_m"] = cube0.range_m
         extras["antenna"] = antenna
         extras["r_body"] = r_body
         extras["airframe"] = af
         return Frame(k, state, att, paths, x, row, extras)
+
+    def _single_antenna(self, cube) -> tuple[float, float, np.ndarray]:
+        """Range (leading edge of the first strong return, metres) and radial velocity (m/s, > 0 closing)
+        of a one-element cube, and its ramp-mean power profile. A triangle's up and down ramps are measured
+        apart: the up ramp reads f_d / (2S/c) short, the down ramp as much long (DESIGN.md), so the mean
+        cancels the Doppler and half the difference gives it."""
+        from radar.constants import SPEED_OF_LIGHT_M_S
+        from radar.imaging import first_return
+
+        thr = self.cfg.processing.single_threshold_db
+        power = np.abs(cube.spectra[0]) ** 2  # (R, F)
+        prof = power.mean(axis=0)
+        sign = cube.ramp_sign
+
+        def edge(pw):
+            r, _, pk = first_return(pw[None], cube.range_m, None, thr, 0.0, cube.kernel_width_m, None, cube.kernel)
+            return float(r[0]) if pk[0] >= 0 else math.nan
+
+        if sign is not None and np.any(sign > 0) and np.any(sign < 0):
+            r_up, r_dn = edge(power[sign > 0].mean(axis=0)), edge(power[sign < 0].mean(axis=0))
+            mean = 0.5 * (r_up + r_dn)
+            f_d = 0.5 * (r_dn - r_up) * cube.beat_hz_per_m
+            return mean, f_d * SPEED_OF_LIGHT_M_S / (2 * cube.carrier_hz), prof
+        return edge(prof), math.nan, prof
 
     @staticmethod
     def _vz(v_r: float, b_scene: np.ndarray, vel: np.ndarray) -> float:
@@ -635,8 +653,9 @@ class Simulation:
                 kw["rays_los"] = seg[los]
                 kw["rays_nlos"] = seg[~los]
                 kw["hits"] = pts
-            if "obstacles" in e:
-                kw["obstacles"] = e["obstacles"]
+            for key in ("obstacles", "terrain_map"):
+                if key in e:
+                    kw[key] = e[key]
             # beam footprint: the -3 dB cone on a horizontal plane at the true AGL
             agl = f.estimates["agl_true_m"]
             if np.isfinite(agl):
@@ -645,10 +664,11 @@ class Simulation:
                 ant = e["antenna"]
                 kw["beam_footprint"] = np.column_stack([ant[0] + rad * np.cos(ang), ant[1] + rad * np.sin(ang),
                                                         np.full(ang.size, ant[2] - agl)])
+            step = max(1, len(e["beat_spectrum_db"]) // 512)
+            kw["beat_spectrum_db"] = e["beat_spectrum_db"][::step]
+            kw["beat_range_axis_m"] = e["beat_range_axis_m"][::step]
             if "range_time_row" in e:
-                kw["beat_spectrum_db"] = e["range_time_row"][:: max(1, len(e["range_time_row"]) // 512)]
-                kw["beat_range_axis_m"] = e["range_axis_m"][:: max(1, len(e["range_axis_m"]) // 512)]
-                kw["range_time_row"] = kw["beat_spectrum_db"]
+                kw["range_time_row"] = e["range_time_row"][:: max(1, len(e["range_time_row"]) // 512)]
                 kw["doa_spectrum"] = self._doa_image(e["cube"], f)
         return FrameLog(frame=f.index, sim_time_s=f.estimates["sim_time_s"], position_m=e["antenna"],
                         rotation_body_to_scene=e["r_body"], scalars=f.estimates, events=f.events, **kw)

@@ -323,7 +323,13 @@ class ProcessingConfig(Model):
     oversample: int = Field(8, ge=1, le=64)
     threshold_db: float = Field(20.0, gt=0, description="array first-return threshold above the noise floor")
     min_rho: float = Field(0.3, ge=0, le=1)
+    nadir_tolerance_deg: float | None = Field(8.0, gt=0, lt=90, description="array: a return's MUSIC direction "
+                                              "must lie this close to nadir (None: half the -3 dB beamwidth)")
+    max_candidates: int = Field(24, ge=1, le=200, description="array: returns tried along the nadir beam")
+    single_threshold_db: float = Field(15.0, gt=0, description="single antenna leading-edge threshold")
     single_min_range_m: float = Field(0.3, ge=0, description="single antenna minimum-range gate")
+    max_radial_speed_m_s: float = Field(30.0, gt=0, description="up/down ramp ranges further apart than this "
+                                        "speed's Doppler shift measured two different returns: invalid")
     obstacles: bool = Field(True, description="run discrete_returns (MUSIC) for obstacles each frame")
     doa_grid: int = Field(15, ge=3, le=101, description="DOA image size (az x el points)")
 

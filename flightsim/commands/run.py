@@ -1,0 +1,78 @@
+"""``flightsim run SCENARIO --out DIR``: fly a scenario and write telemetry, summary, resolved scenario and
+recording."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+NAME = "run"
+HELP = "run a scenario: telemetry.parquet, summary.json, scenario.resolved.toml and recording.rrd in DIR"
+
+
+def add_set_argument(p) -> None:
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD.PATH=VALUE",
+                   help="override a scenario field (repeatable), e.g. --set simulation.seed=3")
+
+
+def add_arguments(p) -> None:
+    p.add_argument("scenario", type=Path, help="scenario TOML file")
+    p.add_argument("--out", type=Path, required=True, help="run directory (must be empty unless --overwrite)")
+    p.add_argument("--seed", type=int, help="override simulation.seed")
+    p.add_argument("--duration", type=float, metavar="S", help="override simulation.duration_s")
+    add_set_argument(p)
+    viewer = p.add_mutually_exclusive_group()
+    viewer.add_argument("--spawn", action="store_true", help="also stream to a newly started Rerun viewer")
+    viewer.add_argument("--connect", nargs="?", const="", default=None, metavar="URL",
+                        help="also stream to a running Rerun viewer (default URL when none is given)")
+    viewer.add_argument("--serve-web", action="store_true", help="also serve the recording to a web viewer")
+    p.add_argument("--overwrite", action="store_true", help="replace the files of a previous run in DIR")
+    p.add_argument("--check", action="store_true", help="exit 1 when an [expect] bound misses")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def scenario_overrides(args) -> list[str]:
+    extra = list(getattr(args, "overrides", []) or [])
+    if getattr(args, "seed", None) is not None:
+        extra.append(f"simulation.seed={int(args.seed)}")
+    if getattr(args, "duration", None) is not None:
+        extra.append(f"simulation.duration_s={float(args.duration)!r}")
+    return extra
+
+
+def run(args) -> int:
+    from flightsim.errors import UserError
+    from flightsim.runner import Simulation, prepare_out_dir
+    from flightsim.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario, scenario_overrides(args))
+    if args.seed is not None and args.seed < 0:
+        raise UserError(f"--seed {args.seed}: must be >= 0")
+    prepare_out_dir(args.out, args.overwrite)  # fail before building anything
+    sim = Simulation(scenario)
+    connect = args.connect
+    if args.serve_web:
+        import rerun as rr
+
+        connect = rr.serve_grpc()
+        rr.serve_web_viewer(connect_to=connect, open_browser=False)
+    _, summary = sim.run(args.out, overwrite=True, progress=not args.quiet, spawn=args.spawn,
+                         connect_url=connect)
+    expect = summary["expect"]
+    short = {"frames": summary["frames"], "sim_time_s": round(summary["sim_time_s"], 3),
+             "end_reason": summary["end_reason"], "realtime_factor": summary.get("realtime_factor"),
+             "rmse": {k: v["rmse"] for k, v in summary["rmse"].items()}, "expect_pass": expect["pass"]}
+    print(json.dumps(short, indent=2))
+    for b in expect["bounds"] + expect["events"]:
+        print(f"  {'PASS' if b['pass'] else 'FAIL'}  {b['bound']}  (value {b['value']})")
+    if expect["baseline"] is not None:
+        base = expect["baseline"]
+        verdict = "fails, as it must" if base["fails"] else "PASSES: the bounds prove nothing"
+        print(f"  baseline {base['name']}: {verdict}")
+        for b in base["bounds"]:
+            print(f"    {'pass' if b['pass'] else 'fail'}  {b['bound']}  (value {b['value']})")
+    if args.check and not expect["pass"]:
+        print(f"flightsim run: check failed for {args.scenario}", file=sys.stderr)
+        return 1
+    return 0
