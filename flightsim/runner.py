@@ -85,7 +85,7 @@ def build_scene(cfg: ScenarioConfig, rng: np.random.Generator, base_dir: Path):
     for name, m in t.materials.items():
         changes = {k: v for k, v in (("backscatter", m.backscatter), ("near_nadir", m.near_nadir),
                                      ("target_class", m.target_class)) if v is not None}
-        mats[name] = material(m.base, name=name, **changes)
+        mats[name] = material(m.base).with_(name=name, **changes)
     ground_hf = None
     buildings = []
     for i, layer in enumerate(t.layers):
@@ -372,7 +372,14 @@ class Simulation:
             boresight_tilt_rad,
             vertical_range_m,
         )
-        from radar.imaging import array_altitude, beam_profiles, discrete_returns, range_cube
+        from radar.imaging import (
+            array_altitude,
+            beam_profiles,
+            discrete_returns,
+            noise_floor,
+            range_cube,
+            true_nadir_body,
+        )
         from radar.propagation import Pose, propagate
 
         cfg, fm = self.cfg, self.fmcw
@@ -421,7 +428,14 @@ class Simulation:
         if self.array is not None:
             cube = range_cube(x[1:], fm, p.window, p.sidelobe_db, p.oversample)
             tol = None if p.nadir_tolerance_deg is None else math.radians(p.nadir_tolerance_deg)
-            est = array_altitude(cube, self.array, rotation=r_radar_est, threshold_db=p.threshold_db,
+            threshold = p.threshold_db
+            if p.array_dynamic_range_db is not None:
+                # a return far below the nadir beam's strongest is a sidelobe/off-nadir echo, not the ground
+                nadir = true_nadir_body(r_radar_est)
+                pw, _ = beam_profiles(cube, self.array, nadir[None])
+                peak_db = 10 * math.log10(float(pw.max()) / max(float(noise_floor(pw)[0, 0]), 1e-300))
+                threshold = max(threshold, peak_db - p.array_dynamic_range_db)
+            est = array_altitude(cube, self.array, rotation=r_radar_est, threshold_db=threshold,
                                  min_rho=p.min_rho, nadir_tolerance_rad=tol, max_candidates=p.max_candidates)
             ok = bool(np.isfinite(est.altitude_m))
             row["agl_array_m"] = float(est.altitude_m) if ok else math.nan

@@ -325,6 +325,8 @@ class ProcessingConfig(Model):
     min_rho: float = Field(0.3, ge=0, le=1)
     nadir_tolerance_deg: float | None = Field(8.0, gt=0, lt=90, description="array: a return's MUSIC direction "
                                               "must lie this close to nadir (None: half the -3 dB beamwidth)")
+    array_dynamic_range_db: float | None = Field(15.0, gt=0, description="array: a return more than this below "
+                                                 "the nadir beam's strongest starts no return (None: off)")
     max_candidates: int = Field(24, ge=1, le=200, description="array: returns tried along the nadir beam")
     single_threshold_db: float = Field(15.0, gt=0, description="single antenna leading-edge threshold")
     single_min_range_m: float = Field(0.3, ge=0, description="single antenna minimum-range gate")
