@@ -476,15 +476,20 @@ class Simulation:
         apart: the up ramp reads f_d / (2S/c) short, the down ramp as much long (DESIGN.md), so the mean
         cancels the Doppler and half the difference gives it."""
         from radar.constants import SPEED_OF_LIGHT_M_S
-        from radar.imaging import first_return
+        from radar.imaging import first_return, noise_floor
 
-        thr = self.cfg.processing.single_threshold_db
+        p = self.cfg.processing
         power = np.abs(cube.spectra[0]) ** 2  # (R, F)
         prof = power.mean(axis=0)
         sign = cube.ramp_sign
 
         def edge(pw):
-            r, _, pk = first_return(pw[None], cube.range_m, None, thr, 0.0, cube.kernel_width_m, None, cube.kernel)
+            floor = noise_floor(pw[None])
+            thr = p.single_threshold_db
+            if p.single_dynamic_range_db is not None:
+                peak_db = 10 * math.log10(float(pw.max()) / max(float(floor[0, 0]), 1e-300))
+                thr = max(thr, peak_db - p.single_dynamic_range_db)
+            r, _, pk = first_return(pw[None], cube.range_m, None, thr, 0.0, cube.kernel_width_m, floor, cube.kernel)
             return float(r[0]) if pk[0] >= 0 else math.nan
 
         if sign is not None and np.any(sign > 0) and np.any(sign < 0):

@@ -328,7 +328,9 @@ class ProcessingConfig(Model):
     array_dynamic_range_db: float | None = Field(15.0, gt=0, description="array: a return more than this below "
                                                  "the nadir beam's strongest starts no return (None: off)")
     max_candidates: int = Field(24, ge=1, le=200, description="array: returns tried along the nadir beam")
-    single_threshold_db: float = Field(15.0, gt=0, description="single antenna leading-edge threshold")
+    single_threshold_db: float = Field(20.0, gt=0, description="single antenna leading-edge threshold")
+    single_dynamic_range_db: float | None = Field(40.0, gt=0, description="single antenna: a return more than "
+                                                  "this below its strongest starts no return (None: off)")
     single_min_range_m: float = Field(0.3, ge=0, description="single antenna minimum-range gate")
     max_radial_speed_m_s: float = Field(30.0, gt=0, description="up/down ramp ranges further apart than this "
                                         "speed's Doppler shift measured two different returns: invalid")

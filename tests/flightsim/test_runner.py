@@ -1,0 +1,137 @@
+"""The runner: a hovering multirotor over flat ground, a few frames. Telemetry columns and units, the
+recording's entity paths and frame count, bit-for-bit reproducibility, a failing run keeping its frames,
+and the estimators against the closed-form geometry."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from flightsim.errors import UserError
+from flightsim.record.rerun_log import ENTITY_PATHS, SCALAR_SERIES, read_rrd
+from flightsim.record.telemetry import TELEMETRY_COLUMNS, read_telemetry, units
+from flightsim.runner import Simulation
+from flightsim.scenario import scenario_from_dict
+
+HOVER_M = 20.0
+ANTENNA_OFFSET_M = 0.1  # mount below the CG (body z down)
+
+
+def hover_data(**simulation):
+    return {
+        "simulation": {"name": "hover_test", "duration_s": 0.5, "seed": 5, **simulation},
+        "aircraft": {"model": "earth_quad", "initial": {"position_enu_m": [0.0, 0.0, HOVER_M]},
+                     "plan": [{"type": "hover", "duration_s": 30.0}]},
+        "terrain": {"layers": [{"type": "flat", "size_m": 200.0}]},
+        "radar": {"preset": "landing_paper", "frame_rate_hz": 10.0, "installation_delay_m": 1.5,
+                  "array": {"type": "ura", "nx": 3, "ny": 3}, "mount": {"position_m": [0.0, 0.0, ANTENNA_OFFSET_M]}},
+        "processing": {"n_rays": 1024, "max_bounces": 1, "obstacles": False},
+        "expect": {"bounds": [{"metric": "rmse", "estimate": "agl_array_m", "truth": "agl_true_m", "max": 0.5}],
+                   "baseline": "constant_initial_altitude"},
+    }
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run")
+    table, summary = Simulation(scenario_from_dict(hover_data())).run(out)
+    return out, table, summary
+
+
+def test_telemetry_contract(run_dir):
+    out, table, summary = run_dir
+    names = [c.name for c in TELEMETRY_COLUMNS]
+    assert table.column_names[: len(names)] == names
+    assert table.num_rows == summary["frames"] == 6  # t = 0, 0.1, ..., 0.5 s
+    u = units(read_telemetry(out))
+    assert u["agl_true_m"] == "m" and u["vz_true_mps"] == "m/s" and u["snr_db"] == "dB"
+    t = table.column("sim_time_s").to_numpy()
+    np.testing.assert_allclose(np.diff(t), 0.1, atol=1e-9)
+    assert table.column("frame").to_pylist() == list(range(6))
+
+
+def test_truth_and_estimators_over_flat_ground(run_dir):
+    _, table, _ = run_dir
+    col = {n: table.column(n).to_numpy(zero_copy_only=False) for n in table.column_names}
+    # the antenna sits 0.1 m below the CG; over flat ground nadir and nearest-in-beam agree
+    np.testing.assert_allclose(col["agl_true_m"], col["up_m"], atol=1e-6)
+    np.testing.assert_allclose(col["nearest_in_beam_m"], col["agl_true_m"], atol=0.02)
+    assert abs(col["agl_true_m"][0] - (HOVER_M - ANTENNA_OFFSET_M)) < 0.3
+    # both altimeters within a fraction of the 0.75 m range resolution (c / 2B) of the truth
+    assert np.all(col["agl_array_valid"]) and np.all(col["agl_single_valid"])
+    assert np.max(np.abs(col["agl_array_m"] - col["agl_true_m"])) < 0.4
+    assert np.max(np.abs(col["agl_single_m"] - col["nearest_in_beam_m"])) < 0.4
+    # clearance: the feet are 0.15 m below the CG
+    assert np.all((col["clearance_m"] > HOVER_M - 0.5) & (col["clearance_m"] < HOVER_M))
+    assert np.all(col["n_paths"] > 0)
+    # SNR of the landing paper's radar at 20 m: tens of dB
+    assert np.all((col["snr_db"] > 30) & (col["snr_db"] < 100))
+
+
+def test_summary_contract(run_dir):
+    out, _, summary = run_dir
+    on_disk = json.loads((out / "summary.json").read_text())
+    for key in ("schema_version", "frames", "sim_time_s", "wall_time_s", "seed", "planet", "end_reason",
+                "touchdown", "crash", "gravity_mps2", "initial_atmosphere", "rmse", "expect", "provenance"):
+        assert key in on_disk, key
+    assert on_disk["end_reason"] == "duration" and on_disk["touchdown"] is None and on_disk["crash"] is None
+    assert abs(on_disk["gravity_mps2"] - 9.8) < 0.05
+    atm = on_disk["initial_atmosphere"]
+    assert abs(atm["density_kg_m3"] - 1.225) < 0.01 and abs(atm["pressure_pa"] - 101_325) < 400
+    prov = on_disk["provenance"]
+    assert prov["ray_backend"] == "embree" and len(prov["scenario_hash"]) == 64
+    assert on_disk["expect"]["pass"] is True  # the hover holds its altitude: the constant baseline ...
+    assert on_disk["expect"]["baseline"]["fails"] is False  # ... passes too, so the verdict says it
+    assert (out / "scenario.resolved.toml").exists()
+
+
+def test_recording_reads_back(run_dir):
+    out, table, _ = run_dir
+    rrd = read_rrd(out / "recording.rrd")
+    assert rrd.frames == table.num_rows
+    assert {"frame", "sim_time"} <= set(rrd.timelines)
+    must = {ENTITY_PATHS[k] for k in ("terrain", "aircraft", "rx_array", "trail", "rays_los", "hits",
+                                      "beat_spectrum", "doa_spectrum", "range_time", "beam_footprint")}
+    assert must <= set(rrd.entity_paths)
+    for path in SCALAR_SERIES:
+        assert rrd.rows[path] == table.num_rows
+
+
+def test_same_seed_same_telemetry_bit_for_bit():
+    a = [f.estimates for f in Simulation(scenario_from_dict(hover_data(duration_s=0.2))).frames()]
+    b = [f.estimates for f in Simulation(scenario_from_dict(hover_data(duration_s=0.2))).frames()]
+    assert a == b or all(_same(x, y) for x, y in zip(a, b, strict=True))
+    c = [f.estimates for f in Simulation(scenario_from_dict(hover_data(duration_s=0.2, seed=6))).frames()]
+    assert any(not _same(x, y) for x, y in zip(a, c, strict=True))
+
+
+def _same(x: dict, y: dict) -> bool:
+    return x.keys() == y.keys() and all(
+        (isinstance(v, float) and math.isnan(v) and math.isnan(y[k])) or v == y[k] for k, v in x.items())
+
+
+def test_failing_run_keeps_its_frames(tmp_path, monkeypatch):
+    sim = Simulation(scenario_from_dict(hover_data()))
+    real = sim._radar_frame
+
+    def flaky(k, *a):
+        if k == 3:
+            raise RuntimeError("boom")
+        return real(k, *a)
+
+    monkeypatch.setattr(sim, "_radar_frame", flaky)
+    with pytest.raises(RuntimeError, match="boom"):
+        sim.run(tmp_path)
+    table = read_telemetry(tmp_path)
+    assert table.num_rows == 3
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["end_reason"] == "error" and summary["frames"] == 3 and "boom" in summary["error"]
+
+
+def test_out_dir_must_be_empty(run_dir):
+    out, _, _ = run_dir
+    with pytest.raises(UserError, match="not empty"):
+        Simulation(scenario_from_dict(hover_data(duration_s=0.1))).run(out)
