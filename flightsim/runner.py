@@ -19,6 +19,7 @@ turbulence).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import subprocess
@@ -405,7 +406,8 @@ class Simulation:
         row["vz_true_mps"] = float(vel[2])
         # ---- single antenna (element 0): leading edge of its range profile, up and down ramps apart
         p = cfg.processing
-        cube0 = range_cube(x[:1], fm, p.window, p.sidelobe_db, p.oversample)
+        cube_all = range_cube(x, fm, p.window, p.sidelobe_db, p.oversample)  # one FFT pass for every element
+        cube0 = dataclasses.replace(cube_all, spectra=cube_all.spectra[:1])
         b_est = r_radar_est @ np.array([0.0, 0.0, 1.0])  # boresight from the attitude estimate
         rng_single, vr_single, prof0 = self._single_antenna(cube0)
         valid = bool(np.isfinite(rng_single) and p.single_min_range_m < rng_single <= self.radar.max_range_m
@@ -426,7 +428,7 @@ class Simulation:
         # ---- array
         n_obst = 0
         if self.array is not None:
-            cube = range_cube(x[1:], fm, p.window, p.sidelobe_db, p.oversample)
+            cube = dataclasses.replace(cube_all, spectra=cube_all.spectra[1:])
             tol = None if p.nadir_tolerance_deg is None else math.radians(p.nadir_tolerance_deg)
             threshold = p.threshold_db
             if p.array_dynamic_range_db is not None:
@@ -442,10 +444,11 @@ class Simulation:
             row["agl_array_valid"] = ok
             nadir_scene = np.array([0.0, 0.0, -1.0])
             row["vz_array_mps"] = self._vz(est.radial_velocity_m_s, nadir_scene, vel) if ok else math.nan
-            if p.obstacles:
+            if p.obstacles and k % p.obstacles_every_n_frames == 0:
                 try:
                     dr = discrete_returns(cube, self.array, rotation=r_radar_est,
-                                          altitude_m=est.altitude_m if ok else None, position_m=antenna)
+                                          altitude_m=est.altitude_m if ok else None, position_m=antenna,
+                                          max_returns=p.max_obstacles, near_field=p.obstacles_near_field)
                     obst = dr.target_class == 1
                     n_obst = int(obst.sum())
                     extras["obstacles"] = dr.point_scene[obst]

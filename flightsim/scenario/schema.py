@@ -334,7 +334,10 @@ class ProcessingConfig(Model):
     single_min_range_m: float = Field(0.3, ge=0, description="single antenna minimum-range gate")
     max_radial_speed_m_s: float = Field(30.0, gt=0, description="up/down ramp ranges further apart than this "
                                         "speed's Doppler shift measured two different returns: invalid")
-    obstacles: bool = Field(True, description="run discrete_returns (MUSIC) for obstacles each frame")
+    obstacles: bool = Field(True, description="run discrete_returns (MUSIC) for obstacles")
+    obstacles_every_n_frames: int = Field(1, ge=1, description="obstacle search on every n-th frame")
+    obstacles_near_field: bool = Field(False, description="polish obstacle directions with spherical waves")
+    max_obstacles: int = Field(4, ge=1, le=32)
     doa_grid: int = Field(15, ge=3, le=101, description="DOA image size (az x el points)")
 
 
