@@ -25,10 +25,12 @@ def hover_data(**simulation):
         "simulation": {"name": "hover_test", "duration_s": 0.5, "seed": 5, **simulation},
         "aircraft": {"model": "earth_quad", "initial": {"position_enu_m": [0.0, 0.0, HOVER_M]},
                      "plan": [{"type": "hover", "duration_s": 30.0}]},
-        "terrain": {"layers": [{"type": "flat", "size_m": 200.0}]},
+        "terrain": {"layers": [{"type": "flat", "size_m": 200.0, "material": "ground"}],
+                    "materials": {"ground": {"base": "medium_dry_ground",
+                                             "backscatter": {"model": "muhleman", "k": 0.0188, "c": 0.111}}}},
         "radar": {"preset": "landing_paper", "frame_rate_hz": 10.0, "installation_delay_m": 1.5,
                   "array": {"type": "ura", "nx": 3, "ny": 3}, "mount": {"position_m": [0.0, 0.0, ANTENNA_OFFSET_M]}},
-        "processing": {"n_rays": 1024, "max_bounces": 1, "obstacles": False},
+        "processing": {"n_rays": 2048, "max_bounces": 1, "obstacles": False},
         "expect": {"bounds": [{"metric": "rmse", "estimate": "agl_array_m", "truth": "agl_true_m", "max": 0.5}],
                    "baseline": "constant_initial_altitude"},
     }
@@ -64,6 +66,9 @@ def test_truth_and_estimators_over_flat_ground(run_dir):
     assert np.all(col["agl_array_valid"]) and np.all(col["agl_single_valid"])
     assert np.max(np.abs(col["agl_array_m"] - col["agl_true_m"])) < 0.4
     assert np.max(np.abs(col["agl_single_m"] - col["nearest_in_beam_m"])) < 0.4
+    # vertical speed from the up/down-ramp Doppler split: a few cm/s (one 0.75 m/s Doppler bin would fail)
+    assert np.max(np.abs(col["vz_array_mps"] - col["vz_true_mps"])) < 0.1
+    assert np.max(np.abs(col["vz_single_mps"] - col["vz_true_mps"])) < 0.1
     # clearance: the feet are 0.15 m below the CG
     assert np.all((col["clearance_m"] > HOVER_M - 0.5) & (col["clearance_m"] < HOVER_M))
     assert np.all(col["n_paths"] > 0)
@@ -72,7 +77,7 @@ def test_truth_and_estimators_over_flat_ground(run_dir):
 
 
 def test_summary_contract(run_dir):
-    out, _, summary = run_dir
+    out, _, _ = run_dir
     on_disk = json.loads((out / "summary.json").read_text())
     for key in ("schema_version", "frames", "sim_time_s", "wall_time_s", "seed", "planet", "end_reason",
                 "touchdown", "crash", "gravity_mps2", "initial_atmosphere", "rmse", "expect", "provenance"):
@@ -83,8 +88,10 @@ def test_summary_contract(run_dir):
     assert abs(atm["density_kg_m3"] - 1.225) < 0.01 and abs(atm["pressure_pa"] - 101_325) < 400
     prov = on_disk["provenance"]
     assert prov["ray_backend"] == "embree" and len(prov["scenario_hash"]) == 64
-    assert on_disk["expect"]["pass"] is True  # the hover holds its altitude: the constant baseline ...
-    assert on_disk["expect"]["baseline"]["fails"] is False  # ... passes too, so the verdict says it
+    # the array meets its bound, but a hover holds its altitude, so the constant-altitude baseline meets it
+    # too: such a scenario proves nothing and the verdict says so
+    assert all(b["pass"] for b in on_disk["expect"]["bounds"])
+    assert on_disk["expect"]["baseline"]["fails"] is False and on_disk["expect"]["pass"] is False
     assert (out / "scenario.resolved.toml").exists()
 
 
