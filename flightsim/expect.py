@@ -3,9 +3,9 @@
 A bound scores one estimate column against a truth column over the frames selected by a column range and a
 time window: ``rmse``, ``max_abs``, ``bias`` (mean error), ``std`` (of the estimate alone),
 ``fraction_valid`` (finite estimates) or ``false_rate`` (fraction of frames whose error exceeds
-``tolerance_m``, invalid frames counted false). An invalid (NaN) estimate in an error metric counts as a
-miss: the metric is NaN and the bound fails, unless fewer than 5 % of the frames are invalid, which are then
-left out (and the count reported).
+``tolerance_m``, invalid frames counted false). An invalid (NaN) estimate is left out of an error metric and
+counted (``invalid_frames``); when more than ``1 - min_valid_fraction`` of the frames are invalid the
+metric is NaN and the bound fails.
 
 The baseline is evaluated on the same telemetry: ``constant_initial_altitude`` replaces every AGL estimate
 by the first frame's agl_true_m, ``zero_vertical_speed`` every vertical-speed estimate by 0,
@@ -54,7 +54,7 @@ def _metric(bound, est: np.ndarray, truth: np.ndarray | None) -> tuple[float, in
         err = np.abs(est - truth)
         false = ~np.isfinite(err) | (err > (bound.tolerance_m or 1.0))
         return float(np.mean(false)), n, n_bad
-    if n_bad > 0.05 * n:
+    if n_bad > (1.0 - bound.min_valid_fraction) * n:
         return math.nan, n, n_bad
     ok = ~bad
     err = est[ok] - truth[ok]

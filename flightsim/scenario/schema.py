@@ -323,7 +323,7 @@ class ProcessingConfig(Model):
     oversample: int = Field(8, ge=1, le=64)
     threshold_db: float = Field(20.0, gt=0, description="array first-return threshold above the noise floor")
     min_rho: float = Field(0.3, ge=0, le=1)
-    nadir_tolerance_deg: float | None = Field(8.0, gt=0, lt=90, description="array: a return's MUSIC direction "
+    nadir_tolerance_deg: float | None = Field(None, gt=0, lt=90, description="array: a return's MUSIC direction "
                                               "must lie this close to nadir (None: half the -3 dB beamwidth)")
     array_dynamic_range_db: float | None = Field(15.0, gt=0, description="array: a return more than this below "
                                                  "the nadir beam's strongest starts no return (None: off)")
@@ -360,6 +360,7 @@ class BoundConfig(Model):
     max: float | None = None
     min: float | None = None
     tolerance_m: float | None = Field(None, gt=0, description="false_rate: error beyond this is a false estimate")
+    min_valid_fraction: float = Field(0.95, ge=0, le=1, description="error metrics: fewer valid frames fail")
 
 
 class ExpectConfig(Model):
