@@ -382,6 +382,7 @@ class Simulation:
             true_nadir_body,
         )
         from radar.propagation import Pose, propagate
+        from radar.synthesis import total_delays_s
 
         cfg, fm = self.cfg, self.fmcw
         r_body = _rotation(state.roll_rad, state.pitch_rad, state.yaw_rad)
@@ -392,6 +393,10 @@ class Simulation:
         antenna = cg + r_body @ self.antenna_offset_body_m
         pose = Pose(cg, r_radar, np.asarray(state.velocity_enu_m_s, float), self.r_mount.T @ state.body_rates_rad_s)
         paths = propagate(self.caster, self.materials, self.front, pose, self.scene.seed, self.settings)
+        # echoes from beyond the radar's design range land in the blanked start of the next ramp: not sampled
+        far = total_delays_s(fm, paths) > fm.blanking_s
+        if np.any(far):
+            paths = paths.select(~far)
         x = receive(fm, paths, self.receiver, rng_noise, n_ramps=self.ramps)
         row: dict = {"frame": k, "sim_time_s": float(state.time_s), "east_m": antenna[0], "north_m": antenna[1],
                      "up_m": antenna[2], "roll_rad": state.roll_rad, "pitch_rad": state.pitch_rad,
@@ -460,7 +465,7 @@ class Simulation:
             extras["range_axis_m"] = cube.range_m
             extras["cube"] = cube
         else:
-            row["agl_array_valid"] = False
+            row.update(agl_array_m=math.nan, agl_array_valid=False, vz_array_mps=math.nan)
         row["n_obstacles"] = n_obst
         # ---- clearance
         af = self._Airframe(box_m=self._airframe_box, gear_points_m=self.gear_body)
@@ -487,6 +492,14 @@ class Simulation:
         sign = cube.ramp_sign
 
         def edge(pw):
+            if p.single_method == "peak":  # the FFT altimeter: the strongest return, interpolated in dB
+                i = int(np.argmax(pw))
+                if not 0 < i < pw.size - 1:
+                    return float(cube.range_m[i])
+                l0, l1, l2 = 10 * np.log10(np.maximum(pw[i - 1:i + 2], 1e-300))
+                den = l0 - 2 * l1 + l2
+                off = 0.5 * (l0 - l2) / den if den < 0 else 0.0
+                return float(cube.range_m[i] + np.clip(off, -0.5, 0.5) * cube.bin_m)
             floor = noise_floor(pw[None])
             thr = p.single_threshold_db
             if p.single_dynamic_range_db is not None:

@@ -328,6 +328,8 @@ class ProcessingConfig(Model):
     array_dynamic_range_db: float | None = Field(15.0, gt=0, description="array: a return more than this below "
                                                  "the nadir beam's strongest starts no return (None: off)")
     max_candidates: int = Field(24, ge=1, le=200, description="array: returns tried along the nadir beam")
+    single_method: Literal["leading_edge", "peak"] = Field("leading_edge", description="single antenna: "
+                                                           "first strong return, or the strongest (FFT peak)")
     single_threshold_db: float = Field(20.0, gt=0, description="single antenna leading-edge threshold")
     single_dynamic_range_db: float | None = Field(40.0, gt=0, description="single antenna: a return more than "
                                                   "this below its strongest starts no return (None: off)")
