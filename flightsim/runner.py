@@ -251,6 +251,12 @@ class Simulation:
                 self.array = URA(nx, ny, a.spacing_wavelengths, carrier, centre_m=centre)
             rx_positions.extend(self.array.positions_m)
             patterns.extend([elem] * self.array.n_elements)
+        self._half_beam_rad = math.radians(30.0)
+        if self.array is not None and a.type == "ura":
+            try:
+                self._half_beam_rad = max(self.array.beamwidth_cut_rad(-3.0) / 2, math.radians(4.0))
+            except Exception:  # a beamwidth the cut cannot find keeps 30 deg
+                pass
         self.front = RadarFrontEnd(carrier, budget.tx_power_w, tx_pat, tuple(patterns), np.array(rx_positions),
                                    tx_radar, 0.0)
         p = cfg.processing
@@ -434,14 +440,21 @@ class Simulation:
         n_obst = 0
         if self.array is not None:
             cube = dataclasses.replace(cube_all, spectra=cube_all.spectra[1:])
-            tol = None if p.nadir_tolerance_deg is None else math.radians(p.nadir_tolerance_deg)
+            nadir = true_nadir_body(r_radar_est)
+            pw, _ = beam_profiles(cube, self.array, nadir[None])
             threshold = p.threshold_db
             if p.array_dynamic_range_db is not None:
                 # a return far below the nadir beam's strongest is a sidelobe/off-nadir echo, not the ground
-                nadir = true_nadir_body(r_radar_est)
-                pw, _ = beam_profiles(cube, self.array, nadir[None])
                 peak_db = 10 * math.log10(float(pw.max()) / max(float(noise_floor(pw)[0, 0]), 1e-300))
                 threshold = max(threshold, peak_db - p.array_dynamic_range_db)
+            if p.nadir_tolerance_deg is not None:
+                tol = math.radians(p.nadir_tolerance_deg)
+            else:
+                # the leading-edge bin of a surface R below holds a disc of angular radius sqrt(2 w / R): the
+                # one-source direction of its return scatters within it; anything further off is not nadir
+                r_peak = float(cube.range_m[int(np.argmax(pw[0]))])
+                tol = float(np.clip(math.sqrt(2 * cube.kernel_width_m / max(r_peak, 1e-3)), math.radians(4.0),
+                                    self._half_beam_rad))
             est = array_altitude(cube, self.array, rotation=r_radar_est, threshold_db=threshold,
                                  min_rho=p.min_rho, nadir_tolerance_rad=tol, max_candidates=p.max_candidates)
             ok = bool(np.isfinite(est.altitude_m))

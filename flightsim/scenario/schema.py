@@ -323,8 +323,10 @@ class ProcessingConfig(Model):
     oversample: int = Field(8, ge=1, le=64)
     threshold_db: float = Field(20.0, gt=0, description="array first-return threshold above the noise floor")
     min_rho: float = Field(0.3, ge=0, le=1)
-    nadir_tolerance_deg: float | None = Field(None, gt=0, lt=90, description="array: a return's MUSIC direction "
-                                              "must lie this close to nadir (None: half the -3 dB beamwidth)")
+    nadir_tolerance_deg: float | None = Field(None, gt=0, lt=90, description="array: a return's MUSIC "
+                                              "direction must lie this close to nadir; None: the angular radius "
+                                              "sqrt(2 w / R) of the first range kernel (width w) on a surface R "
+                                              "below, at least 4 deg, at most half the -3 dB beamwidth")
     array_dynamic_range_db: float | None = Field(15.0, gt=0, description="array: a return more than this below "
                                                  "the nadir beam's strongest starts no return (None: off)")
     max_candidates: int = Field(24, ge=1, le=200, description="array: returns tried along the nadir beam")
