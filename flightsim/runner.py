@@ -44,6 +44,13 @@ ESTIMATOR_TRUTH = {
     "vz_single_mps": "vz_true_mps",
     "vz_array_mps": "vz_true_mps",
 }
+def _extra_columns():
+    from flightsim.record.telemetry import _f
+
+    return (_f("ground_slope_deg", "deg", "ground inclination under the array (estimate)"),
+            _f("ground_slope_true_deg", "deg", "inclination of the surface straight below the antenna"))
+
+
 _SEGMENTS = {
     "cruise": "Cruise", "climb": "Climb", "glide": "Glide", "pitch_step": "PitchStep", "bank_step": "BankStep",
     "approach": "Approach", "hover": "Hover", "translate": "Translate", "vertical_descent": "VerticalDescent",
@@ -383,6 +390,7 @@ class Simulation:
             array_altitude,
             beam_profiles,
             discrete_returns,
+            ground_inclination,
             noise_floor,
             range_cube,
             true_nadir_body,
@@ -480,6 +488,18 @@ class Simulation:
         else:
             row.update(agl_array_m=math.nan, agl_array_valid=False, vz_array_mps=math.nan)
         row["n_obstacles"] = n_obst
+        if p.inclination:
+            hit = self.caster.cast(antenna[None], np.array([[0.0, 0.0, -1.0]]))
+            n_true = np.asarray(hit.normal, float)[0]
+            row["ground_slope_true_deg"] = math.degrees(math.acos(min(1.0, abs(float(n_true[2]))))) \
+                if np.isfinite(hit.distance[0]) else math.nan
+            row["ground_slope_deg"] = math.nan
+            if self.array is not None:
+                try:
+                    fit = ground_inclination(cube, self.array, rotation=r_radar_est, position_m=antenna)
+                    row["ground_slope_deg"] = math.degrees(fit.slope_rad)
+                except Exception as err:
+                    extras["inclination_error"] = str(err)
         # ---- clearance
         af = self._Airframe(box_m=self._airframe_box, gear_points_m=self.gear_body)
         clear = self.collision.clearance(af, cg, r_body)
@@ -601,12 +621,13 @@ class Simulation:
         "error" (or "interrupted" on Ctrl-C) before re-raising."""
         from flightsim.expect import estimator_rmse, evaluate_expect
         from flightsim.record.rerun_log import RerunRecorder
-        from flightsim.record.telemetry import TelemetryWriter
+        from flightsim.record.telemetry import TELEMETRY_COLUMNS, TelemetryWriter
 
         out = prepare_out_dir(out_dir, overwrite)
         (out / "scenario.resolved.toml").write_text(self.scenario.to_toml())
         wall0 = time.perf_counter()
-        writer = TelemetryWriter(out)
+        columns = TELEMETRY_COLUMNS + (_extra_columns() if self.cfg.processing.inclination else ())
+        writer = TelemetryWriter(out, columns)
         rec = None
         if self.cfg.output.rerun:
             rec = RerunRecorder(out / "recording.rrd", recording_id=f"{self.cfg.simulation.name}-"

@@ -342,6 +342,8 @@ class ProcessingConfig(Model):
     obstacles_every_n_frames: int = Field(1, ge=1, description="obstacle search on every n-th frame")
     obstacles_near_field: bool = Field(False, description="polish obstacle directions with spherical waves")
     max_obstacles: int = Field(4, ge=1, le=32)
+    inclination: bool = Field(False, description="estimate the ground's slope under the array each frame "
+                              "(radar.imaging.ground_inclination); adds ground_slope_deg columns")
     doa_grid: int = Field(15, ge=3, le=101, description="DOA image size (az x el points)")
 
 

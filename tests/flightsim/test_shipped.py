@@ -1,0 +1,40 @@
+"""The shipped scenarios pass ``flightsim run --check`` (shortened where needed: fewer frames, fewer
+rays) and their naive baselines fail the same bounds."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from flightsim.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+
+#: scenario -> overrides that keep the test short (the physics claim is the same, with fewer frames)
+SHORT = {
+    "earth_landing_urban.toml": ["radar.frame_rate_hz=2.0", "processing.n_rays=2048", "output.max_rays=20"],
+    "tilted_ground.toml": ["radar.frame_rate_hz=4.0", "processing.n_rays=2048", "output.rerun=false"],
+    "mars_cruise.toml": ["simulation.duration_s=40.0", "output.rerun=false"],
+    "earth_approach_hills.toml": ["simulation.duration_s=16.0", "radar.frame_rate_hz=4.0", "processing.n_rays=2048",
+                                  "output.rerun=false"],
+}
+
+
+def test_every_shipped_scenario_has_a_short_run():
+    assert {p.name for p in (ROOT / "scenarios").glob("*.toml")} == set(SHORT)
+
+
+@pytest.mark.parametrize("name", sorted(SHORT))
+def test_shipped_scenario_passes_check_and_baseline_fails(name, tmp_path, capsys):
+    args = ["run", str(ROOT / "scenarios" / name), "--out", str(tmp_path), "--check", "--quiet"]
+    for o in SHORT[name]:
+        args += ["--set", o]
+    rc = main(args)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    expect = summary["expect"]
+    failed = [b for b in expect["bounds"] + expect["events"] if not b["pass"]]
+    assert rc == 0 and expect["pass"], f"{name}: {failed or expect['baseline']}"
+    assert expect["baseline"]["fails"], f"{name}: the naive baseline passes the bounds"
+    assert summary["frames"] > 10
