@@ -139,6 +139,59 @@ def _fdm(quick: bool) -> dict:
 
 
 # --- driver -------------------------------------------------------------------------------------------
+class _TimedCaster:
+    """The ray protocol (cast, occluded) of a caster, timing every call."""
+
+    def __init__(self, caster):
+        self._caster = caster
+        self.seconds = 0.0
+
+    def cast(self, origins, directions, *args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return self._caster.cast(origins, directions, *args, **kwargs)
+        finally:
+            self.seconds += time.perf_counter() - t0
+
+    def occluded(self, origins, targets):
+        t0 = time.perf_counter()
+        try:
+            return self._caster.occluded(origins, targets)
+        finally:
+            self.seconds += time.perf_counter() - t0
+
+
+@stage("frame")
+def _frame(quick: bool) -> dict:
+    """The whole radar frame of the shipped urban landing (propagation, IF synthesis, three estimators,
+    truth, clearance): frame time over its ray-casting time, and the simulated over the wall time of the
+    frames (the FDM stepping between them included), the realtime factor."""
+    from flightsim.runner import Simulation
+    from flightsim.scenario import load_scenario
+
+    path = Path(__file__).resolve().parents[1] / "scenarios" / "earth_landing_urban.toml"
+    if not path.exists():
+        raise FileNotFoundError(f"{path.name}: the shipped scenario is not next to the package")
+    sim = Simulation(load_scenario(path))
+    timed = _TimedCaster(sim.caster)
+    sim.caster = timed
+    n = 5 if quick else 40
+    frames = sim.frames()
+    next(frames)  # warm-up: the first frame builds the beam rays and the BVHs
+    timed.seconds = 0.0
+    t0 = time.perf_counter()
+    first = last = None
+    for _ in range(n):
+        f = next(frames)
+        first = f.estimates["sim_time_s"] if first is None else first
+        last = f.estimates["sim_time_s"]
+    wall = time.perf_counter() - t0
+    frames.close()
+    sim_span = (last - first) + 1.0 / sim.cfg.radar.frame_rate_hz
+    return {"frame_s": wall / n, "frame_ray_s": timed.seconds / n, "frame_over_rays": wall / max(timed.seconds, 1e-12),
+            "realtime_factor": sim_span / wall, "frame_rate_hz": sim.cfg.radar.frame_rate_hz}
+
+
 def _versions() -> dict:
     import importlib.metadata as md
 
