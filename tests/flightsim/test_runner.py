@@ -142,3 +142,39 @@ def test_out_dir_must_be_empty(run_dir):
     out, _, _ = run_dir
     with pytest.raises(UserError, match="not empty"):
         Simulation(scenario_from_dict(hover_data(duration_s=0.1))).run(out)
+
+
+def test_killed_run_keeps_its_frames(tmp_path):
+    """SIGKILL in the middle of ``flightsim run``: the Arrow stream holds every finished frame."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    from flightsim.scenario import dumps_toml
+
+    data = hover_data(duration_s=60.0)
+    scen = tmp_path / "hover.toml"
+    scen.write_text(dumps_toml(data))
+    out = tmp_path / "run"
+    root = Path(__file__).resolve().parents[2]
+    env = dict(os.environ, PYTHONPATH=str(root) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    proc = subprocess.Popen([sys.executable, "-m", "flightsim", "run", str(scen), "--out", str(out), "--quiet"],
+                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            stream = out / "telemetry.arrows"
+            if stream.exists() and stream.stat().st_size > 20_000:
+                break
+            time.sleep(0.2)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    table = read_telemetry(out)
+    assert table.num_rows >= 2
+    assert table.column("frame").to_pylist() == list(range(table.num_rows))
