@@ -47,8 +47,9 @@ ESTIMATOR_TRUTH = {
 def _extra_columns():
     from flightsim.record.telemetry import _f
 
-    return (_f("ground_slope_deg", "deg", "ground inclination under the array (estimate)"),
-            _f("ground_slope_true_deg", "deg", "inclination of the surface straight below the antenna"))
+    return {"inclination": (_f("ground_slope_deg", "deg", "ground inclination under the array (estimate)"),
+                            _f("ground_slope_true_deg", "deg", "inclination of the surface straight below")),
+            "snr_reference": (_f("snr_eq10_db", "dB", "Mars paper eqs. (9)-(10) at agl_true_m, k T_sys B_n noise"),)}
 
 
 _SEGMENTS = {
@@ -488,6 +489,16 @@ class Simulation:
         else:
             row.update(agl_array_m=math.nan, agl_array_valid=False, vz_array_mps=math.nan)
         row["n_obstacles"] = n_obst
+        if p.snr_reference:
+            from radar.budget import snr_eq10_db
+
+            below = self.caster.cast(antenna[None], np.array([[0.0, 0.0, -1.0]]))
+            mat = self.materials.get(int(np.asarray(below.material)[0])) if np.isfinite(below.distance[0]) else None
+            if mat is not None and np.isfinite(agl):
+                s0 = float(mat.sigma0_of(np.zeros(1))[0])
+                row["snr_eq10_db"] = float(snr_eq10_db(self.radar.budget, fm.wavelength_m,
+                                                       fm.effective_noise_bandwidth_hz, agl, 10 * math.log10(s0),
+                                                       form="tsys"))
         if p.inclination:
             hit = self.caster.cast(antenna[None], np.array([[0.0, 0.0, -1.0]]))
             n_true = np.asarray(hit.normal, float)[0]
@@ -626,7 +637,10 @@ class Simulation:
         out = prepare_out_dir(out_dir, overwrite)
         (out / "scenario.resolved.toml").write_text(self.scenario.to_toml())
         wall0 = time.perf_counter()
-        columns = TELEMETRY_COLUMNS + (_extra_columns() if self.cfg.processing.inclination else ())
+        columns = TELEMETRY_COLUMNS
+        for flag, extra in _extra_columns().items():
+            if getattr(self.cfg.processing, flag):
+                columns = columns + extra
         writer = TelemetryWriter(out, columns)
         rec = None
         if self.cfg.output.rerun:

@@ -344,6 +344,8 @@ class ProcessingConfig(Model):
     max_obstacles: int = Field(4, ge=1, le=32)
     inclination: bool = Field(False, description="estimate the ground's slope under the array each frame "
                               "(radar.imaging.ground_inclination); adds ground_slope_deg columns")
+    snr_reference: bool = Field(False, description="add snr_eq10_db: the Mars paper's eqs. (9)-(10) at agl_true_m "
+                                "with sigma0 of the surface below at normal incidence (noise k T_sys B_n)")
     doa_grid: int = Field(15, ge=3, le=101, description="DOA image size (az x el points)")
 
 
