@@ -107,3 +107,10 @@ def test_budget_reads_a_scenario_radar_table(capsys):
     assert main(["budget", "--radar", str(URBAN), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc  # the array/mount/frame keys of a scenario's [radar] do not break the budget
+
+
+def test_package_exports_the_api():
+    import flightsim
+    from flightsim.runner import Simulation
+
+    assert flightsim.load_scenario is load_scenario and flightsim.Simulation is Simulation
