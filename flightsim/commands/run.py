@@ -72,6 +72,15 @@ def run(args) -> int:
         print(f"  baseline {base['name']}: {verdict}")
         for b in base["bounds"]:
             print(f"    {'pass' if b['pass'] else 'fail'}  {b['bound']}  (value {b['value']})")
+    if args.serve_web:
+        import time
+
+        print(f"flightsim run: the web viewer is served at {connect}; Ctrl-C stops it", file=sys.stderr)
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
     if args.check and not expect["pass"]:
         print(f"flightsim run: check failed for {args.scenario}", file=sys.stderr)
         return 1
