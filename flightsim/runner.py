@@ -430,6 +430,8 @@ class Simulation:
         cube0 = dataclasses.replace(cube_all, spectra=cube_all.spectra[:1])
         b_est = r_radar_est @ np.array([0.0, 0.0, 1.0])  # boresight from the attitude estimate
         rng_single, vr_single, prof0 = self._single_antenna(cube0)
+        if p.doppler_method == "beats" and fm.shape == "triangle":
+            vr_single = self._doppler_beats(x[0])
         valid = bool(np.isfinite(rng_single) and p.single_min_range_m < rng_single <= self.radar.max_range_m
                      and not abs(vr_single) > p.max_radial_speed_m_s)
         row["agl_single_m"] = rng_single if valid else math.nan
@@ -558,6 +560,21 @@ class Simulation:
             f_d = 0.5 * (r_dn - r_up) * cube.beat_hz_per_m
             return mean, f_d * SPEED_OF_LIGHT_M_S / (2 * cube.carrier_hz), prof
         return edge(prof), math.nan, prof
+
+    def _doppler_beats(self, x0: np.ndarray) -> float:
+        """Radial velocity (m/s, > 0 closing) of element 0 from its triangles: f_d = (f_b2 - f_b1) / 2 per
+        triangle from the strongest peak of each ramp (ML-refined FFT beat, radar.detection.estimate_beats),
+        v_r = f_d c / (2 f_c) = (f_b2 - f_b1) lambda / 4, averaged over the frame's triangles."""
+        from radar.detection import estimate_beats
+
+        fm = self.fmcw
+        gate = max(fm.beat_hz(self.cfg.processing.single_min_range_m), self.receiver.highpass_hz or 0.0)
+        beats = estimate_beats(x0, fm.sample_rate_hz, window="hann", min_beat_hz=float(gate))  # (R,)
+        n = (len(beats) // 2) * 2
+        if n == 0:
+            return math.nan
+        up, down = beats[0:n:2], beats[1:n:2]  # ramps 0, 2, ... rise; 1, 3, ... fall
+        return float(np.mean(down - up)) * fm.wavelength_m / 4.0
 
     @staticmethod
     def _vz(v_r: float, b_scene: np.ndarray, vel: np.ndarray) -> float:

@@ -332,6 +332,9 @@ class ProcessingConfig(Model):
     max_candidates: int = Field(24, ge=1, le=200, description="array: returns tried along the nadir beam")
     single_method: Literal["leading_edge", "peak"] = Field("leading_edge", description="single antenna: "
                                                            "first strong return, or the strongest (FFT peak)")
+    doppler_method: Literal["beats", "edges"] = Field("beats", description="single antenna radial speed: "
+                                                      "mean over triangles of (f_b2 - f_b1) lambda / 4 from the "
+                                                      "ML-refined FFT beats, or from the up/down leading edges")
     single_threshold_db: float = Field(20.0, gt=0, description="single antenna leading-edge threshold")
     single_dynamic_range_db: float | None = Field(40.0, gt=0, description="single antenna: a return more than "
                                                   "this below its strongest starts no return (None: off)")
