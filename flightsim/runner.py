@@ -429,11 +429,15 @@ class Simulation:
         cube_all = range_cube(x, fm, p.window, p.sidelobe_db, p.oversample)  # one FFT pass for every element
         cube0 = dataclasses.replace(cube_all, spectra=cube_all.spectra[:1])
         b_est = r_radar_est @ np.array([0.0, 0.0, 1.0])  # boresight from the attitude estimate
-        rng_single, vr_single, prof0 = self._single_antenna(cube0)
+        rng_single, vr_edges, prof0 = self._single_antenna(cube0)
+        # up and down edges further apart than the largest plausible Doppler belong to different returns
+        valid = bool(np.isfinite(rng_single) and p.single_min_range_m < rng_single <= self.radar.max_range_m
+                     and not abs(vr_edges) > p.max_radial_speed_m_s)
+        vr_single = vr_edges
         if p.doppler_method == "beats" and fm.shape == "triangle":
             vr_single = self._doppler_beats(x[0])
-        valid = bool(np.isfinite(rng_single) and p.single_min_range_m < rng_single <= self.radar.max_range_m
-                     and not abs(vr_single) > p.max_radial_speed_m_s)
+            if abs(vr_single) > p.max_radial_speed_m_s:
+                vr_single = math.nan
         row["agl_single_m"] = rng_single if valid else math.nan
         row["agl_single_valid"] = valid
         tilt = float(boresight_tilt_rad(att[0], att[1]))
