@@ -1,7 +1,7 @@
 """``[expect]`` verdicts: metric bounds on the telemetry and the naive baseline that must fail them.
 
 A bound scores one estimate column against a truth column over the frames selected by a column range and a
-time window: ``rmse``, ``max_abs``, ``bias`` (mean error), ``std`` (of the estimate alone),
+time window: ``rmse``, ``max_abs``, ``bias`` (mean error), ``mean`` and ``std`` (of the estimate alone),
 ``fraction_valid`` (finite estimates) or ``false_rate`` (fraction of frames whose error exceeds
 ``tolerance_m``, invalid frames counted false). An invalid (NaN) estimate is left out of an error metric and
 counted (``invalid_frames``); when more than ``1 - min_valid_fraction`` of the frames are invalid the
@@ -47,6 +47,9 @@ def _metric(bound, est: np.ndarray, truth: np.ndarray | None) -> tuple[float, in
     n_bad = int(np.sum(bad))
     if bound.metric == "fraction_valid":
         return float(1.0 - np.mean(~np.isfinite(est))), n, n_bad
+    if bound.metric == "mean":
+        e = est[np.isfinite(est)]
+        return (float(np.mean(e)) if e.size else math.nan), int(e.size), n_bad
     if bound.metric == "std":
         e = est[np.isfinite(est)]
         return (float(np.std(e)) if e.size > 1 else math.nan), int(e.size), n_bad

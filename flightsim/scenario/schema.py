@@ -360,7 +360,7 @@ class OutputConfig(Model):
 
 # --------------------------------------------------------------------------------------------- expect
 class BoundConfig(Model):
-    metric: Literal["rmse", "max_abs", "bias", "std", "fraction_valid", "false_rate"] = "rmse"
+    metric: Literal["rmse", "max_abs", "bias", "mean", "std", "fraction_valid", "false_rate"] = "rmse"
     estimate: str = Field(..., description="telemetry column")
     truth: str | None = Field(None, description="telemetry column (not for std, fraction_valid)")
     where_column: str | None = Field(None, description="score the frames where this column ...")

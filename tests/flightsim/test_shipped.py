@@ -16,6 +16,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SHORT = {
     "earth_landing_urban.toml": ["radar.frame_rate_hz=2.0", "processing.n_rays=2048", "output.max_rays=20"],
     "tilted_ground.toml": ["radar.frame_rate_hz=4.0", "processing.n_rays=2048", "output.rerun=false"],
+    "fig12_geometry.toml": ["simulation.duration_s=2.0", "processing.n_rays=4096"],
     "mars_cruise.toml": ["simulation.duration_s=40.0", "output.rerun=false"],
     "mars_descent.toml": ["aircraft.initial.position_enu_m=[-20000.0,0.0,2500.0]", "simulation.duration_s=40.0",
                           "output.rerun=false"],
