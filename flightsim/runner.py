@@ -476,7 +476,8 @@ class Simulation:
             row["agl_array_m"] = float(est.altitude_m) if ok else math.nan
             row["agl_array_valid"] = ok
             nadir_scene = np.array([0.0, 0.0, -1.0])
-            row["vz_array_mps"] = self._vz(est.radial_velocity_m_s, nadir_scene, vel) if ok else math.nan
+            v_r = est.radial_velocity_m_s if abs(est.radial_velocity_m_s) <= p.max_radial_speed_m_s else math.nan
+            row["vz_array_mps"] = self._vz(v_r, nadir_scene, vel) if ok else math.nan
             if p.obstacles and k % p.obstacles_every_n_frames == 0:
                 try:
                     dr = discrete_returns(cube, self.array, rotation=r_radar_est,

@@ -42,3 +42,17 @@ def test_shipped_scenario_passes_check_and_baseline_fails(name, tmp_path, capsys
     assert rc == 0 and expect["pass"], f"{name}: {failed or expect['baseline']}"
     assert expect["baseline"]["fails"], f"{name}: the naive baseline passes the bounds"
     assert summary["frames"] > 10
+
+
+def test_urban_landing_without_buildings_both_altimeters_follow_the_ground(tmp_path):
+    """The control of the urban landing: with the buildings removed the single antenna and the array both
+    follow the height above the street within 0.5 m RMS (full run: 0.44 and 0.50 m)."""
+    args = ["run", str(ROOT / "scenarios" / "earth_landing_urban.toml"), "--out", str(tmp_path), "--quiet",
+            "--set", "terrain.include_buildings=false"]
+    for o in SHORT["earth_landing_urban.toml"] + ["output.rerun=false"]:
+        args += ["--set", o]
+    assert main(args) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["end_reason"] == "touchdown"
+    assert summary["rmse"]["agl_single_m_vs_agl_true_m"]["rmse"] < 0.5
+    assert summary["rmse"]["agl_array_m"]["rmse"] < 0.5
