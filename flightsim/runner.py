@@ -471,7 +471,8 @@ class Simulation:
                 tol = float(np.clip(math.sqrt(2 * cube.kernel_width_m / max(r_peak, 1e-3)), math.radians(4.0),
                                     self._half_beam_rad))
             est = array_altitude(cube, self.array, rotation=r_radar_est, threshold_db=threshold,
-                                 min_rho=p.min_rho, nadir_tolerance_rad=tol, max_candidates=p.max_candidates)
+                                 min_rho=p.min_rho, nadir_tolerance_rad=tol, max_candidates=p.max_candidates,
+                                 edge_fit=p.array_edge_fit)
             ok = bool(np.isfinite(est.altitude_m))
             row["agl_array_m"] = float(est.altitude_m) if ok else math.nan
             row["agl_array_valid"] = ok

@@ -94,7 +94,6 @@ SCHEMA_VERSION = 1
 LEADING_COLUMNS = ("run_id", "point_id", "repeat", "seed")
 STATUS_COLUMNS = ("status", "error", "wall_time_s", "cpu_time_s")
 RESERVED_COLUMNS = LEADING_COLUMNS + STATUS_COLUMNS
-SCENARIO_RUNNER_MISSING = "task scenario: the scenario runner is not available in this version"
 _MAX_RUNS = 10_000_000
 _FIELD_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*(\.([A-Za-z_][A-Za-z0-9_]*|[0-9]+))*$"
 _TASK_PATTERN = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
@@ -493,12 +492,9 @@ def scenario_task(scenario_path: str, overrides: dict[str, Any], seed: int, out_
     ``simulation.seed=<seed>`` unless the sweep sets it) and ``flightsim.Simulation(scenario).run(out_dir)``;
     the metrics are ``out_dir/summary.json`` (or the summary the run returns) flattened with dotted keys.
     """
-    import flightsim
+    from flightsim import Simulation as simulation
+    from flightsim import load_scenario as load
 
-    load = getattr(flightsim, "load_scenario", None)
-    simulation = getattr(flightsim, "Simulation", None)
-    if load is None or simulation is None:
-        raise UserError(SCENARIO_RUNNER_MISSING)
     sets = [f"{k}={toml_literal(v)}" for k, v in overrides.items()]
     if "simulation.seed" not in overrides:
         sets.append(f"simulation.seed={int(seed)}")

@@ -330,6 +330,9 @@ class ProcessingConfig(Model):
     array_dynamic_range_db: float | None = Field(15.0, gt=0, description="array: a return more than this below "
                                                  "the nadir beam's strongest starts no return (None: off)")
     max_candidates: int = Field(24, ge=1, le=200, description="array: returns tried along the nadir beam")
+    array_edge_fit: Literal["step", "flat"] = Field("step", description="array leading edge: least-squares "
+                                                    "step fit, or the maximum-likelihood fit of a flat "
+                                                    "surface's profile in the nadir beam (extended ground)")
     single_method: Literal["leading_edge", "peak"] = Field("leading_edge", description="single antenna: "
                                                            "first strong return, or the strongest (FFT peak)")
     doppler_method: Literal["beats", "edges"] = Field("beats", description="single antenna radial speed: "

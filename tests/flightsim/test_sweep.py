@@ -18,7 +18,6 @@ import pytest
 from flightsim.cli import main
 from flightsim.errors import UserError
 from flightsim.sweep import (
-    SCENARIO_RUNNER_MISSING,
     dump_toml,
     expand_runs,
     load_sweep,
@@ -299,17 +298,25 @@ values = [0.0, 5.0]
 """
 
 
-def test_scenario_task_without_a_runner_is_a_clear_error_row(tmp_path, monkeypatch):
-    import flightsim
-
-    monkeypatch.delattr(flightsim, "Simulation", raising=False)
-    _write(tmp_path / "scenario.toml", "[simulation]\nname = 's'\n")
-    path = _write(tmp_path / "sweep.toml", SCENARIO_SWEEP)
+def test_scenario_task_runs_a_shipped_scenario(tmp_path):
+    """Task "scenario" on the real runner: two shortened runs of a shipped scenario, one row each."""
+    shipped = Path(__file__).resolve().parents[2] / "scenarios" / "tilted_ground.toml"
+    path = _write(tmp_path / "sweep.toml", f"""
+[sweep]
+name = "tilted"
+base = {str(shipped)!r}
+seed = 3
+[[sweep.parameter]]
+field = "simulation.duration_s"
+values = [0.5, 1.0]
+""")
     report = run_sweep(path, tmp_path / "o", workers=0, progress=False)
     rows = _rows(tmp_path / "o" / "results.parquet")
-    assert report.errors == 2
-    assert [r["error"] for r in rows] == [SCENARIO_RUNNER_MISSING] * 2
-    assert [r["wind.speed_mps"] for r in rows] == [0.0, 5.0]
+    assert report.errors == 0, [r["error"] for r in rows]
+    assert [r["simulation.duration_s"] for r in rows] == [0.5, 1.0]
+    assert rows[0]["frames"] < rows[1]["frames"]
+    assert all(r["end_reason"] == "duration" for r in rows)
+    assert (tmp_path / "o" / "runs" / "run_000001" / "telemetry.parquet").exists()
 
 
 def test_scenario_task_calls_the_runner_and_flattens_the_summary(tmp_path, monkeypatch):
