@@ -19,5 +19,5 @@ def test_readme_python_example_measures_10_m():
 
 def test_readme_gives_the_two_setup_commands():
     text = README.read_text()
-    assert "pip install . && .venv/bin/flightsim" in text
+    assert "pip install . && .venv/bin/flightsim run scenarios/earth_landing_urban.toml" in text
     assert "pip install '.[test]' && .venv/bin/python -m pytest" in text
