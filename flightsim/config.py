@@ -7,10 +7,14 @@ Configuration is validated once, here at the boundary; library functions take ex
 from __future__ import annotations
 
 import copy
+import json
+import math
+import re
 import tomllib
 from pathlib import Path
 from typing import Any, TypeVar
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from flightsim.errors import UserError
@@ -106,3 +110,58 @@ def validate(model: type[M], data: dict[str, Any], source: str) -> M:
         return model.model_validate(data)
     except ValidationError as err:
         raise UserError(format_validation_error(err, source)) from None
+
+
+# --- writing TOML (the standard library reads it only) ---------------------------------------------------
+def toml_literal(value: Any) -> str:
+    """A Python scalar or list as a TOML value (what ``--set field=VALUE`` reads back)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int | np.integer):
+        return str(int(value))
+    if isinstance(value, float | np.floating):
+        v = float(value)
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        text = repr(v)
+        return text if any(c in text for c in ".en") else text + ".0"
+    if isinstance(value, str):
+        return json.dumps(value, ensure_ascii=False)
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(toml_literal(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{_toml_key(k)} = {toml_literal(v)}" for k, v in value.items()) + " }"
+    raise UserError(f"{value!r}: cannot be written as a TOML value")
+
+
+def _toml_key(key: str) -> str:
+    return key if re.fullmatch(r"[A-Za-z0-9_-]+", key) else json.dumps(key)
+
+
+def dump_toml(data: dict[str, Any]) -> str:
+    """A nested dict as TOML text: tables, arrays of tables and inline values (``None`` is left out)."""
+    lines: list[str] = []
+
+    def is_table_array(v: Any) -> bool:
+        return isinstance(v, list) and bool(v) and all(isinstance(x, dict) for x in v)
+
+    def table(d: dict[str, Any], prefix: str) -> None:
+        for k, v in d.items():
+            if v is not None and not isinstance(v, dict) and not is_table_array(v):
+                lines.append(f"{_toml_key(k)} = {toml_literal(v)}")
+        for k, v in d.items():
+            if isinstance(v, dict):
+                name = prefix + _toml_key(k)
+                lines.extend(["", f"[{name}]"])
+                table(v, name + ".")
+        for k, v in d.items():
+            if is_table_array(v):
+                name = prefix + _toml_key(k)
+                for item in v:
+                    lines.extend(["", f"[[{name}]]"])
+                    table(item, name + ".")
+
+    table(data, "")
+    return "\n".join(lines).lstrip("\n") + "\n"

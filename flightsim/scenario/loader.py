@@ -5,13 +5,11 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from flightsim.config import apply_overrides, load_toml, validate
-from flightsim.errors import UserError
+from flightsim.config import apply_overrides, dump_toml, load_toml, validate
 from flightsim.scenario.schema import ScenarioConfig
 
 
@@ -86,55 +84,6 @@ def _drop_none(x):
     return x
 
 
-def _scalar(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if not math.isfinite(v):
-            raise UserError(f"scenario: cannot write non-finite value {v!r} as TOML")
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, list | tuple):
-        return "[" + ", ".join(_scalar(i) for i in v) + "]"
-    if isinstance(v, dict):
-        return "{" + ", ".join(f"{_key(k)} = {_scalar(i)}" for k, i in v.items()) + "}"
-    raise UserError(f"scenario: cannot write {type(v).__name__} as TOML")
-
-
-def _key(k: str) -> str:
-    return k if k.replace("_", "").replace("-", "").isalnum() else json.dumps(k)
-
-
-def _is_table_list(v) -> bool:
-    return isinstance(v, list) and bool(v) and all(isinstance(i, dict) for i in v)
-
-
 def dumps_toml(data: dict[str, Any]) -> str:
-    """A small TOML writer for plain data (tables, arrays of tables, scalars, arrays)."""
-    lines: list[str] = []
-
-    def table(prefix: str, d: dict[str, Any]) -> None:
-        simple = [(k, v) for k, v in d.items() if not isinstance(v, dict) and not _is_table_list(v)]
-        if prefix and (simple or not d):
-            lines.append(f"[{prefix}]")
-        for k, v in simple:
-            lines.append(f"{_key(k)} = {_scalar(v)}")
-        if simple:
-            lines.append("")
-        for k, v in d.items():
-            name = f"{prefix}.{_key(k)}" if prefix else _key(k)
-            if isinstance(v, dict):
-                table(name, v)
-            elif _is_table_list(v):
-                for item in v:
-                    lines.append(f"[[{name}]]")
-                    inner = {ik: iv for ik, iv in item.items()}
-                    for ik, iv in inner.items():
-                        lines.append(f"{_key(ik)} = {_scalar(iv)}")
-                    lines.append("")
-
-    table("", data)
-    return "\n".join(lines).rstrip() + "\n"
+    """The scenario as TOML text (``None`` values are left out)."""
+    return dump_toml(_drop_none(data))
