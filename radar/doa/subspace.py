@@ -164,6 +164,38 @@ def _uv_directions(u, v, hemisphere: float):
     return np.stack([u, v, w], axis=-1), w2 >= 0
 
 
+_GRID_CACHE: dict[tuple, tuple] = {}
+
+
+def _music_2d_grid(sub: ArrayGeometry, grid_points: int, sign: float):
+    """The (u, v) grid of :func:`music_2d` and its conjugated, normalized steering vectors.
+
+    Fixed for an array, a grid size and a hemisphere, so computed once and kept (a few arrays per run).
+
+    Returns
+    -------
+    g : (P,) float, the grid's axis; uu, vv : (P, P) float, direction cosines; valid : (P, P) bool, inside
+    the unit disc; a_grid_conj : (G, M) complex, conj(a / |a|) at the valid points (read-only).
+    """
+    rel = sub.relative_positions_m
+    key = (rel.tobytes(), rel.shape, float(sub.wavenumber_rad_m), int(grid_points), float(sign))
+    hit = _GRID_CACHE.get(key)
+    if hit is not None:
+        return hit
+    g = np.linspace(-1.0, 1.0, grid_points)
+    uu, vv = np.meshgrid(g, g, indexing="ij")
+    dirs, valid = _uv_directions(uu, vv, sign)
+    a_grid = sub.steering(dirs[valid], include_pattern=False)
+    a_grid = a_grid / np.linalg.norm(a_grid, axis=-1, keepdims=True)
+    a_grid_conj = a_grid.conj()
+    for arr in (g, uu, vv, valid, a_grid_conj):
+        arr.setflags(write=False)
+    if len(_GRID_CACHE) >= 16:
+        _GRID_CACHE.clear()
+    _GRID_CACHE[key] = hit = (g, uu, vv, valid, a_grid_conj)
+    return hit
+
+
 def music_2d(snapshots, array: ArrayGeometry, n_sources: int, smoothing=None, fb: bool = False,
              grid_points: int = 81, hemisphere: str = "lower", return_directions: bool = False):
     """2-D MUSIC over direction cosines (u, v) = (d_x, d_y), d_z = +sqrt(1 - u^2 - v^2) ("lower": below
@@ -184,13 +216,8 @@ def music_2d(snapshots, array: ArrayGeometry, n_sources: int, smoothing=None, fb
     sign = {"lower": 1.0, "upper": -1.0}.get(hemisphere)
     if sign is None:
         raise ConfigError(f"hemisphere: must be 'lower' or 'upper', got {hemisphere!r}")
-    g = np.linspace(-1.0, 1.0, grid_points)
-    uu, vv = np.meshgrid(g, g, indexing="ij")
-    dirs, valid = _uv_directions(uu, vv, sign)
-
-    a_grid = sub.steering(dirs[valid], include_pattern=False)
-    a_grid = a_grid / np.linalg.norm(a_grid, axis=-1, keepdims=True)
-    proj = np.einsum("gm,...mr->...gr", a_grid.conj(), en)
+    g, uu, vv, valid, a_grid_conj = _music_2d_grid(sub, grid_points, sign)
+    proj = np.einsum("gm,...mr->...gr", a_grid_conj, en)
     c_valid = np.sum(np.abs(proj) ** 2, axis=-1)
     spec = np.full(en.shape[:-2] + valid.shape, np.nan)
     spec[..., valid] = -c_valid
@@ -198,11 +225,16 @@ def music_2d(snapshots, array: ArrayGeometry, n_sources: int, smoothing=None, fb
     u = uu.ravel()[flat]
     v = vv.ravel()[flat]
 
+    rel_pos = sub.relative_positions_m
+    wavenumber = sub.wavenumber_rad_m
+    en_conj = en.conj()
+
     def f(u_, v_):
+        # the steering vectors of sub.steering(d, include_pattern=False), the array's geometry taken once
         d, _ = _uv_directions(u_, v_, sign)
-        a = sub.steering(d, include_pattern=False)  # (..., K, M)
+        a = np.exp(1j * (-wavenumber * np.einsum("...i,mi->...m", d, rel_pos)))  # (..., K, M)
         a = a / np.linalg.norm(a, axis=-1, keepdims=True)
-        p = np.einsum("...mr,...km->...kr", en.conj(), a)
+        p = np.einsum("...mr,...km->...kr", en_conj, a)
         out = np.sum(np.abs(p) ** 2, axis=-1)
         return np.where(u_**2 + v_**2 < 1.0, out, np.inf)
 
@@ -210,10 +242,10 @@ def music_2d(snapshots, array: ArrayGeometry, n_sources: int, smoothing=None, fb
     for _ in range(80):
         if h < 1e-7:
             break
-        f0 = f(u, v)
-        fu_p, fu_m = f(u + h, v), f(u - h, v)
-        fv_p, fv_m = f(u, v + h), f(u, v - h)
-        fpp, fmm = f(u + h, v + h), f(u - h, v - h)
+        # the centre and its six probes in one evaluation, stacked on a leading axis
+        probes = f(np.stack([u, u + h, u - h, u, u, u + h, u - h]),
+                   np.stack([v, v, v, v + h, v - h, v + h, v - h]))
+        f0, fu_p, fu_m, fv_p, fv_m, fpp, fmm = probes
         # a probe outside the unit circle is +inf by design: its differences are NaN, and `ok` drops them
         with np.errstate(invalid="ignore"):
             gu = (fu_p - fu_m) / (2 * h)
