@@ -73,6 +73,7 @@ Phases are computed in cycles in float64 and reduced mod 1 before multiplying by
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections.abc import Callable
 
@@ -89,6 +90,42 @@ _TAYLOR_TOL = 1e-10
 _TAYLOR_MIN_TERMS = 3
 _TAYLOR_MAX_TERMS = 60
 _EXACT_CHUNK = 1 << 22  # complex samples per chunk of the exact sum (64 MiB)
+# Type-1 NUFFT plans and Taylor powers mu^(2p), fixed for a sample count and a term count, kept per thread
+# (a finufft plan holds its points between setpts and execute, so threads must not share one).
+_LOCAL = threading.local()
+
+
+def _nufft_plan(n_modes: int, n_trans: int, eps: float) -> finufft.Plan:
+    """A type-1 plan (isign +1, one thread) for ``n_trans`` strength vectors onto ``n_modes`` modes."""
+    plans = getattr(_LOCAL, "plans", None)
+    if plans is None:
+        plans = _LOCAL.plans = {}
+    key = (n_modes, n_trans, eps)
+    plan = plans.get(key)
+    if plan is None:
+        if len(plans) >= 32:
+            plans.clear()
+        plan = plans[key] = finufft.Plan(1, (n_modes,), n_trans=n_trans, eps=eps, isign=1, nthreads=1,
+                                         dtype="complex128")
+    return plan
+
+
+def _taylor_powers(n: int, n_terms: int) -> np.ndarray:
+    """(n_terms, n) float: mu^(2p) of the fast synthesis, mu = (m - N//2) / max(N//2, 1) (read-only)."""
+    cache = getattr(_LOCAL, "powers", None)
+    if cache is None:
+        cache = _LOCAL.powers = {}
+    key = (n, n_terms)
+    powers = cache.get(key)
+    if powers is None:
+        half = n // 2
+        mu2 = ((np.arange(n) - half) / max(half, 1)) ** 2
+        powers = mu2[None, :] ** np.arange(n_terms)[:, None]
+        powers.setflags(write=False)
+        if len(cache) >= 64:
+            cache.clear()
+        cache[key] = powers
+    return powers
 
 
 def _frac(x: np.ndarray) -> np.ndarray:
@@ -269,9 +306,7 @@ def _taylor_terms(q_max: float) -> int:
 def _fast_element(params, tau, tau_dot, amp, n_ramps, first_ramp, eps, if_response) -> np.ndarray:
     """(n_ramps, N) complex: one element's IF by type-1 NUFFTs (module docstring)."""
     n, fs = params.n_samples, params.sample_rate_hz
-    half = n // 2
-    m = np.arange(n) - half  # finufft's mode order for modeord=0
-    mu2 = (m / max(half, 1)) ** 2
+    half = n // 2  # finufft's mode order for modeord=0: m = -N//2 .. N - 1 - N//2
     u_c = params.blanking_s + half / fs
     out = np.empty((n_ramps, n), dtype=np.complex128)
     for r in range(n_ramps):
@@ -290,9 +325,10 @@ def _fast_element(params, tau, tau_dot, amp, n_ramps, first_ramp, eps, if_respon
         weights[0] = w
         for p in range(1, n_terms):
             weights[p] = weights[p - 1] * z / p
-        f = finufft.nufft1d1(x, weights, n, eps=eps, isign=1, nthreads=1)
-        powers = mu2[None, :] ** np.arange(n_terms)[:, None]
-        out[r] = np.sum(f * powers, axis=0)
+        plan = _nufft_plan(n, n_terms, eps)
+        plan.setpts(x)
+        f = plan.execute(weights)
+        out[r] = np.sum(f * _taylor_powers(n, n_terms), axis=0)
     return out
 
 
