@@ -58,6 +58,7 @@ pitch, yaw in the aerospace z-y-x order, yaw from North towards East).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.signal import windows
@@ -163,6 +164,27 @@ def _window(name: str, n: int, sidelobe_db: float) -> np.ndarray:
     raise ConfigError(f"window: must be 'chebyshev', 'hann' or 'rect', got {name!r}")
 
 
+@lru_cache(maxsize=16)
+def _window_kernel(name: str, n: int, sidelobe_db: float) -> tuple[np.ndarray, float, np.ndarray]:
+    """The range FFT's window and its power kernel, fixed per (window, samples, sidelobe level).
+
+    Returns
+    -------
+    w : (n,) float, the window normalized to unit sum; half_bins : float, the -3 dB half width of its
+    response in FFT bins; big : (64 n,) float, |W(f)|^2 / |W(0)|^2 on a 64-fold zero-padded grid,
+    fftshifted (both arrays read-only).
+    """
+    w = _window(name, n, sidelobe_db)
+    w = w / w.sum()
+    big = np.abs(np.fft.fft(w, 64 * n)) ** 2
+    big /= big[0]
+    half_bins = np.argmax(big < 0.5) / 64.0
+    big = np.fft.fftshift(big)
+    w.setflags(write=False)
+    big.setflags(write=False)
+    return w, half_bins, big
+
+
 def range_cube(if_samples, params: FMCWParams, window: str = "chebyshev", sidelobe_db: float = 80.0,
                oversample: int = 8, max_range_m: float | None = None, first_ramp_index: int = 0) -> RangeCube:
     """Range FFT per element and ramp (landing paper Fig. 14's Chebyshev-windowed FFT, zero padded).
@@ -191,8 +213,7 @@ def range_cube(if_samples, params: FMCWParams, window: str = "chebyshev", sidelo
     if not (isinstance(oversample, int) and oversample >= 1):
         raise ConfigError(f"oversample: must be a positive integer, got {oversample!r}")
     n = params.n_samples
-    w = _window(window, n, sidelobe_db)
-    w = w / w.sum()
+    w, half_bins, big = _window_kernel(window, n, float(sidelobe_db))
     nfft = oversample * n
     spec = np.fft.fft(x * w, n=nfft, axis=-1)
     freqs = np.fft.fftfreq(nfft, 1.0 / params.sample_rate_hz)
@@ -214,12 +235,8 @@ def range_cube(if_samples, params: FMCWParams, window: str = "chebyshev", sidelo
     sel = (rng_m >= 0) & (rng_m <= limit)
     t_c = params.blanking_s + (n - 1) / (2 * params.sample_rate_hz)
     f_c = np.mean([params.ramp_start_hz(int(i)) + params.ramp_slope_hz_per_s(int(i)) * t_c for i in ramps])
-    # -3 dB width of the window's response, from its own zero-padded transform
-    big = np.abs(np.fft.fft(w, 64 * n)) ** 2
-    big /= big[0]
-    half_bins = np.argmax(big < 0.5) / 64.0
+    # -3 dB width of the window's response, from its own zero-padded transform (_window_kernel)
     kernel_m = 2 * half_bins * params.fft_bin_range_m
-    big = np.fft.fftshift(big)
     offs = (np.arange(64 * n) - 32 * n) / 64.0 * params.fft_bin_range_m
     keep_k = np.abs(offs) <= 8 * kernel_m
     return RangeCube(spec[..., sel], rng_m[sel], float(f_c), float(kernel_m),
