@@ -702,13 +702,33 @@ def _gain(pattern, vec_scene, rot):
     return np.asarray(pattern.gain_direction(vec_scene @ rot), dtype=float)
 
 
+def _pattern_groups(front: RadarFrontEnd) -> tuple[tuple, np.ndarray]:
+    """The distinct receive patterns (by identity) and each element's index among them, (n_e,) int."""
+    distinct: list = []
+    group = np.empty(front.n_elements, dtype=np.int64)
+    for e, pat in enumerate(front.rx_patterns):
+        for g, q in enumerate(distinct):
+            if q is pat:
+                group[e] = g
+                break
+        else:
+            group[e] = len(distinct)
+            distinct.append(pat)
+    return tuple(distinct), group
+
+
 def _rx_gain(front: RadarFrontEnd, element: np.ndarray, vec_scene: np.ndarray, rot) -> np.ndarray:
-    if all(p is front.rx_patterns[0] for p in front.rx_patterns):
-        return _gain(front.rx_patterns[0], vec_scene, rot)
+    """Receive gain of each (element, scene-frame vector) pair: one pattern evaluation per distinct
+    pattern (an array's elements share one), not one per element."""
+    distinct, group = _pattern_groups(front)
+    if len(distinct) == 1:
+        return _gain(distinct[0], vec_scene, rot)
     out = np.zeros(len(element))
-    for k in np.unique(element):
-        sel = element == k
-        out[sel] = _gain(front.rx_patterns[int(k)], vec_scene[sel], rot)
+    g_of = group[element]
+    for g, pat in enumerate(distinct):
+        sel = np.flatnonzero(g_of == g)
+        if sel.size:
+            out[sel] = _gain(pat, _rows(vec_scene, sel), rot)
     return out
 
 
