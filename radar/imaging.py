@@ -138,6 +138,25 @@ class RangeCube:
     def kernel(self):
         return (self.kernel_offset_m, self.kernel_power)
 
+    def ramp_mean_total_power(self, ramps=None) -> np.ndarray:
+        """(F,) float: mean over the ramps (all, or the (R,) bool ``ramps``) of sum over elements of |x|^2.
+
+        The denominator of every beam's rho (:func:`beam_profiles`); the same for all beams of a cube, so
+        it is kept on the cube after the first call (the spectra are not to be modified in place).
+        """
+        key = None if ramps is None else np.asarray(ramps, dtype=bool).tobytes()
+        cache = self.__dict__.get("_total_power_cache")
+        if cache is None:
+            cache = {}
+            object.__setattr__(self, "_total_power_cache", cache)
+        total = cache.get(key)
+        if total is None:
+            spectra = self.spectra if ramps is None else self.spectra[:, np.asarray(ramps, dtype=bool)]
+            total = np.mean(np.sum(np.abs(spectra) ** 2, axis=0), axis=0)
+            total.setflags(write=False)
+            cache[key] = total
+        return total
+
     @property
     def n_elements(self) -> int:
         return int(self.spectra.shape[0])
@@ -288,7 +307,7 @@ def beam_profiles(cube: RangeCube, array: ArrayGeometry, directions, taper: str 
     spectra = cube.spectra if ramps is None else cube.spectra[:, np.asarray(ramps, dtype=bool)]
     y = np.einsum("gm,mrf->grf", w.conj(), spectra)
     power = np.mean(np.abs(y) ** 2, axis=1)
-    total = np.mean(np.sum(np.abs(spectra) ** 2, axis=0), axis=0)
+    total = cube.ramp_mean_total_power(ramps)
     rho = power / np.maximum(total, np.finfo(float).tiny)
     return power, rho
 
