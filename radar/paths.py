@@ -79,14 +79,15 @@ class PathSet:
 
     def __post_init__(self) -> None:
         k = np.asarray(self.delay_s).shape[0] if np.ndim(self.delay_s) else 0
+        # defaults built only for the fields left out (every field given is the common case)
         defaults = {
-            "element": np.zeros(k, dtype=np.int64),
-            "direction": np.tile([0.0, 0.0, 1.0], (k, 1)),
-            "bounces": np.ones(k, dtype=np.int64),
-            "target_class": np.zeros(k, dtype=np.int64),
-            "object_id": np.full(k, -1, dtype=np.int64),
-            "point": np.full((k, 3), np.nan),
-            "is_los": np.zeros(k, dtype=bool),
+            "element": lambda: np.zeros(k, dtype=np.int64),
+            "direction": lambda: np.tile([0.0, 0.0, 1.0], (k, 1)),
+            "bounces": lambda: np.ones(k, dtype=np.int64),
+            "target_class": lambda: np.zeros(k, dtype=np.int64),
+            "object_id": lambda: np.full(k, -1, dtype=np.int64),
+            "point": lambda: np.full((k, 3), np.nan),
+            "is_los": lambda: np.zeros(k, dtype=bool),
         }
         dtypes = {
             "element": np.int64, "delay_s": np.float64, "delay_rate": np.float64,
@@ -96,7 +97,7 @@ class PathSet:
         for name, dtype in dtypes.items():
             value = getattr(self, name)
             if value is None:
-                value = defaults[name]
+                value = defaults[name]()
             value = np.asarray(value, dtype=dtype)
             if value.ndim == 0:
                 value = np.full(k, value, dtype=dtype)
