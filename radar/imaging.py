@@ -238,27 +238,29 @@ def range_cube(if_samples, params: FMCWParams, window: str = "chebyshev", sidelo
     freqs = np.fft.fftfreq(nfft, 1.0 / params.sample_rate_hz)
     ramps = first_ramp_index + np.arange(x.shape[1])
     down = np.array([params.ramp_slope_hz_per_s(int(i)) < 0 for i in ramps])
-    if np.any(down):
-        if np.iscomplexobj(x) or params.sampling == "iq":
-            mirrored = np.roll(spec[..., ::-1], 1, axis=-1)  # X(-f)
-            spec = np.where(down[None, :, None], mirrored, spec)
-        else:
-            spec = np.where(down[None, :, None], spec.conj(), spec)
+    complex_if = np.iscomplexobj(x) or params.sampling == "iq"
+    if np.any(down) and complex_if:
+        mirrored = np.roll(spec[..., ::-1], 1, axis=-1)  # X(-f)
+        spec = np.where(down[None, :, None], mirrored, spec)
     keep = freqs >= 0
     freqs = freqs[keep]
-    spec = spec[..., keep]
     rng_m = params.range_from_beat_m(freqs)
     limit = params.max_range_m if max_range_m is None else max_range_m
     if limit is None:
         limit = params.max_unambiguous_range_m
     sel = (rng_m >= 0) & (rng_m <= limit)
+    # the kept bins in one gather; a real IF's down ramps are conjugated there (X(-f) = conj X(f)), on the
+    # kept bins only
+    spec = np.take(spec, np.flatnonzero(keep)[sel], axis=-1)
+    if np.any(down) and not complex_if:
+        spec[:, down] = spec[:, down].conj()
     t_c = params.blanking_s + (n - 1) / (2 * params.sample_rate_hz)
     f_c = np.mean([params.ramp_start_hz(int(i)) + params.ramp_slope_hz_per_s(int(i)) * t_c for i in ramps])
     # -3 dB width of the window's response, from its own zero-padded transform (_window_kernel)
     kernel_m = 2 * half_bins * params.fft_bin_range_m
     offs = (np.arange(64 * n) - 32 * n) / 64.0 * params.fft_bin_range_m
     keep_k = np.abs(offs) <= 8 * kernel_m
-    return RangeCube(spec[..., sel], rng_m[sel], float(f_c), float(kernel_m),
+    return RangeCube(spec, rng_m[sel], float(f_c), float(kernel_m),
                      float(params.fft_bin_range_m / oversample), offs[keep_k], big[keep_k],
                      np.where(down, -1, 1), float(params.beat_hz_per_m))
 
