@@ -58,6 +58,7 @@ pitch, yaw in the aerospace z-y-x order, yaw from North towards East).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.signal import windows
@@ -137,6 +138,25 @@ class RangeCube:
     def kernel(self):
         return (self.kernel_offset_m, self.kernel_power)
 
+    def ramp_mean_total_power(self, ramps=None) -> np.ndarray:
+        """(F,) float: mean over the ramps (all, or the (R,) bool ``ramps``) of sum over elements of |x|^2.
+
+        The denominator of every beam's rho (:func:`beam_profiles`); the same for all beams of a cube, so
+        it is kept on the cube after the first call (the spectra are not to be modified in place).
+        """
+        key = None if ramps is None else np.asarray(ramps, dtype=bool).tobytes()
+        cache = self.__dict__.get("_total_power_cache")
+        if cache is None:
+            cache = {}
+            object.__setattr__(self, "_total_power_cache", cache)
+        total = cache.get(key)
+        if total is None:
+            spectra = self.spectra if ramps is None else self.spectra[:, np.asarray(ramps, dtype=bool)]
+            total = np.mean(np.sum(np.abs(spectra) ** 2, axis=0), axis=0)
+            total.setflags(write=False)
+            cache[key] = total
+        return total
+
     @property
     def n_elements(self) -> int:
         return int(self.spectra.shape[0])
@@ -161,6 +181,27 @@ def _window(name: str, n: int, sidelobe_db: float) -> np.ndarray:
     if name == "rect":
         return np.ones(n)
     raise ConfigError(f"window: must be 'chebyshev', 'hann' or 'rect', got {name!r}")
+
+
+@lru_cache(maxsize=16)
+def _window_kernel(name: str, n: int, sidelobe_db: float) -> tuple[np.ndarray, float, np.ndarray]:
+    """The range FFT's window and its power kernel, fixed per (window, samples, sidelobe level).
+
+    Returns
+    -------
+    w : (n,) float, the window normalized to unit sum; half_bins : float, the -3 dB half width of its
+    response in FFT bins; big : (64 n,) float, |W(f)|^2 / |W(0)|^2 on a 64-fold zero-padded grid,
+    fftshifted (both arrays read-only).
+    """
+    w = _window(name, n, sidelobe_db)
+    w = w / w.sum()
+    big = np.abs(np.fft.fft(w, 64 * n)) ** 2
+    big /= big[0]
+    half_bins = np.argmax(big < 0.5) / 64.0
+    big = np.fft.fftshift(big)
+    w.setflags(write=False)
+    big.setflags(write=False)
+    return w, half_bins, big
 
 
 def range_cube(if_samples, params: FMCWParams, window: str = "chebyshev", sidelobe_db: float = 80.0,
@@ -191,38 +232,35 @@ def range_cube(if_samples, params: FMCWParams, window: str = "chebyshev", sidelo
     if not (isinstance(oversample, int) and oversample >= 1):
         raise ConfigError(f"oversample: must be a positive integer, got {oversample!r}")
     n = params.n_samples
-    w = _window(window, n, sidelobe_db)
-    w = w / w.sum()
+    w, half_bins, big = _window_kernel(window, n, float(sidelobe_db))
     nfft = oversample * n
     spec = np.fft.fft(x * w, n=nfft, axis=-1)
     freqs = np.fft.fftfreq(nfft, 1.0 / params.sample_rate_hz)
     ramps = first_ramp_index + np.arange(x.shape[1])
     down = np.array([params.ramp_slope_hz_per_s(int(i)) < 0 for i in ramps])
-    if np.any(down):
-        if np.iscomplexobj(x) or params.sampling == "iq":
-            mirrored = np.roll(spec[..., ::-1], 1, axis=-1)  # X(-f)
-            spec = np.where(down[None, :, None], mirrored, spec)
-        else:
-            spec = np.where(down[None, :, None], spec.conj(), spec)
+    complex_if = np.iscomplexobj(x) or params.sampling == "iq"
+    if np.any(down) and complex_if:
+        mirrored = np.roll(spec[..., ::-1], 1, axis=-1)  # X(-f)
+        spec = np.where(down[None, :, None], mirrored, spec)
     keep = freqs >= 0
     freqs = freqs[keep]
-    spec = spec[..., keep]
     rng_m = params.range_from_beat_m(freqs)
     limit = params.max_range_m if max_range_m is None else max_range_m
     if limit is None:
         limit = params.max_unambiguous_range_m
     sel = (rng_m >= 0) & (rng_m <= limit)
+    # the kept bins in one gather; a real IF's down ramps are conjugated there (X(-f) = conj X(f)), on the
+    # kept bins only
+    spec = np.take(spec, np.flatnonzero(keep)[sel], axis=-1)
+    if np.any(down) and not complex_if:
+        spec[:, down] = spec[:, down].conj()
     t_c = params.blanking_s + (n - 1) / (2 * params.sample_rate_hz)
     f_c = np.mean([params.ramp_start_hz(int(i)) + params.ramp_slope_hz_per_s(int(i)) * t_c for i in ramps])
-    # -3 dB width of the window's response, from its own zero-padded transform
-    big = np.abs(np.fft.fft(w, 64 * n)) ** 2
-    big /= big[0]
-    half_bins = np.argmax(big < 0.5) / 64.0
+    # -3 dB width of the window's response, from its own zero-padded transform (_window_kernel)
     kernel_m = 2 * half_bins * params.fft_bin_range_m
-    big = np.fft.fftshift(big)
     offs = (np.arange(64 * n) - 32 * n) / 64.0 * params.fft_bin_range_m
     keep_k = np.abs(offs) <= 8 * kernel_m
-    return RangeCube(spec[..., sel], rng_m[sel], float(f_c), float(kernel_m),
+    return RangeCube(spec, rng_m[sel], float(f_c), float(kernel_m),
                      float(params.fft_bin_range_m / oversample), offs[keep_k], big[keep_k],
                      np.where(down, -1, 1), float(params.beat_hz_per_m))
 
@@ -271,7 +309,7 @@ def beam_profiles(cube: RangeCube, array: ArrayGeometry, directions, taper: str 
     spectra = cube.spectra if ramps is None else cube.spectra[:, np.asarray(ramps, dtype=bool)]
     y = np.einsum("gm,mrf->grf", w.conj(), spectra)
     power = np.mean(np.abs(y) ** 2, axis=1)
-    total = np.mean(np.sum(np.abs(spectra) ** 2, axis=0), axis=0)
+    total = cube.ramp_mean_total_power(ramps)
     rho = power / np.maximum(total, np.finfo(float).tiny)
     return power, rho
 
