@@ -107,30 +107,9 @@ def moller_trumbore(origins, directions, v0, e1, e2):
     origins, directions : (n, 3) float (metres; unit directions); v0 : (n, 3) first vertex of each ray's
     triangle; e1, e2 : (n, 3) edges v1 - v0, v2 - v0. Returns t (n,) metres along the ray, u, v (n,)
     barycentric coordinates; rays parallel to the plane get t = inf.
-
-    Written component by component on columns (no (n, 3) cross products): this runs on every hit.
     """
-    ox, oy, oz = origins[:, 0], origins[:, 1], origins[:, 2]
-    dx, dy, dz = directions[:, 0], directions[:, 1], directions[:, 2]
-    ax, ay, az = e1[:, 0], e1[:, 1], e1[:, 2]
-    bx, by, bz = e2[:, 0], e2[:, 1], e2[:, 2]
-    # p = d x e2
-    px = dy * bz - dz * by
-    py = dz * bx - dx * bz
-    pz = dx * by - dy * bx
-    det = ax * px + ay * py + az * pz
-    sx, sy, sz = ox - v0[:, 0], oy - v0[:, 1], oz - v0[:, 2]
-    # q = s x e1
-    qx = sy * az - sz * ay
-    qy = sz * ax - sx * az
-    qz = sx * ay - sy * ax
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = 1.0 / det
-        u = (sx * px + sy * py + sz * pz) * inv
-        v = (dx * qx + dy * qy + dz * qz) * inv
-        t = (bx * qx + by * qy + bz * qz) * inv
-    t[~np.isfinite(t)] = np.inf
-    return t, u, v
+    v0, e1, e2 = (np.asarray(a, dtype=float) for a in (v0, e1, e2))
+    return _mt_columns(np.asarray(origins, float).T, np.asarray(directions, float).T, (*v0.T, *e1.T, *e2.T))
 
 
 def _mt_columns(o, d, cols):

@@ -90,3 +90,16 @@ def test_bad_input():
         rc.cast(np.full((1, 3), np.nan), np.ones((1, 3)))
     with pytest.raises(TerrainError, match="backend"):
         RayCaster(g.flat_ground(10.0), backend="optix")
+
+
+def test_moller_trumbore_rows_form_hits_a_triangle_at_the_plane_distance():
+    from terrain.rays import moller_trumbore
+
+    o = np.array([[0.2, 0.2, 5.0], [2.0, 2.0, 5.0]])
+    d = np.array([[0.0, 0.0, -1.0], [0.0, 0.0, -1.0]])
+    v0 = np.zeros((2, 3))
+    e1 = np.tile([1.0, 0.0, 0.0], (2, 1))
+    e2 = np.tile([0.0, 1.0, 0.0], (2, 1))
+    t, u, v = moller_trumbore(o, d, v0, e1, e2)
+    assert t[0] == 5.0 and (u[0], v[0]) == (0.2, 0.2)
+    assert u[1] + v[1] > 1.0  # outside the triangle: the caller rejects it by its barycentrics
