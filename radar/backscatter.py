@@ -26,12 +26,11 @@ Models (``sigma0_model(name, **params)`` builds one by name, so a material can n
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from radar.errors import ConfigError
+from radar.errors import ConfigError, check_number
 
 
 def _theta(theta_rad) -> np.ndarray:
@@ -45,11 +44,6 @@ class _Sigma0:
         return 10.0 * np.log10(np.maximum(self.sigma0(theta_rad), 1e-300))
 
 
-def _finite(name: str, v: float, positive: bool = False) -> None:
-    if not (isinstance(v, int | float) and math.isfinite(v)) or (positive and v <= 0):
-        raise ConfigError(f"{name}: must be a finite{' positive' if positive else ''} number, got {v!r}")
-
-
 @dataclass(frozen=True)
 class ConstantSigma0(_Sigma0):
     """sigma0 = 10^(sigma0_db / 10) at every incidence angle."""
@@ -59,7 +53,7 @@ class ConstantSigma0(_Sigma0):
     includes_quasi_specular = False
 
     def __post_init__(self) -> None:
-        _finite("sigma0_db", self.sigma0_db_value)
+        check_number("sigma0_db", self.sigma0_db_value)
 
     def sigma0(self, theta_rad) -> np.ndarray:
         return np.full(np.shape(theta_rad), 10.0 ** (self.sigma0_db_value / 10.0))
@@ -74,7 +68,7 @@ class ConstantGamma(_Sigma0):
     includes_quasi_specular = False
 
     def __post_init__(self) -> None:
-        _finite("gamma_db", self.gamma_db)
+        check_number("gamma_db", self.gamma_db)
 
     def sigma0(self, theta_rad) -> np.ndarray:
         return 10.0 ** (self.gamma_db / 10.0) * np.clip(np.cos(_theta(theta_rad)), 0.0, None)
@@ -93,8 +87,8 @@ class Muhleman(_Sigma0):
     includes_quasi_specular = True
 
     def __post_init__(self) -> None:
-        _finite("k", self.k, positive=True)
-        _finite("c", self.c, positive=True)
+        check_number("k", self.k, positive=True)
+        check_number("c", self.c, positive=True)
 
     def sigma0(self, theta_rad) -> np.ndarray:
         t = _theta(theta_rad)
@@ -120,8 +114,8 @@ class Hagfors(_Sigma0):
     includes_quasi_specular = True
 
     def __post_init__(self) -> None:
-        _finite("reflectivity", self.reflectivity, positive=True)
-        _finite("c_param", self.c_param, positive=True)
+        check_number("reflectivity", self.reflectivity, positive=True)
+        check_number("c_param", self.c_param, positive=True)
 
     def sigma0(self, theta_rad) -> np.ndarray:
         t = _theta(theta_rad)

@@ -39,22 +39,11 @@ import numpy as np
 from scipy import signal
 
 from radar.constants import SPEED_OF_LIGHT_M_S
-from radar.errors import ConfigError
+from radar.errors import ConfigError, check_number
 from radar.noise import noise_power_w, system_temperature_k
 from radar.paths import PathSet, target_class_index
 from radar.synthesis import beat_signal
 from radar.waveform import FMCWParams
-
-
-def _finite(name: str, value, *, positive: bool = False, nonneg: bool = False) -> None:
-    ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-    if ok and positive:
-        ok = value > 0
-    if ok and nonneg:
-        ok = value >= 0
-    if not ok:
-        kind = "finite positive" if positive else "finite non-negative" if nonneg else "finite"
-        raise ConfigError(f"{name}: must be a {kind} number, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -99,20 +88,20 @@ class ReceiverParams:
     coupling_phase_rad: float = 0.0
 
     def __post_init__(self) -> None:
-        _finite("noise_figure_db", self.noise_figure_db, nonneg=True)
-        _finite("antenna_temperature_k", self.antenna_temperature_k, nonneg=True)
-        _finite("loss_db", self.loss_db, nonneg=True)
+        check_number("noise_figure_db", self.noise_figure_db, nonneg=True)
+        check_number("antenna_temperature_k", self.antenna_temperature_k, nonneg=True)
+        check_number("loss_db", self.loss_db, nonneg=True)
         if self.highpass_hz is not None:
-            _finite("highpass_hz", self.highpass_hz, positive=True)
+            check_number("highpass_hz", self.highpass_hz, positive=True)
         if not isinstance(self.highpass_order, int) or not 1 <= self.highpass_order <= 12:
             raise ConfigError(f"highpass_order: must be an integer from 1 to 12, got {self.highpass_order!r}")
         if self.adc_full_scale is not None:
-            _finite("adc_full_scale", self.adc_full_scale, positive=True)
-        _finite("agc_crest_factor", self.agc_crest_factor, positive=True)
+            check_number("adc_full_scale", self.adc_full_scale, positive=True)
+        check_number("agc_crest_factor", self.agc_crest_factor, positive=True)
         if self.coupling_range_m is not None:
-            _finite("coupling_range_m", self.coupling_range_m, nonneg=True)
-        _finite("coupling_power_w", self.coupling_power_w, nonneg=True)
-        _finite("coupling_phase_rad", self.coupling_phase_rad)
+            check_number("coupling_range_m", self.coupling_range_m, nonneg=True)
+        check_number("coupling_power_w", self.coupling_power_w, nonneg=True)
+        check_number("coupling_phase_rad", self.coupling_phase_rad)
 
     @property
     def system_temperature_k(self) -> float:

@@ -21,15 +21,10 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from radar.constants import SPEED_OF_LIGHT_M_S
-from radar.errors import ConfigError
+from radar.errors import ConfigError, check_number
 
 Shape = Literal["triangle", "sawtooth"]
 Sampling = Literal["real", "iq"]
-
-
-def _positive(name: str, value: float) -> None:
-    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-        raise ConfigError(f"{name}: must be a finite positive number, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -82,7 +77,7 @@ class FMCWParams:
 
     def __post_init__(self) -> None:
         for name in ("carrier_hz", "sweep_bandwidth_hz", "modulation_hz", "sample_rate_hz"):
-            _positive(name, getattr(self, name))
+            check_number(name, getattr(self, name), positive=True)
         if self.shape not in ("triangle", "sawtooth"):
             raise ConfigError(f"shape: must be 'triangle' or 'sawtooth', got {self.shape!r}")
         if self.sampling not in ("real", "iq"):
@@ -97,7 +92,7 @@ class FMCWParams:
                 f"installation_delay_s: must be finite and >= 0, got {self.installation_delay_s!r}"
             )
         if self.noise_bandwidth_hz is not None:
-            _positive("noise_bandwidth_hz", self.noise_bandwidth_hz)
+            check_number("noise_bandwidth_hz", self.noise_bandwidth_hz, positive=True)
         if self.adc_bits is not None and not (isinstance(self.adc_bits, int) and 1 <= self.adc_bits <= 32):
             raise ConfigError(f"adc_bits: must be an integer from 1 to 32, got {self.adc_bits!r}")
         if self.samples_per_ramp is not None and self.time_window is not None:
@@ -110,7 +105,7 @@ class FMCWParams:
                 f"Nyquist ({self.nyquist_hz:g} Hz) or the delay beyond the T/4 limit"
             )
         if self.max_range_m is not None:
-            _positive("max_range_m", self.max_range_m)
+            check_number("max_range_m", self.max_range_m, positive=True)
             if self.max_range_m > limit_m * (1 + 1e-12):
                 raise ConfigError(
                     f"max_range_m: {self.max_range_m:g} m is beyond what this sweep can measure "
@@ -123,7 +118,7 @@ class FMCWParams:
                 raise ConfigError(f"samples_per_ramp: must be an integer >= 2, got {self.samples_per_ramp!r}")
             n = self.samples_per_ramp
         elif self.time_window is not None:
-            _positive("time_window", self.time_window)
+            check_number("time_window", self.time_window, positive=True)
             ramp_fraction = self.ramp_duration_s * self.modulation_hz
             if self.time_window > ramp_fraction + 1e-12:
                 raise ConfigError(
