@@ -19,6 +19,7 @@ turbulence).
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import json
 import math
@@ -234,7 +235,9 @@ class Simulation:
             rcv = dict(coupling_range_m=0.0, coupling_power_w=10 ** (cfg.radar.coupling_power_dbm / 10) * 1e-3)
         self.receiver = self.radar.receiver(**rcv)
         tx_pat, rx_pat = budget.antenna_patterns()
-        self.half_angle_rad = float(two_way_half_angle_rad(tx_pat, rx_pat))
+        self.beam_half_angle_rad = float(two_way_half_angle_rad(tx_pat, rx_pat))  # -3 dB, the footprint drawn
+        level = cfg.processing.nearest_in_beam_level_db
+        self.half_angle_rad = min(float(two_way_half_angle_rad(tx_pat, rx_pat, level)), math.pi / 2)
         # mount and array, in the radar frame (body frame rotated by the mount orientation)
         m = cfg.radar.mount
         self.r_mount = _rotation(*np.radians(m.orientation_deg))
@@ -301,6 +304,7 @@ class Simulation:
         self._Airframe = Airframe
         self.collision = CollisionWorld(self.scene)
         self.truth_rays = 1024
+        self._track_history: collections.deque = collections.deque(maxlen=64)  # (t, agl_array_m, vz_array_mps)
         self.summary_partial: dict = {}
 
     # -------------------------------------------------------------------------------------------- flight
@@ -470,15 +474,18 @@ class Simulation:
                 r_peak = float(cube.range_m[int(np.argmax(pw[0]))])
                 tol = float(np.clip(math.sqrt(2 * cube.kernel_width_m / max(r_peak, 1e-3)), math.radians(4.0),
                                     self._half_beam_rad))
+            track = self._array_track_m(float(state.time_s)) if p.array_track else None
             est = array_altitude(cube, self.array, rotation=r_radar_est, threshold_db=threshold,
                                  min_rho=p.min_rho, nadir_tolerance_rad=tol, max_candidates=p.max_candidates,
-                                 edge_fit=p.array_edge_fit)
+                                 edge_fit=p.array_edge_fit, track_m=track)
             ok = bool(np.isfinite(est.altitude_m))
             row["agl_array_m"] = float(est.altitude_m) if ok else math.nan
             row["agl_array_valid"] = ok
             nadir_scene = np.array([0.0, 0.0, -1.0])
             v_r = est.radial_velocity_m_s if abs(est.radial_velocity_m_s) <= p.max_radial_speed_m_s else math.nan
             row["vz_array_mps"] = self._vz(v_r, nadir_scene, vel) if ok else math.nan
+            if ok:
+                self._track_history.append((float(state.time_s), row["agl_array_m"], row["vz_array_mps"]))
             if p.obstacles and k % p.obstacles_every_n_frames == 0:
                 try:
                     dr = discrete_returns(cube, self.array, rotation=r_radar_est,
@@ -529,6 +536,22 @@ class Simulation:
         extras["r_body"] = r_body
         extras["airframe"] = af
         return Frame(k, state, att, paths, x, row, extras)
+
+    def _array_track_m(self, t_s: float) -> float | None:
+        """The array altitude predicted for time ``t_s`` from the last valid estimates (None: no track).
+
+        Each valid estimate of the last second is carried forward with the median of their vertical speeds
+        (the array's Doppler) and the median of those predictions is the track; a track whose newest
+        estimate is more than three frames old is lost."""
+        h = self._track_history
+        if not h or t_s - h[-1][0] > 3.0 * self.frame_dt_s + 1e-9:
+            return None
+        recent = [e for e in h if e[0] >= h[-1][0] - 1.0]
+        vz = np.array([e[2] for e in recent])
+        vz = vz[np.isfinite(vz)]
+        slope = float(np.median(vz)) if vz.size else 0.0
+        # the median of the recent estimates carried forward: one wrong frame does not move the track
+        return float(np.median([e[1] + slope * (t_s - e[0]) for e in recent]))
 
     def _single_antenna(self, cube) -> tuple[float, float, np.ndarray]:
         """Range (leading edge of the first strong return, metres) and radial velocity (m/s, > 0 closing)
@@ -598,6 +621,7 @@ class Simulation:
         duration = self.cfg.simulation.duration_s if duration_s is None else duration_s
         rng_nav = np.random.default_rng(self._nav_seed)
         rng_noise = np.random.default_rng(self._noise_seed)
+        self._track_history.clear()
         self.end_reason = "duration"
         self.touchdown = None
         self.crash = None
@@ -766,7 +790,7 @@ class Simulation:
             agl = f.estimates["agl_true_m"]
             if np.isfinite(agl):
                 ang = np.linspace(0, 2 * np.pi, 33)
-                rad = agl * math.tan(self.half_angle_rad)
+                rad = agl * math.tan(self.beam_half_angle_rad)
                 ant = e["antenna"]
                 kw["beam_footprint"] = np.column_stack([ant[0] + rad * np.cos(ang), ant[1] + rad * np.sin(ang),
                                                         np.full(ang.size, ant[2] - agl)])

@@ -240,20 +240,28 @@ def half_power_beamwidth_rad(pattern) -> float:
     return 2.0 * level_angle_rad(pattern, 0.5)
 
 
-def two_way_half_angle_rad(pattern, rx_pattern=None) -> float:
-    """Half-angle psi where the two-way gain G_t G_r falls to half its boresight value, radians.
+def two_way_half_angle_rad(pattern, rx_pattern=None, level_db: float | None = None) -> float:
+    """Half-angle psi where the two-way gain G_t G_r falls ``level_db`` below its boresight value, radians
+    (default None: to exactly half).
 
-    With ``rx_pattern`` None the same pattern transmits and receives: G(psi) = G0 / sqrt 2 (-1.5 dB). This
-    is the beam of the ``nearest_in_beam_m`` truth (DESIGN.md).
+    With ``rx_pattern`` None the same pattern transmits and receives: G(psi) = G0 10^(-level_db / 20)
+    (-1.5 dB one way for the default). The -3 dB cone is the beam of the ``nearest_in_beam_m`` truth
+    (DESIGN.md); a scenario may widen it to the reach of its detector.
     """
+    if level_db is None:
+        fraction = 0.5
+    elif not (isinstance(level_db, (int, float)) and math.isfinite(level_db) and level_db > 0):
+        raise ConfigError(f"level_db: must be a positive number of dB, got {level_db!r}")
+    else:
+        fraction = 10.0 ** (-level_db / 10.0)
     if rx_pattern is None:
-        return level_angle_rad(pattern, 1.0 / math.sqrt(2.0))
+        return level_angle_rad(pattern, math.sqrt(fraction))
 
     class _Product:
         def gain(self, psi):
             return pattern.gain(psi) * rx_pattern.gain(psi)
 
-    return level_angle_rad(_Product(), 0.5)
+    return level_angle_rad(_Product(), fraction)
 
 
 def gaussian_gain_from_beamwidth(beamwidth_rad: float) -> float:

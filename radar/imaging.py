@@ -438,7 +438,8 @@ class AltitudeEstimate:
 
 def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: str | None = "hann",
                    threshold_db: float = 20.0, min_rho: float = 0.3, nadir_tolerance_rad: float | None = None,
-                   max_candidates: int = 10, edge_fit: str = "flat") -> AltitudeEstimate:
+                   max_candidates: int = 10, edge_fit: str = "flat", track_m: float | None = None,
+                   track_gate_m: float | None = None, track_tolerance_rad: float | None = None) -> AltitudeEstimate:
     """Leading edge of the first strong return along true nadir (beam steered for pitch and roll).
 
     The range along the vertical is the altitude above the first surface directly below (DESIGN.md's
@@ -464,6 +465,14 @@ def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: 
     window's 80 dB skirt, with the right weights for multiplicative noise, and errs 0.24 m RMS on one
     look. ``edge_fit="step"`` keeps the least-squares step of :func:`first_return`. Point returns keep
     the point fit.
+
+    Track gate (``track_m``, the altitude this frame is predicted at from the last ones): next to a wall,
+    the wall's returns at 20-40 deg share the ground's leading-edge bin and pull that bin's one-source
+    direction past the nadir tolerance although the ground return is in it. A candidate whose range lies
+    within ``track_gate_m`` (default two kernel widths) of the track and whose direction lies within
+    ``track_tolerance_rad`` (default twice the nadir tolerance) is then accepted: the search of an
+    altimeter in track mode. Without a track (the first frame, or after a lost one) only the nadir
+    tolerance decides.
     """
     from radar.doa import music_2d
 
@@ -481,6 +490,10 @@ def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: 
         except ConfigError:
             bw = np.radians(60.0)
         nadir_tolerance_rad = max(bw / 2, np.radians(3.0))
+    tracking = track_m is not None and np.isfinite(track_m)
+    if tracking:
+        gate = 2.0 * cube.kernel_width_m if track_gate_m is None else float(track_gate_m)
+        track_tol = 2.0 * nadir_tolerance_rad if track_tolerance_rad is None else float(track_tolerance_rad)
     p = power.copy()
     half = int(np.ceil(2 * cube.kernel_width_m / cube.bin_m))
     for _ in range(max_candidates):
@@ -491,7 +504,8 @@ def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: 
         accept = True
         if check_doa:
             d = music_2d(cube.snapshots(int(peak[0])), array, 1, return_directions=True)[0]
-            accept = np.arccos(np.clip(d @ nadir, -1, 1)) <= nadir_tolerance_rad
+            off = float(np.arccos(np.clip(d @ nadir, -1, 1)))
+            accept = off <= nadir_tolerance_rad or (tracking and abs(rng[0] - track_m) <= gate and off <= track_tol)
         if accept:
             return _doppler_split(cube, array, nadir, taper, threshold_db, min_rho, floor, rng[0], disc[0],
                                   int(peak[0]), p[0] > 0, edge_fit == "flat")

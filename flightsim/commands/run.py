@@ -55,7 +55,10 @@ def run(args) -> int:
     if args.serve_web:
         import rerun as rr
 
-        connect = rr.serve_grpc()
+        # a stream of its own holds the gRPC server (the global stream is disabled until rr.init); the
+        # run's recording streams to it like to any viewer, and the web viewer reads from it
+        server = rr.RecordingStream("flightsim-server")
+        connect = server.serve_grpc()
         rr.serve_web_viewer(connect_to=connect, open_browser=False)
     _, summary = sim.run(args.out, overwrite=True, progress=not args.quiet, spawn=args.spawn,
                          connect_url=connect)

@@ -329,6 +329,9 @@ class ProcessingConfig(Model):
                                               "below, at least 4 deg, at most half the -3 dB beamwidth")
     array_dynamic_range_db: float | None = Field(15.0, gt=0, description="array: a return more than this below "
                                                  "the nadir beam's strongest starts no return (None: off)")
+    array_track: bool = Field(True, description="array: a return within two range kernels of the altitude "
+                              "predicted from the last frames may lie up to twice the nadir tolerance off nadir "
+                              "(radar.imaging.array_altitude's track gate)")
     max_candidates: int = Field(24, ge=1, le=200, description="array: returns tried along the nadir beam")
     array_edge_fit: Literal["step", "flat"] = Field("step", description="array leading edge: least-squares "
                                                     "step fit, or the maximum-likelihood fit of a flat "
@@ -341,6 +344,10 @@ class ProcessingConfig(Model):
     single_threshold_db: float = Field(20.0, gt=0, description="single antenna leading-edge threshold")
     single_dynamic_range_db: float | None = Field(40.0, gt=0, description="single antenna: a return more than "
                                                   "this below its strongest starts no return (None: off)")
+    nearest_in_beam_level_db: float | None = Field(None, gt=0, le=80, description="nearest_in_beam_m's cone: "
+                                                   "where the single antenna's two-way gain falls this far below "
+                                                   "boresight (None: to half, the -3 dB beam; a leading-edge "
+                                                   "detector with tens of dB of SNR sees further out)")
     single_min_range_m: float = Field(0.3, ge=0, description="single antenna minimum-range gate")
     max_radial_speed_m_s: float = Field(30.0, gt=0, description="up/down ramp ranges further apart than this "
                                         "speed's Doppler shift measured two different returns: invalid")

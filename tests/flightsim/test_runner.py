@@ -178,3 +178,53 @@ def test_killed_run_keeps_its_frames(tmp_path):
     table = read_telemetry(out)
     assert table.num_rows >= 2
     assert table.column("frame").to_pylist() == list(range(table.num_rows))
+
+
+def test_serve_web_serves_the_viewer_and_the_recording_until_ctrl_c(tmp_path):
+    """``flightsim run --serve-web``: the run completes, a gRPC server takes the recording and the web
+    viewer answers over HTTP; Ctrl-C (SIGINT) ends the command with every file written."""
+    import os
+    import signal
+    import socket
+    import subprocess
+    import sys
+    import time
+    import urllib.request
+    from pathlib import Path
+
+    from flightsim.scenario import dumps_toml
+
+    scen = tmp_path / "hover.toml"
+    scen.write_text(dumps_toml(hover_data(duration_s=1.0)))
+    out = tmp_path / "run"
+    root = Path(__file__).resolve().parents[2]
+    env = dict(os.environ, PYTHONPATH=str(root) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    err_path = tmp_path / "stderr.txt"
+    with open(err_path, "w") as err:
+        proc = subprocess.Popen([sys.executable, "-m", "flightsim", "run", str(scen), "--out", str(out), "--quiet",
+                                 "--serve-web"], env=env, stdout=subprocess.DEVNULL, stderr=err)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and "served at" not in err_path.read_text():
+            assert proc.poll() is None, err_path.read_text()
+            time.sleep(0.2)
+        text = err_path.read_text()
+        assert "served at" in text, text
+        url = text.split("served at", 1)[1].split(";")[0].strip()
+        assert url.startswith("rerun+http://")
+        host_port = url.split("://", 1)[1].split("/", 1)[0]
+        host, port = host_port.rsplit(":", 1)
+        with socket.create_connection((host, int(port)), timeout=5):
+            pass
+        with urllib.request.urlopen("http://127.0.0.1:9090/", timeout=10) as resp:
+            assert resp.status == 200
+            assert b"<html" in resp.read(4096).lower()
+        assert (out / "summary.json").exists() and (out / "recording.rrd").exists()
+        os.kill(proc.pid, signal.SIGINT)
+        assert proc.wait(timeout=30) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["end_reason"] == "duration"
+    assert summary["frames"] == read_telemetry(out).num_rows >= 1

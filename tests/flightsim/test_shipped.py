@@ -46,7 +46,7 @@ def test_shipped_scenario_passes_check_and_baseline_fails(name, tmp_path, capsys
 
 def test_urban_landing_without_buildings_both_altimeters_follow_the_ground(tmp_path):
     """The control of the urban landing: with the buildings removed the single antenna and the array both
-    follow the height above the street within 0.5 m RMS (full run: 0.44 and 0.50 m)."""
+    follow the height above the street within 0.5 m RMS (full run: 0.44 and 0.44 m)."""
     args = ["run", str(ROOT / "scenarios" / "earth_landing_urban.toml"), "--out", str(tmp_path), "--quiet",
             "--set", "terrain.include_buildings=false"]
     for o in SHORT["earth_landing_urban.toml"] + ["output.rerun=false"]:

@@ -79,3 +79,17 @@ def test_isotropic_and_bad_input():
         CosinePowerPattern(-1.0)
     with pytest.raises(ConfigError, match=r"^boresight"):
         GaussianBeam(10.0, 0.1, boresight=(0, 0, 0))
+
+
+def test_two_way_cone_at_any_level_matches_the_gaussian_closed_form():
+    """G^2 falls L dB at psi = Phi sqrt(L ln 10 / (80 ln 2)) for a Gaussian beam: 21.3 deg at 3 dB and
+    60.2 deg at 24 dB for a 60.3 deg beam; a level that is not a positive number is refused."""
+    phi = math.radians(60.34)
+    beam = GaussianBeam(10.0, phi)
+    for level in (3.0, 10.0, 24.0):
+        psi = two_way_half_angle_rad(beam, beam, level_db=level)
+        assert psi == pytest.approx(phi * math.sqrt(level * math.log(10) / (80 * math.log(2))), rel=1e-9)
+        assert two_way_half_angle_rad(beam, level_db=level) == pytest.approx(psi, rel=1e-9)
+    assert math.degrees(two_way_half_angle_rad(beam, beam, 24.0)) == pytest.approx(60.2, abs=0.1)
+    with pytest.raises(ConfigError, match="level_db"):
+        two_way_half_angle_rad(beam, level_db=-3.0)

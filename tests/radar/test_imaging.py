@@ -392,3 +392,25 @@ def test_descending_doppler_cancels_between_up_and_down_ramps():
     assert alt.radial_velocity_m_s == pytest.approx(v, rel=0.1)
     up_only = im.range_cube(x[:, ::2], NEAR)
     assert im.array_altitude(up_only, ura).altitude_m == pytest.approx(10.0 - shift, abs=0.03)
+
+
+def test_track_gate_accepts_an_off_nadir_return_only_where_the_track_predicts_it():
+    """A lone return 16 deg off nadir at 20 m is outside a 10 deg nadir tolerance: rejected without a
+    track, accepted with a track at 20 m (inside twice the tolerance and the gate), rejected again when
+    the track predicts 25 m (outside the gate) or when it lies 25 deg off (outside twice the tolerance)."""
+    ura = URA(3, 3)
+    rng = np.random.default_rng(31)
+
+    def cube_at(off_deg):
+        d = direction_from_azel(np.radians([0.0]), np.radians([90.0 - off_deg]))
+        pts = ura.phase_centre_m + d * 20.0
+        paths = im.point_scatterer_paths(ura, pts, np.array([100.0]), rng=rng, random_phase=True)
+        return im.range_cube(im.reference_beat_signal(FAR, paths, 2, 1.0, rng), FAR)
+
+    cube = cube_at(16.0)
+    tol = np.radians(10.0)
+    assert np.isnan(im.array_altitude(cube, ura, nadir_tolerance_rad=tol).altitude_m)
+    tracked = im.array_altitude(cube, ura, nadir_tolerance_rad=tol, track_m=20.0).altitude_m
+    assert tracked == pytest.approx(20.0, abs=0.1)
+    assert np.isnan(im.array_altitude(cube, ura, nadir_tolerance_rad=tol, track_m=25.0).altitude_m)
+    assert np.isnan(im.array_altitude(cube_at(25.0), ura, nadir_tolerance_rad=tol, track_m=20.0).altitude_m)
