@@ -319,3 +319,10 @@ def format_report(result: dict) -> str:
         value = "-" if g["value"] is None else f"{g['value']:.4g}"
         lines.append(f"  {verdict:12s} {g['key']} = {value} (goal {g['goal']})")
     return "\n".join(lines)
+
+
+# --- peer: Sionna RT side by side, when the optional extra is installed (flightsim.bench_peer) ----------
+from flightsim import bench_peer as _peer  # noqa: E402 - the hook stays in one block at the end
+
+stage("peer")(_peer.peer_stage)
+GOALS = (*GOALS, Goal(*_peer.GOAL))
