@@ -11,6 +11,12 @@ the collision world and the FDM. Per radar frame (at the radar's frame rate, the
          -> truth (agl_true_m, nearest_in_beam_m in the -3 dB two-way beam), clearance, contact
          -> a telemetry row and the Rerun log.
 
+A frame is measured once the FDM has flown its ramps; the collision world watches every FDM step, and
+a crash (the airframe touching the scene, or a fixed wing's ground contact sinking faster than a landing
+gear takes) ends the run at its time, without the frame in flight. With ``[[radar.modes]]`` every mode's
+radar, receiver and front end are built once and each frame runs in the mode the previous frame's
+estimate selects (:meth:`Simulation._select_mode`).
+
 Element 0 of the front end is the single antenna (co-located with the transmitter, the link budget's rx
 pattern); elements 1..M are the receive array. The seed fixes every draw through independent
 ``numpy.random.SeedSequence`` sub-streams (scene generation, attitude-estimate noise, receiver noise,
@@ -186,6 +192,32 @@ class Frame:
     events: list = field(default_factory=list)
 
 
+#: Invalid single-antenna estimates in a row after which a mode-switching radar returns to mode 0.
+_MODE_LOST_FRAMES = 3
+#: Distance (m) kept between the aircraft and the scene before the collision world is asked again.
+_CRASH_MARGIN_M = 0.5
+#: A fixed wing touching the ground sinking faster than this (m/s) crashes: the design limit descent
+#: velocity of landing gear, 10 ft/s (FAR 23.473 / 25.473).
+_MAX_SINK_M_S = 3.05
+
+
+@dataclass(frozen=True)
+class _RadarMode:
+    """One radar mode, built once per scenario: the radar, its receive chain, the front end and the radio
+    materials at its carrier, the two-way -3 dB half angle, and the band it serves (below ``below_agl_m``,
+    back up above ``below_agl_m + hysteresis_m``; infinite for mode 0, the [radar] table)."""
+
+    name: str
+    radar: object
+    fmcw: object
+    receiver: object
+    front: object
+    materials: dict
+    half_angle_rad: float
+    below_agl_m: float
+    hysteresis_m: float
+
+
 class _Stop(Exception):
     def __init__(self, reason: str, detail: str = ""):
         super().__init__(detail or reason)
@@ -277,6 +309,8 @@ class Simulation:
         if frame_time > self.frame_dt_s + 1e-12:
             raise UserError(f"{where}.ramps_per_frame: {self.ramps} ramps last {frame_time:.4g} s, longer than a "
                             f"frame at {cfg.radar.frame_rate_hz} Hz")
+        self.modes = self._build_modes(rcv, tx_radar, where)
+        self.frame_time_s = max([frame_time] + [self.ramps * m.fmcw.ramp_duration_s for m in self.modes])
         # FDM
         planet = MARS if cfg.simulation.planet == "mars" else EARTH
         s = cfg.simulation
@@ -302,6 +336,110 @@ class Simulation:
         self.collision = CollisionWorld(self.scene)
         self.truth_rays = 1024
         self.summary_partial: dict = {}
+
+    # ---------------------------------------------------------------------------------------- radar modes
+    def _build_modes(self, rcv: dict, tx_radar: np.ndarray, where: str) -> tuple:
+        """The radar modes of ``[[radar.modes]]``, each built once: mode 0 is the ``[radar]`` table (the
+        radar built above), mode i the i-th entry. Empty without modes (one radar for the whole run)."""
+        from flightsim.radar_config import RadarConfig, radar_from_config
+        from radar.antenna import two_way_half_angle_rad
+        from radar.propagation import RadarFrontEnd, RadioMaterial
+
+        cfg = self.cfg
+        if not cfg.radar.modes:
+            return ()
+        if cfg.radar.array.type != "none":
+            raise UserError(f'{where}.modes: radar modes switch the single antenna; set radar.array.type = "none" '
+                            f"(got {cfg.radar.array.type!r})")
+        modes = [_RadarMode(cfg.radar.preset or "radar", self.radar, self.fmcw, self.receiver, self.front,
+                            self.materials, self.half_angle_rad, math.inf, 0.0)]
+        for i, m in enumerate(cfg.radar.modes):
+            w = f"{where}.modes.{i}"
+            if m.below_agl_m >= modes[-1].below_agl_m:
+                raise UserError(f"{w}.below_agl_m: list the modes from the highest band down ({m.below_agl_m:g} m "
+                                f"after {modes[-1].below_agl_m:g} m)")
+            radar = radar_from_config(RadarConfig(**{k: v for k, v in m.model_dump().items()
+                                                     if k in RadarConfig.model_fields}), w)
+            fm = radar.fmcw
+            if fm.shape == "triangle" and self.ramps % 2:
+                raise UserError(f"{w}.shape: a triangle needs an even radar.ramps_per_frame, got {self.ramps}")
+            frame_time = self.ramps * fm.ramp_duration_s
+            if frame_time > self.frame_dt_s + 1e-12:
+                raise UserError(f"{w}.modulation_hz: {self.ramps} ramps last {frame_time:.4g} s, longer than a "
+                                f"frame at {cfg.radar.frame_rate_hz} Hz")
+            top = m.below_agl_m + m.hysteresis_m
+            if top > radar.max_range_m:
+                raise UserError(f"{w}.below_agl_m: the mode serves up to {top:g} m (below_agl_m + hysteresis_m), "
+                                f"beyond its design range {radar.max_range_m:.0f} m")
+            name = m.name or m.preset or f"mode_{i + 1}"
+            if name in [x.name for x in modes]:
+                raise UserError(f"{w}.name: {name!r} names two modes; give each mode a name")
+            tx_pat, rx_pat = radar.budget.antenna_patterns()
+            front = RadarFrontEnd(fm.carrier_hz, radar.budget.tx_power_w, tx_pat, (rx_pat,), np.array([tx_radar]),
+                                  tx_radar, 0.0)
+            materials = self.materials if fm.carrier_hz == self.fmcw.carrier_hz else {
+                j: RadioMaterial.from_spec(spec, fm.carrier_hz) for j, spec in self.scene.material_specs().items()}
+            modes.append(_RadarMode(name, radar, fm, radar.receiver(**rcv), front, materials,
+                                    float(two_way_half_angle_rad(tx_pat, rx_pat)), m.below_agl_m, m.hysteresis_m))
+        return tuple(modes)
+
+    def _mode_for(self, agl_m: float, current: int | None) -> int:
+        """The mode serving ``agl_m``: the lowest band whose ``below_agl_m`` it is under; from ``current``,
+        down as soon as it is under a lower band's threshold, up only once it is ``hysteresis_m`` above the
+        current band's (a noisy estimate at a threshold does not chatter)."""
+        modes = self.modes
+        if current is None:
+            return max([0] + [i for i, m in enumerate(modes) if agl_m < m.below_agl_m])
+        m = current
+        while m + 1 < len(modes) and agl_m < modes[m + 1].below_agl_m:
+            m += 1
+        while m > 0 and agl_m >= modes[m].below_agl_m + modes[m].hysteresis_m:
+            m -= 1
+        return m
+
+    def _select_mode(self, k: int, state) -> list:
+        """Make the radar mode of frame ``k`` the current radar (``self.radar``, ``fmcw``, ``receiver``,
+        ``front``, ``materials``, ``half_angle_rad``, read by the frame's processing) and return its events.
+
+        The mode follows the single antenna's slant-corrected AGL estimate of the previous frame: the
+        altimeter's own measurement, vertical like the thresholds (the raw range reads the slant range);
+        the truth never steers it after the start. Frame 0 has no estimate yet, so it takes the mode of
+        the antenna's true AGL, standing in for the altitude navigation hands the altimeter at switch-on.
+        An invalid estimate holds the mode; after ``_MODE_LOST_FRAMES`` invalid frames in a row the radar
+        goes back to mode 0 (the [radar] table, the longest range) to find the ground again.
+        """
+        events = []
+        if self._mode is None:
+            r_body = _rotation(state.roll_rad, state.pitch_rad, state.yaw_rad)
+            antenna = np.asarray(state.position_enu_m, float) + r_body @ self.antenna_offset_body_m
+            agl = float(self.scene.agl_true_m(antenna[None])[0])
+            new = self._mode_for(agl if np.isfinite(agl) else math.inf, None)
+            events.append(("INFO", f"radar mode {self.modes[new].name} at frame 0 (true AGL {agl:.0f} m)"))
+            self.mode_switches.append({"frame": k, "time_s": float(state.time_s), "from": None,
+                                       "to": self.modes[new].name, "agl_m": _finite_or_none(agl),
+                                       "agl_source": "agl_true_m"})
+        else:
+            agl = self._mode_agl_m
+            if np.isfinite(agl):
+                self._mode_lost = 0
+                new = self._mode_for(agl, self._mode)
+            else:
+                self._mode_lost += 1
+                new = 0 if self._mode_lost >= _MODE_LOST_FRAMES else self._mode
+            if new != self._mode:
+                old = self.modes[self._mode].name
+                why = (f"estimated AGL {agl:.0f} m" if np.isfinite(agl)
+                       else f"no AGL estimate for {self._mode_lost} frames")
+                events.append(("INFO", f"radar mode {old} -> {self.modes[new].name} at t = {state.time_s:.2f} s "
+                                       f"({why})"))
+                self.mode_switches.append({"frame": k, "time_s": float(state.time_s), "from": old,
+                                           "to": self.modes[new].name, "agl_m": _finite_or_none(agl),
+                                           "agl_source": "agl_slant_corrected_m"})
+        self._mode = new
+        m = self.modes[new]
+        self.radar, self.fmcw, self.receiver, self.front = m.radar, m.fmcw, m.receiver, m.front
+        self.materials, self.half_angle_rad = m.materials, m.half_angle_rad
+        return events
 
     # -------------------------------------------------------------------------------------------- flight
     def _terrain_fn(self):
@@ -592,7 +730,11 @@ class Simulation:
 
     # ------------------------------------------------------------------------------------------- frames
     def frames(self, duration_s: float | None = None) -> Iterator[Frame]:
-        """Fly the scenario and yield each radar frame. ``self.end_reason`` holds why it ended."""
+        """Fly the scenario and yield each radar frame. ``self.end_reason`` holds why it ended.
+
+        A frame is measured at the state where it is due, once the FDM has flown its ramps: the collision
+        world watches every FDM step (:meth:`_crashed`), and a crash during a frame's ramps ends the run
+        without that frame (its echoes would come from inside the ground)."""
         from flightsim.fdm import DivergedError
 
         duration = self.cfg.simulation.duration_s if duration_s is None else duration_s
@@ -601,46 +743,106 @@ class Simulation:
         self.end_reason = "duration"
         self.touchdown = None
         self.crash = None
+        self.end_events: list = []  # (time_s, level, text) of what ended the run between frames
+        self.mode_switches: list = []
+        self._mode, self._mode_lost = None, 0
+        self._clear_budget_m = 0.0
         flight = self._flight()
         k = 0
         next_t = None
+        pending = None  # the state of the next frame, waiting for its ramps to be flown
         try:
             while True:
                 try:
                     s = next(flight)
                 except StopIteration as stop:
-                    if stop.value == "touchdown" and self.touchdown is None:
+                    if pending is not None:
+                        yield self._measure(k, pending, rng_nav, rng_noise)
+                    if stop.value == "touchdown" and self.end_reason == "duration":
                         self._set_touchdown(s)
                         self.end_reason = "touchdown"
                     break
+                if s.time_s > duration + 1e-9:
+                    if pending is not None:
+                        yield self._measure(k, pending, rng_nav, rng_noise)
+                    break
+                flown = pending is not None and s.time_s + 1e-9 >= pending.time_s + self.frame_time_s
+                crash = self._crashed(s)
+                if flown:
+                    yield self._measure(k, pending, rng_nav, rng_noise)
+                    k += 1
+                    pending = None
+                    if self.end_reason in ("crash", "touchdown"):
+                        break
+                if crash is not None:
+                    self.crash = crash
+                    self.end_reason = "crash"
+                    self.end_events.append((crash["time_s"], "ERROR", f"crash at t = {crash['time_s']:.2f} s into "
+                                                                       f"{crash['object']}"))
+                    break
                 if next_t is None:
                     next_t = s.time_s
-                if s.time_s > duration + 1e-9:
-                    break
                 if s.time_s + 1e-9 < next_t:
                     continue
-                f = self._radar_frame(k, s, rng_nav, rng_noise)
-                contact = self.collision.contact(f.extras["airframe"], np.asarray(s.position_enu_m, float),
-                                                 f.extras["r_body"])
-                if contact.kind == "crash":
-                    self.crash = {"time_s": float(s.time_s), "object": ", ".join(contact.objects) or "unknown"}
-                    f.events.append(("ERROR", f"crash at t = {s.time_s:.2f} s into {self.crash['object']}"))
-                    self.end_reason = "crash"
-                elif (contact.kind == "touchdown" or s.wow) and s.velocity_enu_m_s[2] > -0.5 and k > 0:
-                    self._set_touchdown(s)
-                    f.events.append(("INFO", f"touchdown at t = {s.time_s:.2f} s, v_z = "
-                                             f"{s.velocity_enu_m_s[2]:.2f} m/s"))
-                    self.end_reason = "touchdown"
-                if f.estimates["n_obstacles"]:
-                    f.events.append(("WARN", f"{f.estimates['n_obstacles']} obstacle(s) in the beam"))
-                yield f
-                k += 1
+                pending = s
                 next_t += self.frame_dt_s
-                if self.end_reason in ("crash", "touchdown"):
-                    break
         except DivergedError as err:
             self.end_reason = "diverged"
             self.diverged = str(err)
+
+    def _measure(self, k: int, s, rng_nav, rng_noise) -> Frame:
+        """Radar frame ``k`` at state ``s`` (in the radar mode it selects), with its contact check."""
+        mode_events = self._select_mode(k, s) if self.modes else []
+        f = self._radar_frame(k, s, rng_nav, rng_noise)
+        if self.modes:
+            f.estimates["radar_mode"] = self._mode
+            self._mode_agl_m = f.estimates["agl_slant_corrected_m"]
+            f.events[:0] = mode_events
+        contact = self.collision.contact(f.extras["airframe"], np.asarray(s.position_enu_m, float),
+                                         f.extras["r_body"])
+        if contact.kind == "crash":
+            self.crash = {"time_s": float(s.time_s), "object": ", ".join(contact.objects) or "unknown"}
+            f.events.append(("ERROR", f"crash at t = {s.time_s:.2f} s into {self.crash['object']}"))
+            self.end_reason = "crash"
+        elif (contact.kind == "touchdown" or s.wow) and s.velocity_enu_m_s[2] > -0.5 and k > 0:
+            self._set_touchdown(s)
+            f.events.append(("INFO", f"touchdown at t = {s.time_s:.2f} s, v_z = "
+                                     f"{s.velocity_enu_m_s[2]:.2f} m/s"))
+            self.end_reason = "touchdown"
+        if f.estimates["n_obstacles"]:
+            f.events.append(("WARN", f"{f.estimates['n_obstacles']} obstacle(s) in the beam"))
+        return f
+
+    def _crashed(self, s) -> dict | None:
+        """The crash at FDM state ``s`` (time, the objects hit, the vertical speed), or None.
+
+        A crash is the airframe touching the scene (FCL), or, for a fixed wing or a glider, ground
+        contact (the gear in the collision world, or JSBSim's weight on wheels) while sinking faster than
+        ``_MAX_SINK_M_S``. The collision world is asked only when the aircraft may have used up the
+        clearance it had at the last query: each step spends (|v| + r |omega|) dt of it (r the farthest
+        airframe or gear point from the CG), so far from the ground this costs nothing and near it every
+        step is checked."""
+        if self._clear_budget_m > 0.0:
+            rot = self._reach_m * float(np.linalg.norm(s.body_rates_rad_s))
+            speed = float(np.linalg.norm(s.velocity_enu_m_s)) + rot
+            self._clear_budget_m -= speed * self.fdm_dt_s
+            if self._clear_budget_m > 0.0 and not s.wow:
+                return None
+        af = self._Airframe(box_m=self._airframe_box, gear_points_m=self.gear_body)
+        self._reach_m = max(0.5 * float(np.linalg.norm(self._airframe_box)),
+                            float(np.max(np.linalg.norm(self.gear_body, axis=1), initial=0.0)))
+        cg = np.asarray(s.position_enu_m, float)
+        r_body = _rotation(s.roll_rad, s.pitch_rad, s.yaw_rad)
+        contact = self.collision.contact(af, cg, r_body)
+        clear = self.collision.clearance(af, cg, r_body)
+        self._clear_budget_m = min(clear.airframe_m, float(np.min(clear.gear_m, initial=np.inf))) - _CRASH_MARGIN_M
+        vz = float(s.velocity_enu_m_s[2])
+        hard = (self.spec.kind != "multirotor" and (contact.kind == "touchdown" or s.wow) and vz < -_MAX_SINK_M_S)
+        if contact.kind != "crash" and not hard:
+            return None
+        objects = contact.objects or tuple(sorted(set(clear.gear_object) | {clear.airframe_object}))
+        return {"time_s": float(s.time_s), "object": ", ".join(o for o in objects if o) or "unknown",
+                "vertical_speed_mps": vz}
 
     def _set_touchdown(self, s) -> None:
         self.touchdown = {"time_s": float(s.time_s), "vertical_speed_mps": float(s.velocity_enu_m_s[2]),
@@ -664,6 +866,14 @@ class Simulation:
         for flag, extra in _extra_columns().items():
             if getattr(self.cfg.processing, flag):
                 columns = columns + extra
+        if self.modes:
+            import pyarrow as pa
+
+            from flightsim.record.telemetry import Column
+
+            columns = columns + (Column("radar_mode", pa.int64(), "1", "radar mode of the frame: 0 the [radar] "
+                                        "table, i the i-th [[radar.modes]] (names in labels)",
+                                        tuple(m.name for m in self.modes)),)
         writer = TelemetryWriter(out, columns)
         rec = None
         if self.cfg.output.rerun:
@@ -695,6 +905,8 @@ class Simulation:
                 bar.close()
             table = writer.close()
             if rec is not None:
+                for t, level, text in getattr(self, "end_events", ()):
+                    rec.log_event(max(n - 1, 0), t, level, text)  # on the last frame: no frame was measured
                 rec.close()
         summary = {
             "schema_version": SCHEMA_VERSION,
@@ -717,6 +929,9 @@ class Simulation:
             summary["error"] = f"{type(error).__name__}: {error}"
         if getattr(self, "diverged", None):
             summary["diverged"] = self.diverged
+        if self.modes:
+            summary["radar_modes"] = {"names": [m.name for m in self.modes],
+                                      "switches": list(getattr(self, "mode_switches", []))}
         summary["realtime_factor"] = summary["sim_time_s"] / summary["wall_time_s"] if summary["wall_time_s"] else None
         (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False, default=_json_default))
         if error is not None:

@@ -3,12 +3,14 @@
 Rows go to an Arrow IPC stream (``telemetry.arrows``) one record batch per frame and are flushed at once,
 so a run that is killed keeps every frame it finished; :meth:`TelemetryWriter.close` (or
 :func:`compact`, for a stream a killed run left behind) rewrites the stream as ``telemetry.parquet`` and
-removes it. Each column carries its unit in the Arrow field metadata (key ``unit``), and an invalid
-estimate is NaN, never 0.
+removes it. Each column carries its unit in the Arrow field metadata (key ``unit``; an integer code
+column such as ``radar_mode`` also the names of its values, key ``labels``), and an invalid estimate is
+NaN, never 0.
 """
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -24,10 +26,14 @@ PARQUET_NAME = "telemetry.parquet"
 
 @dataclass(frozen=True)
 class Column:
+    """A telemetry column. ``labels`` names the values of an integer code column (value i is
+    ``labels[i]``); it goes to the field metadata as a JSON list under ``labels``."""
+
     name: str
     type: pa.DataType
     unit: str
     description: str = ""
+    labels: tuple[str, ...] = ()
 
 
 def _f(name: str, unit: str, description: str = "") -> Column:
@@ -62,13 +68,15 @@ TELEMETRY_COLUMNS: tuple[Column, ...] = (
 )
 
 
+def _metadata(c: Column) -> dict[str, str]:
+    meta = {"unit": c.unit, "description": c.description}
+    if c.labels:
+        meta["labels"] = json.dumps(list(c.labels))
+    return meta
+
+
 def schema_for(columns: Sequence[Column]) -> pa.Schema:
-    return pa.schema(
-        [
-            pa.field(c.name, c.type, nullable=True, metadata={"unit": c.unit, "description": c.description})
-            for c in columns
-        ]
-    )
+    return pa.schema([pa.field(c.name, c.type, nullable=True, metadata=_metadata(c)) for c in columns])
 
 
 class TelemetryWriter:
@@ -162,3 +170,10 @@ def read_telemetry(path: Path) -> pa.Table:
 def units(table: pa.Table) -> dict[str, str]:
     """Column name -> unit, from the field metadata."""
     return {f.name: (f.metadata or {}).get(b"unit", b"").decode() for f in table.schema}
+
+
+def labels(table: pa.Table, column: str) -> list[str]:
+    """The names of an integer code column's values (``labels[i]`` for value i), from the field metadata;
+    empty when the column has none."""
+    raw = (table.schema.field(column).metadata or {}).get(b"labels")
+    return json.loads(raw) if raw else []

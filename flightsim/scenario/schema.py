@@ -11,7 +11,8 @@ have none. Angles are degrees in the file and radians in code. Tables:
 - ``[wind]``: steady wind, cosine gusts, turbulence.
 - ``[terrain]``: ``[[terrain.layers]]`` (generators, loaders, buildings) and material overrides.
 - ``[radar]``: the table ``flightsim budget`` reads (:mod:`flightsim.radar_config`) plus the receive array,
-  the mount, the frame rate and the ramps per frame.
+  the mount, the frame rate, the ramps per frame and ``[[radar.modes]]`` (radars the single antenna
+  switches to by estimated AGL).
 - ``[processing]``: ray count, propagation and estimator settings.
 - ``[output]``: what the recording holds.
 - ``[expect]``: metric bounds and the naive baseline that must fail them.
@@ -305,7 +306,20 @@ class MountConfig(Model):
     orientation_deg: Vec3 = Field((0.0, 0.0, 0.0), description="roll, pitch, yaw of the radar frame vs the body")
 
 
+class RadarModeConfig(RadarConfig):
+    """One entry of ``[[radar.modes]]``: a radar of its own (a preset and overrides, the keys of
+    ``flightsim budget``'s table; the ``[radar]`` table's waveform and budget keys do not carry over) that
+    the single antenna switches to below ``below_agl_m`` of estimated AGL, and back above
+    ``below_agl_m + hysteresis_m``."""
+
+    name: str | None = Field(None, description="label in telemetry and events (default: the preset)")
+    below_agl_m: float = Field(..., gt=0, description="active below this estimated AGL")
+    hysteresis_m: float = Field(100.0, ge=0, description="switch back up only above below_agl_m + this")
+
+
 class ScenarioRadarConfig(RadarConfig):
+    modes: list[RadarModeConfig] = Field(default_factory=list, description="radar modes switched by "
+                                         "estimated AGL; the [radar] table itself is the mode above them all")
     array: ArrayConfig = Field(default_factory=ArrayConfig)
     mount: MountConfig = Field(default_factory=MountConfig)
     frame_rate_hz: float = Field(10.0, gt=0, le=1000)
