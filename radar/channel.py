@@ -26,6 +26,9 @@
   ``agc_crest_factor`` times the RMS of the element's frame.
 - **Loss**: ``loss_db`` attenuates the scene paths (feed and radome loss before the receiver input);
   coupling and noise are referred to the receiver input and are not attenuated.
+- **Synthesis accuracy**: the fast synthesis is asked for an RMS error per sample of at most
+  ``SYNTHESIS_NOISE_FRACTION`` (1/100) of the thermal noise's RMS per real channel, sqrt(k T_sys B_n / 2):
+  an error 40 dB below the noise it is added to, whatever the scene's dynamic range.
 """
 
 from __future__ import annotations
@@ -44,6 +47,9 @@ from radar.noise import noise_power_w, system_temperature_k
 from radar.paths import PathSet, target_class_index
 from radar.synthesis import beat_signal
 from radar.waveform import FMCWParams
+
+#: The fast synthesis's RMS error per sample as a fraction of the thermal noise's RMS per real channel.
+SYNTHESIS_NOISE_FRACTION = 0.01
 
 
 @dataclass(frozen=True)
@@ -262,8 +268,10 @@ def receive(params: FMCWParams, paths: PathSet, receiver: ReceiverParams, rng: n
     if coupling.n_paths:
         scene = PathSet.concatenate([scene, coupling])
     h = highpass_response(receiver)
+    # the synthesis error only has to stay well below the noise it is added to
+    max_error = SYNTHESIS_NOISE_FRACTION * math.sqrt(noise_variance_w(params, receiver) / 2.0)
     x = beat_signal(params, scene, n_ramps=n_ramps, first_ramp=first_ramp, t0_s=t0_s, method=method,
-                    if_response=h)
+                    max_error=max_error if max_error > 0 else None, if_response=h)
     noise = thermal_noise(params, receiver, rng, x.shape)
     if h is not None:
         noise = filter_stationary_noise(noise, params.sample_rate_hz, h)

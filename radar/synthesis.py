@@ -55,10 +55,13 @@ Methods
 - ``"fast"``: per element and ramp, the quadratic above about the window's centre ``u_c`` with
   ``u = u_c + m / f_s`` (m = -N/2 ... N/2 - 1): path k is a tone at ``x_k = 2 pi (c1 + 2 c2 u_c) / f_s`` with
   weight ``a_k exp(j 2 pi (c0 + c1 u_c + c2 u_c^2))`` times the chirp ``exp(j 2 pi Q_k mu^2)``,
-  ``mu = m / (N/2)``, ``Q_k = c2 (N / 2 f_s)^2``. The chirp is expanded in its Taylor series,
-  ``sum_p (j 2 pi Q_k)^p mu^{2p} / p!``, with at least 3 terms and as many as needed for a truncation error
-  below ``1e-10`` (``Q`` is ~1e-3 cycles for the landing and Mars settings, so 3-4 terms); every term is one
-  type-1 NUFFT (finufft, all terms batched with ``n_trans``): O(K + N log N) per element and ramp.
+  ``mu = m / (N/2)``, ``Q_k = c2 (N / 2 f_s)^2``. The chirp common to the element's paths, ``Q_0`` (the
+  middle of their range), is a factor of the sum and multiplies the output sample by sample; the rest,
+  ``exp(j 2 pi (Q_k - Q_0) mu^2)``, is expanded in its Taylor series ``sum_p (j 2 pi (Q_k - Q_0))^p
+  mu^{2p} / p!`` with as many terms as needed for a truncation error below a tenth of the NUFFT tolerance
+  (``Q`` is ~1e-3 cycles for the landing and Mars settings and the spread about ``Q_0`` smaller: 1-4
+  terms); every term is one type-1 NUFFT (finufft, all terms batched with ``n_trans``): O(K + N log N) per
+  element and ramp.
 - An optional LTI IF response ``H(f)`` (the receiver's high-pass) multiplies each path as a tone in steady
   state: at its beat at the window's centre (fast) or at each sample's instantaneous beat (exact); the two
   differ by |dH/df| times the beat's chirp over the window (a few Hz), ~1e-4 relative.
@@ -67,7 +70,12 @@ Precision
 ---------
 Phases are computed in cycles in float64 and reduced mod 1 before multiplying by 2 pi: ``f_i tau`` is
 ~3e3 cycles at 4.3 GHz and 100 m and ~5e5 at 24 GHz and 3 km, so its absolute rounding error stays near
-1e-10 cycles. The NUFFT tolerance (``nufft_eps``, default 1e-9) is relative to sum_k |a_k|.
+1e-10 cycles. The NUFFT tolerance (``nufft_eps``, default 1e-9) is relative to sum_k |a_k| of the element:
+the fast method's RMS error per sample is at most about ``1.1 nufft_eps sum_k |a_k|`` (finufft's relative
+l2 error and the Taylor remainder). ``max_error`` sets that bound instead, in sqrt(W), element by element:
+:func:`radar.channel.receive` asks for a hundredth of the thermal noise's RMS per sample (an error 40 dB
+below the noise), which is a far looser NUFFT tolerance than 1e-9 for any return the receiver can tell
+from its noise.
 """
 
 from __future__ import annotations
@@ -86,9 +94,9 @@ from radar.waveform import FMCWParams
 
 _COUPLING = target_class_index("coupling")
 _METHODS = ("fast", "exact")
-_TAYLOR_TOL = 1e-10
-_TAYLOR_MIN_TERMS = 3
+_TAYLOR_SHARE = 0.1  # the Taylor remainder's share of the error budget, relative to the NUFFT tolerance
 _TAYLOR_MAX_TERMS = 60
+_EPS_RANGE = (1e-14, 1e-3)  # the per-element tolerances max_error may give (finufft's working range)
 _EXACT_CHUNK = 1 << 22  # complex samples per chunk of the exact sum (64 MiB)
 # Type-1 NUFFT plans and Taylor powers mu^(2p), fixed for a sample count and a term count, kept per thread
 # (a finufft plan holds its points between setpts and execute, so threads must not share one).
@@ -126,6 +134,14 @@ def _taylor_powers(n: int, n_terms: int) -> np.ndarray:
             cache.clear()
         cache[key] = powers
     return powers
+
+
+def _cis(theta: np.ndarray) -> np.ndarray:
+    """exp(j theta) of real theta as cos + j sin (numpy's complex exp is about twice as slow)."""
+    out = np.empty(theta.shape, dtype=np.complex128)
+    np.cos(theta, out=out.real)
+    np.sin(theta, out=out.imag)
+    return out
 
 
 def _frac(x: np.ndarray) -> np.ndarray:
@@ -221,7 +237,7 @@ def _delay_span(params: FMCWParams, paths: PathSet, n_ramps: int) -> tuple[np.nd
 
 
 def beat_signal(params: FMCWParams, paths: PathSet, *, n_ramps: int = 1, first_ramp: int = 0,
-                t0_s: float = 0.0, method: str = "fast", nufft_eps: float = 1e-9,
+                t0_s: float = 0.0, method: str = "fast", nufft_eps: float = 1e-9, max_error: float | None = None,
                 if_response: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
     """Noise-free beat signal of every receive element, ramp by ramp.
 
@@ -241,7 +257,11 @@ def beat_signal(params: FMCWParams, paths: PathSet, *, n_ramps: int = 1, first_r
     method : {"fast", "exact"}
         NUFFT synthesis or the O(K N) reference (module docstring).
     nufft_eps : float
-        finufft tolerance of the fast method.
+        finufft tolerance of the fast method, relative to each element's sum_k |a_k|.
+    max_error : float, optional
+        Bound on the fast method's RMS error per complex IF sample, sqrt(W), for every element: it sets
+        each element's tolerance to ``max_error / (1.1 sum_k |a_k|)`` rounded down to a power of ten (within
+        1e-14 .. 1e-3) in place of ``nufft_eps``. Ignored by the exact method.
     if_response : callable, optional
         Linear time-invariant IF response ``H(f_hz) -> complex gain`` (e.g. the receiver's high-pass),
         applied to each path as a tone at its beat frequency (steady state; the chirp of the beat within
@@ -258,6 +278,9 @@ def beat_signal(params: FMCWParams, paths: PathSet, *, n_ramps: int = 1, first_r
         raise ConfigError(f"t0_s: must be finite, got {t0_s!r}")
     if not (isinstance(nufft_eps, float) and 1e-15 <= nufft_eps <= 1e-2):
         raise ConfigError(f"nufft_eps: must be a float in [1e-15, 1e-2], got {nufft_eps!r}")
+    if max_error is not None and not (isinstance(max_error, float | int) and math.isfinite(max_error)
+                                      and max_error > 0):
+        raise ConfigError(f"max_error: must be a positive finite number (sqrt(W)), got {max_error!r}")
     n, n_el = params.n_samples, paths.n_elements
     out = np.zeros((n_el, n_ramps, n), dtype=np.complex128)
     if paths.n_paths:
@@ -274,62 +297,97 @@ def beat_signal(params: FMCWParams, paths: PathSet, *, n_ramps: int = 1, first_r
                 f"delay_s: a path's delay ({hi.max():.6g} s) exceeds the blanking interval "
                 f"({params.sample_times_s[0]:.6g} s) within the frame; raise max_range_m or use method='exact'"
             )
-        order = np.argsort(paths.element, kind="stable")
-        bounds = np.searchsorted(paths.element[order], np.arange(n_el + 1))
-        synth = _fast_element if method == "fast" else _exact_element
-        tau_all = total_delays_s(params, paths)
-        for e in range(n_el):
-            idx = order[bounds[e]:bounds[e + 1]]
-            if idx.size:
-                out[e] = synth(params, tau_all[idx], paths.delay_rate[idx], paths.amplitude[idx],
-                               n_ramps, first_ramp, nufft_eps, if_response)
+        tau, tau_dot, amp, element = total_delays_s(params, paths), paths.delay_rate, paths.amplitude, paths.element
+        if np.any(element[1:] < element[:-1]):
+            # grouped element by element, stably: one pass per element (a handful), not a sort of the paths
+            members = [np.flatnonzero(element == e) for e in range(n_el)]
+            order = np.concatenate(members)
+            tau, tau_dot, amp = tau[order], tau_dot[order], amp[order]
+            bounds = np.concatenate([[0], np.cumsum([len(m) for m in members])])
+        else:
+            bounds = np.searchsorted(element, np.arange(n_el + 1))
+        if method == "fast":
+            _fast(out, params, tau, tau_dot, amp, bounds, first_ramp, nufft_eps, max_error, if_response)
+        else:
+            for e in range(n_el):
+                sl = slice(bounds[e], bounds[e + 1])
+                if sl.start < sl.stop:
+                    out[e] = _exact_element(params, tau[sl], tau_dot[sl], amp[sl], n_ramps, first_ramp,
+                                            if_response)
     if params.sampling == "real":
         return np.sqrt(2.0) * out.real
     return out
 
 
-def _taylor_terms(q_max: float) -> int:
-    """Terms p = 0..P-1 of exp(z), |z| <= 2 pi q_max, for a remainder below the tolerance."""
+def _taylor_terms(q_max: float, tol: float) -> int:
+    """Terms p = 0..P-1 of exp(z), |z| <= 2 pi q_max, for a remainder below ``tol`` (relative)."""
     z = 2.0 * math.pi * q_max
     if z > 20.0:
         raise ConfigError(
             f"delay_rate: the beat chirps by {q_max:.3g} cycles over the window; too much for the fast "
             "synthesis's Taylor series, use method='exact'"
         )
-    p, term = _TAYLOR_MIN_TERMS, z ** _TAYLOR_MIN_TERMS / math.factorial(_TAYLOR_MIN_TERMS)
-    while term * math.exp(z) > _TAYLOR_TOL and p < _TAYLOR_MAX_TERMS:
+    p, term = 1, z  # the remainder after P terms is at most z^P / P! e^z
+    while term * math.exp(z) > tol and p < _TAYLOR_MAX_TERMS:
         p += 1
         term *= z / p
     return p
 
 
-def _fast_element(params, tau, tau_dot, amp, n_ramps, first_ramp, eps, if_response) -> np.ndarray:
-    """(n_ramps, N) complex: one element's IF by type-1 NUFFTs (module docstring)."""
-    n, fs = params.n_samples, params.sample_rate_hz
+def _element_eps(weights: np.ndarray, nufft_eps: float, max_error: float | None) -> float:
+    """The NUFFT tolerance of one element: ``nufft_eps``, or the one that keeps its error below max_error
+    (rounded down to a power of ten, so that the plans can be kept)."""
+    if max_error is None:
+        return nufft_eps
+    total = float(np.sum(np.abs(weights)))
+    if total <= 0.0:
+        return _EPS_RANGE[1]
+    eps = max_error / ((1.0 + _TAYLOR_SHARE) * total)
+    eps = 10.0 ** math.floor(math.log10(eps)) if eps > 0 else _EPS_RANGE[0]
+    return float(min(max(eps, _EPS_RANGE[0]), _EPS_RANGE[1]))
+
+
+def _fast(out, params, tau, tau_dot, amp, bounds, first_ramp, nufft_eps, max_error, if_response) -> None:
+    """Fill ``out`` (n_elements, n_ramps, N) by type-1 NUFFTs (module docstring): the coefficients of every
+    path at once per ramp, then one NUFFT call (its Taylor terms batched) per element and ramp."""
+    n_el, n_ramps, n = out.shape
+    fs = params.sample_rate_hz
     half = n // 2  # finufft's mode order for modeord=0: m = -N//2 .. N - 1 - N//2
     u_c = params.blanking_s + half / fs
-    out = np.empty((n_ramps, n), dtype=np.complex128)
+    mu2 = _taylor_powers(n, 2)[1]
     for r in range(n_ramps):
         tau_r = tau + tau_dot * (r * params.ramp_duration_s)
         c0, c1, c2 = ramp_coefficients(params, first_ramp + r, tau_r, tau_dot)
         f_c = c1 + 2.0 * c2 * u_c  # Hz at the window centre
         phase0 = _frac(_frac(c0) + _frac(c1 * u_c) + c2 * u_c * u_c)
         x = 2.0 * np.pi * (_frac(f_c / fs + 0.5) - 0.5)
-        w = amp * np.exp(2j * np.pi * phase0)
+        w = _cis(2.0 * np.pi * phase0)
+        w *= amp
         if if_response is not None:
-            w = w * np.asarray(if_response(f_c), dtype=np.complex128)
+            w *= np.asarray(if_response(f_c), dtype=np.complex128)
         q = c2 * (half / fs) ** 2  # cycles at mu = +-1
-        n_terms = _taylor_terms(float(np.max(np.abs(q))))
-        z = 2j * np.pi * q
-        weights = np.empty((n_terms, w.size), dtype=np.complex128)
-        weights[0] = w
-        for p in range(1, n_terms):
-            weights[p] = weights[p - 1] * z / p
-        plan = _nufft_plan(n, n_terms, eps)
-        plan.setpts(x)
-        f = plan.execute(weights)
-        out[r] = np.sum(f * _taylor_powers(n, n_terms), axis=0)
-    return out
+        for e in range(n_el):
+            a, b = bounds[e], bounds[e + 1]
+            if a == b:
+                continue
+            qe, we = q[a:b], w[a:b]
+            q0 = 0.5 * (float(qe.max()) + float(qe.min()))  # the chirp the element's paths share
+            eps = _element_eps(we, nufft_eps, max_error)
+            n_terms = _taylor_terms(float(np.max(np.abs(qe - q0))), _TAYLOR_SHARE * eps)
+            weights = np.empty((n_terms, b - a), dtype=np.complex128)
+            weights[0] = we
+            if n_terms > 1:
+                z = 2j * np.pi * (qe - q0)
+                for p in range(1, n_terms):
+                    np.multiply(weights[p - 1], z, out=weights[p])
+                    weights[p] /= p
+            plan = _nufft_plan(n, n_terms, eps)
+            plan.setpts(x[a:b])
+            f = plan.execute(weights)
+            y = f[0] if n_terms == 1 else np.einsum("pn,pn->n", f, _taylor_powers(n, n_terms))
+            if q0 != 0.0:
+                y = y * np.exp(2j * np.pi * q0 * mu2)
+            out[e, r] = y
 
 
 def sweep_phase_integral_cycles(params: FMCWParams, ramp_index: int, u_s: np.ndarray,
@@ -358,9 +416,8 @@ def sweep_phase_integral_cycles(params: FMCWParams, ramp_index: int, u_s: np.nda
     return l1 * (f0 + s * (u_s - 0.5 * l1)) + l2 * (f0p + sp * (params.ramp_duration_s - 0.5 * l2))
 
 
-def _exact_element(params, tau, tau_dot, amp, n_ramps, first_ramp, eps, if_response) -> np.ndarray:
+def _exact_element(params, tau, tau_dot, amp, n_ramps, first_ramp, if_response) -> np.ndarray:
     """(n_ramps, N) complex: one element's IF summed path by path from the exact phase."""
-    del eps
     n = params.n_samples
     u = params.sample_times_s
     out = np.zeros((n_ramps, n), dtype=np.complex128)

@@ -199,3 +199,35 @@ def test_receiver_params_validation():
         receive(FMCWParams(**LANDING), no_paths(), ReceiverParams(), rng=42)
     assert ReceiverParams(noise_figure_db=6.0, antenna_temperature_k=210.0).system_temperature_k == (
         pytest.approx(210 + 290 * (10**0.6 - 1)))
+
+
+def urban_like_paths(rng, n_elements=2, per_element=600):
+    """Many paths 80-200 m away closing at 1.5-2.5 m/s, amplitudes over 40 dB, per-sample SNR ~45 dB."""
+    k = n_elements * per_element
+    amp = 10 ** (rng.uniform(-2.0, 0.0, k)) * 3e-6 * np.exp(2j * np.pi * rng.uniform(0, 1, k))
+    return PathSet(n_elements=n_elements, element=np.tile(np.arange(n_elements), per_element),
+                   delay_s=2 * rng.uniform(80.0, 200.0, k) / C, delay_rate=-2 * rng.uniform(1.5, 2.5, k) / C,
+                   amplitude=amp)
+
+
+@pytest.mark.parametrize("sampling", ["real", "iq"])
+def test_fast_synthesis_error_is_a_hundredth_of_the_noise(sampling):
+    # receive() lets the NUFFT tolerance follow the noise: the samples differ from the exact synthesis's (same
+    # noise draw) by an RMS of at most SYNTHESIS_NOISE_FRACTION of the noise's RMS per real channel, although
+    # the signal is ~45 dB above the noise and the tolerance it picks is far looser than the 1e-9 default.
+    from radar import synthesis
+    from radar.channel import SYNTHESIS_NOISE_FRACTION
+
+    params = FMCWParams(sampling=sampling, samples_per_ramp=512, **LANDING)
+    rx = ReceiverParams()
+    paths = urban_like_paths(np.random.default_rng(3))
+    sigma = math.sqrt(noise_variance_w(params, rx) / 2.0)
+    fast = receive(params, paths, rx, np.random.default_rng(9), n_ramps=2)
+    exact = receive(params, paths, rx, np.random.default_rng(9), n_ramps=2, method="exact")
+    clean = beat_signal(params, paths, n_ramps=2, method="exact")
+    assert 10 * math.log10(np.mean(np.abs(clean) ** 2) / (2 * sigma**2)) > 35.0
+    err = float(np.sqrt(np.mean(np.abs(fast - exact) ** 2)))
+    assert err < SYNTHESIS_NOISE_FRACTION * sigma
+    weights = np.abs(paths.amplitude[paths.element == 0])
+    eps = synthesis._element_eps(weights, 1e-9, SYNTHESIS_NOISE_FRACTION * sigma)
+    assert 1e-8 <= eps <= 1e-5  # the noise, not the 1e-9 default, set it

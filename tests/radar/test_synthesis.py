@@ -224,3 +224,50 @@ def test_benchmark_keys():
     for key in ("fast_s", "exact_s", "fft_s", "synthesis_speedup", "synthesis_vs_fft"):
         assert np.isfinite(out[key]) and out[key] > 0
     assert out["max_rel_diff"] < 1e-6
+
+
+@pytest.mark.parametrize("max_error", [1e-3, 1e-5])
+def test_max_error_bounds_the_fast_error(max_error):
+    # max_error is a bound on the RMS error per sample of each element: about 1.1 eps sum |a_k|; here sum |a_k|
+    # is ~125 per element, so the tolerances are 1e-6 and 1e-8 instead of the default 1e-9
+    rng = np.random.default_rng(11)
+    params = FMCWParams(sampling="iq", samples_per_ramp=512, **LANDING)
+    k = 200
+    paths = PathSet(n_elements=2, element=rng.integers(0, 2, k), delay_s=2 * rng.uniform(50.0, 150.0, k) / C,
+                    delay_rate=-2 * rng.uniform(0.0, 3.0, k) / C,
+                    amplitude=rng.standard_normal(k) + 1j * rng.standard_normal(k))
+    exact = beat_signal(params, paths, n_ramps=2, method="exact")
+    fast = beat_signal(params, paths, n_ramps=2, max_error=max_error)
+    for e in range(2):
+        err = float(np.sqrt(np.mean(np.abs(fast[e] - exact[e]) ** 2)))
+        assert err < max_error
+    # looser than the default, and still far below the signal
+    default = beat_signal(params, paths, n_ramps=2)
+    assert rel_rms(fast, exact) > rel_rms(default, exact)
+    with pytest.raises(ConfigError, match=r"^max_error"):
+        beat_signal(params, paths, max_error=-1.0)
+
+
+def test_shared_chirp_needs_no_taylor_terms():
+    # paths closing at one speed share one chirp: it is factored out, a single NUFFT term is exact
+    from radar import synthesis
+
+    params = FMCWParams(sampling="iq", **LANDING)
+    rng = np.random.default_rng(2)
+    k = 20
+    paths = PathSet(n_elements=1, element=np.zeros(k, int), delay_s=2 * rng.uniform(50.0, 150.0, k) / C,
+                    delay_rate=np.full(k, -2 * 10.0 / C), amplitude=rng.standard_normal(k) + 0j)
+    calls = []
+    orig = synthesis._nufft_plan
+
+    def spy(n_modes, n_trans, eps):
+        calls.append(n_trans)
+        return orig(n_modes, n_trans, eps)
+
+    synthesis._nufft_plan = spy
+    try:
+        fast = beat_signal(params, paths, n_ramps=2)
+    finally:
+        synthesis._nufft_plan = orig
+    assert calls == [1, 1]
+    assert rel_rms(fast, beat_signal(params, paths, n_ramps=2, method="exact")) < 1e-7
