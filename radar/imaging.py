@@ -794,16 +794,17 @@ def discrete_returns(cube: RangeCube, array: ArrayGeometry, rotation=None, altit
     min_sep = max(1, int(round(2 * cube.kernel_width_m / cube.bin_m)))
     peaks = _peaks(p, min_sep, floor * 10 ** (threshold_db / 10), max_returns)
     dirs = np.zeros((peaks.size, 3))
-    for i, b in enumerate(peaks):  # a handful of returns per frame
-        x = cube.snapshots(int(b))
-        if method == "music":
-            d = music_2d(x, array, 1, hemisphere=hemisphere, return_directions=True)[0]
-        else:
-            d = esprit_2d(x, array, 1, hemisphere=hemisphere, return_directions=True)[0]
-        if near_field:
-            en = noise_subspace(sample_covariance(x), 1)
-            d = _nearfield_polish(array, en, d, float(cube.range_m[b]), cube.carrier_hz)
-        dirs[i] = d
+    snaps = [cube.snapshots(int(b)) for b in peaks]
+    estimator = music_2d if method == "music" else esprit_2d
+    # the peaks' snapshots (M, 3 R each: peaks are interior bins) as one batch, each estimated as if alone
+    for n_cols in sorted({x.shape[1] for x in snaps}):
+        sel = [i for i, x in enumerate(snaps) if x.shape[1] == n_cols]
+        batch = np.stack([snaps[i] for i in sel])
+        dirs[sel] = estimator(batch, array, 1, hemisphere=hemisphere, return_directions=True)[:, 0]
+    if near_field:
+        for i, b in enumerate(peaks):  # a handful of returns per frame
+            en = noise_subspace(sample_covariance(snaps[i]), 1)
+            dirs[i] = _nearfield_polish(array, en, dirs[i], float(cube.range_m[b]), cube.carrier_hz)
     rng = cube.range_m[peaks]
     # interpolated peak ranges
     if peaks.size:

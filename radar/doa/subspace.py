@@ -10,6 +10,8 @@ pyroomacoustics does) and is kept for comparison only.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from radar.array import ULA, ArrayGeometry, azel_from_direction
@@ -212,35 +214,51 @@ def music_2d(snapshots, array: ArrayGeometry, n_sources: int, smoothing=None, fb
     """
     r, sub = prepared_covariance(snapshots, array, smoothing, fb)
     k = check_n_sources(n_sources, sub.n_elements)
-    en = noise_subspace(r, k)
     sign = {"lower": 1.0, "upper": -1.0}.get(hemisphere)
     if sign is None:
         raise ConfigError(f"hemisphere: must be 'lower' or 'upper', got {hemisphere!r}")
+    m_el = sub.n_elements
+    _, vecs = np.linalg.eigh(r)
+    en = vecs[..., : m_el - k]
     g, uu, vv, valid, a_grid_conj = _music_2d_grid(sub, grid_points, sign)
-    proj = np.einsum("gm,...mr->...gr", a_grid_conj, en)
-    c_valid = np.sum(np.abs(proj) ** 2, axis=-1)
+    if k < m_el - k:
+        # |a| = 1 and the eigenvectors are orthonormal: ||E_n^H a||^2 = 1 - ||E_s^H a||^2, K vectors instead
+        # of M - K
+        proj = np.einsum("gm,...mr->...gr", a_grid_conj, vecs[..., m_el - k:])
+        c_valid = 1.0 - np.sum(proj.real**2 + proj.imag**2, axis=-1)
+    else:
+        proj = np.einsum("gm,...mr->...gr", a_grid_conj, en)
+        c_valid = np.sum(np.abs(proj) ** 2, axis=-1)
     spec = np.full(en.shape[:-2] + valid.shape, np.nan)
     spec[..., valid] = -c_valid
     flat = top_peaks_2d(spec, k)
     u = uu.ravel()[flat]
     v = vv.ravel()[flat]
 
-    rel_pos = sub.relative_positions_m
-    wavenumber = sub.wavenumber_rad_m
+    # the steering vectors of sub.steering(d, include_pattern=False), the array's geometry taken once:
+    # a_m = exp(j phase_m) / sqrt(M), phase = -k0 (u x_m + v y_m + w z_m)
+    coef = -sub.wavenumber_rad_m * np.asarray(sub.relative_positions_m, dtype=float).T  # (3, M)
     en_conj = en.conj()
+    scale = 1.0 / math.sqrt(m_el)
 
     def f(u_, v_):
-        # the steering vectors of sub.steering(d, include_pattern=False), the array's geometry taken once
-        d, _ = _uv_directions(u_, v_, sign)
-        a = np.exp(1j * (-wavenumber * np.einsum("...i,mi->...m", d, rel_pos)))  # (..., K, M)
-        a = a / np.linalg.norm(a, axis=-1, keepdims=True)
+        r2 = u_**2 + v_**2
+        w = sign * np.sqrt(np.clip(1.0 - r2, 0.0, None))
+        phase = u_[..., None] * coef[0] + v_[..., None] * coef[1] + w[..., None] * coef[2]  # (..., K, M)
+        a = np.empty(phase.shape, dtype=np.complex128)
+        np.cos(phase, out=a.real)
+        np.sin(phase, out=a.imag)
+        a *= scale
         p = np.einsum("...mr,...km->...kr", en_conj, a)
-        out = np.sum(np.abs(p) ** 2, axis=-1)
-        return np.where(u_**2 + v_**2 < 1.0, out, np.inf)
+        out = np.sum(p.real**2 + p.imag**2, axis=-1)
+        return np.where(r2 < 1.0, out, np.inf)
 
-    h = g[1] - g[0]
+    # Newton steps with a step size per estimate set (one per batch entry, shared by its K sources): the
+    # batch entries refine exactly as they would one by one, and a finished one stays put
+    h = np.full(u.shape[:-1] + (1,), g[1] - g[0])
     for _ in range(80):
-        if h < 1e-7:
+        live = h >= 1e-7
+        if not np.any(live):
             break
         # the centre and its six probes in one evaluation, stacked on a leading axis
         probes = f(np.stack([u, u + h, u - h, u, u, u + h, u - h]),
@@ -254,15 +272,16 @@ def music_2d(snapshots, array: ArrayGeometry, n_sources: int, smoothing=None, fb
             hvv = (fv_p - 2 * f0 + fv_m) / h**2
             huv = (fpp + fmm + 2 * f0 - fu_p - fu_m - fv_p - fv_m) / (2 * h**2)
             det = huu * hvv - huv**2
-        ok = np.isfinite(det) & (det > 0) & (huu > 0)
+        ok = np.isfinite(det) & (det > 0) & (huu > 0) & live
         safe = np.where(ok, det, 1.0)
         du = np.where(ok, -(hvv * gu - huv * gv) / safe, 0.0)
         dv = np.where(ok, -(huu * gv - huv * gu) / safe, 0.0)
         du, dv = np.clip(du, -h, h), np.clip(dv, -h, h)
-        better = f(u + du, v + dv) <= f0
+        better = (f(u + du, v + dv) <= f0) & live
         u = np.where(better, u + du, u)
         v = np.where(better, v + dv, v)
-        h = h / 4 if not np.any(better & ((np.abs(du) >= h) | (np.abs(dv) >= h))) else h
+        full = np.any(better & ((np.abs(du) >= h) | (np.abs(dv) >= h)), axis=-1, keepdims=True)
+        h = np.where(live & ~full, h / 4, h)
     d, _ = _uv_directions(u, v, sign)
     if return_directions:
         return d

@@ -130,6 +130,23 @@ def test_2d_doa_on_a_ura(estimator):
     assert np.all(err < 0.5)
 
 
+@pytest.mark.parametrize("n_sources", [1, 2])
+def test_music_2d_batch_entries_refine_as_if_alone(n_sources):
+    # each batch entry keeps its own Newton step size: the batch gives each entry's lone result, and the
+    # one-source grid (from the signal subspace) finds the source to well under the 0.1 deg a frame needs
+    rng = np.random.default_rng(21)
+    ura = URA(3, 3)
+    dirs = direction_from_azel(np.radians([40.0, -100.0, 160.0]), np.radians([75.0, 60.0, 82.0]))
+    xs = np.stack([_ura_snapshots(rng, ura, dirs[i:i + n_sources], 256, 25.0) for i in range(3)])
+    batch = doa.music_2d(xs, ura, n_sources, return_directions=True)
+    for i in range(3):
+        alone = doa.music_2d(xs[i], ura, n_sources, return_directions=True)
+        np.testing.assert_allclose(batch[i], alone, rtol=0, atol=1e-12)
+    if n_sources == 1:
+        err = np.degrees(np.arccos(np.clip(np.sum(batch[:, 0] * dirs, axis=1), -1, 1)))
+        assert np.all(err < 0.1)
+
+
 def test_bad_inputs_raise_config_error():
     ula = ULA(4)
     x = np.ones((4, 10), complex)
