@@ -219,32 +219,42 @@ def format_scaling(tables: dict[str, list[dict]]) -> str:
 
 # --- driver -------------------------------------------------------------------------------------------
 class _TimedCaster:
-    """The ray protocol (cast, occluded) of a caster, timing every call."""
+    """The ray protocol (cast, occluded) of a caster, timing every call while ``active``; anything else is
+    the caster's own."""
 
-    def __init__(self, caster):
+    def __init__(self, caster, active: bool = True):
         self._caster = caster
         self.seconds = 0.0
+        self.active = active
+
+    def __getattr__(self, name):
+        return getattr(self._caster, name)
+
+    def _timed(self, func, *args, **kwargs):
+        if not self.active:
+            return func(*args, **kwargs)
+        t0 = time.perf_counter()
+        try:
+            return func(*args, **kwargs)
+        finally:
+            self.seconds += time.perf_counter() - t0
 
     def cast(self, origins, directions, *args, **kwargs):
-        t0 = time.perf_counter()
-        try:
-            return self._caster.cast(origins, directions, *args, **kwargs)
-        finally:
-            self.seconds += time.perf_counter() - t0
+        return self._timed(self._caster.cast, origins, directions, *args, **kwargs)
 
     def occluded(self, origins, targets):
-        t0 = time.perf_counter()
-        try:
-            return self._caster.occluded(origins, targets)
-        finally:
-            self.seconds += time.perf_counter() - t0
+        return self._timed(self._caster.occluded, origins, targets)
 
 
 @stage("frame")
 def _frame(quick: bool) -> dict:
     """The whole radar frame of the shipped urban landing (propagation, IF synthesis, three estimators,
     truth, clearance): frame time over its ray-casting time, and the simulated over the wall time of the
-    frames (the FDM stepping between them included), the realtime factor."""
+    frames (the FDM stepping between them included), the realtime factor.
+
+    The ray-casting time is every ray the radar frame casts: the propagation's (beam, checks, multipath,
+    occlusion) through the simulation's caster and the truth's (``agl_true_m``, ``nearest_in_beam_m``)
+    through the scene's own; the FDM's terrain-height probes between frames are not radar rays."""
     from flightsim.runner import Simulation
     from flightsim.scenario import load_scenario
 
@@ -254,10 +264,22 @@ def _frame(quick: bool) -> dict:
     sim = Simulation(load_scenario(path))
     timed = _TimedCaster(sim.caster)
     sim.caster = timed
+    truth = _TimedCaster(sim.scene._caster, active=False)
+    sim.scene.__dict__["_caster"] = truth  # the truth queries' caster (a cached property of the scene)
+    radar_frame = sim._radar_frame
+
+    def timed_frame(*args, **kwargs):
+        truth.active = True
+        try:
+            return radar_frame(*args, **kwargs)
+        finally:
+            truth.active = False
+
+    sim._radar_frame = timed_frame
     n = 5 if quick else 40
     frames = sim.frames()
     next(frames)  # warm-up: the first frame builds the beam rays and the BVHs
-    timed.seconds = 0.0
+    timed.seconds = truth.seconds = 0.0
     t0 = time.perf_counter()
     first = last = None
     for _ in range(n):
@@ -267,8 +289,11 @@ def _frame(quick: bool) -> dict:
     wall = time.perf_counter() - t0
     frames.close()
     sim_span = (last - first) + 1.0 / sim.cfg.radar.frame_rate_hz
-    return {"frame_s": wall / n, "frame_ray_s": timed.seconds / n, "frame_over_rays": wall / max(timed.seconds, 1e-12),
-            "realtime_factor": sim_span / wall, "frame_rate_hz": sim.cfg.radar.frame_rate_hz}
+    rays = timed.seconds + truth.seconds
+    return {"frame_s": wall / n, "frame_ray_s": rays / n, "frame_truth_ray_s": truth.seconds / n,
+            "frame_over_rays": wall / max(rays, 1e-12), "realtime_factor": sim_span / wall,
+            "frame_rate_hz": sim.cfg.radar.frame_rate_hz, "frame_beam_rays": int(sim.settings.n_rays),
+            "frame_elements": int(sim.front.n_elements)}
 
 
 def _versions() -> dict:
