@@ -79,6 +79,12 @@ class _Pattern:
         """Linear power gain towards body-frame directions ``(..., 3)``; returns ``(...,)`` float."""
         return self.gain(off_boresight_rad(directions, self.boresight))
 
+    def gain_rotated(self, directions, body_to_scene) -> np.ndarray:
+        """``gain_direction(directions @ body_to_scene)`` for scene-frame ``directions`` (..., 3): the gain
+        depends on the angle to the boresight only, so the boresight is turned into the scene frame
+        instead of every direction into the body frame."""
+        return self.gain(off_boresight_rad(directions, np.asarray(body_to_scene, dtype=float) @ self.boresight))
+
     def gain_db(self, off_boresight):
         return 10.0 * np.log10(np.maximum(self.gain(off_boresight), 1e-300))
 
@@ -177,6 +183,22 @@ class CosinePowerPattern(_Pattern):
         psi = np.abs(np.asarray(off_boresight, dtype=float))
         c = np.clip(np.cos(psi), 0.0, None)
         return np.where(psi < math.pi / 2, self.peak_gain * c**self.exponent, 0.0)
+
+    def _gain_towards(self, directions, boresight) -> np.ndarray:
+        # cos(psi) is d . b / |d| itself: no angle to take and no cosine of it
+        d = np.asarray(directions, dtype=float)
+        b = np.asarray(boresight, dtype=float)
+        x, y, z = d[..., 0], d[..., 1], d[..., 2]
+        c = x * b[0] + y * b[1] + z * b[2]
+        c /= np.sqrt(x * x + y * y + z * z)
+        front = c > 0.0
+        return np.where(front, self.peak_gain * np.where(front, c, 0.0) ** self.exponent, 0.0)
+
+    def gain_direction(self, directions) -> np.ndarray:
+        return self._gain_towards(directions, self.boresight)
+
+    def gain_rotated(self, directions, body_to_scene) -> np.ndarray:
+        return self._gain_towards(directions, np.asarray(body_to_scene, dtype=float) @ self.boresight)
 
     @property
     def half_power_beamwidth_rad(self) -> float:

@@ -698,7 +698,11 @@ def _class_of(materials, mat_ids):
 
 
 def _gain(pattern, vec_scene, rot):
-    """Gain of a pattern towards scene-frame vectors (n, 3): rotated into the body frame first."""
+    """Gain of a pattern towards scene-frame vectors (n, 3): with the pattern's boresight turned into the
+    scene frame where it offers that (``gain_rotated``), else the vectors rotated into the body frame."""
+    rotated = getattr(pattern, "gain_rotated", None)
+    if rotated is not None:
+        return np.asarray(rotated(vec_scene, rot), dtype=float)
     return np.asarray(pattern.gain_direction(vec_scene @ rot), dtype=float)
 
 
@@ -998,17 +1002,24 @@ def _plane_screen(sc: Scatterers, refl: _Reflectors, s_sp: np.ndarray, s_xp: np.
     Evaluated on (coordinate, plane, scatterer) columns. Returns si, j (scatterer-major order) and q (K, 3).
     """
     pos_c = np.ascontiguousarray(sc.position.T)[:, None, :]  # (3, 1, m)
+    lo, hi = (refl.lo - margin).T[:, :, None], (refl.hi + margin).T[:, :, None]  # (3, p, 1)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         s_ps = s_sp.T
         frac = s_ps / (s_ps + s_xp[:, None])  # (p, m)
         q = img.T[:, :, None] - pos_c
         q *= frac
         q += pos_c  # (3, p, m)
-        keep = cond.T & np.all((q >= (refl.lo - margin).T[:, :, None]) & (q <= (refl.hi + margin).T[:, :, None]),
-                               axis=0)
-        qd = q - pos_c
-        nrm = np.ascontiguousarray(sc.normal.T)
-        keep &= nrm[0] * qd[0] + nrm[1] * qd[1] + nrm[2] * qd[2] > 0
+        # inside the box, coordinate by coordinate in place (an all() over the leading axis of a (3, p, m)
+        # array is a slow strided reduction)
+        keep = cond.T.copy()
+        for k in range(3):
+            keep &= q[k] >= lo[k]
+            keep &= q[k] <= hi[k]
+        nrm = np.ascontiguousarray(sc.normal.T)[:, None, :]
+        facing = (q[0] - pos_c[0]) * nrm[0]
+        facing += (q[1] - pos_c[1]) * nrm[1]
+        facing += (q[2] - pos_c[2]) * nrm[2]
+        keep &= facing > 0
     si, j = np.nonzero(keep.T)
     return si, j, q[:, j, si].T
 

@@ -79,3 +79,19 @@ def test_isotropic_and_bad_input():
         CosinePowerPattern(-1.0)
     with pytest.raises(ConfigError, match=r"^boresight"):
         GaussianBeam(10.0, 0.1, boresight=(0, 0, 0))
+
+
+@pytest.mark.parametrize("pattern", [GaussianBeam(20.0, np.radians(30.0)), CosinePowerPattern(4.0),
+                                     CosinePowerPattern.from_beamwidth(np.radians(60.0), 9.0, (0.3, 0.0, 1.0))])
+def test_gain_rotated_turns_the_boresight_not_the_directions(pattern):
+    # gain_rotated(d, R) is gain_direction(d @ R): the same gains to rounding, behind the antenna included
+    rng = np.random.default_rng(4)
+    a, b, c = rng.uniform(-np.pi, np.pi, 3)
+    rot = (np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+           @ np.array([[1, 0, 0], [0, np.cos(b), -np.sin(b)], [0, np.sin(b), np.cos(b)]])
+           @ np.array([[np.cos(c), 0, np.sin(c)], [0, 1, 0], [-np.sin(c), 0, np.cos(c)]]))
+    d = rng.standard_normal((500, 3)) * rng.uniform(0.5, 3.0, (500, 1))
+    ref = pattern.gain_direction(d @ rot)
+    got = pattern.gain_rotated(d, rot)
+    np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-15 * pattern.peak_gain)
+    assert np.sum(ref == 0) > 100  # half the directions lie behind the antenna
