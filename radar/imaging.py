@@ -280,6 +280,10 @@ def _taper(array: ArrayGeometry, taper: str | None) -> np.ndarray:
     raise ConfigError(f"taper: must be None or 'hann', got {taper!r}")
 
 
+#: Beam sets of at most this many directions are kept on their cube (:func:`beam_profiles`).
+_BEAM_CACHE_MAX_BEAMS = 4
+
+
 def beam_profiles(cube: RangeCube, array: ArrayGeometry, directions, taper: str | None = "hann", ramps=None):
     """Range profiles of beams steered to ``directions``.
 
@@ -299,10 +303,23 @@ def beam_profiles(cube: RangeCube, array: ArrayGeometry, directions, taper: str 
         Mean over ramps of |w^H x|^2 with |w| = 1, the beam's output power per bin.
     rho : (G, F) float
         power / (mean over ramps of |x|^2): 1 for a lone scatterer on the beam axis (untapered).
+        For at most four directions both are kept on the cube and returned read-only (copy to modify).
     """
     if array.n_elements != cube.n_elements:
         raise ConfigError(f"array: {array.n_elements} elements, the cube has {cube.n_elements}")
     d = np.atleast_2d(np.asarray(directions, dtype=float))
+    # a frame asks for the same few beams more than once (the nadir beam: the runner's threshold, the
+    # altimeter, the range-time row): those are kept on the cube, read-only, like its total power
+    key = None
+    if d.shape[0] <= _BEAM_CACHE_MAX_BEAMS:
+        key = (id(array), d.tobytes(), d.shape, taper, None if ramps is None else np.asarray(ramps, bool).tobytes())
+        cache = cube.__dict__.get("_beam_cache")
+        if cache is None:
+            cache = {}
+            object.__setattr__(cube, "_beam_cache", cache)
+        hit = cache.get(key)
+        if hit is not None and hit[0] is array:
+            return hit[1], hit[2]
     a = array.steering(d, carrier_hz=cube.carrier_hz, include_pattern=False)
     w = a * _taper(array, taper)
     w = w / np.linalg.norm(w, axis=-1, keepdims=True)
@@ -311,6 +328,12 @@ def beam_profiles(cube: RangeCube, array: ArrayGeometry, directions, taper: str 
     power = np.mean(np.abs(y) ** 2, axis=1)
     total = cube.ramp_mean_total_power(ramps)
     rho = power / np.maximum(total, np.finfo(float).tiny)
+    if key is not None:
+        power.setflags(write=False)
+        rho.setflags(write=False)
+        if len(cache) >= 32:
+            cache.clear()
+        cache[key] = (array, power, rho)
     return power, rho
 
 

@@ -392,3 +392,23 @@ def test_descending_doppler_cancels_between_up_and_down_ramps():
     assert alt.radial_velocity_m_s == pytest.approx(v, rel=0.1)
     up_only = im.range_cube(x[:, ::2], NEAR)
     assert im.array_altitude(up_only, ura).altitude_m == pytest.approx(10.0 - shift, abs=0.03)
+
+
+def test_beam_profiles_of_a_few_beams_are_kept_on_the_cube(fig12_cube):
+    # the nadir beam asked for again (another ramp set, another array object) comes from the cube's store only
+    # when everything it depends on is the same; the kept arrays are read-only
+    ura, _, cube = fig12_cube
+    nadir = np.array([[0.0, 0.0, 1.0]])
+    p1, r1 = im.beam_profiles(cube, ura, nadir)
+    p2, r2 = im.beam_profiles(cube, ura, nadir.copy())
+    assert p2 is p1 and r2 is r1 and not p1.flags.writeable
+    fresh = im.RangeCube(cube.spectra, cube.range_m, cube.carrier_hz, cube.kernel_width_m, cube.bin_m,
+                         cube.kernel_offset_m, cube.kernel_power, cube.ramp_sign, cube.beat_hz_per_m)
+    np.testing.assert_array_equal(im.beam_profiles(fresh, ura, nadir)[0], p1)
+    up = cube.ramp_sign > 0
+    p_up, _ = im.beam_profiles(cube, ura, nadir, ramps=up)
+    assert p_up is not p1 and not np.array_equal(p_up, p1)
+    tilted = np.array([[0.3, 0.0, 0.95]])
+    p_t, _ = im.beam_profiles(cube, ura, tilted)
+    assert not np.array_equal(im.beam_profiles(cube, URA(3, 3, 0.45), tilted)[0], p_t)  # another geometry
+    assert im.beam_profiles(cube, ura, nadir, taper=None)[0] is not p1
