@@ -176,8 +176,12 @@ def _band_columns(weights, omega, kbins, nfft: int, real: bool):
     model a cos + b sin has the columns C = (E+ + E-)/2 and S = (E+ - E-)/(2j), so the negative-frequency
     image is part of the model.
     """
-    n = np.arange(weights.shape[0])
-    full = np.fft.fft(weights * np.exp(1j * omega[:, None] * n), n=nfft, axis=-1)
+    phase = omega[:, None] * np.arange(weights.shape[0])
+    tone = np.empty(phase.shape, dtype=np.complex128)  # exp(j phase) as cos + j sin: twice numpy's complex exp
+    np.cos(phase, out=tone.real)
+    np.sin(phase, out=tone.imag)
+    tone *= weights
+    full = np.fft.fft(tone, n=nfft, axis=-1)
     ep = np.take_along_axis(full, kbins % nfft, axis=-1)
     if not real:
         return ep
@@ -222,11 +226,13 @@ def _ml_refine(spec, k, weights, omega0, nfft: int, real: bool, half_band: int):
     xk = np.take_along_axis(spec, kb, axis=-1)
     bin_rad = 2 * np.pi / n
     omega = omega0.copy()
+    m = omega.shape[0]
+    xk3, kb3 = np.concatenate([xk] * 3), np.concatenate([kb] * 3)
     for frac in (0.05, 0.01, 0.002, 0.0005):
         h = frac * bin_rad
-        jm = _band_objective(xk, weights, omega - h, kb, nfft, real)
-        j0 = _band_objective(xk, weights, omega, kb, nfft, real)
-        jp = _band_objective(xk, weights, omega + h, kb, nfft, real)
+        # the three probes of every signal in one evaluation (one FFT batch instead of three)
+        j3 = _band_objective(xk3, weights, np.concatenate([omega - h, omega, omega + h]), kb3, nfft, real)
+        jm, j0, jp = j3[:m], j3[m:2 * m], j3[2 * m:]
         curv = jm - 2 * j0 + jp
         concave = curv < 0
         step = np.where(concave, h * (jm - jp) / (2 * np.where(concave, curv, -1.0)), np.sign(jp - jm) * 0.25 * bin_rad)
