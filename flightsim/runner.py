@@ -593,7 +593,10 @@ class Simulation:
     # ------------------------------------------------------------------------------------------- frames
     def frames(self, duration_s: float | None = None) -> Iterator[Frame]:
         """Fly the scenario and yield each radar frame. ``self.end_reason`` holds why it ended."""
+        from flightsim.allocator import keep_freed_memory
         from flightsim.fdm import DivergedError
+
+        keep_freed_memory()  # the frames' numpy temporaries reuse freed memory instead of faulting in pages
 
         duration = self.cfg.simulation.duration_s if duration_s is None else duration_s
         rng_nav = np.random.default_rng(self._nav_seed)
