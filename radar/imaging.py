@@ -204,6 +204,20 @@ def _window_kernel(name: str, n: int, sidelobe_db: float) -> tuple[np.ndarray, f
     return w, half_bins, big
 
 
+@lru_cache(maxsize=16)
+def _kernel_samples(name: str, n: int, sidelobe_db: float, bin_range_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """The cube's fine kernel: offsets (metres) within 8 kernel widths and the power there (read-only),
+    fixed per (window, samples, sidelobe level, FFT bin range)."""
+    _, half_bins, big = _window_kernel(name, n, sidelobe_db)
+    kernel_m = 2 * half_bins * bin_range_m
+    offs = (np.arange(64 * n) - 32 * n) / 64.0 * bin_range_m
+    keep = np.abs(offs) <= 8 * kernel_m
+    offs, power = offs[keep], big[keep]
+    offs.setflags(write=False)
+    power.setflags(write=False)
+    return offs, power
+
+
 def range_cube(if_samples, params: FMCWParams, window: str = "chebyshev", sidelobe_db: float = 80.0,
                oversample: int = 8, max_range_m: float | None = None, first_ramp_index: int = 0) -> RangeCube:
     """Range FFT per element and ramp (landing paper Fig. 14's Chebyshev-windowed FFT, zero padded).
@@ -232,16 +246,19 @@ def range_cube(if_samples, params: FMCWParams, window: str = "chebyshev", sidelo
     if not (isinstance(oversample, int) and oversample >= 1):
         raise ConfigError(f"oversample: must be a positive integer, got {oversample!r}")
     n = params.n_samples
-    w, half_bins, big = _window_kernel(window, n, float(sidelobe_db))
+    w, half_bins, _ = _window_kernel(window, n, float(sidelobe_db))
     nfft = oversample * n
-    spec = np.fft.fft(x * w, n=nfft, axis=-1)
-    freqs = np.fft.fftfreq(nfft, 1.0 / params.sample_rate_hz)
     ramps = first_ramp_index + np.arange(x.shape[1])
     down = np.array([params.ramp_slope_hz_per_s(int(i)) < 0 for i in ramps])
     complex_if = np.iscomplexobj(x) or params.sampling == "iq"
-    if np.any(down) and complex_if:
-        mirrored = np.roll(spec[..., ::-1], 1, axis=-1)  # X(-f)
-        spec = np.where(down[None, :, None], mirrored, spec)
+    freqs = np.fft.fftfreq(nfft, 1.0 / params.sample_rate_hz)
+    if complex_if:
+        spec = np.fft.fft(x * w, n=nfft, axis=-1)
+        if np.any(down):
+            mirrored = np.roll(spec[..., ::-1], 1, axis=-1)  # X(-f)
+            spec = np.where(down[None, :, None], mirrored, spec)
+    else:  # a real IF: its non-negative frequencies (the only ones kept) from the real FFT, half the work
+        spec = np.fft.rfft(x * w, n=nfft, axis=-1)
     keep = freqs >= 0
     freqs = freqs[keep]
     rng_m = params.range_from_beat_m(freqs)
@@ -258,10 +275,9 @@ def range_cube(if_samples, params: FMCWParams, window: str = "chebyshev", sidelo
     f_c = np.mean([params.ramp_start_hz(int(i)) + params.ramp_slope_hz_per_s(int(i)) * t_c for i in ramps])
     # -3 dB width of the window's response, from its own zero-padded transform (_window_kernel)
     kernel_m = 2 * half_bins * params.fft_bin_range_m
-    offs = (np.arange(64 * n) - 32 * n) / 64.0 * params.fft_bin_range_m
-    keep_k = np.abs(offs) <= 8 * kernel_m
+    offs, k_power = _kernel_samples(window, n, float(sidelobe_db), float(params.fft_bin_range_m))
     return RangeCube(spec, rng_m[sel], float(f_c), float(kernel_m),
-                     float(params.fft_bin_range_m / oversample), offs[keep_k], big[keep_k],
+                     float(params.fft_bin_range_m / oversample), offs, k_power,
                      np.where(down, -1, 1), float(params.beat_hz_per_m))
 
 
