@@ -144,6 +144,37 @@ def _cis(theta: np.ndarray) -> np.ndarray:
     return out
 
 
+_CIS_BITS = 12
+_CIS_TABLE = _cis(2.0 * np.pi * np.arange(1 << _CIS_BITS) / (1 << _CIS_BITS))
+
+
+def _cis_cycles(phase: np.ndarray) -> np.ndarray:
+    """exp(j 2 pi phase) for phases in cycles in [0, 1): a table of 4096 roots of unity times the
+    exponential of the remainder (under 2 pi / 4096 rad) by its Taylor series to the 4th power, whose
+    truncation error (theta^5 / 120 < 1e-16) is below float64 rounding: within 1e-15 of
+    exp(2j pi phase), the rounding of 2 pi phase itself. Several times faster than a cosine and a sine
+    per phase."""
+    scaled = phase * float(1 << _CIS_BITS)
+    idx = scaled.astype(np.int64)  # phases >= 0: truncation is the floor
+    np.clip(idx, 0, (1 << _CIS_BITS) - 1, out=idx)
+    theta = scaled - idx
+    theta *= 2.0 * np.pi / (1 << _CIS_BITS)
+    t2 = theta * theta
+    re = t2 * (1.0 / 24.0)
+    re -= 0.5
+    re *= t2
+    re += 1.0  # 1 - t^2/2 + t^4/24
+    im = t2 * (-1.0 / 6.0)
+    im += 1.0
+    im *= theta  # t - t^3/6
+    out = np.take(_CIS_TABLE, idx)
+    rest = np.empty(phase.shape, dtype=np.complex128)
+    rest.real = re
+    rest.imag = im
+    out *= rest
+    return out
+
+
 def _frac(x: np.ndarray) -> np.ndarray:
     """x mod 1 in [0, 1), cycles."""
     return x - np.floor(x)
@@ -361,7 +392,7 @@ def _fast(out, params, tau, tau_dot, amp, bounds, first_ramp, nufft_eps, max_err
         f_c = c1 + 2.0 * c2 * u_c  # Hz at the window centre
         phase0 = _frac(_frac(c0) + _frac(c1 * u_c) + c2 * u_c * u_c)
         x = 2.0 * np.pi * (_frac(f_c / fs + 0.5) - 0.5)
-        w = _cis(2.0 * np.pi * phase0)
+        w = _cis_cycles(phase0)
         w *= amp
         if if_response is not None:
             w *= np.asarray(if_response(f_c), dtype=np.complex128)
@@ -380,13 +411,13 @@ def _fast(out, params, tau, tau_dot, amp, bounds, first_ramp, nufft_eps, max_err
                 z = 2j * np.pi * (qe - q0)
                 for p in range(1, n_terms):
                     np.multiply(weights[p - 1], z, out=weights[p])
-                    weights[p] /= p
+                    weights[p] *= 1.0 / p
             plan = _nufft_plan(n, n_terms, eps)
             plan.setpts(x[a:b])
             f = plan.execute(weights)
             y = f[0] if n_terms == 1 else np.einsum("pn,pn->n", f, _taylor_powers(n, n_terms))
             if q0 != 0.0:
-                y = y * np.exp(2j * np.pi * q0 * mu2)
+                y = y * _cis(2.0 * np.pi * q0 * mu2)
             out[e, r] = y
 
 

@@ -271,3 +271,13 @@ def test_shared_chirp_needs_no_taylor_terms():
         synthesis._nufft_plan = orig
     assert calls == [1, 1]
     assert rel_rms(fast, beat_signal(params, paths, n_ramps=2, method="exact")) < 1e-7
+
+
+def test_phasors_from_the_table_match_the_exponential():
+    from radar.synthesis import _cis_cycles
+
+    rng = np.random.default_rng(8)
+    phase = np.concatenate([rng.uniform(0.0, 1.0, 100_000), [0.0, 0.25, 0.5, 1.0 - 1e-16, 1.0 / 4096]])
+    got = _cis_cycles(phase)
+    assert np.max(np.abs(got - np.exp(2j * np.pi * phase))) < 2e-15
+    assert np.max(np.abs(np.abs(got) - 1.0)) < 2e-15
