@@ -758,7 +758,10 @@ class Simulation:
         A frame is measured at the state where it is due, once the FDM has flown its ramps: the collision
         world watches every FDM step (:meth:`_crashed`), and a crash during a frame's ramps ends the run
         without that frame (its echoes would come from inside the ground)."""
+        from flightsim.allocator import keep_freed_memory
         from flightsim.fdm import DivergedError
+
+        keep_freed_memory()  # the frames' numpy temporaries reuse freed memory instead of faulting in pages
 
         duration = self.cfg.simulation.duration_s if duration_s is None else duration_s
         rng_nav = np.random.default_rng(self._nav_seed)

@@ -204,6 +204,20 @@ def _window_kernel(name: str, n: int, sidelobe_db: float) -> tuple[np.ndarray, f
     return w, half_bins, big
 
 
+@lru_cache(maxsize=16)
+def _kernel_samples(name: str, n: int, sidelobe_db: float, bin_range_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """The cube's fine kernel: offsets (metres) within 8 kernel widths and the power there (read-only),
+    fixed per (window, samples, sidelobe level, FFT bin range)."""
+    _, half_bins, big = _window_kernel(name, n, sidelobe_db)
+    kernel_m = 2 * half_bins * bin_range_m
+    offs = (np.arange(64 * n) - 32 * n) / 64.0 * bin_range_m
+    keep = np.abs(offs) <= 8 * kernel_m
+    offs, power = offs[keep], big[keep]
+    offs.setflags(write=False)
+    power.setflags(write=False)
+    return offs, power
+
+
 def range_cube(if_samples, params: FMCWParams, window: str = "chebyshev", sidelobe_db: float = 80.0,
                oversample: int = 8, max_range_m: float | None = None, first_ramp_index: int = 0) -> RangeCube:
     """Range FFT per element and ramp (landing paper Fig. 14's Chebyshev-windowed FFT, zero padded).
@@ -232,16 +246,19 @@ def range_cube(if_samples, params: FMCWParams, window: str = "chebyshev", sidelo
     if not (isinstance(oversample, int) and oversample >= 1):
         raise ConfigError(f"oversample: must be a positive integer, got {oversample!r}")
     n = params.n_samples
-    w, half_bins, big = _window_kernel(window, n, float(sidelobe_db))
+    w, half_bins, _ = _window_kernel(window, n, float(sidelobe_db))
     nfft = oversample * n
-    spec = np.fft.fft(x * w, n=nfft, axis=-1)
-    freqs = np.fft.fftfreq(nfft, 1.0 / params.sample_rate_hz)
     ramps = first_ramp_index + np.arange(x.shape[1])
     down = np.array([params.ramp_slope_hz_per_s(int(i)) < 0 for i in ramps])
     complex_if = np.iscomplexobj(x) or params.sampling == "iq"
-    if np.any(down) and complex_if:
-        mirrored = np.roll(spec[..., ::-1], 1, axis=-1)  # X(-f)
-        spec = np.where(down[None, :, None], mirrored, spec)
+    freqs = np.fft.fftfreq(nfft, 1.0 / params.sample_rate_hz)
+    if complex_if:
+        spec = np.fft.fft(x * w, n=nfft, axis=-1)
+        if np.any(down):
+            mirrored = np.roll(spec[..., ::-1], 1, axis=-1)  # X(-f)
+            spec = np.where(down[None, :, None], mirrored, spec)
+    else:  # a real IF: its non-negative frequencies (the only ones kept) from the real FFT, half the work
+        spec = np.fft.rfft(x * w, n=nfft, axis=-1)
     keep = freqs >= 0
     freqs = freqs[keep]
     rng_m = params.range_from_beat_m(freqs)
@@ -258,10 +275,9 @@ def range_cube(if_samples, params: FMCWParams, window: str = "chebyshev", sidelo
     f_c = np.mean([params.ramp_start_hz(int(i)) + params.ramp_slope_hz_per_s(int(i)) * t_c for i in ramps])
     # -3 dB width of the window's response, from its own zero-padded transform (_window_kernel)
     kernel_m = 2 * half_bins * params.fft_bin_range_m
-    offs = (np.arange(64 * n) - 32 * n) / 64.0 * params.fft_bin_range_m
-    keep_k = np.abs(offs) <= 8 * kernel_m
+    offs, k_power = _kernel_samples(window, n, float(sidelobe_db), float(params.fft_bin_range_m))
     return RangeCube(spec, rng_m[sel], float(f_c), float(kernel_m),
-                     float(params.fft_bin_range_m / oversample), offs[keep_k], big[keep_k],
+                     float(params.fft_bin_range_m / oversample), offs, k_power,
                      np.where(down, -1, 1), float(params.beat_hz_per_m))
 
 
@@ -278,6 +294,10 @@ def _taper(array: ArrayGeometry, taper: str | None) -> np.ndarray:
         r = np.linalg.norm(array.relative_positions_m, axis=1)
         return 0.5 + 0.5 * np.cos(np.pi * r / (r.max() * 1.5 + 1e-12))
     raise ConfigError(f"taper: must be None or 'hann', got {taper!r}")
+
+
+#: Beam sets of at most this many directions are kept on their cube (:func:`beam_profiles`).
+_BEAM_CACHE_MAX_BEAMS = 4
 
 
 def beam_profiles(cube: RangeCube, array: ArrayGeometry, directions, taper: str | None = "hann", ramps=None):
@@ -299,10 +319,23 @@ def beam_profiles(cube: RangeCube, array: ArrayGeometry, directions, taper: str 
         Mean over ramps of |w^H x|^2 with |w| = 1, the beam's output power per bin.
     rho : (G, F) float
         power / (mean over ramps of |x|^2): 1 for a lone scatterer on the beam axis (untapered).
+        For at most four directions both are kept on the cube and returned read-only (copy to modify).
     """
     if array.n_elements != cube.n_elements:
         raise ConfigError(f"array: {array.n_elements} elements, the cube has {cube.n_elements}")
     d = np.atleast_2d(np.asarray(directions, dtype=float))
+    # a frame asks for the same few beams more than once (the nadir beam: the runner's threshold, the
+    # altimeter, the range-time row): those are kept on the cube, read-only, like its total power
+    key = None
+    if d.shape[0] <= _BEAM_CACHE_MAX_BEAMS:
+        key = (id(array), d.tobytes(), d.shape, taper, None if ramps is None else np.asarray(ramps, bool).tobytes())
+        cache = cube.__dict__.get("_beam_cache")
+        if cache is None:
+            cache = {}
+            object.__setattr__(cube, "_beam_cache", cache)
+        hit = cache.get(key)
+        if hit is not None and hit[0] is array:
+            return hit[1], hit[2]
     a = array.steering(d, carrier_hz=cube.carrier_hz, include_pattern=False)
     w = a * _taper(array, taper)
     w = w / np.linalg.norm(w, axis=-1, keepdims=True)
@@ -311,6 +344,12 @@ def beam_profiles(cube: RangeCube, array: ArrayGeometry, directions, taper: str 
     power = np.mean(np.abs(y) ** 2, axis=1)
     total = cube.ramp_mean_total_power(ramps)
     rho = power / np.maximum(total, np.finfo(float).tiny)
+    if key is not None:
+        power.setflags(write=False)
+        rho.setflags(write=False)
+        if len(cache) >= 32:
+            cache.clear()
+        cache[key] = (array, power, rho)
     return power, rho
 
 
@@ -808,16 +847,17 @@ def discrete_returns(cube: RangeCube, array: ArrayGeometry, rotation=None, altit
     min_sep = max(1, int(round(2 * cube.kernel_width_m / cube.bin_m)))
     peaks = _peaks(p, min_sep, floor * 10 ** (threshold_db / 10), max_returns)
     dirs = np.zeros((peaks.size, 3))
-    for i, b in enumerate(peaks):  # a handful of returns per frame
-        x = cube.snapshots(int(b))
-        if method == "music":
-            d = music_2d(x, array, 1, hemisphere=hemisphere, return_directions=True)[0]
-        else:
-            d = esprit_2d(x, array, 1, hemisphere=hemisphere, return_directions=True)[0]
-        if near_field:
-            en = noise_subspace(sample_covariance(x), 1)
-            d = _nearfield_polish(array, en, d, float(cube.range_m[b]), cube.carrier_hz)
-        dirs[i] = d
+    snaps = [cube.snapshots(int(b)) for b in peaks]
+    estimator = music_2d if method == "music" else esprit_2d
+    # the peaks' snapshots (M, 3 R each: peaks are interior bins) as one batch, each estimated as if alone
+    for n_cols in sorted({x.shape[1] for x in snaps}):
+        sel = [i for i, x in enumerate(snaps) if x.shape[1] == n_cols]
+        batch = np.stack([snaps[i] for i in sel])
+        dirs[sel] = estimator(batch, array, 1, hemisphere=hemisphere, return_directions=True)[:, 0]
+    if near_field:
+        for i, b in enumerate(peaks):  # a handful of returns per frame
+            en = noise_subspace(sample_covariance(snaps[i]), 1)
+            dirs[i] = _nearfield_polish(array, en, dirs[i], float(cube.range_m[b]), cube.carrier_hz)
     rng = cube.range_m[peaks]
     # interpolated peak ranges
     if peaks.size:

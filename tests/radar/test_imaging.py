@@ -414,3 +414,23 @@ def test_track_gate_accepts_an_off_nadir_return_only_where_the_track_predicts_it
     assert tracked == pytest.approx(20.0, abs=0.1)
     assert np.isnan(im.array_altitude(cube, ura, nadir_tolerance_rad=tol, track_m=25.0).altitude_m)
     assert np.isnan(im.array_altitude(cube_at(25.0), ura, nadir_tolerance_rad=tol, track_m=20.0).altitude_m)
+
+
+def test_beam_profiles_of_a_few_beams_are_kept_on_the_cube(fig12_cube):
+    # the nadir beam asked for again (another ramp set, another array object) comes from the cube's store only
+    # when everything it depends on is the same; the kept arrays are read-only
+    ura, _, cube = fig12_cube
+    nadir = np.array([[0.0, 0.0, 1.0]])
+    p1, r1 = im.beam_profiles(cube, ura, nadir)
+    p2, r2 = im.beam_profiles(cube, ura, nadir.copy())
+    assert p2 is p1 and r2 is r1 and not p1.flags.writeable
+    fresh = im.RangeCube(cube.spectra, cube.range_m, cube.carrier_hz, cube.kernel_width_m, cube.bin_m,
+                         cube.kernel_offset_m, cube.kernel_power, cube.ramp_sign, cube.beat_hz_per_m)
+    np.testing.assert_array_equal(im.beam_profiles(fresh, ura, nadir)[0], p1)
+    up = cube.ramp_sign > 0
+    p_up, _ = im.beam_profiles(cube, ura, nadir, ramps=up)
+    assert p_up is not p1 and not np.array_equal(p_up, p1)
+    tilted = np.array([[0.3, 0.0, 0.95]])
+    p_t, _ = im.beam_profiles(cube, ura, tilted)
+    assert not np.array_equal(im.beam_profiles(cube, URA(3, 3, 0.45), tilted)[0], p_t)  # another geometry
+    assert im.beam_profiles(cube, ura, nadir, taper=None)[0] is not p1
