@@ -5,7 +5,8 @@ time window: ``rmse``, ``max_abs``, ``bias`` (mean error), ``mean`` and ``std`` 
 ``fraction_valid`` (finite estimates) or ``false_rate`` (fraction of frames whose error exceeds
 ``tolerance_m``, invalid frames counted false). An invalid (NaN) estimate is left out of an error metric and
 counted (``invalid_frames``); when more than ``1 - min_valid_fraction`` of the frames are invalid the
-metric is NaN and the bound fails.
+metric is NaN and the bound fails. A list column (``vz_single_triangles_mps``, one value per triangle) is
+scored item by item, each against its frame's truth; its result counts ``items`` and ``invalid_items``.
 
 The baseline is evaluated on the same telemetry: ``constant_initial_altitude`` replaces every AGL estimate
 by the first frame's agl_true_m, ``zero_vertical_speed`` every vertical-speed estimate by 0,
@@ -27,11 +28,29 @@ _VZ = ("vz_single_mps", "vz_array_mps")
 
 
 def _col(table: pa.Table, name: str) -> np.ndarray:
+    """(frames,) float, or (frames, items) float for a list column (rows padded with NaN; a null row is
+    all NaN)."""
     if name not in table.column_names:
         from flightsim.errors import UserError
 
         raise UserError(f"expect: unknown telemetry column {name!r}")
-    return np.asarray(table.column(name).to_numpy(zero_copy_only=False), dtype=float)
+    col = table.column(name)
+    if pa.types.is_list(col.type) or pa.types.is_large_list(col.type):
+        rows = col.to_pylist()
+        width = max((len(r) for r in rows if r is not None), default=0)
+        out = np.full((len(rows), width), math.nan)
+        for i, r in enumerate(rows):  # one short list per frame
+            if r:
+                out[i, :len(r)] = np.asarray(r, dtype=float)
+        return out
+    return np.asarray(col.to_numpy(zero_copy_only=False), dtype=float)
+
+
+def _items(est: np.ndarray, truth: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
+    """A list column's items, each against its frame's truth: (frames * items,) both."""
+    if est.ndim == 1:
+        return est, truth
+    return est.ravel(), (None if truth is None else np.repeat(truth, est.shape[1]))
 
 
 def _finite(x):
@@ -109,14 +128,18 @@ def _select(b, table: pa.Table) -> np.ndarray:
 def _score(b, table: pa.Table, est: np.ndarray) -> dict:
     sel = _select(b, table)
     truth = _col(table, b.truth)[sel] if b.truth else None
-    value, n, n_bad = _metric(b, est[sel], truth)
+    e, truth = _items(est[sel], truth)
+    value, n, n_bad = _metric(b, e, truth)
     ok = math.isfinite(value) and n > 0
     if b.max is not None:
         ok = ok and value < b.max
     if b.min is not None:
         ok = ok and value >= b.min
-    return {"bound": bound_label(b), "value": _finite(value), "frames": n, "invalid_frames": n_bad,
-            "pass": bool(ok)}
+    out = {"bound": bound_label(b), "value": _finite(value), "frames": n, "invalid_frames": n_bad, "pass": bool(ok)}
+    if est.ndim == 2:  # counted in items (triangles), not frames
+        out = {"bound": out["bound"], "value": out["value"], "frames": int(sel.sum()), "items": n,
+               "invalid_items": n_bad, "pass": out["pass"]}
+    return out
 
 
 def baseline_estimate(name: str, column: str, table: pa.Table) -> np.ndarray | None:
@@ -163,6 +186,8 @@ def estimator_rmse(table: pa.Table) -> dict:
     out = {}
     pairs = dict(ESTIMATOR_TRUTH)
     pairs["agl_single_m vs agl_true_m"] = None
+    if "vz_single_triangles_mps" in table.column_names:
+        pairs["vz_single_triangles_mps"] = "vz_true_mps"
     for est, truth in pairs.items():
         if truth is None:
             est, truth = "agl_single_m", "agl_true_m"
@@ -172,8 +197,14 @@ def estimator_rmse(table: pa.Table) -> dict:
         if table.num_rows == 0:
             out[key] = {"truth": truth, "rmse": None, "frames": 0}
             continue
-        e, t = _col(table, est), _col(table, truth)
+        e2, t = _col(table, est), _col(table, truth)
+        e, t = _items(e2, t)
         ok = np.isfinite(e) & np.isfinite(t)
         rmse = float(np.sqrt(np.mean((e[ok] - t[ok]) ** 2))) if ok.any() else math.nan
-        out[key] = {"truth": truth, "rmse": _finite(rmse), "frames": int(ok.sum())}
+        if e2.ndim == 2:  # per triangle: every item against its frame's truth
+            frames = int(np.sum(np.any(np.isfinite(e2), axis=1) & np.isfinite(_col(table, truth))))
+            out[key] = {"truth": truth, "rmse": _finite(rmse), "frames": frames, "items": int(ok.sum())}
+        else:
+            out[key] = {"truth": truth, "rmse": _finite(rmse), "frames": int(ok.sum())}
     return out
+

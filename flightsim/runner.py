@@ -52,6 +52,17 @@ def _extra_columns():
             "snr_reference": (_f("snr_eq10_db", "dB", "Mars paper eqs. (9)-(10) at agl_true_m, k T_sys B_n noise"),)}
 
 
+def _triangle_column():
+    """The per-triangle vertical speeds of the single antenna (``doppler_method = "beats"``): one list per
+    frame, whose mean is vz_single_mps when that passed the plausibility gate; null for a sawtooth."""
+    import pyarrow as pa
+
+    from flightsim.record.telemetry import Column
+
+    return Column("vz_single_triangles_mps", pa.list_(pa.float64()), "m/s",
+                  "single antenna vertical speed of each triangle, (f_b2 - f_b1) lambda / 4 converted like the frame's")
+
+
 _SEGMENTS = {
     "cruise": "Cruise", "climb": "Climb", "glide": "Glide", "pitch_step": "PitchStep", "bank_step": "BankStep",
     "approach": "Approach", "hover": "Hover", "translate": "Translate", "vertical_descent": "VerticalDescent",
@@ -434,8 +445,10 @@ class Simulation:
         valid = bool(np.isfinite(rng_single) and p.single_min_range_m < rng_single <= self.radar.max_range_m
                      and not abs(vr_edges) > p.max_radial_speed_m_s)
         vr_single = vr_edges
+        vr_triangles = None
         if p.doppler_method == "beats" and fm.shape == "triangle":
-            vr_single = self._doppler_beats(x[0])
+            vr_triangles = self._doppler_beats(x[0])
+            vr_single = float(np.mean(vr_triangles)) if vr_triangles.size else math.nan
             if abs(vr_single) > p.max_radial_speed_m_s:
                 vr_single = math.nan
         row["agl_single_m"] = rng_single if valid else math.nan
@@ -443,6 +456,8 @@ class Simulation:
         tilt = float(boresight_tilt_rad(att[0], att[1]))
         row["agl_slant_corrected_m"] = float(vertical_range_m(rng_single, tilt)) if valid else math.nan
         row["vz_single_mps"] = self._vz(vr_single, b_est, vel) if valid else math.nan
+        if vr_triangles is not None:
+            row["vz_single_triangles_mps"] = self._vz_triangles(vr_triangles, b_est, vel, valid)
         # ---- SNR: incoherent signal power of element 0 over the noise variance
         sel = paths.element == 0
         p_sig = float(np.sum(np.abs(paths.amplitude[sel]) ** 2)) * 10 ** (-self.receiver.loss_db / 10)
@@ -567,20 +582,27 @@ class Simulation:
             return mean, f_d * SPEED_OF_LIGHT_M_S / (2 * cube.carrier_hz), prof
         return edge(prof), math.nan, prof
 
-    def _doppler_beats(self, x0: np.ndarray) -> float:
-        """Radial velocity (m/s, > 0 closing) of element 0 from its triangles: f_d = (f_b2 - f_b1) / 2 per
-        triangle from the strongest peak of each ramp (ML-refined FFT beat, radar.detection.estimate_beats),
-        v_r = f_d c / (2 f_c) = (f_b2 - f_b1) lambda / 4, averaged over the frame's triangles."""
+    def _doppler_beats(self, x0: np.ndarray) -> np.ndarray:
+        """(n_triangles,) radial velocities (m/s, > 0 closing) of element 0, one per triangle: f_d =
+        (f_b2 - f_b1) / 2 from the strongest peak of each ramp (ML-refined FFT beat,
+        radar.detection.estimate_beats), v_r = f_d c / (2 f_c) = (f_b2 - f_b1) lambda / 4. The frame's
+        radial velocity is their mean."""
         from radar.detection import estimate_beats
 
         fm = self.fmcw
         gate = max(fm.beat_hz(self.cfg.processing.single_min_range_m), self.receiver.highpass_hz or 0.0)
         beats = estimate_beats(x0, fm.sample_rate_hz, window="hann", min_beat_hz=float(gate))  # (R,)
         n = (len(beats) // 2) * 2
-        if n == 0:
-            return math.nan
         up, down = beats[0:n:2], beats[1:n:2]  # ramps 0, 2, ... rise; 1, 3, ... fall
-        return float(np.mean(down - up)) * fm.wavelength_m / 4.0
+        return (down - up) * fm.wavelength_m / 4.0
+
+    @staticmethod
+    def _vz_triangles(v_r: np.ndarray, b_scene: np.ndarray, vel: np.ndarray, valid: bool) -> list[float]:
+        """Each triangle's vertical speed, converted like the frame's (:meth:`_vz`, no plausibility gate on
+        a single triangle); all NaN when the single antenna's range is invalid."""
+        if not valid or abs(b_scene[2]) < 1e-6:
+            return [math.nan] * len(v_r)
+        return ((v_r - vel[0] * b_scene[0] - vel[1] * b_scene[1]) / b_scene[2]).tolist()
 
     @staticmethod
     def _vz(v_r: float, b_scene: np.ndarray, vel: np.ndarray) -> float:
@@ -664,6 +686,8 @@ class Simulation:
         for flag, extra in _extra_columns().items():
             if getattr(self.cfg.processing, flag):
                 columns = columns + extra
+        if self.cfg.processing.doppler_method == "beats":
+            columns = columns + (_triangle_column(),)
         writer = TelemetryWriter(out, columns)
         rec = None
         if self.cfg.output.rerun:

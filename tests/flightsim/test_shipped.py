@@ -6,9 +6,13 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+import pyarrow.parquet as pq
 import pytest
 
+from flightsim import Simulation, load_scenario
 from flightsim.cli import main
+from radar.detection import sawtooth_range_bias_m
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -56,3 +60,90 @@ def test_urban_landing_without_buildings_both_altimeters_follow_the_ground(tmp_p
     assert summary["end_reason"] == "touchdown"
     assert summary["rmse"]["agl_single_m_vs_agl_true_m"]["rmse"] < 0.5
     assert summary["rmse"]["agl_array_m"]["rmse"] < 0.5
+
+
+# ------------------------------------------------------------------------------------------ Mars gust
+GUST = ROOT / "scenarios" / "mars_gust_doppler.toml"
+#: the sawtooth variant of the gust (the scenario file's comment): rising ramps only, the triangle's
+#: 6.05 m range bin (2048 samples of the sawtooth's half slope), the peak of the return
+SAWTOOTH = ["radar.shape=sawtooth", "radar.samples_per_ramp=2048", "radar.ramps_per_frame=8",
+            "processing.single_method=peak", "output.rerun=false"]
+
+
+def _run(path: Path, out: Path, overrides: list[str]) -> tuple[dict, dict]:
+    args = ["run", str(path), "--out", str(out), "--quiet"]
+    for o in overrides:
+        args += ["--set", o]
+    assert main(args) == 0
+    table = pq.read_table(out / "telemetry.parquet").to_pydict()
+    return table, json.loads((out / "summary.json").read_text())
+
+
+def test_gust_frame_vertical_speed_is_the_mean_of_its_triangles(tmp_path):
+    """Each frame's Doppler vertical speed is the mean of its 16 triangles' (telemetry list column), and
+    summary.json reports the per-triangle RMSE against the frame's truth: 1.71 m/s over the first 20 s,
+    3.7 times the frame's 0.47 m/s (the beam's 5 m/s Doppler spread scatters single triangles; the frame
+    averages 16)."""
+    t, summary = _run(GUST, tmp_path, ["simulation.duration_s=20.0", "output.rerun=false"])
+    tri = np.array(t["vz_single_triangles_mps"], dtype=float)
+    vz, vs = np.array(t["vz_true_mps"]), np.array(t["vz_single_mps"])
+    assert tri.shape == (len(vz), 16) and np.all(np.isfinite(tri))
+    np.testing.assert_allclose(tri.mean(axis=1), vs, rtol=0, atol=1e-9)
+    per_tri = float(np.sqrt(np.mean((tri - vz[:, None]) ** 2)))
+    frame = float(np.sqrt(np.mean((vs - vz) ** 2)))
+    got = summary["rmse"]["vz_single_triangles_mps"]
+    assert got["truth"] == "vz_true_mps" and got["items"] == tri.size and got["frames"] == len(vz)
+    assert got["rmse"] == pytest.approx(per_tri, rel=1e-12)
+    assert summary["rmse"]["vz_single_mps"]["rmse"] == pytest.approx(frame, rel=1e-12)
+    assert 1.0 < per_tri < 2.0
+    assert frame < 0.5 * per_tri
+
+
+def _sawtooth_frames(overrides: list[str]) -> tuple[np.ndarray, object]:
+    """(sim time, agl_single_m - nearest_in_beam_m, boresight radial speed v_r, m/s, > 0 closing) per
+    frame of the gust with ``overrides``, and the radar's FMCWParams."""
+    sim = Simulation(load_scenario(GUST, overrides))
+    rows = []
+    for f in sim.frames():
+        boresight = f.extras["r_body"] @ sim.r_mount @ np.array([0.0, 0.0, 1.0])  # true attitude, scene frame
+        e = f.estimates
+        rows.append((e["sim_time_s"], e["agl_single_m"] - e["nearest_in_beam_m"],
+                     float(np.asarray(f.state.velocity_enu_m_s) @ boresight)))
+    return np.array(rows), sim.fmcw
+
+
+def test_sawtooth_gust_range_bias_is_vr_fc_over_s(tmp_path):
+    """The sawtooth variant: every ramp rises, its beat reads f_b - f_d, so the range is short by
+    v_r f_c / S (S = B f_m; f_c / S = 4.99 s). Over the gust v_r swings from -7.7 to +7.6 m/s (the pitch
+    moves the boresight through the 58 m/s airflow) and the range error follows it: the regression slope
+    of agl_single_m - nearest_in_beam_m on -v_r f_c / S is 1 within 10 % (measured 0.950, correlation
+    0.97), the intercept the peak's own offset from the nearest surface (+4.7 m). A sign error would give
+    -1, a factor of two 2 or 0.5. (A leading edge instead of the peak follows the beam's most-closing rim,
+    not its boresight: slope 0.79.)"""
+    a, fm = _sawtooth_frames(SAWTOOTH + ["simulation.duration_s=30.0"])
+    assert fm.shape == "sawtooth" and fm.carrier_hz / fm.slope_hz_per_s == pytest.approx(4.987, rel=1e-3)
+    t, err, v_r = a.T
+    assert np.all(np.isfinite(err)) and len(t) == 61
+    pred = sawtooth_range_bias_m(v_r, fm)  # -v_r f_c / S
+    assert np.std(pred) > 15.0  # the gust makes the bias swing by tens of metres
+    slope, intercept = np.polyfit(pred, err, 1)
+    assert abs(slope - 1.0) < 0.1, slope
+    assert np.corrcoef(pred, err)[0, 1] > 0.95
+    assert 0.0 < intercept < 10.0
+
+
+@pytest.mark.slow
+def test_sawtooth_gust_bias_against_the_triangle_control():
+    """The same flight with the triangle (same seed, samples, ramps and peak): the mean of its up and down
+    ramps cancels the Doppler, so its range error does not follow v_r (slope 0.0 +- 0.1), and the
+    sawtooth's mean error minus the triangle's -- the peak's own offset removed -- is the mean of
+    -v_r f_c / S within 10 % (measured 0.968; triangle slope -0.02)."""
+    saw, fm = _sawtooth_frames(SAWTOOTH + ["simulation.duration_s=30.0"])
+    tri, _ = _sawtooth_frames([o for o in SAWTOOTH if "shape" not in o and "samples" not in o]
+                              + ["simulation.duration_s=30.0"])
+    np.testing.assert_allclose(saw[:, 2], tri[:, 2], rtol=0, atol=1e-9)  # same flight
+    pred = sawtooth_range_bias_m(saw[:, 2], fm)
+    assert abs(np.polyfit(pred, tri[:, 1], 1)[0]) < 0.1
+    ratio = (np.mean(saw[:, 1]) - np.mean(tri[:, 1])) / np.mean(pred)
+    assert abs(ratio - 1.0) < 0.1, ratio
+
