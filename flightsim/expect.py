@@ -8,6 +8,9 @@ counted (``invalid_frames``); when more than ``1 - min_valid_fraction`` of the f
 metric is NaN and the bound fails. A list column (``vz_single_triangles_mps``, one value per triangle) is
 scored item by item, each against its frame's truth; its result counts ``items`` and ``invalid_items``.
 
+:func:`false_estimates` counts the single antenna's false estimates for summary.json when ``[expect]``
+states ``false_estimate_tolerance_m``.
+
 The baseline is evaluated on the same telemetry: ``constant_initial_altitude`` replaces every AGL estimate
 by the first frame's agl_true_m, ``zero_vertical_speed`` every vertical-speed estimate by 0,
 ``uncorrected_single`` every AGL estimate by the raw single antenna (agl_single_m). It must FAIL at least
@@ -208,3 +211,39 @@ def estimator_rmse(table: pa.Table) -> dict:
             out[key] = {"truth": truth, "rmse": _finite(rmse), "frames": int(ok.sum())}
     return out
 
+
+def false_estimates(table: pa.Table, tolerance_m: float, fmcw=None) -> dict:
+    """The single antenna's false estimates: a frame whose agl_single_m is invalid (NaN) or farther than
+    ``tolerance_m`` from nearest_in_beam_m, over the frames whose truth is finite (one measurement per
+    frame). Beside the count, with ``fmcw`` (radar.waveform.FMCWParams): the closed-form probability that
+    an FFT peak lies more than one bin from a tone (radar.detection.false_beat_probability, Mars paper
+    Fig. 9) at the lowest per-sample SNR of the run, for a tone at the median true range's beat carrying
+    the frame's whole return power (boxcar window; the processing windows its FFT and reads a leading
+    edge, so this is the paper's idealization, not a model of this estimator).
+
+    Returns ``{"estimate", "truth", "tolerance_m", "frames", "count", "invalid", "rate",
+    "max_abs_error_m", "snr_db_min", "closed_form_probability", "closed_form_expected_count"}`` (the
+    last three None without fmcw or SNR)."""
+    est, truth = _col(table, "agl_single_m"), _col(table, "nearest_in_beam_m")
+    scored = np.isfinite(truth)
+    err = np.abs(est[scored] - truth[scored])
+    invalid = ~np.isfinite(err)
+    false = invalid | (err > tolerance_m)
+    n = int(scored.sum())
+    out = {"estimate": "agl_single_m", "truth": "nearest_in_beam_m", "tolerance_m": float(tolerance_m),
+           "frames": n, "count": int(false.sum()), "invalid": int(invalid.sum()),
+           "rate": float(false.mean()) if n else None,
+           "max_abs_error_m": _finite(float(np.max(err[~invalid]))) if np.any(~invalid) else None,
+           "snr_db_min": None, "closed_form_probability": None, "closed_form_expected_count": None}
+    snr = _col(table, "snr_db")[scored] if "snr_db" in table.column_names else np.zeros(0)
+    snr = snr[np.isfinite(snr)]
+    if fmcw is not None and snr.size and n:
+        from radar.detection import false_beat_probability
+
+        beat = float(fmcw.beat_hz(float(np.median(truth[scored]))))
+        if 0.0 < beat < fmcw.nyquist_hz:
+            s_min = float(np.min(snr))
+            # 300 grid points: within 2 % of the default 1500's from 3e-2 down to 4e-5, five times faster
+            p = float(false_beat_probability(10 ** (s_min / 10), fmcw.n_samples, beat, fmcw.sample_rate_hz, n_grid=300))
+            out.update(snr_db_min=s_min, closed_form_probability=p, closed_form_expected_count=p * n)
+    return out

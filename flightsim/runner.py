@@ -675,7 +675,7 @@ class Simulation:
         recording.rrd. Returns (telemetry table, summary dict). A failure mid-run keeps the frames
         computed so far (the telemetry stream is compacted) and writes a partial summary with end_reason
         "error" (or "interrupted" on Ctrl-C) before re-raising."""
-        from flightsim.expect import estimator_rmse, evaluate_expect
+        from flightsim.expect import estimator_rmse, evaluate_expect, false_estimates
         from flightsim.record.rerun_log import RerunRecorder
         from flightsim.record.telemetry import TELEMETRY_COLUMNS, TelemetryWriter
 
@@ -735,6 +735,8 @@ class Simulation:
             "initial_atmosphere": _atmosphere(getattr(self, "initial_atmosphere", (float("nan"),) * 3)),
             "rmse": estimator_rmse(table),
             "expect": evaluate_expect(self.cfg.expect, table, self),
+            "false_estimates": (None if self.cfg.expect.false_estimate_tolerance_m is None else
+                                false_estimates(table, self.cfg.expect.false_estimate_tolerance_m, self.fmcw)),
             "provenance": provenance(self),
         }
         if error is not None:

@@ -63,6 +63,10 @@ def run(args) -> int:
     short = {"frames": summary["frames"], "sim_time_s": round(summary["sim_time_s"], 3),
              "end_reason": summary["end_reason"], "realtime_factor": summary.get("realtime_factor"),
              "rmse": {k: v["rmse"] for k, v in summary["rmse"].items()}, "expect_pass": expect["pass"]}
+    fe = summary.get("false_estimates")
+    if fe is not None:
+        short["false_estimates"] = {k: fe[k] for k in ("count", "frames", "rate", "tolerance_m",
+                                                       "closed_form_probability")}
     print(json.dumps(short, indent=2))
     for b in expect["bounds"] + expect["events"]:
         print(f"  {'PASS' if b['pass'] else 'FAIL'}  {b['bound']}  (value {b['value']})")

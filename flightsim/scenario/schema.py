@@ -382,6 +382,9 @@ class ExpectConfig(Model):
     baseline: Literal["constant_initial_altitude", "zero_vertical_speed", "uncorrected_single"] | None = None
     touchdown: bool | None = None
     crash: bool | None = None
+    false_estimate_tolerance_m: float | None = Field(
+        None, gt=0, description="count the single antenna's false estimates in summary.json: invalid, or "
+        "farther than this from nearest_in_beam_m")
 
 
 class ScenarioConfig(Model):

@@ -147,3 +147,54 @@ def test_sawtooth_gust_bias_against_the_triangle_control():
     ratio = (np.mean(saw[:, 1]) - np.mean(tri[:, 1])) / np.mean(pred)
     assert abs(ratio - 1.0) < 0.1, ratio
 
+
+# ----------------------------------------------------------------------------------------- Mars cruise
+CRUISE = ROOT / "scenarios" / "mars_cruise.toml"
+SIGMA0_M20 = 'terrain.materials.regolith.backscatter={model="constant",sigma0_db=-20.0}'
+#: the paper's 30-minute cruise (the scenario file's comment): a 110 km crater field, the track across it
+CRUISE_30_MIN = ["simulation.duration_s=1800.0", "terrain.layers.0.size_m=[110000.0,1500.0]",
+                 "aircraft.initial.position_enu_m=[-53000.0,0.0,1500.0]", SIGMA0_M20, "output.rerun=false"]
+
+
+def _check_false_estimates(t: dict, summary: dict) -> dict:
+    """summary.json's false_estimates recounted from the telemetry: invalid or beyond the tolerance."""
+    fe = summary["false_estimates"]
+    est, nib = np.array(t["agl_single_m"], dtype=float), np.array(t["nearest_in_beam_m"], dtype=float)
+    err = np.abs(est - nib)
+    false = ~np.isfinite(err) | (err > fe["tolerance_m"])
+    assert fe["tolerance_m"] == 50.0 and fe["estimate"] == "agl_single_m" and fe["truth"] == "nearest_in_beam_m"
+    assert fe["frames"] == len(est) == summary["frames"]
+    assert fe["count"] == int(false.sum()) and fe["invalid"] == int(np.sum(~np.isfinite(est)))
+    assert fe["rate"] == pytest.approx(fe["count"] / fe["frames"])
+    assert fe["max_abs_error_m"] == pytest.approx(float(np.nanmax(err)))
+    assert fe["snr_db_min"] == pytest.approx(float(np.nanmin(t["snr_db"])))
+    assert fe["closed_form_expected_count"] == pytest.approx(fe["closed_form_probability"] * fe["frames"])
+    bound = next(b for b in summary["expect"]["bounds"] if b["bound"].startswith("false_rate"))
+    assert bound["value"] == pytest.approx(fe["rate"])
+    return fe
+
+
+def test_cruise_counts_false_estimates_at_sigma0_minus_20_db(tmp_path):
+    """A short cruise at sigma0 -20 dB: summary.json's false_estimates agrees with the telemetry; the
+    per-sample SNR at 1.5 km is about 23 dB, 35 dB above the closed form's 1e-4 crossing (about -12 dB),
+    so no false estimate and a closed-form probability at the quadrature's floor (about 1e-14)."""
+    t, summary = _run(CRUISE, tmp_path, ["simulation.duration_s=10.0", SIGMA0_M20, "output.rerun=false"])
+    fe = _check_false_estimates(t, summary)
+    assert fe["frames"] == 11 and fe["count"] == 0
+    assert 20.0 < fe["snr_db_min"] < 26.0  # sigma0 -20 dB; the shipped mars_estimate gives 13 dB more
+    assert fe["closed_form_probability"] < 1e-10
+
+
+@pytest.mark.slow
+def test_cruise_30_minutes_at_sigma0_minus_20_db_false_estimates(tmp_path):
+    """The paper's 30-minute cruise at 1 Hz over craters at sigma0 -20 dB (8.5 GB, 17 minutes here): 1800
+    measurements, none false (|agl_single_m - nearest_in_beam_m| at most 30.5 m against the 50 m
+    tolerance). 1800 frames alone bound the rate below 1.7e-3 (95 %, none seen); the closed form at the
+    run's lowest per-sample SNR (22.9 dB) is what sits under the paper's 1e-4."""
+    t, summary = _run(CRUISE, tmp_path, CRUISE_30_MIN)
+    assert summary["end_reason"] == "duration"
+    fe = _check_false_estimates(t, summary)
+    assert fe["frames"] >= 1800 and fe["count"] == 0
+    assert fe["max_abs_error_m"] < 0.75 * fe["tolerance_m"]
+    assert fe["closed_form_probability"] < 1e-4
+    assert summary["expect"]["pass"]
