@@ -187,7 +187,7 @@ def test_cruise_counts_false_estimates_at_sigma0_minus_20_db(tmp_path):
 
 @pytest.mark.slow
 def test_cruise_30_minutes_at_sigma0_minus_20_db_false_estimates(tmp_path):
-    """The paper's 30-minute cruise at 1 Hz over craters at sigma0 -20 dB (8.5 GB, 17 minutes here): 1800
+    """The paper's 30-minute cruise at 1 Hz over craters at sigma0 -20 dB (8.5 GB, 9 minutes here): 1800
     measurements, none false (|agl_single_m - nearest_in_beam_m| at most 30.5 m against the 50 m
     tolerance). 1800 frames alone bound the rate below 1.7e-3 (95 %, none seen); the closed form at the
     run's lowest per-sample SNR (22.9 dB) is what sits under the paper's 1e-4."""
