@@ -12,21 +12,22 @@ import pytest
 
 from flightsim import Simulation, load_scenario
 from flightsim.cli import main
+from flightsim.record.rerun_log import ENTITY_PATHS, SCALAR_SERIES, read_rrd
+from flightsim.record.telemetry import read_telemetry
 from radar.detection import sawtooth_range_bias_m
 
 ROOT = Path(__file__).resolve().parents[2]
 
-#: scenario -> overrides that keep the test short (the physics claim is the same, with fewer frames)
+#: scenario -> overrides that keep the test short (the physics claim is the same, with fewer frames); each
+#: run writes its recording, which the test reads back
 SHORT = {
     "earth_landing_urban.toml": ["radar.frame_rate_hz=2.0", "processing.n_rays=2048", "output.max_rays=20"],
-    "tilted_ground.toml": ["radar.frame_rate_hz=4.0", "processing.n_rays=2048", "output.rerun=false"],
+    "tilted_ground.toml": ["radar.frame_rate_hz=4.0", "processing.n_rays=2048"],
     "fig12_geometry.toml": ["simulation.duration_s=2.0", "processing.n_rays=4096"],
-    "mars_cruise.toml": ["simulation.duration_s=40.0", "output.rerun=false"],
-    "mars_descent.toml": ["aircraft.initial.position_enu_m=[-20000.0,0.0,2500.0]", "simulation.duration_s=40.0",
-                          "output.rerun=false"],
-    "mars_gust_doppler.toml": ["simulation.duration_s=30.0", "output.rerun=false"],
-    "earth_approach_hills.toml": ["simulation.duration_s=16.0", "radar.frame_rate_hz=4.0", "processing.n_rays=2048",
-                                  "output.rerun=false"],
+    "mars_cruise.toml": ["simulation.duration_s=40.0"],
+    "mars_descent.toml": ["aircraft.initial.position_enu_m=[-20000.0,0.0,2500.0]", "simulation.duration_s=40.0"],
+    "mars_gust_doppler.toml": ["simulation.duration_s=30.0"],
+    "earth_approach_hills.toml": ["simulation.duration_s=16.0", "radar.frame_rate_hz=4.0", "processing.n_rays=2048"],
 }
 
 
@@ -46,6 +47,18 @@ def test_shipped_scenario_passes_check_and_baseline_fails(name, tmp_path, capsys
     assert rc == 0 and expect["pass"], f"{name}: {failed or expect['baseline']}"
     assert expect["baseline"]["fails"], f"{name}: the naive baseline passes the bounds"
     assert summary["frames"] > 10
+    # the replay: the contract's entity paths, as many frames as the telemetry, every scalar series whole
+    table = read_telemetry(tmp_path)
+    rrd = read_rrd(tmp_path / "recording.rrd")
+    assert rrd.frames == table.num_rows == summary["frames"]
+    must = {ENTITY_PATHS[k] for k in ("terrain", "aircraft", "trail", "rays_los", "beat_spectrum", "beam_footprint")}
+    if summary["touchdown"] or summary["crash"]:
+        must.add(ENTITY_PATHS["events"])
+    if any(table.column("agl_array_valid").to_pylist()):
+        must |= {ENTITY_PATHS[k] for k in ("rx_array", "doa_spectrum", "range_time")}
+    assert must <= set(rrd.entity_paths), f"{name}: missing {sorted(must - set(rrd.entity_paths))}"
+    for path in SCALAR_SERIES:
+        assert rrd.rows[path] == table.num_rows, f"{name}: {path}"
 
 
 def test_urban_landing_without_buildings_both_altimeters_follow_the_ground(tmp_path):
