@@ -8,7 +8,7 @@ the collision world and the FDM. Per radar frame (at the radar's frame rate, the
          -> single antenna raw (FFT beat of element 0, triangle range/velocity)
          -> single antenna with the slant correction from the attitude *estimate*
          -> array altimeter (radar.imaging.array_altitude along the nadir of the attitude estimate)
-         -> truth (agl_true_m, nearest_in_beam_m in the -3 dB two-way beam), clearance, contact
+         -> truth (agl_true_m, nearest_in_beam_m in the beam's cone), clearance, contact
          -> a telemetry row and the Rerun log.
 
 A frame is measured once the FDM has flown its ramps; the collision world watches every FDM step, and
@@ -366,6 +366,7 @@ class Simulation:
         if cfg.radar.array.type != "none":
             raise UserError(f'{where}.modes: radar modes switch the single antenna; set radar.array.type = "none" '
                             f"(got {cfg.radar.array.type!r})")
+        level = cfg.processing.nearest_in_beam_level_db  # the truth's cone, in every mode alike
         modes = [_RadarMode(cfg.radar.preset or "radar", self.radar, self.fmcw, self.receiver, self.front,
                             self.materials, self.half_angle_rad, math.inf, 0.0)]
         for i, m in enumerate(cfg.radar.modes):
@@ -395,7 +396,8 @@ class Simulation:
             materials = self.materials if fm.carrier_hz == self.fmcw.carrier_hz else {
                 j: RadioMaterial.from_spec(spec, fm.carrier_hz) for j, spec in self.scene.material_specs().items()}
             modes.append(_RadarMode(name, radar, fm, radar.receiver(**rcv), front, materials,
-                                    float(two_way_half_angle_rad(tx_pat, rx_pat)), m.below_agl_m, m.hysteresis_m))
+                                    min(float(two_way_half_angle_rad(tx_pat, rx_pat, level)), math.pi / 2),
+                                    m.below_agl_m, m.hysteresis_m))
         return tuple(modes)
 
     def _mode_for(self, agl_m: float, current: int | None) -> int:
@@ -451,10 +453,23 @@ class Simulation:
                                            "to": self.modes[new].name, "agl_m": _finite_or_none(agl),
                                            "agl_source": "agl_slant_corrected_m"})
         self._mode = new
-        m = self.modes[new]
+        self._use_mode(new)
+        return events
+
+    def _lowest_snr_fmcw(self, table):
+        """The waveform of the run's lowest-SNR frame (its radar mode's; the one radar without modes)."""
+        if not self.modes or "radar_mode" not in table.column_names or table.num_rows == 0:
+            return self.fmcw
+        snr = np.asarray(table.column("snr_db").to_numpy(zero_copy_only=False), float)
+        if not np.any(np.isfinite(snr)):
+            return self.fmcw
+        mode = int(table.column("radar_mode")[int(np.nanargmin(snr))].as_py())
+        return self.modes[mode].fmcw
+
+    def _use_mode(self, i: int) -> None:
+        m = self.modes[i]
         self.radar, self.fmcw, self.receiver, self.front = m.radar, m.fmcw, m.receiver, m.front
         self.materials, self.half_angle_rad = m.materials, m.half_angle_rad
-        return events
 
     # -------------------------------------------------------------------------------------------- flight
     def _terrain_fn(self):
@@ -777,9 +792,11 @@ class Simulation:
     def frames(self, duration_s: float | None = None) -> Iterator[Frame]:
         """Fly the scenario and yield each radar frame. ``self.end_reason`` holds why it ended.
 
-        A frame is measured at the state where it is due, once the FDM has flown its ramps: the collision
-        world watches every FDM step (:meth:`_crashed`), and a crash during a frame's ramps ends the run
-        without that frame (its echoes would come from inside the ground)."""
+        A frame is measured at the state where it is due, once the FDM has flown its ramps (or, when the
+        ramps fill the frame to within an FDM step, as the next frame falls due; the last frame, when the
+        flight or the duration ends first): the collision world watches every FDM step (:meth:`_crashed`),
+        and a crash during a frame's ramps ends the run without that frame (its echoes would come from
+        inside the ground)."""
         from flightsim.allocator import keep_freed_memory
         from flightsim.fdm import DivergedError
 
@@ -794,6 +811,7 @@ class Simulation:
         self.crash = None
         self.end_events: list = []  # (time_s, level, text) of what ended the run between frames
         self.mode_switches: list = []
+        self.diverged = None
         self._mode, self._mode_lost = None, 0
         self._clear_budget_m = 0.0
         flight = self._flight()
@@ -815,7 +833,10 @@ class Simulation:
                     if pending is not None:
                         yield self._measure(k, pending, rng_nav, rng_noise)
                     break
-                flown = pending is not None and s.time_s + 1e-9 >= pending.time_s + self.frame_time_s
+                # a pending frame is measured once its ramps are flown, or at the latest when the next frame
+                # falls due (ramps that fill the frame to within one FDM step)
+                flown = pending is not None and (s.time_s + 1e-9 >= pending.time_s + self.frame_time_s
+                                                 or s.time_s + 1e-9 >= next_t)
                 crash = self._crashed(s)
                 if flown:
                     yield self._measure(k, pending, rng_nav, rng_noise)
@@ -838,6 +859,9 @@ class Simulation:
         except DivergedError as err:
             self.end_reason = "diverged"
             self.diverged = str(err)
+        finally:
+            if self.modes:  # the Simulation's radar is mode 0 again between runs
+                self._use_mode(0)
 
     def _measure(self, k: int, s, rng_nav, rng_noise) -> Frame:
         """Radar frame ``k`` at state ``s`` (in the radar mode it selects), with its contact check."""
@@ -850,7 +874,8 @@ class Simulation:
         contact = self.collision.contact(f.extras["airframe"], np.asarray(s.position_enu_m, float),
                                          f.extras["r_body"])
         if contact.kind == "crash":
-            self.crash = {"time_s": float(s.time_s), "object": ", ".join(contact.objects) or "unknown"}
+            self.crash = {"time_s": float(s.time_s), "object": ", ".join(contact.objects) or "unknown",
+                          "vertical_speed_mps": float(s.velocity_enu_m_s[2])}
             f.events.append(("ERROR", f"crash at t = {s.time_s:.2f} s into {self.crash['object']}"))
             self.end_reason = "crash"
         elif (contact.kind == "touchdown" or s.wow) and s.velocity_enu_m_s[2] > -0.5 and k > 0:
@@ -971,11 +996,13 @@ class Simulation:
             "touchdown": self.touchdown if hasattr(self, "touchdown") else None,
             "crash": self.crash if hasattr(self, "crash") else None,
             "gravity_mps2": _finite_or_none(getattr(self, "gravity", float("nan"))),
+            "nearest_in_beam_half_angle_deg": math.degrees(self.half_angle_rad),
             "initial_atmosphere": _atmosphere(getattr(self, "initial_atmosphere", (float("nan"),) * 3)),
             "rmse": estimator_rmse(table),
             "expect": evaluate_expect(self.cfg.expect, table, self),
             "false_estimates": (None if self.cfg.expect.false_estimate_tolerance_m is None else
-                                false_estimates(table, self.cfg.expect.false_estimate_tolerance_m, self.fmcw)),
+                                false_estimates(table, self.cfg.expect.false_estimate_tolerance_m,
+                                                self._lowest_snr_fmcw(table))),
             "provenance": provenance(self),
         }
         if error is not None:

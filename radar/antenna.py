@@ -82,8 +82,12 @@ class _Pattern:
     def gain_rotated(self, directions, body_to_scene) -> np.ndarray:
         """``gain_direction(directions @ body_to_scene)`` for scene-frame ``directions`` (..., 3): the gain
         depends on the angle to the boresight only, so the boresight is turned into the scene frame
-        instead of every direction into the body frame."""
-        return self.gain(off_boresight_rad(directions, np.asarray(body_to_scene, dtype=float) @ self.boresight))
+        instead of every direction into the body frame. A subclass with a gain_direction of its own (a
+        pattern that is not circular) gets its directions rotated."""
+        rot = np.asarray(body_to_scene, dtype=float)
+        if type(self).gain_direction is not _Pattern.gain_direction:
+            return self.gain_direction(np.asarray(directions, dtype=float) @ rot)
+        return self.gain(off_boresight_rad(directions, rot @ self.boresight))
 
     def gain_db(self, off_boresight):
         return 10.0 * np.log10(np.maximum(self.gain(off_boresight), 1e-300))

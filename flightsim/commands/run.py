@@ -27,6 +27,10 @@ def add_arguments(p) -> None:
     viewer.add_argument("--connect", nargs="?", const="", default=None, metavar="URL",
                         help="also stream to a running Rerun viewer (default URL when none is given)")
     viewer.add_argument("--serve-web", action="store_true", help="also serve the recording to a web viewer")
+    p.add_argument("--web-port", type=int, default=9090, metavar="N", help="--serve-web: the web viewer's HTTP "
+                   "port (default 9090)")
+    p.add_argument("--grpc-port", type=int, default=9876, metavar="N", help="--serve-web: the gRPC server's port "
+                   "(default 9876)")
     p.add_argument("--overwrite", action="store_true", help="replace the files of a previous run in DIR")
     p.add_argument("--check", action="store_true", help="exit 1 when an [expect] bound misses")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -57,9 +61,12 @@ def run(args) -> int:
 
         # a stream of its own holds the gRPC server (the global stream is disabled until rr.init); the
         # run's recording streams to it like to any viewer, and the web viewer reads from it
+        for flag, port in (("--web-port", args.web_port), ("--grpc-port", args.grpc_port)):
+            if not 0 < port < 65536:
+                raise UserError(f"{flag} {port}: must be a TCP port, 1-65535")
         server = rr.RecordingStream("flightsim-server")
-        connect = server.serve_grpc()
-        rr.serve_web_viewer(connect_to=connect, open_browser=False)
+        connect = server.serve_grpc(grpc_port=args.grpc_port)
+        rr.serve_web_viewer(web_port=args.web_port, connect_to=connect, open_browser=False)
     _, summary = sim.run(args.out, overwrite=True, progress=not args.quiet, spawn=args.spawn,
                          connect_url=connect)
     expect = summary["expect"]
@@ -81,8 +88,11 @@ def run(args) -> int:
             print(f"    {'pass' if b['pass'] else 'fail'}  {b['bound']}  (value {b['value']})")
     if args.serve_web:
         import time
+        from urllib.parse import quote
 
-        print(f"flightsim run: the web viewer is served at {connect}; Ctrl-C stops it", file=sys.stderr)
+        page = f"http://127.0.0.1:{args.web_port}/?url={quote(connect, safe='')}"
+        print(f"flightsim run: the web viewer is served at {page} (the recording at {connect}); Ctrl-C stops it",
+              file=sys.stderr)
         try:
             while True:
                 time.sleep(1.0)

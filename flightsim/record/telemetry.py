@@ -51,7 +51,8 @@ TELEMETRY_COLUMNS: tuple[Column, ...] = (
     _f("pitch_rad", "rad"),
     _f("yaw_rad", "rad"),
     _f("agl_true_m", "m", "vertical distance from the antenna to the first surface below"),
-    _f("nearest_in_beam_m", "m", "shortest range to a surface inside the -3 dB two-way beam"),
+    _f("nearest_in_beam_m", "m", "shortest range to a surface inside the beam: the -3 dB two-way cone, or the "
+       "cone processing.nearest_in_beam_level_db states (summary: nearest_in_beam_half_angle_deg)"),
     _f("agl_single_m", "m", "single-antenna altimeter, raw (NaN when invalid)"),
     Column("agl_single_valid", pa.bool_(), "1", "single-antenna estimate valid"),
     _f("agl_slant_corrected_m", "m", "single antenna with the slant correction from the attitude estimate"),

@@ -95,3 +95,15 @@ def test_fixed_wing_into_a_building_names_the_building(tmp_path):
     assert summary["crash"]["time_s"] == pytest.approx((120.0 - 0.2) / 18.0, abs=0.3)
     assert table.num_rows == summary["frames"] > 25
     assert np.all(table.column("clearance_m").to_numpy() > 0.0)
+
+
+def test_no_frame_is_dropped_when_the_ramps_fill_the_frame_to_within_one_fdm_step():
+    """mars_20hz's 50 ms triangle in a 50 ms frame with a 150 Hz FDM (6.67 ms steps, not a divisor of the
+    frame): the next frame falls due before the pending one's ramps are seen flown, and that frame is
+    measured then, not overwritten: 0.6 s give 12-13 frames at 50 ms +/- one FDM step, not 7."""
+    data = glider_into_the_plain(start_agl_m=200.0)
+    data["simulation"].update(duration_s=0.6, fdm_rate_hz=150.0)
+    sim = Simulation(scenario_from_dict(data))
+    t = np.array([f.estimates["sim_time_s"] for f in sim.frames()])
+    assert 12 <= t.size <= 13
+    assert np.all(np.abs(np.diff(t) - 0.05) <= 1.0 / 150.0 + 1e-9)

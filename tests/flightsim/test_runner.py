@@ -200,9 +200,17 @@ def test_serve_web_serves_the_viewer_and_the_recording_until_ctrl_c(tmp_path):
     root = Path(__file__).resolve().parents[2]
     env = dict(os.environ, PYTHONPATH=str(root) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     err_path = tmp_path / "stderr.txt"
+
+    def free_port():
+        with socket.socket() as sock:
+            sock.bind(("127.0.0.1", 0))
+            return sock.getsockname()[1]
+
+    web_port, grpc_port = free_port(), free_port()
     with open(err_path, "w") as err:
         proc = subprocess.Popen([sys.executable, "-m", "flightsim", "run", str(scen), "--out", str(out), "--quiet",
-                                 "--serve-web"], env=env, stdout=subprocess.DEVNULL, stderr=err)
+                                 "--serve-web", "--web-port", str(web_port), "--grpc-port", str(grpc_port)],
+                                env=env, stdout=subprocess.DEVNULL, stderr=err)
     try:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and "served at" not in err_path.read_text():
@@ -210,13 +218,13 @@ def test_serve_web_serves_the_viewer_and_the_recording_until_ctrl_c(tmp_path):
             time.sleep(0.2)
         text = err_path.read_text()
         assert "served at" in text, text
-        url = text.split("served at", 1)[1].split(";")[0].strip()
-        assert url.startswith("rerun+http://")
-        host_port = url.split("://", 1)[1].split("/", 1)[0]
-        host, port = host_port.rsplit(":", 1)
-        with socket.create_connection((host, int(port)), timeout=5):
+        page = text.split("served at", 1)[1].split()[0]
+        assert page.startswith(f"http://127.0.0.1:{web_port}/?url=rerun%2Bhttp")
+        url = text.split("(the recording at", 1)[1].split(")")[0].strip()
+        assert url.startswith("rerun+http://") and f":{grpc_port}/" in url
+        with socket.create_connection(("127.0.0.1", grpc_port), timeout=5):
             pass
-        with urllib.request.urlopen("http://127.0.0.1:9090/", timeout=10) as resp:
+        with urllib.request.urlopen(page, timeout=10) as resp:
             assert resp.status == 200
             assert b"<html" in resp.read(4096).lower()
         assert (out / "summary.json").exists() and (out / "recording.rrd").exists()

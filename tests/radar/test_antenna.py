@@ -109,3 +109,23 @@ def test_gain_rotated_turns_the_boresight_not_the_directions(pattern):
     got = pattern.gain_rotated(d, rot)
     np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-15 * pattern.peak_gain)
     assert np.sum(ref == 0) > 100  # half the directions lie behind the antenna
+
+
+def test_gain_rotated_keeps_a_non_circular_pattern():
+    """A pattern with a gain_direction of its own (gain by body x only) is evaluated on the rotated
+    directions, not on the angle to the boresight."""
+    from radar.antenna import _Pattern
+
+    class XOnly(_Pattern):
+        boresight = (0.0, 0.0, 1.0)
+        peak_gain = 1.0
+
+        def gain(self, psi):
+            return np.ones_like(np.asarray(psi, dtype=float))
+
+        def gain_direction(self, directions):
+            return np.abs(np.asarray(directions)[..., 0])
+
+    rot = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # body x -> scene y
+    dirs = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
+    assert np.allclose(XOnly().gain_rotated(dirs, rot), [1.0, 0.0])
