@@ -148,6 +148,45 @@ def _doa(quick: bool) -> dict:
     return {"music_s": r["music_s"], "root_music_s": r["root_music_s"], "esprit_s": r["esprit_s"]}
 
 
+@stage("detection")
+def _detection(quick: bool) -> dict:
+    """Per frame: the FFT beat detection of one ramp (1024 real samples, ML refinement), the range FFT of
+    an urban-landing frame (10 elements x 2 ramps x 1600 samples, Chebyshev, 4x zero padding), and the
+    beam sweep and terrain mapping of a 3 x 3 URA over flat ground (69 beams within 30 deg of nadir)."""
+    from radar import imaging as im
+    from radar.antenna import CosinePowerPattern
+    from radar.array import URA
+    from radar.detection import estimate_beat
+    from radar.waveform import FMCWParams
+
+    rng = np.random.default_rng(7)
+    repeats = 5 if quick else 30
+    fs, n = 1.0e6, 1024
+    t = np.arange(n) / fs
+    tone = np.sqrt(2.0) * np.cos(2 * np.pi * 123_456.7 * t + 0.3) + rng.standard_normal(n) * 0.1
+    fft_s = median_time(lambda: estimate_beat(tone, fs, window="hann"), repeats)
+
+    urban = FMCWParams(4.3e9, 200e6, 300.0, 1.0e6, shape="triangle", sampling="real", samples_per_ramp=1600)
+    x = rng.standard_normal((10, 2, urban.n_samples))
+    cube_s = median_time(lambda: im.range_cube(x, urban, "chebyshev", 80.0, 4), repeats)
+
+    far = FMCWParams(4.3e9, 200e6, 300.0, 400e3, shape="triangle", sampling="iq", max_range_m=200.0)
+    pat = CosinePowerPattern(4.0)
+    ura = URA(3, 3, element_pattern=pat)
+    rot = im.body_to_scene()
+    paths = im.plane_scatterer_paths(ura, rot, 20.0, 6000 if quick else 30000, rng,
+                                     max_off_nadir_rad=np.radians(45), element_pattern=pat)
+    sig = np.sum(np.abs(paths.amplitude[paths.element == 0]) ** 2)
+    cube = im.range_cube(im.reference_beat_signal(far, paths, 2, 1e-3 * sig, rng), far)
+    dirs = im.look_directions(np.radians(30), np.radians(6))
+    sweep_s = median_time(lambda: im.beam_sweep(cube, ura, dirs, rot, position_m=(0.0, 0.0, 20.0)),
+                          max(3, repeats // 5))
+    points = im.beam_sweep(cube, ura, dirs, rot, position_m=(0.0, 0.0, 20.0)).point_scene
+    map_s = median_time(lambda: im.height_map(points, 2.0), repeats)
+    return {"fft_detection_s": fft_s, "range_cube_s": cube_s, "range_cube_samples": int(urban.n_samples),
+            "beam_sweep_s": sweep_s, "beam_sweep_beams": int(len(dirs)), "mapping_s": map_s}
+
+
 @stage("fdm")
 def _fdm(quick: bool) -> dict:
     from flightsim.fdm.bench import benchmark_fdm

@@ -15,7 +15,8 @@ def test_bench_quick_json_keys_are_finite(capsys):
     for key in ("synthesis_speedup", "synthesis_vs_fft", "telemetry_per_frame_s", "rerun_per_frame_s",
                 "fdm_steps_per_s", "music_s", "esprit_s", "sweep_scaling",
                 "ray_efficiency", "raw_embree_rays_per_s", "propagation_rays_per_s", "heightfield_city_load_s",
-                "frame_s", "frame_ray_s", "frame_truth_ray_s", "frame_over_rays", "realtime_factor"):
+                "frame_s", "frame_ray_s", "frame_truth_ray_s", "frame_over_rays", "realtime_factor",
+                "fft_detection_s", "range_cube_s", "beam_sweep_s", "mapping_s"):
         assert math.isfinite(result[key]) and result[key] > 0, key
     # the frame's ray casting holds the truth rays (nearest_in_beam_m's 1 089 and more) beside propagation's
     assert result["frame_truth_ray_s"] < result["frame_ray_s"] < result["frame_s"]
