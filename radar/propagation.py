@@ -43,8 +43,8 @@ One frame
      transmitter mirrored in P.
 
    The reflection point is checked by casting a ray to it (it must land on P) and both legs by occlusion.
-   Power: the bistatic equation with the unfolded leg length, sigma0 at the geometric mean of the incoming
-   and outgoing incidence angles, and |Gamma|^2 (Fresnel, ITU-R P.2040 eqs. 31-32) of P's material.
+   Power: the bistatic equation with the unfolded leg length, the geometric mean of sigma0 at the incoming
+   and at the outgoing incidence angle, and |Gamma|^2 (Fresnel, ITU-R P.2040 eqs. 31-32) of P's material.
 5. **Near-nadir specular return.** For a material whose sigma0 model does not carry the near-nadir return
    (``near_nadir == "specular"``), the coherent Fresnel reflection from each reflector plane is one more
    single-bounce path: |a|^2 = P_t G_t G_r lambda^2 |Gamma|^2 / ((4 pi)^2 (R_1 + R_2)^2 L) (image method).

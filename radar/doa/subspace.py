@@ -205,7 +205,7 @@ def music_2d(snapshots, array: ArrayGeometry, n_sources: int, smoothing=None, fb
 
     A ``grid_points`` x ``grid_points`` grid on the unit disc finds the K deepest minima of
     f = ||E_n^H a||^2; Newton steps on a local quadratic fit (central differences, step shrinking from a
-    grid cell to 1e-6) then refine each estimate beyond the grid.
+    grid cell to 1e-7 in direction cosine) then refine each estimate beyond the grid.
 
     Returns
     -------
