@@ -89,6 +89,7 @@ import finufft
 import numpy as np
 
 from radar.errors import ConfigError
+from radar.numeric import cis
 from radar.paths import PathSet, target_class_index
 from radar.waveform import FMCWParams
 
@@ -136,16 +137,8 @@ def _taylor_powers(n: int, n_terms: int) -> np.ndarray:
     return powers
 
 
-def _cis(theta: np.ndarray) -> np.ndarray:
-    """exp(j theta) of real theta as cos + j sin (numpy's complex exp is about twice as slow)."""
-    out = np.empty(theta.shape, dtype=np.complex128)
-    np.cos(theta, out=out.real)
-    np.sin(theta, out=out.imag)
-    return out
-
-
 _CIS_BITS = 12
-_CIS_TABLE = _cis(2.0 * np.pi * np.arange(1 << _CIS_BITS) / (1 << _CIS_BITS))
+_CIS_TABLE = cis(2.0 * np.pi * np.arange(1 << _CIS_BITS) / (1 << _CIS_BITS))
 
 
 def _cis_cycles(phase: np.ndarray) -> np.ndarray:
@@ -417,7 +410,7 @@ def _fast(out, params, tau, tau_dot, amp, bounds, first_ramp, nufft_eps, max_err
             f = plan.execute(weights)
             y = f[0] if n_terms == 1 else np.einsum("pn,pn->n", f, _taylor_powers(n, n_terms))
             if q0 != 0.0:
-                y = y * _cis(2.0 * np.pi * q0 * mu2)
+                y = y * cis(2.0 * np.pi * q0 * mu2)
             out[e, r] = y
 
 

@@ -24,6 +24,7 @@ from radar.doa._base import (
     top_peaks_2d,
 )
 from radar.errors import ConfigError
+from radar.numeric import cis
 
 _NEWTON_STEPS = 6
 
@@ -245,9 +246,7 @@ def music_2d(snapshots, array: ArrayGeometry, n_sources: int, smoothing=None, fb
         r2 = u_**2 + v_**2
         w = sign * np.sqrt(np.clip(1.0 - r2, 0.0, None))
         phase = u_[..., None] * coef[0] + v_[..., None] * coef[1] + w[..., None] * coef[2]  # (..., K, M)
-        a = np.empty(phase.shape, dtype=np.complex128)
-        np.cos(phase, out=a.real)
-        np.sin(phase, out=a.imag)
+        a = cis(phase)
         a *= scale
         p = np.einsum("...mr,...km->...kr", en_conj, a)
         out = np.sum(p.real**2 + p.imag**2, axis=-1)
