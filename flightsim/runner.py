@@ -482,6 +482,13 @@ class Simulation:
 
         return height
 
+    def _set_airframe(self) -> None:
+        """The airframe's collision shape (its box and the FDM's gear points) and its reach, the farthest
+        of its points from the CG: fixed for the flight, built once it knows its gear."""
+        self.airframe = self._Airframe(box_m=self._airframe_box, gear_points_m=self.gear_body)
+        self._reach_m = max(0.5 * float(np.linalg.norm(self._airframe_box)),
+                            float(np.max(np.linalg.norm(self.gear_body, axis=1), initial=0.0)))
+
     def _flight(self):
         """Yields FlightState objects at every FDM step (the kinematic trajectory or the autopilot flying
         the plan); returns the end reason of the plan ("completed" or "touchdown")."""
@@ -496,6 +503,7 @@ class Simulation:
             traj = read_trajectory_csv(self.scenario.base_dir / cfg.aircraft.trajectory_file, self.scene_frame)
             kf = KinematicFlight(traj, self.scene_frame, self._terrain_fn(), self.fdm_dt_s)
             self.gear_body = np.zeros((0, 3))
+            self._set_airframe()
             self.initial_atmosphere = (float("nan"),) * 3
             self.gravity = float("nan")
             s = kf.state()
@@ -511,6 +519,7 @@ class Simulation:
         s = fdm.initialize(InitialState(tuple(i.position_enu_m), math.radians(i.heading_deg), i.airspeed_m_s,
                                         math.radians(i.flight_path_deg), math.radians(i.bank_deg), i.trim))
         self.gear_body = np.asarray(fdm.gear_points_body(), float)
+        self._set_airframe()
         self.gravity = fdm.gravity_m_s2()
         self.initial_atmosphere = fdm.atmosphere()
         w = cfg.wind
@@ -614,7 +623,10 @@ class Simulation:
         row["agl_slant_corrected_m"] = float(vertical_range_m(rng_single, tilt)) if valid else math.nan
         row["vz_single_mps"] = self._vz(vr_single, b_est, vel) if valid else math.nan
         if vr_triangles is not None:
-            row["vz_single_triangles_mps"] = self._vz_triangles(vr_triangles, b_est, vel, valid)
+            # each triangle converted like the frame (no plausibility gate on one triangle); NaN when the
+            # single antenna's range is invalid
+            row["vz_single_triangles_mps"] = (self._vz(vr_triangles, b_est, vel).tolist() if valid
+                                              else [math.nan] * len(vr_triangles))
         # ---- SNR: incoherent signal power of element 0 over the noise variance
         sel = paths.element == 0
         p_sig = float(np.sum(np.abs(paths.amplitude[sel]) ** 2)) * 10 ** (-self.receiver.loss_db / 10)
@@ -695,7 +707,7 @@ class Simulation:
                 except Exception as err:
                     extras["inclination_error"] = str(err)
         # ---- clearance
-        af = self._Airframe(box_m=self._airframe_box, gear_points_m=self.gear_body)
+        af = self.airframe
         clear = self.collision.clearance(af, cg, r_body)
         row["clearance_m"] = float(min(clear.airframe_m, np.min(clear.gear_m, initial=np.inf)))
         extras["beat_spectrum_db"] = 10 * np.log10(np.maximum(prof0, 1e-30))
@@ -773,20 +785,18 @@ class Simulation:
         return (down - up) * fm.wavelength_m / 4.0
 
     @staticmethod
-    def _vz_triangles(v_r: np.ndarray, b_scene: np.ndarray, vel: np.ndarray, valid: bool) -> list[float]:
-        """Each triangle's vertical speed, converted like the frame's (:meth:`_vz`, no plausibility gate on
-        a single triangle); all NaN when the single antenna's range is invalid."""
-        if not valid or abs(b_scene[2]) < 1e-6:
-            return [math.nan] * len(v_r)
-        return ((v_r - vel[0] * b_scene[0] - vel[1] * b_scene[1]) / b_scene[2]).tolist()
-
-    @staticmethod
-    def _vz(v_r: float, b_scene: np.ndarray, vel: np.ndarray) -> float:
+    def _vz(v_r, b_scene: np.ndarray, vel: np.ndarray):
         """Vertical speed from a radial velocity (> 0 closing) along the unit look direction b (scene):
-        v_r = v . b, so v_z = (v_r - v_h . b_h) / b_z, with the horizontal velocity from navigation."""
-        if not np.isfinite(v_r) or abs(b_scene[2]) < 1e-6:
-            return math.nan
-        return float((v_r - vel[0] * b_scene[0] - vel[1] * b_scene[1]) / b_scene[2])
+        v_r = v . b, so v_z = (v_r - v_h . b_h) / b_z, with the horizontal velocity from navigation. A float
+        for a float, an array for an array (a frame's triangles); NaN where v_r is not finite or the look
+        is near horizontal."""
+        v = np.asarray(v_r, dtype=float)
+        if abs(b_scene[2]) < 1e-6:
+            out = np.full(v.shape, math.nan)
+        else:
+            with np.errstate(invalid="ignore"):
+                out = np.where(np.isfinite(v), (v - vel[0] * b_scene[0] - vel[1] * b_scene[1]) / b_scene[2], math.nan)
+        return float(out) if out.ndim == 0 else out
 
     # ------------------------------------------------------------------------------------------- frames
     def frames(self, duration_s: float | None = None) -> Iterator[Frame]:
@@ -902,9 +912,7 @@ class Simulation:
             self._clear_budget_m -= speed * self.fdm_dt_s
             if self._clear_budget_m > 0.0 and not s.wow:
                 return None
-        af = self._Airframe(box_m=self._airframe_box, gear_points_m=self.gear_body)
-        self._reach_m = max(0.5 * float(np.linalg.norm(self._airframe_box)),
-                            float(np.max(np.linalg.norm(self.gear_body, axis=1), initial=0.0)))
+        af = self.airframe
         cg = np.asarray(s.position_enu_m, float)
         r_body = _rotation(s.roll_rad, s.pitch_rad, s.yaw_rad)
         contact = self.collision.contact(af, cg, r_body)
