@@ -39,14 +39,22 @@ def _col(table: pa.Table, name: str) -> np.ndarray:
         raise UserError(f"expect: unknown telemetry column {name!r}")
     col = table.column(name)
     if pa.types.is_list(col.type) or pa.types.is_large_list(col.type):
-        rows = col.to_pylist()
-        width = max((len(r) for r in rows if r is not None), default=0)
-        out = np.full((len(rows), width), math.nan)
-        for i, r in enumerate(rows):  # one short list per frame
-            if r:
-                out[i, :len(r)] = np.asarray(r, dtype=float)
+        import pyarrow.compute as pc
+
+        arr = col.combine_chunks()
+        lengths = np.asarray(pc.list_value_length(arr).fill_null(0).to_numpy(zero_copy_only=False), dtype=np.int64)
+        values = np.asarray(pc.list_flatten(arr).to_numpy(zero_copy_only=False), dtype=float)
+        out = np.full((len(lengths), int(lengths.max(initial=0))), math.nan)
+        rows = np.repeat(np.arange(len(lengths)), lengths)
+        out[rows, np.arange(len(values)) - np.repeat(np.cumsum(lengths) - lengths, lengths)] = values
         return out
     return np.asarray(col.to_numpy(zero_copy_only=False), dtype=float)
+
+
+def _false(est: np.ndarray, truth: np.ndarray, tolerance_m: float) -> np.ndarray:
+    """A false estimate: invalid (NaN), or farther than ``tolerance_m`` from its truth."""
+    err = np.abs(est - truth)
+    return ~np.isfinite(err) | (err > tolerance_m)
 
 
 def _items(est: np.ndarray, truth: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
@@ -76,9 +84,7 @@ def _metric(bound, est: np.ndarray, truth: np.ndarray | None) -> tuple[float, in
         e = est[np.isfinite(est)]
         return (float(np.std(e)) if e.size > 1 else math.nan), int(e.size), n_bad
     if bound.metric == "false_rate":
-        err = np.abs(est - truth)
-        false = ~np.isfinite(err) | (err > (bound.tolerance_m or 1.0))
-        return float(np.mean(false)), n, n_bad
+        return float(np.mean(_false(est, truth, bound.tolerance_m or 1.0))), n, n_bad
     if n_bad > (1.0 - bound.min_valid_fraction) * n:
         return math.nan, n, n_bad
     ok = ~bad
@@ -138,11 +144,11 @@ def _score(b, table: pa.Table, est: np.ndarray) -> dict:
         ok = ok and value < b.max
     if b.min is not None:
         ok = ok and value >= b.min
-    out = {"bound": bound_label(b), "value": _finite(value), "frames": n, "invalid_frames": n_bad, "pass": bool(ok)}
     if est.ndim == 2:  # counted in items (triangles), not frames
-        out = {"bound": out["bound"], "value": out["value"], "frames": int(sel.sum()), "items": n,
-               "invalid_items": n_bad, "pass": out["pass"]}
-    return out
+        counts = {"frames": int(sel.sum()), "items": n, "invalid_items": n_bad}
+    else:
+        counts = {"frames": n, "invalid_frames": n_bad}
+    return {"bound": bound_label(b), "value": _finite(value), **counts, "pass": bool(ok)}
 
 
 def baseline_estimate(name: str, column: str, table: pa.Table) -> np.ndarray | None:
@@ -228,7 +234,7 @@ def false_estimates(table: pa.Table, tolerance_m: float, fmcw=None) -> dict:
     scored = np.isfinite(truth)
     err = np.abs(est[scored] - truth[scored])
     invalid = ~np.isfinite(err)
-    false = invalid | (err > tolerance_m)
+    false = _false(est[scored], truth[scored], tolerance_m)
     n = int(scored.sum())
     out = {"estimate": "agl_single_m", "truth": "nearest_in_beam_m", "tolerance_m": float(tolerance_m),
            "frames": n, "count": int(false.sum()), "invalid": int(invalid.sum()),
