@@ -64,6 +64,7 @@ GOALS = (
     Goal("music_s", "<=", 1e-3, "one MUSIC estimate (8 elements, 1024 snapshots) within 1 ms"),
     Goal("fdm_steps_per_s", ">=", 10_000.0, "FDM steps per second with the state read-out"),
     Goal("sweep_scaling", ">=", 1.6, "sweep throughput with 2 workers over 1"),
+    Goal("sionna_ratio", ">=", 1.0, "ours at least as fast as Sionna RT's per-element path solve (peer scene)"),
 )
 
 
@@ -152,7 +153,8 @@ def _doa(quick: bool) -> dict:
 def _detection(quick: bool) -> dict:
     """Per frame: the FFT beat detection of one ramp (1024 real samples, ML refinement), the range FFT of
     an urban-landing frame (10 elements x 2 ramps x 1600 samples, Chebyshev, 4x zero padding), and the
-    beam sweep and terrain mapping of a 3 x 3 URA over flat ground (69 beams within 30 deg of nadir)."""
+    beam sweep and terrain mapping of a 3 x 3 URA over flat ground (97 beams within 30 deg of nadir, 6 deg apart,
+    20 m up)."""
     from radar import imaging as im
     from radar.antenna import CosinePowerPattern
     from radar.array import URA
@@ -335,6 +337,14 @@ def _frame(quick: bool) -> dict:
             "frame_elements": int(sim.front.n_elements)}
 
 
+@stage("peer")
+def _peer(quick: bool) -> dict:
+    """Sionna RT side by side, when the optional extra is installed (:mod:`flightsim.bench_peer`)."""
+    from flightsim.bench_peer import peer_stage
+
+    return peer_stage(quick)
+
+
 def _versions() -> dict:
     import importlib.metadata as md
 
@@ -384,9 +394,3 @@ def format_report(result: dict) -> str:
         lines.append(f"  {verdict:12s} {g['key']} = {value} (goal {g['goal']})")
     return "\n".join(lines)
 
-
-# --- peer: Sionna RT side by side, when the optional extra is installed (flightsim.bench_peer) ----------
-from flightsim import bench_peer as _peer  # noqa: E402 - the hook stays in one block at the end
-
-stage("peer")(_peer.peer_stage)
-GOALS = (*GOALS, Goal(*_peer.GOAL))

@@ -35,9 +35,6 @@ import numpy as np
 
 from radar.constants import SPEED_OF_LIGHT_M_S
 
-#: The stage's goal line for ``flightsim bench`` (key, op, bound, text): not measured without the extra.
-GOAL = ("sionna_ratio", ">=", 1.0, "ours at least as fast as Sionna RT's per-element path solve (peer scene)")
-
 CARRIER_HZ = 4.3e9
 HEIGHT_M = 60.0
 GROUND_SIZE_M = 400.0
@@ -77,8 +74,8 @@ def element_positions_m(carrier_hz: float = CARRIER_HZ) -> np.ndarray:
 
 # --------------------------------------------------------------------------------------------- ours
 def our_solver(n_rays: int):
-    """(solve, positions): ``solve()`` runs :func:`radar.propagation.propagate` once on the peer scene and
-    returns (paths, stats); positions are the receive elements in the scene frame."""
+    """(solve, positions, scene): ``solve()`` runs :func:`radar.propagation.propagate` once on the peer
+    scene and returns (paths, stats); positions are the receive elements in the scene frame."""
     from radar import presets
     from radar.propagation import LEVEL_NORTH, Pose, PropagationSettings, RadarFrontEnd, RadioMaterial, propagate
     from terrain.rays import RayCaster
