@@ -477,8 +477,8 @@ class Simulation:
         top = float(scene.mesh.bounds[1, 2]) + 1.0
 
         def height(east_m: float, north_m: float) -> float:
-            h = scene.height_below(np.array([[east_m, north_m, top]]))[0]
-            return float(h) if np.isfinite(h) else 0.0
+            h = scene.height_below_point(east_m, north_m, top)
+            return h if math.isfinite(h) else 0.0
 
         return height
 

@@ -358,27 +358,33 @@ def _taylor_terms(q_max: float, tol: float) -> int:
     return p
 
 
-def _element_eps(weights: np.ndarray, nufft_eps: float, max_error: float | None) -> float:
-    """The NUFFT tolerance of one element: ``nufft_eps``, or the one that keeps its error below max_error
-    (rounded down to a power of ten, so that the plans can be kept)."""
+def _element_eps(totals: np.ndarray, nufft_eps: float, max_error: float | None) -> np.ndarray:
+    """The NUFFT tolerance of each element from its sum_k |a_k| (``totals``): ``nufft_eps``, or the one that
+    keeps its error below max_error (rounded down to a power of ten, so that the plans can be kept)."""
+    totals = np.asarray(totals, dtype=float)
     if max_error is None:
-        return nufft_eps
-    total = float(np.sum(np.abs(weights)))
-    if total <= 0.0:
-        return _EPS_RANGE[1]
-    eps = max_error / ((1.0 + _TAYLOR_SHARE) * total)
-    eps = 10.0 ** math.floor(math.log10(eps)) if eps > 0 else _EPS_RANGE[0]
-    return float(min(max(eps, _EPS_RANGE[0]), _EPS_RANGE[1]))
+        return np.full(totals.shape, nufft_eps)
+    with np.errstate(divide="ignore"):
+        eps = max_error / ((1.0 + _TAYLOR_SHARE) * totals)
+        eps = np.where(totals > 0, 10.0 ** np.floor(np.log10(eps)), _EPS_RANGE[1])
+    return np.clip(eps, _EPS_RANGE[0], _EPS_RANGE[1])
 
 
 def _fast(out, params, tau, tau_dot, amp, bounds, first_ramp, nufft_eps, max_error, if_response) -> None:
-    """Fill ``out`` (n_elements, n_ramps, N) by type-1 NUFFTs (module docstring): the coefficients of every
-    path at once per ramp, then one NUFFT call (its Taylor terms batched) per element and ramp."""
-    n_el, n_ramps, n = out.shape
+    """Fill ``out`` (n_elements, n_ramps, N) by type-1 NUFFTs (module docstring).
+
+    Everything but the transforms is done for all paths at once, ramp by ramp: the tones, the weights and
+    their Taylor terms, each element's shared chirp, tolerance and term count (reductions over the
+    element's slice); then one transform per element and ramp with its Taylor terms batched; then the
+    terms are summed and the shared chirps applied for all elements at once."""
+    _, n_ramps, n = out.shape
     fs = params.sample_rate_hz
     half = n // 2  # finufft's mode order for modeord=0: m = -N//2 .. N - 1 - N//2
     u_c = params.blanking_s + half / fs
-    mu2 = _taylor_powers(n, 2)[1]
+    live = np.flatnonzero(bounds[1:] > bounds[:-1])  # elements with paths
+    starts, counts = bounds[live], np.diff(bounds)[live]
+    jobs = []
+    q0 = np.zeros((n_ramps, len(live)))
     for r in range(n_ramps):
         tau_r = tau + tau_dot * (r * params.ramp_duration_s)
         c0, c1, c2 = ramp_coefficients(params, first_ramp + r, tau_r, tau_dot)
@@ -390,28 +396,35 @@ def _fast(out, params, tau, tau_dot, amp, bounds, first_ramp, nufft_eps, max_err
         if if_response is not None:
             w *= np.asarray(if_response(f_c), dtype=np.complex128)
         q = c2 * (half / fs) ** 2  # cycles at mu = +-1
-        for e in range(n_el):
-            a, b = bounds[e], bounds[e + 1]
-            if a == b:
-                continue
-            qe, we = q[a:b], w[a:b]
-            q0 = 0.5 * (float(qe.max()) + float(qe.min()))  # the chirp the element's paths share
-            eps = _element_eps(we, nufft_eps, max_error)
-            n_terms = _taylor_terms(float(np.max(np.abs(qe - q0))), _TAYLOR_SHARE * eps)
-            weights = np.empty((n_terms, b - a), dtype=np.complex128)
-            weights[0] = we
-            if n_terms > 1:
-                z = 2j * np.pi * (qe - q0)
-                for p in range(1, n_terms):
-                    np.multiply(weights[p - 1], z, out=weights[p])
-                    weights[p] *= 1.0 / p
-            plan = _nufft_plan(n, n_terms, eps)
-            plan.setpts(x[a:b])
-            f = plan.execute(weights)
-            y = f[0] if n_terms == 1 else np.einsum("pn,pn->n", f, _taylor_powers(n, n_terms))
-            if q0 != 0.0:
-                y = y * cis(2.0 * np.pi * q0 * mu2)
-            out[e, r] = y
+        # per element: the chirp its paths share (the middle of their range), its tolerance and Taylor terms
+        q_hi, q_lo = np.maximum.reduceat(q, starts), np.minimum.reduceat(q, starts)
+        q0[r] = 0.5 * (q_hi + q_lo)
+        eps = _element_eps(np.add.reduceat(np.abs(w), starts), nufft_eps, max_error)
+        spread = 0.5 * (q_hi - q_lo)
+        n_terms = [_taylor_terms(float(z), _TAYLOR_SHARE * e) for z, e in zip(spread, eps, strict=True)]
+        terms = np.empty((max(n_terms), len(w)), dtype=np.complex128)
+        terms[0] = w
+        if len(terms) > 1:
+            z = 2j * np.pi * (q - np.repeat(q0[r], counts))
+            for p in range(1, len(terms)):
+                np.multiply(terms[p - 1], z, out=terms[p])
+                terms[p] *= 1.0 / p
+        for i, e in enumerate(live):
+            sl = slice(bounds[e], bounds[e + 1])
+            jobs.append((i, r, n_terms[i], float(eps[i]), x[sl], terms[: n_terms[i], sl]))
+
+    results = []
+    for _, _, n_terms_k, eps_k, xe, we in jobs:
+        plan = _nufft_plan(n, n_terms_k, eps_k)
+        plan.setpts(xe)
+        results.append(plan.execute(np.ascontiguousarray(we) if n_terms_k > 1 else np.ascontiguousarray(we[0])))
+    for (i, r, n_terms_k, _, _, _), f in zip(jobs, results, strict=True):
+        out[live[i], r] = f if n_terms_k == 1 else np.einsum("pn,pn->n", f, _taylor_powers(n, n_terms_k))
+    chirped = q0 != 0.0
+    if np.any(chirped):
+        mu2 = _taylor_powers(n, 2)[1]
+        rr, ii = np.nonzero(chirped)
+        out[live[ii], rr] *= cis(2.0 * np.pi * q0[rr, ii][:, None] * mu2[None, :])
 
 
 def sweep_phase_integral_cycles(params: FMCWParams, ramp_index: int, u_s: np.ndarray,

@@ -18,6 +18,8 @@ Both return a :class:`RayHits` and satisfy the radar package's ray protocol (``r
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import trimesh
 
@@ -182,6 +184,8 @@ class RayCaster:
 
             self._embree = RayMeshIntersector(mesh, scale_to_box=True)._scene
             self._origin_tile = np.zeros(0)
+            self._down_start = np.zeros((1, 3), dtype=np.float32)
+            self._down_dir = np.array([[0.0, 0.0, -1.0]], dtype=np.float32)
         else:
             import fcl
 
@@ -214,6 +218,31 @@ class RayCaster:
             return RayHits(self, o, d, t, tri, nrm, dn)
         t, tri = self._cast_fcl(o, d, tmin, np.full(len(o), np.inf))
         return self._hits(o, d, t, tri)
+
+    def distance_down(self, x_m: float, y_m: float, z_m: float) -> float:
+        """Distance straight down (-z) from one point to the first surface, metres; inf on a miss.
+
+        The same hit as ``cast`` of that one ray, without the array set-up that costs a one-ray ``cast``
+        ten times Embree's own call: the FDM asks it at every step for the terrain under the aircraft.
+        """
+        if not (math.isfinite(x_m) and math.isfinite(y_m) and math.isfinite(z_m)):
+            raise TerrainError(f"origin: non-finite point ({x_m!r}, {y_m!r}, {z_m!r})")
+        if self.backend == "embree":
+            wrap = self._embree
+            ox, oy, oz = (float(v) for v in wrap.origin)
+            k = float(wrap.scale)
+            start = self._down_start
+            start[0, 0], start[0, 1], start[0, 2] = (x_m - ox) * k, (y_m - oy) * k, (z_m - oz) * k
+            tri = int(wrap.scene.run(start, self._down_dir)[0])
+            if tri < 0:
+                return math.inf
+            nx, ny, nz, off = self._plane[tri]
+            if nz != 0.0:
+                t = (off - (nx * x_m + ny * y_m + nz * z_m)) / -nz
+                if t >= 0.0:
+                    return float(t)
+        # a float32 hit behind the start, a vertical triangle or the FCL backend: the general cast
+        return float(self.cast(np.array([[x_m, y_m, z_m]]), np.array([[0.0, 0.0, -1.0]])).distance[0])
 
     def occluded(self, origins: np.ndarray, targets: np.ndarray) -> np.ndarray:
         """(n,) bool: True where the open segment origin -> target crosses a surface.

@@ -5,6 +5,7 @@ material and object ids; and the truth queries the scoring needs (height below a
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -149,6 +150,12 @@ class Scene:
         down = np.broadcast_to([0.0, 0.0, -1.0], points.shape)
         hits = self._caster.cast(points, down)
         return np.where(np.isfinite(hits.distance), points[:, 2] - hits.distance, np.nan)
+
+    def height_below_point(self, x_m: float, y_m: float, z_m: float) -> float:
+        """``height_below`` of one point as a float (NaN where nothing is below), without the array
+        set-up: the FDM's terrain probe at every step."""
+        d = self._caster.distance_down(float(x_m), float(y_m), float(z_m))
+        return float(z_m) - d if math.isfinite(d) else math.nan
 
     def terrain_height(self, xy: np.ndarray) -> np.ndarray:
         """Height of the top-most surface at horizontal positions ``xy`` (n, 2) metres; NaN off the scene."""

@@ -229,5 +229,5 @@ def test_fast_synthesis_error_is_a_hundredth_of_the_noise(sampling):
     err = float(np.sqrt(np.mean(np.abs(fast - exact) ** 2)))
     assert err < SYNTHESIS_NOISE_FRACTION * sigma
     weights = np.abs(paths.amplitude[paths.element == 0])
-    eps = synthesis._element_eps(weights, 1e-9, SYNTHESIS_NOISE_FRACTION * sigma)
+    eps = float(synthesis._element_eps(np.sum(weights), 1e-9, SYNTHESIS_NOISE_FRACTION * sigma))
     assert 1e-8 <= eps <= 1e-5  # the noise, not the 1e-9 default, set it

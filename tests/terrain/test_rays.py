@@ -103,3 +103,24 @@ def test_moller_trumbore_rows_form_hits_a_triangle_at_the_plane_distance():
     t, u, v = moller_trumbore(o, d, v0, e1, e2)
     assert t[0] == 5.0 and (u[0], v[0]) == (0.2, 0.2)
     assert u[1] + v[1] > 1.0  # outside the triangle: the caller rejects it by its barycentrics
+
+
+@pytest.mark.parametrize("backend", ["embree", "fcl"])
+def test_distance_down_is_the_one_ray_cast(city, backend):
+    """The FDM's per-step terrain probe gives the same distance as a cast of that ray: roofs, walls'
+    feet, ground and points off the scene (inf), and a point exactly on the ground (0)."""
+    rc = RayCaster(city, backend)
+    rng = np.random.default_rng(5)
+    n = 400
+    o = np.column_stack([rng.uniform(-400, 400, n), rng.uniform(-400, 400, n), rng.uniform(1, 120, n)])
+    expected = rc.cast(o, np.broadcast_to([0.0, 0.0, -1.0], o.shape)).distance
+    got = np.array([rc.distance_down(*p) for p in o])
+    assert np.array_equal(np.isfinite(got), np.isfinite(expected))
+    assert np.isinf(got).sum() > 100 and np.isfinite(got).sum() > 150  # the field is 600 m across
+    fin = np.isfinite(got)
+    assert np.max(np.abs(got[fin] - expected[fin])) <= 1e-9 * np.max(expected[fin])
+    flat = RayCaster(g.flat_ground(100.0, height_m=2.0), backend)
+    assert flat.distance_down(3.0, -4.0, 2.0) == pytest.approx(0.0, abs=1e-9)
+    assert flat.distance_down(3.0, -4.0, 12.5) == pytest.approx(10.5, rel=1e-12)
+    with pytest.raises(TerrainError, match="origin"):
+        rc.distance_down(0.0, float("nan"), 10.0)
