@@ -37,6 +37,7 @@ lambda/2 array at 4.3 GHz is about 1.7 m, so the landing paper's 2 m obstacle is
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from scipy.optimize import brentq
@@ -44,6 +45,7 @@ from scipy.optimize import brentq
 from radar.antenna import IsotropicElement
 from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.errors import ConfigError
+from radar.numeric import cis
 
 #: Carrier of the landing paper's altimeter, Hz.
 LANDING_CARRIER_HZ = 4.3e9
@@ -152,7 +154,14 @@ class ArrayGeometry:
         """(M, 3) float, metres: positions relative to the phase centre."""
         return self.positions_m - self.phase_centre_m
 
-    @property
+    @cached_property
+    def _relative_positions_t(self) -> np.ndarray:
+        """(3, M) float: ``relative_positions_m`` transposed, for the steering's matrix product (kept)."""
+        out = np.ascontiguousarray(self.relative_positions_m.T)
+        out.setflags(write=False)
+        return out
+
+    @cached_property
     def aperture_m(self) -> float:
         """Largest distance between two elements D, metres."""
         p = self.positions_m
@@ -183,11 +192,14 @@ class ArrayGeometry:
         """
         d = np.asarray(directions, dtype=float)
         k = self.wavenumber_rad_m if carrier_hz is None else 2 * np.pi * _check_carrier(carrier_hz) / SPEED_OF_LIGHT_M_S
-        phase = -k * np.einsum("...i,mi->...m", d, self.relative_positions_m)
+        if d.shape[-1:] != (3,):
+            raise ConfigError(f"directions: shape {d.shape}, expected (..., 3)")
+        phase = np.matmul(d, self._relative_positions_t)  # a matrix product: several times an einsum's speed
+        phase *= -k
         if not include_pattern:
-            return np.exp(1j * phase)
+            return cis(phase)
         amp = np.sqrt(self.element_pattern.gain_direction(d))[..., None]
-        return amp * np.exp(1j * phase)
+        return amp * cis(phase)
 
     def steering_azel(self, az_rad, el_rad, carrier_hz: float | None = None,
                       include_pattern: bool = True) -> np.ndarray:

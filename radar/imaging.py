@@ -57,6 +57,7 @@ pitch, yaw in the aerospace z-y-x order, yaw from North towards East).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -1017,9 +1018,17 @@ def ground_inclination(cube: RangeCube, array: ArrayGeometry, rotation=None, pos
 
 
 def _tangent_basis(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    e1 = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
-    e1 /= np.linalg.norm(e1)
-    return e1, np.cross(axis, e1)
+    """Two unit vectors completing a unit ``axis`` to a right-handed basis: e1 = axis x x-hat (y-hat when the
+    axis is near x) normalised, e2 = axis x e1; written out in scalars (np.cross costs tens of microseconds
+    on 3-vectors, and the plane model asks for a basis at every evaluation)."""
+    ax, ay, az = (float(c) for c in axis)
+    if abs(ax) < 0.9:  # axis x (1, 0, 0)
+        x, y, z = 0.0, az, -ay
+    else:  # axis x (0, 1, 0)
+        x, y, z = -az, 0.0, ax
+    n = math.sqrt(x * x + y * y + z * z)
+    x, y, z = x / n, y / n, z / n
+    return np.array([x, y, z]), np.array([ay * z - az * y, az * x - ax * z, ax * y - ay * x])
 
 
 def plane_covariance_model(array: ArrayGeometry, carrier_hz: float, foot_body, distance_m: float, range_m,
@@ -1053,6 +1062,16 @@ def plane_covariance_model(array: ArrayGeometry, carrier_hz: float, foot_body, d
     -------
     (W, M, M) complex
     """
+    diffuse, specular = _plane_components(array, carrier_hz, foot_body, distance_m, range_m, kernel,
+                                          kernel_width_m, max_range_m, n_azimuth)
+    m = array.n_elements
+    return diffuse_power * diffuse + specular_power * specular + noise_power * np.eye(m)[None]
+
+
+def _plane_components(array: ArrayGeometry, carrier_hz: float, foot_body, distance_m: float, range_m, kernel,
+                      kernel_width_m: float, max_range_m: float, n_azimuth: int | None = None):
+    """The two parts of :func:`plane_covariance_model` at unit power, each (W, M, M): the diffuse plane's
+    and the specular return's (the model is linear in their powers)."""
     f = np.asarray(foot_body, dtype=float)
     f = f / np.linalg.norm(f)
     e1, e2 = _tangent_basis(f)
@@ -1073,11 +1092,10 @@ def plane_covariance_model(array: ArrayGeometry, carrier_hz: float, foot_body, d
     ka = np.sqrt(g)[..., None] * a  # (P, A, M)
     outer = np.matmul(ka.transpose(0, 2, 1), ka.conj()).reshape(rho.size, -1)
     m = array.n_elements
-    cov = diffuse_power * (k @ outer).reshape(r.size, m, m)
+    diffuse = (k @ outer).reshape(r.size, m, m)
     a0 = array.steering(f, carrier_hz=carrier_hz, include_pattern=False)
     ks = np.interp(r - distance_m, k_off, k_pow, left=0.0, right=0.0)
-    cov = cov + specular_power * ks[:, None, None] * np.outer(a0, a0.conj())[None]
-    return cov + noise_power * np.eye(m)[None]
+    return diffuse, ks[:, None, None] * np.outer(a0, a0.conj())[None]
 
 
 def _wishart_nll(cov: np.ndarray, sample_cov: np.ndarray) -> float:
@@ -1161,28 +1179,44 @@ def fit_plane_model(cube: RangeCube, array: ArrayGeometry, rotation=None, positi
     x = cube.spectra[:, :, sel] / np.sqrt(noise)  # noise power 1
     s_cov = np.einsum("mlw,nlw->wmn", x, x.conj()) / x.shape[1]
 
+    eye_m = np.eye(m)[None]
+    parts_cache: dict = {}
+
+    def parts(u, v, dist, r):
+        """The unit-power parts at a foot direction and distance (kept for the geometry last asked: the
+        power terms and the line search's accepted step ask for the same one again)."""
+        key = (float(u), float(v), float(dist), r.size, float(r[0]))
+        if key not in parts_cache:
+            f = f0 + u * e1 + v * e2
+            f = f / np.linalg.norm(f)
+            if len(parts_cache) > 8:
+                parts_cache.clear()
+            parts_cache[key] = (*_plane_components(array, cube.carrier_hz, f, dist, r, cube.kernel, kw, r_max), f)
+        return parts_cache[key]
+
     def model(theta, r):
         u, v, dist, lp_d, lp_s = theta
-        f = f0 + u * e1 + v * e2
-        f = f / np.linalg.norm(f)
-        return plane_covariance_model(array, cube.carrier_hz, f, dist, r, cube.kernel, kw, np.exp(lp_d),
-                                      np.exp(lp_s), 1.0, r_max), f
+        diffuse, specular, f = parts(u, v, dist, r)
+        return np.exp(lp_d) * diffuse + np.exp(lp_s) * specular + eye_m, f
 
     r_sel = cube.range_m[sel]
     unit, _ = model((0.0, 0.0, d0, 0.0, -np.inf), r_sel)
     excess = np.mean(np.real(np.trace(s_cov, axis1=1, axis2=2))) - m
     per_unit = np.mean(np.real(np.trace(unit, axis1=1, axis2=2))) - m
     lp0 = float(np.log(max(excess, 1e-6) / max(per_unit, 1e-300)))
-    steps = np.array([1e-4, 1e-4, 1e-3 * kw, 1e-3, 1e-3])
+    steps = np.array([1e-4, 1e-4, 1e-3 * kw])
 
     def derivatives(theta, r):
         cov = model(theta, r)[0]
         der = []
-        for j in range(5):
+        for j in range(3):  # the geometry (u, v, D) by central differences
             tp, tm = theta.copy(), theta.copy()
             tp[j] += steps[j]
             tm[j] -= steps[j]
             der.append((model(tp, r)[0] - model(tm, r)[0]) / (2 * steps[j]))
+        diffuse, specular, _ = parts(theta[0], theta[1], theta[2], r)
+        der.append(np.exp(theta[3]) * diffuse)  # d R / d ln P_d, exact (R is linear in P_d)
+        der.append(np.exp(theta[4]) * specular)
         inv = np.linalg.inv(cov)
         return cov, inv, [inv @ dj for dj in der]
 
