@@ -295,7 +295,10 @@ def _frame(quick: bool) -> dict:
 
     The ray-casting time is every ray the radar frame casts: the propagation's (beam, checks, multipath,
     occlusion) through the simulation's caster and the truth's (``agl_true_m``, ``nearest_in_beam_m``)
-    through the scene's own; the FDM's terrain-height probes between frames are not radar rays."""
+    through the scene's own; the FDM's terrain-height probes between frames are not radar rays. Reported
+    beside it: the frame over the whole ray stage (``radar.propagation.propagate``, the stage that
+    ``ray_efficiency`` measures: its rays and the bookkeeping that turns hits into paths),
+    ``frame_over_ray_stage``."""
     from flightsim.runner import Simulation
     from flightsim.scenario import load_scenario
 
@@ -317,22 +320,41 @@ def _frame(quick: bool) -> dict:
             truth.active = False
 
     sim._radar_frame = timed_frame
+    # the ray stage as a whole (radar.propagation.propagate: its rays and the bookkeeping that turns the
+    # hits into paths), the stage ray_efficiency measures; the runner looks it up at every frame
+    import radar.propagation as propagation
+
+    stage_s = [0.0]
+    untimed = propagation.propagate
+
+    def timed_propagate(*args, **kwargs):
+        t = time.perf_counter()
+        try:
+            return untimed(*args, **kwargs)
+        finally:
+            stage_s[0] += time.perf_counter() - t
+
     n = 5 if quick else 40
     frames = sim.frames()
-    next(frames)  # warm-up: the first frame builds the beam rays and the BVHs
-    timed.seconds = truth.seconds = 0.0
-    t0 = time.perf_counter()
-    first = last = None
-    for _ in range(n):
-        f = next(frames)
-        first = f.estimates["sim_time_s"] if first is None else first
-        last = f.estimates["sim_time_s"]
-    wall = time.perf_counter() - t0
-    frames.close()
+    propagation.propagate = timed_propagate
+    try:
+        next(frames)  # warm-up: the first frame builds the beam rays and the BVHs
+        timed.seconds = truth.seconds = stage_s[0] = 0.0
+        t0 = time.perf_counter()
+        first = last = None
+        for _ in range(n):
+            f = next(frames)
+            first = f.estimates["sim_time_s"] if first is None else first
+            last = f.estimates["sim_time_s"]
+        wall = time.perf_counter() - t0
+    finally:
+        propagation.propagate = untimed
+        frames.close()
     sim_span = (last - first) + 1.0 / sim.cfg.radar.frame_rate_hz
     rays = timed.seconds + truth.seconds
     return {"frame_s": wall / n, "frame_ray_s": rays / n, "frame_truth_ray_s": truth.seconds / n,
             "frame_over_rays": wall / max(rays, 1e-12), "realtime_factor": sim_span / wall,
+            "frame_ray_stage_s": stage_s[0] / n, "frame_over_ray_stage": wall / max(stage_s[0], 1e-12),
             "frame_rate_hz": sim.cfg.radar.frame_rate_hz, "frame_beam_rays": int(sim.settings.n_rays),
             "frame_elements": int(sim.front.n_elements)}
 

@@ -16,9 +16,12 @@ def test_bench_quick_json_keys_are_finite(capsys):
                 "fdm_steps_per_s", "music_s", "esprit_s", "sweep_scaling",
                 "ray_efficiency", "raw_embree_rays_per_s", "propagation_rays_per_s", "heightfield_city_load_s",
                 "frame_s", "frame_ray_s", "frame_truth_ray_s", "frame_over_rays", "realtime_factor",
+                "frame_ray_stage_s", "frame_over_ray_stage",
                 "fft_detection_s", "range_cube_s", "beam_sweep_s", "mapping_s"):
         assert math.isfinite(result[key]) and result[key] > 0, key
     # the frame's ray casting holds the truth rays (nearest_in_beam_m's 1 089 and more) beside propagation's
     assert result["frame_truth_ray_s"] < result["frame_ray_s"] < result["frame_s"]
+    # the ray stage (propagation) holds propagation's rays and is part of the frame
+    assert result["frame_ray_s"] - result["frame_truth_ray_s"] < result["frame_ray_stage_s"] < result["frame_s"]
     assert result["frame_beam_rays"] == 4096 and result["frame_elements"] == 10
     assert {g["key"] for g in result["goals"]} >= {"ray_efficiency", "synthesis_speedup", "realtime_factor"}
