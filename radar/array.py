@@ -383,14 +383,14 @@ class ULA(ArrayGeometry):
     def steering_theta(self, theta_rad) -> np.ndarray:
         """Isotropic steering exp(-j mu(theta) (m - (M-1)/2)) about the phase centre; (...,) -> (..., M)."""
         m = np.arange(self.n_elements) - (self.n_elements - 1) / 2
-        return np.exp(-1j * self.mu(theta_rad)[..., None] * m)
+        return cis(-self.mu(theta_rad)[..., None] * m)
 
     def steering_theta_derivatives(self, theta_rad) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """a(theta), da/dtheta and d2a/dtheta2, each (..., M) complex (isotropic)."""
         th = np.asarray(theta_rad, dtype=float)[..., None]
         m = np.arange(self.n_elements) - (self.n_elements - 1) / 2
         c = 2 * np.pi * self.spacing_wavelengths * m
-        a = np.exp(-1j * c * np.sin(th))
+        a = cis(-c * np.sin(th))
         da = -1j * c * np.cos(th) * a
         d2a = (1j * c * np.sin(th) - (c * np.cos(th)) ** 2) * a
         return a, da, d2a

@@ -11,6 +11,7 @@ pyroomacoustics does) and is kept for comparison only.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -27,6 +28,7 @@ from radar.errors import ConfigError
 from radar.numeric import cis
 
 _NEWTON_STEPS = 6
+_NEWTON_DONE_RAD = 1e-12  # a Newton step this small ends the polish (1e-12 rad: far below any CRB here)
 
 
 def _require_ula(array) -> ULA:
@@ -50,19 +52,28 @@ def music_spectrum(snapshots, array: ArrayGeometry, n_sources: int, directions, 
 def _cost_1d(en: np.ndarray, ula: ULA, theta: np.ndarray):
     """f, f', f'' of f = ||E_n^H a||^2 at theta (..., K) for noise subspaces en (..., M, M-K)."""
     a, da, d2a = ula.steering_theta_derivatives(theta)  # (..., K, M)
-    pa = np.einsum("...mr,...km->...kr", en.conj(), a)
-    pda = np.einsum("...mr,...km->...kr", en.conj(), da)
-    pd2a = np.einsum("...mr,...km->...kr", en.conj(), d2a)
+    # E_n^H applied to a, a' and a'' in one matrix product: (3, ..., K, M) @ (..., M, M-K)
+    pa, pda, pd2a = np.matmul(np.stack([a, da, d2a]), en.conj()[None])
     f = np.sum(np.abs(pa) ** 2, axis=-1)
     f1 = 2 * np.sum(np.real(pda.conj() * pa), axis=-1)
     f2 = 2 * np.sum(np.real(pd2a.conj() * pa) + np.abs(pda) ** 2, axis=-1)
     return f, f1, f2
 
 
-def _grid_minima(en, ula: ULA, k: int, step_rad: float):
+@lru_cache(maxsize=16)
+def _theta_grid_steering(ula: ULA, step_rad: float) -> tuple[np.ndarray, np.ndarray]:
+    """The theta grid and the conjugate steering vectors on it, (G,) and (G, M), kept per array and step
+    (read-only): every MUSIC call on that array scans the same grid."""
     grid = theta_grid(step_rad)
-    a = ula.steering_theta(grid)  # (G, M)
-    proj = np.einsum("gm,...mr->...gr", a.conj(), en)
+    a_conj = np.ascontiguousarray(ula.steering_theta(grid).conj())
+    grid.setflags(write=False)
+    a_conj.setflags(write=False)
+    return grid, a_conj
+
+
+def _grid_minima(en, ula: ULA, k: int, step_rad: float):
+    grid, a_conj = _theta_grid_steering(ula, float(step_rad))
+    proj = np.matmul(a_conj, en)  # (..., G, M-K)
     cost = np.sum(np.abs(proj) ** 2, axis=-1)  # (..., G)
     idx = top_peaks_1d(-cost, k)
     return grid[idx], grid
@@ -117,6 +128,8 @@ def _newton_polish(en, ula: ULA, theta, step_rad: float) -> np.ndarray:
         _, f1, f2 = _cost_1d(en, ula, theta)
         step = np.where(f2 > 0, -f1 / np.where(f2 > 0, f2, 1.0), 0.0)
         theta = np.clip(theta + np.clip(step, -step_rad, step_rad), -lim, lim)
+        if np.all(np.abs(step) < _NEWTON_DONE_RAD):  # converged (quadratically): further steps move nothing
+            break
     return theta
 
 
