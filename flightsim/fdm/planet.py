@@ -19,6 +19,7 @@ Sources
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -283,6 +284,11 @@ def mars_glenn_atmosphere(h_m):
     -------
     temperature_k, pressure_pa, density_kg_m3 : (...) float
     """
+    if isinstance(h_m, float | int):  # one altitude (the FDM's two calls a step): without numpy's set-up
+        h = float(h_m)
+        t_c = -31.0 - 0.000998 * h if h < 7000.0 else -23.4 - 0.00222 * h
+        p_kpa = 0.699 * math.exp(-0.00009 * h)
+        return t_c + 273.15, p_kpa * 1000.0, p_kpa / (0.1921 * (t_c + 273.1))
     h = np.asarray(h_m, float)
     t_c = np.where(h < 7000.0, -31.0 - 0.000998 * h, -23.4 - 0.00222 * h)
     p_kpa = 0.699 * np.exp(-0.00009 * h)
@@ -292,6 +298,8 @@ def mars_glenn_atmosphere(h_m):
 
 def speed_of_sound_m_s(planet: Planet, temperature_k):
     """a = sqrt(gamma R T), metres per second, (...) like ``temperature_k``."""
+    if isinstance(temperature_k, float | int):
+        return math.sqrt(planet.gamma * planet.gas_constant_j_kg_k * float(temperature_k))
     return np.sqrt(planet.gamma * planet.gas_constant_j_kg_k * np.asarray(temperature_k, float))
 
 
