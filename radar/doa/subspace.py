@@ -219,7 +219,8 @@ def music_2d(snapshots, array: ArrayGeometry, n_sources: int, smoothing=None, fb
 
     A ``grid_points`` x ``grid_points`` grid on the unit disc finds the K deepest minima of
     f = ||E_n^H a||^2; Newton steps on a local quadratic fit (central differences, step shrinking from a
-    grid cell to 1e-7 in direction cosine) then refine each estimate beyond the grid.
+    grid cell to 1e-7 in direction cosine: by 4 per iteration, or at once to four times the step the fit
+    proposed when that is smaller) then refine each estimate beyond the grid.
 
     Returns
     -------
@@ -293,7 +294,10 @@ def music_2d(snapshots, array: ArrayGeometry, n_sources: int, smoothing=None, fb
         u = np.where(better, u + du, u)
         v = np.where(better, v + dv, v)
         full = np.any(better & ((np.abs(du) >= h) | (np.abs(dv) >= h)), axis=-1, keepdims=True)
-        h = np.where(live & ~full, h / 4, h)
+        # shrink to a quarter, or at once to four times the step the fit proposed when that is smaller (the
+        # differences need h only a little wider than the distance left; at most 256 times per iteration)
+        near = 4.0 * np.max(np.maximum(np.abs(du), np.abs(dv)), axis=-1, keepdims=True)
+        h = np.where(live & ~full, np.maximum(np.minimum(h / 4, near), h / 256), h)
     d, _ = _uv_directions(u, v, sign)
     if return_directions:
         return d
