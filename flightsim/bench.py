@@ -290,8 +290,11 @@ class _TimedCaster:
 @stage("frame")
 def _frame(quick: bool) -> dict:
     """The whole radar frame of the shipped urban landing (propagation, IF synthesis, three estimators,
-    truth, clearance): frame time over its ray-casting time, and the simulated over the wall time of the
-    frames (the FDM stepping between them included), the realtime factor.
+    truth, clearance) over the whole descent, 100 m to touchdown (the quick run: its first 5 frames): frame
+    time over its ray-casting time, and the simulated over the wall time of the frames (the FDM stepping
+    between them included), the realtime factor; the same for the upper and the lower half of the descent
+    (``frame_upper_half_s``, ``frame_lower_half_s`` and their ``_over_rays``), since a frame near the ground,
+    among the walls' double bounces, costs several times one at the start.
 
     The ray-casting time is every ray the radar frame casts: the propagation's (beam, checks, multipath,
     occlusion) through the simulation's caster and the truth's (``agl_true_m``, ``nearest_in_beam_m``)
@@ -334,29 +337,51 @@ def _frame(quick: bool) -> dict:
         finally:
             stage_s[0] += time.perf_counter() - t
 
-    n = 5 if quick else 40
+    limit = 5 if quick else None
     frames = sim.frames()
     propagation.propagate = timed_propagate
+    # frames, wall and ray seconds of the descent's upper and lower half (AGL above and below half the first
+    # frame's)
+    halves = {"upper": [0, 0.0, 0.0], "lower": [0, 0.0, 0.0]}
     try:
         next(frames)  # warm-up: the first frame builds the beam rays and the BVHs
         timed.seconds = truth.seconds = stage_s[0] = 0.0
         t0 = time.perf_counter()
         first = last = None
-        for _ in range(n):
-            f = next(frames)
+        n = 0
+        top = None
+        t_frame, r_frame = t0, 0.0
+        for f in frames:
+            n += 1
             first = f.estimates["sim_time_s"] if first is None else first
             last = f.estimates["sim_time_s"]
+            agl = float(f.estimates.get("agl_true_m", math.nan))
+            top = agl if top is None else top
+            now, r_now = time.perf_counter(), timed.seconds + truth.seconds
+            part = halves["lower" if agl < 0.5 * top else "upper"]
+            part[0] += 1
+            part[1] += now - t_frame
+            part[2] += r_now - r_frame
+            t_frame, r_frame = now, r_now
+            if limit is not None and n >= limit:
+                break
         wall = time.perf_counter() - t0
     finally:
         propagation.propagate = untimed
         frames.close()
     sim_span = (last - first) + 1.0 / sim.cfg.radar.frame_rate_hz
     rays = timed.seconds + truth.seconds
-    return {"frame_s": wall / n, "frame_ray_s": rays / n, "frame_truth_ray_s": truth.seconds / n,
-            "frame_over_rays": wall / max(rays, 1e-12), "realtime_factor": sim_span / wall,
-            "frame_ray_stage_s": stage_s[0] / n, "frame_over_ray_stage": wall / max(stage_s[0], 1e-12),
-            "frame_rate_hz": sim.cfg.radar.frame_rate_hz, "frame_beam_rays": int(sim.settings.n_rays),
-            "frame_elements": int(sim.front.n_elements)}
+    out = {"frame_s": wall / n, "frame_ray_s": rays / n, "frame_truth_ray_s": truth.seconds / n,
+           "frame_over_rays": wall / max(rays, 1e-12), "realtime_factor": sim_span / wall,
+           "frame_ray_stage_s": stage_s[0] / n, "frame_over_ray_stage": wall / max(stage_s[0], 1e-12),
+           "frame_count": n, "frame_sim_s": sim_span}
+    for name, (k, w, r) in halves.items():
+        if k:
+            out[f"frame_{name}_half_s"] = w / k
+            out[f"frame_{name}_half_over_rays"] = w / max(r, 1e-12)
+    return out | {
+        "frame_rate_hz": sim.cfg.radar.frame_rate_hz, "frame_beam_rays": int(sim.settings.n_rays),
+        "frame_elements": int(sim.front.n_elements)}
 
 
 @stage("peer")

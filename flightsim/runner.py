@@ -29,10 +29,12 @@ import collections
 import dataclasses
 import json
 import math
+import os
 import subprocess
 import sys
 import time
 from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -236,6 +238,17 @@ class _Stop(Exception):
         self.reason = reason
 
 
+_PIPELINE_BY_DEFAULT = True
+
+
+def set_pipeline_default(enabled: bool) -> bool:
+    """Whether Simulations built without ``pipeline=`` pipeline their frame loop on two or more cores (True
+    to start with); returns the previous setting. Sweep workers, one process per core, set False."""
+    global _PIPELINE_BY_DEFAULT
+    previous, _PIPELINE_BY_DEFAULT = _PIPELINE_BY_DEFAULT, bool(enabled)
+    return previous
+
+
 class Simulation:
     """A scenario ready to run: everything fixed per scenario is built here, once.
 
@@ -243,7 +256,7 @@ class Simulation:
     telemetry table and the summary dict.
     """
 
-    def __init__(self, scenario: Scenario):
+    def __init__(self, scenario: Scenario, pipeline: bool | None = None):
         from flightsim.fdm import EARTH, FDM, MARS, SceneFrame
         from flightsim.radar_config import RadarConfig, radar_from_config
         from radar.antenna import CosinePowerPattern, two_way_half_angle_rad
@@ -255,6 +268,9 @@ class Simulation:
         if not isinstance(scenario, Scenario):
             raise UserError(f"scenario: expected a flightsim Scenario (load_scenario), got {type(scenario).__name__}")
         self.scenario = scenario
+        # the frame loop's pipelining (:meth:`_pipelined`): None decides by the cores; the telemetry is the
+        # same bit for bit either way
+        self.pipeline = pipeline
         cfg = self.cfg = scenario.config
         where = f"{scenario.source}: radar"
         seed = cfg.simulation.seed
@@ -558,7 +574,25 @@ class Simulation:
         bias = math.radians(nav.attitude_bias_deg)
         return np.array([state.roll_rad + bias + noise[0], state.pitch_rad + bias + noise[1], state.yaw_rad])
 
-    def _radar_frame(self, k: int, state, rng_nav, rng_noise) -> Frame:
+    def _frame_paths(self, state):
+        """The paths of the frame at ``state`` (the ray stage: pose, propagation, echoes beyond the design
+        range dropped). It depends on the state and the radar mode only, so the pipelined frame loop runs
+        it for the next frame while this one is processed."""
+        from radar.propagation import Pose, propagate
+        from radar.synthesis import total_delays_s
+
+        fm = self.fmcw
+        r_radar = _rotation(state.roll_rad, state.pitch_rad, state.yaw_rad) @ self.r_mount
+        cg = np.asarray(state.position_enu_m, float)
+        pose = Pose(cg, r_radar, np.asarray(state.velocity_enu_m_s, float), self.r_mount.T @ state.body_rates_rad_s)
+        paths = propagate(self.caster, self.materials, self.front, pose, self.scene.seed, self.settings)
+        # echoes from beyond the radar's design range land in the blanked start of the next ramp: not sampled
+        far = total_delays_s(fm, paths) > fm.blanking_s
+        if np.any(far):
+            paths = paths.select(~far)
+        return paths
+
+    def _radar_frame(self, k: int, state, rng_nav, rng_noise, paths=None) -> Frame:
         from radar.channel import noise_variance_w, receive
         from radar.detection import (
             boresight_tilt_rad,
@@ -573,8 +607,6 @@ class Simulation:
             range_cube,
             true_nadir_body,
         )
-        from radar.propagation import Pose, propagate
-        from radar.synthesis import total_delays_s
 
         cfg, fm = self.cfg, self.fmcw
         r_body = _rotation(state.roll_rad, state.pitch_rad, state.yaw_rad)
@@ -583,12 +615,8 @@ class Simulation:
         r_radar_est = _rotation(*att) @ self.r_mount
         cg = np.asarray(state.position_enu_m, float)
         antenna = cg + r_body @ self.antenna_offset_body_m
-        pose = Pose(cg, r_radar, np.asarray(state.velocity_enu_m_s, float), self.r_mount.T @ state.body_rates_rad_s)
-        paths = propagate(self.caster, self.materials, self.front, pose, self.scene.seed, self.settings)
-        # echoes from beyond the radar's design range land in the blanked start of the next ramp: not sampled
-        far = total_delays_s(fm, paths) > fm.blanking_s
-        if np.any(far):
-            paths = paths.select(~far)
+        if paths is None:
+            paths = self._frame_paths(state)
         x = receive(fm, paths, self.receiver, rng_noise, n_ramps=self.ramps)
         row: dict = {"frame": k, "sim_time_s": float(state.time_s), "east_m": antenna[0], "north_m": antenna[1],
                      "up_m": antenna[2], "roll_rad": state.roll_rad, "pitch_rad": state.pitch_rad,
@@ -811,6 +839,11 @@ class Simulation:
         from flightsim.fdm import DivergedError
 
         keep_freed_memory()  # the frames' numpy temporaries reuse freed memory instead of faulting in pages
+        # one BLAS thread while the frames run (restored when they end): the frames' matrices are small, and
+        # an idle OpenBLAS thread spins on the core the synthesis's second transform thread needs
+        from threadpoolctl import threadpool_limits
+
+        blas = threadpool_limits(limits=1, user_api="blas")
 
         duration = self.cfg.simulation.duration_s if duration_s is None else duration_s
         rng_nav = np.random.default_rng(self._nav_seed)
@@ -828,20 +861,53 @@ class Simulation:
         k = 0
         next_t = None
         pending = None  # the state of the next frame, waiting for its ramps to be flown
+        pipelined = self._pipelined()
+        # pipelined: a frame's ray stage starts in a worker thread as the frame falls due, and the frame is
+        # processed (synthesis, estimators) once the next frame has fallen due and its ray stage is under way
+        # beside it. The FDM flies no differently (nothing the frames compute feeds back into it), and every
+        # end is decided in the serial order: a frame flown before an end is processed before it.
+        pool = ThreadPoolExecutor(1, thread_name_prefix="ray-stage") if pipelined else None
+        threads_before = None
+        if pipelined:
+            from radar.synthesis import set_threads
+
+            threads_before = set_threads(1)  # the second core runs the ray stage, not a transform thread
+        pending_fut = None
+        ready = None  # pipelined: (k, state, future) of a frame flown and not yet processed
+
+        def start(state):
+            return pool.submit(self._frame_paths, state) if pool is not None else None
+
+        def measure(k_, state, fut):
+            return self._measure(k_, state, rng_nav, rng_noise, None if fut is None else fut.result())
+
+        def ended():
+            return self.end_reason in ("crash", "touchdown")
+
         try:
             while True:
                 try:
                     s = next(flight)
                 except StopIteration as stop:
+                    if ready is not None:
+                        yield measure(*ready)
+                        ready = None
+                        if ended():
+                            break
                     if pending is not None:
-                        yield self._measure(k, pending, rng_nav, rng_noise)
+                        yield measure(k, pending, pending_fut)
                     if stop.value == "touchdown" and self.end_reason == "duration":
                         self._set_touchdown(s)
                         self.end_reason = "touchdown"
                     break
                 if s.time_s > duration + 1e-9:
+                    if ready is not None:
+                        yield measure(*ready)
+                        ready = None
+                        if ended():
+                            break
                     if pending is not None:
-                        yield self._measure(k, pending, rng_nav, rng_noise)
+                        yield measure(k, pending, pending_fut)
                     break
                 # a pending frame is measured once its ramps are flown, or at the latest when the next frame
                 # falls due (ramps that fill the frame to within one FDM step)
@@ -849,12 +915,20 @@ class Simulation:
                                                  or s.time_s + 1e-9 >= next_t)
                 crash = self._crashed(s)
                 if flown:
-                    yield self._measure(k, pending, rng_nav, rng_noise)
+                    if pipelined:
+                        ready = (k, pending, pending_fut)
+                    else:
+                        yield measure(k, pending, None)
                     k += 1
-                    pending = None
-                    if self.end_reason in ("crash", "touchdown"):
+                    pending = pending_fut = None
+                    if ended():
                         break
                 if crash is not None:
+                    if ready is not None:  # the frame flown before the crash comes first
+                        yield measure(*ready)
+                        ready = None
+                        if ended():
+                            break
                     self.crash = crash
                     self.end_reason = "crash"
                     self.end_events.append((crash["time_s"], "ERROR", f"crash at t = {crash['time_s']:.2f} s into "
@@ -865,18 +939,48 @@ class Simulation:
                 if s.time_s + 1e-9 < next_t:
                     continue
                 pending = s
+                pending_fut = start(s)
                 next_t += self.frame_dt_s
+                if ready is not None:  # processed while the new frame's ray stage runs
+                    yield measure(*ready)
+                    ready = None
+                    if ended():
+                        break
         except DivergedError as err:
-            self.end_reason = "diverged"
-            self.diverged = str(err)
+            if ready is not None:
+                yield measure(*ready)
+                ready = None
+            if not ended():
+                self.end_reason = "diverged"
+                self.diverged = str(err)
         finally:
+            if pool is not None:
+                pool.shutdown(wait=True, cancel_futures=True)
+                set_threads(threads_before)
+            blas.restore_original_limits()
             if self.modes:  # the Simulation's radar is mode 0 again between runs
                 self._use_mode(0)
 
-    def _measure(self, k: int, s, rng_nav, rng_noise) -> Frame:
-        """Radar frame ``k`` at state ``s`` (in the radar mode it selects), with its contact check."""
+    def _pipelined(self) -> bool:
+        """Whether the frame loop runs the next frame's ray stage beside this frame's processing: with two
+        cores or more (unless :func:`set_pipeline_default` turned that off, as sweep workers do), never when a
+        radar mode (chosen from the previous frame's estimate) decides the next frame's radar; ``self.pipeline``
+        True or False overrides the cores."""
+        if self.pipeline is not None:
+            return bool(self.pipeline) and not self.modes
+        if not _PIPELINE_BY_DEFAULT:
+            return False
+        try:
+            cores = len(os.sched_getaffinity(0))
+        except (AttributeError, OSError):
+            cores = os.cpu_count() or 1
+        return cores >= 2 and not self.modes
+
+    def _measure(self, k: int, s, rng_nav, rng_noise, paths=None) -> Frame:
+        """Radar frame ``k`` at state ``s`` (in the radar mode it selects), with its contact check; ``paths``
+        when its ray stage has run already."""
         mode_events = self._select_mode(k, s) if self.modes else []
-        f = self._radar_frame(k, s, rng_nav, rng_noise)
+        f = self._radar_frame(k, s, rng_nav, rng_noise, paths)
         if self.modes:
             f.estimates["radar_mode"] = self._mode
             self._mode_agl_m = f.estimates["agl_slant_corrected_m"]

@@ -464,12 +464,18 @@ def scenario_task(scenario_path: str, overrides: dict[str, Any], seed: int, out_
 
 
 def _limit_threads_once() -> None:
-    """One BLAS/OpenMP thread in this worker process (workers are processes: they scale, threads fight)."""
+    """One BLAS/OpenMP thread, one synthesis thread and no pipelined frame loop in this worker process
+    (workers are processes: they scale, threads fight)."""
     global _THREADS_LIMITED
     if not _THREADS_LIMITED:
         from threadpoolctl import threadpool_limits
 
+        from flightsim.runner import set_pipeline_default
+        from radar.synthesis import set_threads
+
         threadpool_limits(limits=1)
+        set_threads(1)
+        set_pipeline_default(False)
         _THREADS_LIMITED = True
 
 
@@ -726,9 +732,15 @@ def _iter_cluster(client: Any, sweep: Sweep, runs: list[Run], out_dir: str) -> I
 def _iter_local(sweep: Sweep, runs: list[Run], out_dir: str) -> Iterator[dict[str, Any]]:
     from threadpoolctl import threadpool_limits
 
-    with threadpool_limits(limits=1):
-        for run in runs:
-            yield execute_run(sweep.task, sweep.base, run.to_dict(), out_dir, False)
+    from radar.synthesis import set_threads
+
+    previous = set_threads(1)
+    try:
+        with threadpool_limits(limits=1):
+            for run in runs:
+                yield execute_run(sweep.task, sweep.base, run.to_dict(), out_dir, False)
+    finally:
+        set_threads(previous)
 
 
 @dataclass(frozen=True)

@@ -81,9 +81,11 @@ from its noise.
 from __future__ import annotations
 
 import math
+import os
 import threading
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 
 import finufft
 import numpy as np
@@ -102,6 +104,53 @@ _EXACT_CHUNK = 1 << 22  # complex samples per chunk of the exact sum (64 MiB)
 # Type-1 NUFFT plans and Taylor powers mu^(2p), fixed for a sample count and a term count, kept per thread
 # (a finufft plan holds its points between setpts and execute, so threads must not share one).
 _LOCAL = threading.local()
+
+
+_THREADS: int | None = None  # None: the cores this process may run on, at most _MAX_THREADS
+_MAX_THREADS = 4
+_MIN_PATHS_THREADED = 1  # fewer paths in a call than this: the transforms run in the caller's thread
+_POOL: tuple[int, ThreadPoolExecutor] | None = None
+_POOL_LOCK = threading.Lock()
+
+
+def set_threads(n: int | None) -> int | None:
+    """Threads for the fast synthesis's transforms (``None``: the cores this process may use, at most 4);
+    returns the previous setting. Sweep workers, one process per core, set 1."""
+    global _THREADS
+    if n is not None and (isinstance(n, bool) or not isinstance(n, int) or n < 1):
+        raise ConfigError(f"threads: must be a positive integer or None, got {n!r}")
+    previous, _THREADS = _THREADS, n
+    return previous
+
+
+def synthesis_threads() -> int:
+    """The number of threads the fast synthesis's transforms use now."""
+    if _THREADS is not None:
+        return _THREADS
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    return max(1, min(cores, _MAX_THREADS))
+
+
+def _pool(n_jobs: int, n_paths: int) -> ThreadPoolExecutor | None:
+    """The shared pool of transform threads, or None to run them in the caller's thread (one thread set,
+    one job, few paths, or a call from a pool thread itself)."""
+    global _POOL
+    n = synthesis_threads()
+    if n <= 1 or n_jobs <= 1 or n_paths < _MIN_PATHS_THREADED or getattr(_LOCAL, "in_pool", False):
+        return None
+    with _POOL_LOCK:
+        if _POOL is None or _POOL[0] != n:
+            if _POOL is not None:
+                _POOL[1].shutdown(wait=False)
+            _POOL = (n, ThreadPoolExecutor(n, thread_name_prefix="synthesis", initializer=_mark_pool_thread))
+        return _POOL[1]
+
+
+def _mark_pool_thread() -> None:
+    _LOCAL.in_pool = True
 
 
 def _nufft_plan(n_modes: int, n_trans: int, eps: float) -> finufft.Plan:
@@ -413,11 +462,14 @@ def _fast(out, params, tau, tau_dot, amp, bounds, first_ramp, nufft_eps, max_err
             sl = slice(bounds[e], bounds[e + 1])
             jobs.append((i, r, n_terms[i], float(eps[i]), x[sl], terms[: n_terms[i], sl]))
 
-    results = []
-    for _, _, n_terms_k, eps_k, xe, we in jobs:
+    def transform(job):
+        _, _, n_terms_k, eps_k, xe, we = job
         plan = _nufft_plan(n, n_terms_k, eps_k)
         plan.setpts(xe)
-        results.append(plan.execute(np.ascontiguousarray(we) if n_terms_k > 1 else np.ascontiguousarray(we[0])))
+        return plan.execute(np.ascontiguousarray(we) if n_terms_k > 1 else np.ascontiguousarray(we[0]))
+
+    pool = _pool(len(jobs), len(tau))
+    results = list(pool.map(transform, jobs)) if pool is not None else [transform(job) for job in jobs]
     for (i, r, n_terms_k, _, _, _), f in zip(jobs, results, strict=True):
         out[live[i], r] = f if n_terms_k == 1 else np.einsum("pn,pn->n", f, _taylor_powers(n, n_terms_k))
     chirped = q0 != 0.0

@@ -236,3 +236,38 @@ def test_serve_web_serves_the_viewer_and_the_recording_until_ctrl_c(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["end_reason"] == "duration"
     assert summary["frames"] == read_telemetry(out).num_rows >= 1
+
+
+def _telemetry_of(sim: Simulation) -> tuple[list[dict], str, dict | None]:
+    rows = [f.estimates for f in sim.frames()]
+    return rows, sim.end_reason, sim.crash
+
+
+@pytest.mark.parametrize("case", ["urban", "crash", "touchdown"])
+def test_pipelined_frame_loop_gives_the_serial_telemetry_bit_for_bit(case):
+    """The pipelined loop (the next frame's ray stage in a worker beside this frame's processing) against
+    the serial one: the same frames, the same numbers, the same end (an urban descent among buildings,
+    a glider's crash between frames, a multirotor's touchdown)."""
+    from pathlib import Path
+
+    from flightsim.scenario import load_scenario
+    from tests.flightsim.test_crash import glider_into_the_plain
+
+    def build(pipeline):
+        if case == "urban":
+            path = Path(__file__).resolve().parents[2] / "scenarios" / "earth_landing_urban.toml"
+            return Simulation(load_scenario(path, overrides=["simulation.duration_s=12.0",
+                                                             "processing.n_rays=1024"]), pipeline=pipeline)
+        if case == "crash":
+            return Simulation(scenario_from_dict(glider_into_the_plain()), pipeline=pipeline)
+        data = hover_data(duration_s=10.0)  # from 2 m at 1 m/s onto the ground
+        data["aircraft"] = {"model": "earth_quad", "initial": {"position_enu_m": [0.0, 0.0, 2.0]},
+                            "plan": [{"type": "vertical_descent", "rate_m_s": 1.0}]}
+        return Simulation(scenario_from_dict(data), pipeline=pipeline)
+
+    assert build(True)._pipelined() and not build(False)._pipelined()
+    serial, piped = _telemetry_of(build(False)), _telemetry_of(build(True))
+    assert len(serial[0]) == len(piped[0]) > 3
+    assert all(_same(x, y) for x, y in zip(serial[0], piped[0], strict=True))
+    assert serial[1:] == piped[1:]
+    assert serial[1] == {"urban": "duration", "crash": "crash", "touchdown": "touchdown"}[case]
