@@ -108,7 +108,6 @@ _LOCAL = threading.local()
 
 _THREADS: int | None = None  # None: the cores this process may run on, at most _MAX_THREADS
 _MAX_THREADS = 4
-_MIN_PATHS_THREADED = 1  # fewer paths in a call than this: the transforms run in the caller's thread
 _POOL: tuple[int, ThreadPoolExecutor] | None = None
 _POOL_LOCK = threading.Lock()
 
@@ -134,12 +133,12 @@ def synthesis_threads() -> int:
     return max(1, min(cores, _MAX_THREADS))
 
 
-def _pool(n_jobs: int, n_paths: int) -> ThreadPoolExecutor | None:
+def _pool(n_jobs: int) -> ThreadPoolExecutor | None:
     """The shared pool of transform threads, or None to run them in the caller's thread (one thread set,
-    one job, few paths, or a call from a pool thread itself)."""
+    one job, or a call from a pool thread itself)."""
     global _POOL
     n = synthesis_threads()
-    if n <= 1 or n_jobs <= 1 or n_paths < _MIN_PATHS_THREADED or getattr(_LOCAL, "in_pool", False):
+    if n <= 1 or n_jobs <= 1 or getattr(_LOCAL, "in_pool", False):
         return None
     with _POOL_LOCK:
         if _POOL is None or _POOL[0] != n:
@@ -424,8 +423,10 @@ def _fast(out, params, tau, tau_dot, amp, bounds, first_ramp, nufft_eps, max_err
 
     Everything but the transforms is done for all paths at once, ramp by ramp: the tones, the weights and
     their Taylor terms, each element's shared chirp, tolerance and term count (reductions over the
-    element's slice); then one transform per element and ramp with its Taylor terms batched; then the
-    terms are summed and the shared chirps applied for all elements at once."""
+    element's slice); then one transform per element and ramp with its Taylor terms batched, spread over
+    :func:`set_threads` threads (finufft releases the GIL; each transform has its own output, so the samples
+    do not depend on the thread count); then the terms are summed and the shared chirps applied for all
+    elements at once."""
     _, n_ramps, n = out.shape
     fs = params.sample_rate_hz
     half = n // 2  # finufft's mode order for modeord=0: m = -N//2 .. N - 1 - N//2
@@ -468,7 +469,7 @@ def _fast(out, params, tau, tau_dot, amp, bounds, first_ramp, nufft_eps, max_err
         plan.setpts(xe)
         return plan.execute(np.ascontiguousarray(we) if n_terms_k > 1 else np.ascontiguousarray(we[0]))
 
-    pool = _pool(len(jobs), len(tau))
+    pool = _pool(len(jobs))
     results = list(pool.map(transform, jobs)) if pool is not None else [transform(job) for job in jobs]
     for (i, r, n_terms_k, _, _, _), f in zip(jobs, results, strict=True):
         out[live[i], r] = f if n_terms_k == 1 else np.einsum("pn,pn->n", f, _taylor_powers(n, n_terms_k))

@@ -281,3 +281,30 @@ def test_phasors_from_the_table_match_the_exponential():
     got = _cis_cycles(phase)
     assert np.max(np.abs(got - np.exp(2j * np.pi * phase))) < 2e-15
     assert np.max(np.abs(np.abs(got) - 1.0)) < 2e-15
+
+
+def test_fast_synthesis_is_the_same_on_one_and_on_two_threads():
+    """The transforms (one per element and ramp) spread over threads write their own outputs: the samples
+    are bit for bit those of one thread."""
+    from radar import synthesis
+
+    rng = np.random.default_rng(21)
+    params = FMCWParams(carrier_hz=4.3e9, sweep_bandwidth_hz=200e6, modulation_hz=300.0, sample_rate_hz=1e6,
+                        sampling="iq", samples_per_ramp=512)
+    k, n_el = 3000, 6
+    paths = PathSet(n_elements=n_el, element=rng.integers(0, n_el, k),
+                    delay_s=2.0 * rng.uniform(20.0, 120.0, k) / 299_792_458.0,
+                    delay_rate=-2.0 * rng.uniform(0.0, 4.0, k) / 299_792_458.0,
+                    amplitude=rng.standard_normal(k) + 1j * rng.standard_normal(k))
+    before = synthesis.set_threads(1)
+    try:
+        one = beat_signal(params, paths, n_ramps=2)
+        synthesis.set_threads(2)
+        assert synthesis.synthesis_threads() == 2
+        two = beat_signal(params, paths, n_ramps=2)
+    finally:
+        synthesis.set_threads(before)
+    assert np.array_equal(one, two)
+    assert np.max(np.abs(one)) > 0
+    with pytest.raises(ConfigError, match="threads"):
+        synthesis.set_threads(0)
