@@ -12,6 +12,7 @@ import os
 import platform
 import statistics
 import tempfile
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -267,9 +268,15 @@ class _TimedCaster:
         self._caster = caster
         self.seconds = 0.0
         self.active = active
+        self._local = threading.local()  # this thread's share of ``seconds`` (the pipelined loop has two)
 
     def __getattr__(self, name):
         return getattr(self._caster, name)
+
+    @property
+    def thread_seconds(self) -> float:
+        """The seconds timed in the calling thread."""
+        return getattr(self._local, "seconds", 0.0)
 
     def _timed(self, func, *args, **kwargs):
         if not self.active:
@@ -278,7 +285,9 @@ class _TimedCaster:
         try:
             return func(*args, **kwargs)
         finally:
-            self.seconds += time.perf_counter() - t0
+            dt = time.perf_counter() - t0
+            self.seconds += dt
+            self._local.seconds = self.thread_seconds + dt
 
     def cast(self, origins, directions, *args, **kwargs):
         return self._timed(self._caster.cast, origins, directions, *args, **kwargs)
@@ -327,15 +336,17 @@ def _frame(quick: bool) -> dict:
     # hits into paths), the stage ray_efficiency measures; the runner looks it up at every frame
     import radar.propagation as propagation
 
-    stage_s = [0.0]
+    # each ray-stage call's time and the ray seconds inside it, in frame order (the pipelined loop runs them
+    # in its worker, one at a time): frame j's are calls[j], whatever the worker does after the last frame
+    calls: list[tuple[float, float]] = []
     untimed = propagation.propagate
 
     def timed_propagate(*args, **kwargs):
-        t = time.perf_counter()
+        t, r = time.perf_counter(), timed.thread_seconds
         try:
             return untimed(*args, **kwargs)
         finally:
-            stage_s[0] += time.perf_counter() - t
+            calls.append((time.perf_counter() - t, timed.thread_seconds - r))
 
     limit = 5 if quick else None
     frames = sim.frames()
@@ -343,38 +354,46 @@ def _frame(quick: bool) -> dict:
     # frames, wall and ray seconds of the descent's upper and lower half (AGL above and below half the first
     # frame's)
     halves = {"upper": [0, 0.0, 0.0], "lower": [0, 0.0, 0.0]}
+    agls, truth_s = [], []
     try:
-        next(frames)  # warm-up: the first frame builds the beam rays and the BVHs
-        timed.seconds = truth.seconds = stage_s[0] = 0.0
+        next(frames)  # warm-up (frame 0): the first frame builds the beam rays and the BVHs
+        truth.seconds = 0.0
         t0 = time.perf_counter()
         first = last = None
         n = 0
-        top = None
-        t_frame, r_frame = t0, 0.0
+        t_frame = t0
+        walls = []
         for f in frames:
             n += 1
             first = f.estimates["sim_time_s"] if first is None else first
             last = f.estimates["sim_time_s"]
-            agl = float(f.estimates.get("agl_true_m", math.nan))
-            top = agl if top is None else top
-            now, r_now = time.perf_counter(), timed.seconds + truth.seconds
-            part = halves["lower" if agl < 0.5 * top else "upper"]
-            part[0] += 1
-            part[1] += now - t_frame
-            part[2] += r_now - r_frame
-            t_frame, r_frame = now, r_now
+            agls.append(float(f.estimates.get("agl_true_m", math.nan)))
+            now = time.perf_counter()
+            walls.append(now - t_frame)
+            truth_s.append(truth.seconds)
+            t_frame = now
             if limit is not None and n >= limit:
                 break
         wall = time.perf_counter() - t0
     finally:
         propagation.propagate = untimed
         frames.close()
+    frame_calls = calls[1:n + 1]  # frames 1..n (0 was the warm-up)
+    stage = sum(c[0] for c in frame_calls)
+    truth_per = np.diff(np.concatenate([[0.0], truth_s]))
+    ray_per = np.array([c[1] for c in frame_calls]) + truth_per
+    top = agls[0]
+    for j in range(n):
+        part = halves["lower" if agls[j] < 0.5 * top else "upper"]
+        part[0] += 1
+        part[1] += walls[j]
+        part[2] += ray_per[j]
     sim_span = (last - first) + 1.0 / sim.cfg.radar.frame_rate_hz
-    rays = timed.seconds + truth.seconds
+    rays = float(np.sum(ray_per))
     out = {"frame_s": wall / n, "frame_ray_s": rays / n, "frame_truth_ray_s": truth.seconds / n,
            "frame_over_rays": wall / max(rays, 1e-12), "realtime_factor": sim_span / wall,
-           "frame_ray_stage_s": stage_s[0] / n, "frame_over_ray_stage": wall / max(stage_s[0], 1e-12),
-           "frame_count": n, "frame_sim_s": sim_span}
+           "frame_ray_stage_s": stage / n, "frame_over_ray_stage": wall / max(stage, 1e-12),
+           "frame_count": n, "frame_sim_s": sim_span, "frame_pipelined": bool(sim._pipelined())}
     for name, (k, w, r) in halves.items():
         if k:
             out[f"frame_{name}_half_s"] = w / k

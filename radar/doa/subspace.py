@@ -285,10 +285,10 @@ def music_2d(snapshots, array: ArrayGeometry, n_sources: int, smoothing=None, fb
             hvv = (fv_p - 2 * f0 + fv_m) / h**2
             huv = (fpp + fmm + 2 * f0 - fu_p - fu_m - fv_p - fv_m) / (2 * h**2)
             det = huu * hvv - huv**2
-        ok = np.isfinite(det) & (det > 0) & (huu > 0) & live
-        safe = np.where(ok, det, 1.0)
-        du = np.where(ok, -(hvv * gu - huv * gv) / safe, 0.0)
-        dv = np.where(ok, -(huu * gv - huv * gu) / safe, 0.0)
+            ok = np.isfinite(det) & (det > 0) & (huu > 0) & live
+            safe = np.where(ok, det, 1.0)
+            du = np.where(ok, -(hvv * gu - huv * gv) / safe, 0.0)
+            dv = np.where(ok, -(huu * gv - huv * gu) / safe, 0.0)
         du, dv = np.clip(du, -h, h), np.clip(dv, -h, h)
         better = (f(u + du, v + dv) <= f0) & live
         u = np.where(better, u + du, u)

@@ -2,6 +2,7 @@
 
 import json
 import math
+import os
 
 from flightsim.cli import main
 
@@ -21,7 +22,9 @@ def test_bench_quick_json_keys_are_finite(capsys):
         assert math.isfinite(result[key]) and result[key] > 0, key
     # the frame's ray casting holds the truth rays (nearest_in_beam_m's 1 089 and more) beside propagation's
     assert result["frame_truth_ray_s"] < result["frame_ray_s"] < result["frame_s"]
-    # the ray stage (propagation) holds propagation's rays and is part of the frame
-    assert result["frame_ray_s"] - result["frame_truth_ray_s"] < result["frame_ray_stage_s"] < result["frame_s"]
+    # the ray stage (propagation) holds propagation's rays; pipelined, it runs beside the rest of the frame,
+    # so it may take longer than the frame's wall time
+    assert result["frame_ray_s"] - result["frame_truth_ray_s"] < result["frame_ray_stage_s"]
+    assert result["frame_count"] == 5 and result["frame_pipelined"] == (len(os.sched_getaffinity(0)) >= 2)
     assert result["frame_beam_rays"] == 4096 and result["frame_elements"] == 10
     assert {g["key"] for g in result["goals"]} >= {"ray_efficiency", "synthesis_speedup", "realtime_factor"}
