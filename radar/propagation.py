@@ -64,6 +64,7 @@ import numpy as np
 
 from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.errors import ConfigError
+from radar.numeric import cis
 from radar.paths import TARGET_CLASSES, PathSet, target_class_index
 
 EPSILON_0_F_M = 8.854_187_8128e-12
@@ -674,16 +675,23 @@ def _sigma0(materials, mat_ids: np.ndarray, theta: np.ndarray) -> np.ndarray:
     return out
 
 
+def _fresnel_one(cos_incidence: np.ndarray, permittivity: complex, polarization: str) -> np.ndarray:
+    """One of :func:`fresnel_coefficients`' two coefficients (the same expression), without the other's cost."""
+    c = np.clip(np.asarray(cos_incidence, dtype=float), 0.0, 1.0)
+    root = np.sqrt(permittivity - (1.0 - c**2) + 0j)
+    if polarization == "te":
+        return (c - root) / (c + root)
+    return -((permittivity * c - root) / (permittivity * c + root))
+
+
 def _gamma(materials, mat_ids, cos_inc, polarization):
     present = _material_ids(mat_ids)
     if len(present) == 1:
-        te, tm = fresnel_coefficients(cos_inc, materials[int(present[0])].permittivity)
-        return np.asarray(te if polarization == "te" else tm, dtype=complex)
+        return np.asarray(_fresnel_one(cos_inc, materials[int(present[0])].permittivity, polarization), dtype=complex)
     out = np.zeros(len(mat_ids), dtype=complex)
     for mid in present:
         sel = mat_ids == mid
-        te, tm = fresnel_coefficients(cos_inc[sel], materials[int(mid)].permittivity)
-        out[sel] = te if polarization == "te" else tm
+        out[sel] = _fresnel_one(cos_inc[sel], materials[int(mid)].permittivity, polarization)
     return out
 
 
@@ -826,7 +834,7 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
     cls = _class_of(materials, sc.material)
     obj_k = sc.object[s_idx]
     parts.append(dict(element=e_idx, delay_s=(rt_k + rr) / c, delay_rate=rate,
-                      amplitude=np.sqrt(power) * np.exp(1j * sc.phase_rad)[s_idx], direction=vr @ rot,
+                      amplitude=np.sqrt(power) * cis(sc.phase_rad)[s_idx], direction=vr @ rot,
                       bounces=np.ones(len(s_idx), np.int64), target_class=cls[s_idx], object_id=obj_k,
                       point=_rows(sc.position, s_idx),
                       is_los=(obj_k == below_obj) & (rt_k - below_h <= settings.los_range_m)))
@@ -904,7 +912,7 @@ def _specular_single(counter, materials, front, refl, spec, tx, rx, v_tx, v_rx, 
     rate = (_dot(u_img, t_img_v) - _dot(u_img, v_rx[ee])) / SPEED_OF_LIGHT_M_S
     los = (refl.object[jj] == below_obj) & (r_tq - below_h <= settings.los_range_m)
     return dict(element=ee[good], delay_s=length[good] / SPEED_OF_LIGHT_M_S, delay_rate=rate[good],
-                amplitude=np.sqrt(power[good]) * np.exp(1j * np.angle(gam[good])), direction=u_eq[good] @ rot,
+                amplitude=np.sqrt(power[good]) * cis(np.angle(gam[good])), direction=u_eq[good] @ rot,
                 bounces=np.ones(good.sum(), np.int64), target_class=_class_of(materials, refl.material[jj][good]),
                 object_id=refl.object[jj][good], point=q[good], is_los=los[good])
 
@@ -979,7 +987,7 @@ def _double_specular(counter, materials, front, refl, spec, tx, rx, v_tx, v_rx, 
     rate = (-_dot(u_l, v_tx[None, :]) + _dot(u_l, v_img)) / c
     live = power > 0
     return dict(element=ee[idx][live], delay_s=(length / c)[live], delay_rate=rate[live],
-                amplitude=(np.sqrt(power) * np.exp(1j * np.angle(gam_a * gam_b)))[live], direction=(u_e2 @ rot)[live],
+                amplitude=(np.sqrt(power) * cis(np.angle(gam_a * gam_b)))[live], direction=(u_e2 @ rot)[live],
                 bounces=np.full(int(live.sum()), 2, np.int64),
                 target_class=_class_of(materials, refl.material[jb[idx]][live]),
                 object_id=refl.object[jb[idx]][live], point=q2[idx][live], is_los=np.zeros(int(live.sum()), bool))
@@ -1085,7 +1093,7 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
             rate = (rate_in[gk] - vr_vrx[col]) / c
             phase = sc.phase_rad[ss] + np.angle(gam)
             out.append(dict(element=ee[live], delay_s=((r_img + r_er) / c)[live], delay_rate=rate[live],
-                            amplitude=(np.sqrt(power) * np.exp(1j * phase))[live],
+                            amplitude=np.sqrt(power[live]) * cis(phase[live]),
                             direction=_rows(u_er, live) @ rot, bounces=np.full(len(live), 2, np.int64),
                             target_class=_class_of(materials, sc.material[ss][live]),
                             object_id=sc.object[ss][live], point=_rows(sc.position, ss[live]),
@@ -1154,7 +1162,7 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
             rate = (-vt_vtx[ss] + _dot(u_img, v_img)) / c
             phase = sc.phase_rad[ss] + np.angle(gam)
             out.append(dict(element=ee[live], delay_s=((rt[ss] + r_img) / c)[live], delay_rate=rate[live],
-                            amplitude=(np.sqrt(power) * np.exp(1j * phase))[live],
+                            amplitude=np.sqrt(power[live]) * cis(phase[live]),
                             direction=_rows(u_eq, live) @ rot, bounces=np.full(len(live), 2, np.int64),
                             target_class=_class_of(materials, refl.material[jj][live]),
                             object_id=refl.object[jj][live], point=_rows(q, live),
