@@ -29,7 +29,6 @@ import collections
 import dataclasses
 import json
 import math
-import os
 import subprocess
 import sys
 import time
@@ -884,16 +883,21 @@ class Simulation:
         def ended():
             return self.end_reason in ("crash", "touchdown")
 
+        def flush():
+            """The frame flown and not yet processed, if any (pipelined)."""
+            nonlocal ready
+            if ready is not None:
+                job, ready = ready, None
+                yield measure(*job)
+
         try:
             while True:
                 try:
                     s = next(flight)
                 except StopIteration as stop:
-                    if ready is not None:
-                        yield measure(*ready)
-                        ready = None
-                        if ended():
-                            break
+                    yield from flush()
+                    if ended():
+                        break
                     if pending is not None:
                         yield measure(k, pending, pending_fut)
                     if stop.value == "touchdown" and self.end_reason == "duration":
@@ -901,11 +905,9 @@ class Simulation:
                         self.end_reason = "touchdown"
                     break
                 if s.time_s > duration + 1e-9:
-                    if ready is not None:
-                        yield measure(*ready)
-                        ready = None
-                        if ended():
-                            break
+                    yield from flush()
+                    if ended():
+                        break
                     if pending is not None:
                         yield measure(k, pending, pending_fut)
                     break
@@ -924,11 +926,9 @@ class Simulation:
                     if ended():
                         break
                 if crash is not None:
-                    if ready is not None:  # the frame flown before the crash comes first
-                        yield measure(*ready)
-                        ready = None
-                        if ended():
-                            break
+                    yield from flush()  # the frame flown before the crash comes first
+                    if ended():
+                        break
                     self.crash = crash
                     self.end_reason = "crash"
                     self.end_events.append((crash["time_s"], "ERROR", f"crash at t = {crash['time_s']:.2f} s into "
@@ -941,15 +941,11 @@ class Simulation:
                 pending = s
                 pending_fut = start(s)
                 next_t += self.frame_dt_s
-                if ready is not None:  # processed while the new frame's ray stage runs
-                    yield measure(*ready)
-                    ready = None
-                    if ended():
-                        break
+                yield from flush()  # processed while the new frame's ray stage runs
+                if ended():
+                    break
         except DivergedError as err:
-            if ready is not None:
-                yield measure(*ready)
-                ready = None
+            yield from flush()
             if not ended():
                 self.end_reason = "diverged"
                 self.diverged = str(err)
@@ -968,13 +964,9 @@ class Simulation:
         True or False overrides the cores."""
         if self.pipeline is not None:
             return bool(self.pipeline) and not self.modes
-        if not _PIPELINE_BY_DEFAULT:
-            return False
-        try:
-            cores = len(os.sched_getaffinity(0))
-        except (AttributeError, OSError):
-            cores = os.cpu_count() or 1
-        return cores >= 2 and not self.modes
+        from radar.numeric import available_cores
+
+        return _PIPELINE_BY_DEFAULT and available_cores() >= 2 and not self.modes
 
     def _measure(self, k: int, s, rng_nav, rng_noise, paths=None) -> Frame:
         """Radar frame ``k`` at state ``s`` (in the radar mode it selects), with its contact check; ``paths``

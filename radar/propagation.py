@@ -91,12 +91,7 @@ def fresnel_coefficients(cos_incidence: np.ndarray, permittivity: complex) -> tu
     plane of incidence; both -> -1 at grazing incidence, and Gamma_TE = Gamma_TM at normal incidence up to
     the sign convention (here both equal (1 - sqrt eps) / (1 + sqrt eps) there).
     """
-    c = np.clip(np.asarray(cos_incidence, dtype=float), 0.0, 1.0)
-    s2 = 1.0 - c**2
-    root = np.sqrt(permittivity - s2 + 0j)
-    te = (c - root) / (c + root)
-    tm = (permittivity * c - root) / (permittivity * c + root)
-    return te, -tm
+    return _fresnel_one(cos_incidence, permittivity, "te"), _fresnel_one(cos_incidence, permittivity, "tm")
 
 
 @dataclass(frozen=True)
@@ -676,7 +671,7 @@ def _sigma0(materials, mat_ids: np.ndarray, theta: np.ndarray) -> np.ndarray:
 
 
 def _fresnel_one(cos_incidence: np.ndarray, permittivity: complex, polarization: str) -> np.ndarray:
-    """One of :func:`fresnel_coefficients`' two coefficients (the same expression), without the other's cost."""
+    """Gamma_TE or Gamma_TM of :func:`fresnel_coefficients` alone (the propagation uses one polarization)."""
     c = np.clip(np.asarray(cos_incidence, dtype=float), 0.0, 1.0)
     root = np.sqrt(permittivity - (1.0 - c**2) + 0j)
     if polarization == "te":

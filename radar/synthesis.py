@@ -81,7 +81,6 @@ from its noise.
 from __future__ import annotations
 
 import math
-import os
 import threading
 import time
 from collections.abc import Callable
@@ -91,7 +90,7 @@ import finufft
 import numpy as np
 
 from radar.errors import ConfigError
-from radar.numeric import cis
+from radar.numeric import available_cores, cis
 from radar.paths import PathSet, target_class_index
 from radar.waveform import FMCWParams
 
@@ -126,11 +125,7 @@ def synthesis_threads() -> int:
     """The number of threads the fast synthesis's transforms use now."""
     if _THREADS is not None:
         return _THREADS
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        cores = os.cpu_count() or 1
-    return max(1, min(cores, _MAX_THREADS))
+    return max(1, min(available_cores(), _MAX_THREADS))
 
 
 def _pool(n_jobs: int) -> ThreadPoolExecutor | None:

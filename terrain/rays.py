@@ -185,6 +185,9 @@ class RayCaster:
             self._embree = RayMeshIntersector(mesh, scale_to_box=True)._scene
             self._origin_tile = np.zeros(0)
             self._down_start = np.zeros((1, 3), dtype=np.float32)
+            # Embree's frame (origin, scale) as floats, for distance_down's scalar start point
+            self._frame_origin = tuple(float(v) for v in self._embree.origin)
+            self._frame_scale = float(self._embree.scale)
             self._down_dir = np.array([[0.0, 0.0, -1.0]], dtype=np.float32)
         else:
             import fcl
@@ -228,12 +231,10 @@ class RayCaster:
         if not (math.isfinite(x_m) and math.isfinite(y_m) and math.isfinite(z_m)):
             raise TerrainError(f"origin: non-finite point ({x_m!r}, {y_m!r}, {z_m!r})")
         if self.backend == "embree":
-            wrap = self._embree
-            ox, oy, oz = (float(v) for v in wrap.origin)
-            k = float(wrap.scale)
+            (ox, oy, oz), k = self._frame_origin, self._frame_scale
             start = self._down_start
             start[0, 0], start[0, 1], start[0, 2] = (x_m - ox) * k, (y_m - oy) * k, (z_m - oz) * k
-            tri = int(wrap.scene.run(start, self._down_dir)[0])
+            tri = int(self._embree.scene.run(start, self._down_dir)[0])
             if tri < 0:
                 return math.inf
             nx, ny, nz, off = self._plane[tri]
