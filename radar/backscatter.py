@@ -1,9 +1,11 @@
 """Normalized radar cross section sigma0(theta) of a surface: the models a scene material names.
 
 Every model is a frozen dataclass with ``sigma0(theta_rad)`` (linear, dimensionless, vectorized over any
-array shape; theta the local incidence angle from the surface normal, radians in [0, pi/2]), ``sigma0_db``
-and a flag ``includes_quasi_specular``: True when the model already carries the near-nadir
-(quasi-specular) return, so a propagation model must not add a separate specular term on top of it.
+array shape; theta the local incidence angle from the surface normal, radians in [0, pi/2]), the same of
+cos(theta) ``sigma0_cos(cos_theta)`` (the propagation has the cosines: a closed form where the model has
+one, no arccos and no cosine and sine of it again), ``sigma0_db`` and a flag ``includes_quasi_specular``:
+True when the model already carries the near-nadir (quasi-specular) return, so a propagation model must
+not add a separate specular term on top of it.
 
 Models (``sigma0_model(name, **params)`` builds one by name, so a material can name one in a file):
 
@@ -40,6 +42,10 @@ def _theta(theta_rad) -> np.ndarray:
 class _Sigma0:
     includes_quasi_specular: bool = False
 
+    def sigma0_cos(self, cos_theta) -> np.ndarray:
+        """sigma0 at the incidence angles whose cosines are ``cos_theta`` (clipped to [-1, 1])."""
+        return self.sigma0(np.arccos(np.clip(np.asarray(cos_theta, dtype=float), -1.0, 1.0)))
+
     def sigma0_db(self, theta_rad) -> np.ndarray:
         return 10.0 * np.log10(np.maximum(self.sigma0(theta_rad), 1e-300))
 
@@ -58,6 +64,9 @@ class ConstantSigma0(_Sigma0):
     def sigma0(self, theta_rad) -> np.ndarray:
         return np.full(np.shape(theta_rad), 10.0 ** (self.sigma0_db_value / 10.0))
 
+    def sigma0_cos(self, cos_theta) -> np.ndarray:
+        return self.sigma0(cos_theta)
+
 
 @dataclass(frozen=True)
 class ConstantGamma(_Sigma0):
@@ -72,6 +81,9 @@ class ConstantGamma(_Sigma0):
 
     def sigma0(self, theta_rad) -> np.ndarray:
         return 10.0 ** (self.gamma_db / 10.0) * np.clip(np.cos(_theta(theta_rad)), 0.0, None)
+
+    def sigma0_cos(self, cos_theta) -> np.ndarray:
+        return 10.0 ** (self.gamma_db / 10.0) * np.clip(np.asarray(cos_theta, dtype=float), 0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -94,6 +106,13 @@ class Muhleman(_Sigma0):
         t = _theta(theta_rad)
         ct = np.clip(np.cos(t), 0.0, None)
         return self.k * ct / (np.sin(t) + self.c * ct) ** 3
+
+    def sigma0_cos(self, cos_theta) -> np.ndarray:
+        c = np.clip(np.asarray(cos_theta, dtype=float), -1.0, 1.0)
+        ct = np.maximum(c, 0.0)
+        d = np.sqrt(1.0 - c * c)  # sin(theta) for theta in [0, pi]
+        d += self.c * ct
+        return self.k * ct / (d * d * d)
 
 
 @dataclass(frozen=True)
@@ -121,6 +140,12 @@ class Hagfors(_Sigma0):
         t = _theta(theta_rad)
         c = self.c_param
         return 0.5 * self.reflectivity * c * (np.cos(t) ** 4 + c * np.sin(t) ** 2) ** -1.5
+
+    def sigma0_cos(self, cos_theta) -> np.ndarray:
+        ct = np.clip(np.asarray(cos_theta, dtype=float), -1.0, 1.0)
+        c2 = ct * ct
+        base = c2 * c2 + self.c_param * (1.0 - c2)
+        return 0.5 * self.reflectivity * self.c_param / (base * np.sqrt(base))
 
 
 @dataclass(frozen=True)

@@ -159,6 +159,14 @@ class RadioMaterial:
         fn = self.sigma0.sigma0 if hasattr(self.sigma0, "sigma0") else self.sigma0
         return np.asarray(fn(np.asarray(theta_rad, dtype=float)), dtype=float)
 
+    def sigma0_of_cos(self, cos_theta: np.ndarray) -> np.ndarray:
+        """:meth:`sigma0_of` at the angles whose cosines are ``cos_theta``: the model's closed form in the
+        cosine where it has one (:mod:`radar.backscatter`), else its sigma0 of the arccos."""
+        fn = getattr(self.sigma0, "sigma0_cos", None)
+        if fn is None:
+            return self.sigma0_of(np.arccos(np.clip(np.asarray(cos_theta, dtype=float), -1.0, 1.0)))
+        return np.asarray(fn(np.asarray(cos_theta, dtype=float)), dtype=float)
+
 
 # ------------------------------------------------------------------------------------- radar and pose
 @dataclass(frozen=True)
@@ -658,15 +666,16 @@ def _material_ids(mat_ids: np.ndarray) -> np.ndarray:
     return np.flatnonzero(np.bincount(ids - lo)) + lo
 
 
-def _sigma0(materials, mat_ids: np.ndarray, theta: np.ndarray) -> np.ndarray:
+def _sigma0(materials, mat_ids: np.ndarray, cos_theta: np.ndarray) -> np.ndarray:
+    """sigma0 of each scatterer's material at the incidence whose cosine is ``cos_theta``."""
     present = _material_ids(mat_ids)
     out = np.zeros(len(mat_ids))
     if len(present) == 1:
-        out[:] = materials[int(present[0])].sigma0_of(theta)
+        out[:] = materials[int(present[0])].sigma0_of_cos(cos_theta)
         return out
     for mid in present:  # a handful of materials, not scatterers
         sel = mat_ids == mid
-        out[sel] = materials[int(mid)].sigma0_of(theta[sel])
+        out[sel] = materials[int(mid)].sigma0_of_cos(cos_theta[sel])
     return out
 
 
@@ -792,8 +801,7 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
     # ---------------------------------------------------------------------- direct backscatter
     vt, rt = _unit(sc.position - tx[None, :])  # tx -> scatterer
     cos_t = np.clip(-_dot(sc.normal, vt), 0.0, 1.0)
-    theta_t = np.arccos(cos_t)
-    sig = _sigma0(materials, sc.material, theta_t) if m else np.zeros(0)
+    sig = _sigma0(materials, sc.material, cos_t) if m else np.zeros(0)
     g_t = _gain(front.tx_pattern, vt, rot) if m else np.zeros(0)
     # every scatterer against every element, flat in (scatterer, element) order; occlusion rays for the pairs
     # on the scatterer's front side, the rest of the path only for the visible ones
@@ -828,8 +836,9 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
     rate = (-vt_vtx[s_idx] - vr_vrx[e_idx * m + s_idx]) / c
     cls = _class_of(materials, sc.material)
     obj_k = sc.object[s_idx]
+    phasor = cis(sc.phase_rad)  # each scatterer's e^{j phase}, shared by all its paths
     parts.append(dict(element=e_idx, delay_s=(rt_k + rr) / c, delay_rate=rate,
-                      amplitude=np.sqrt(power) * cis(sc.phase_rad)[s_idx], direction=vr @ rot,
+                      amplitude=np.sqrt(power) * phasor[s_idx], direction=vr @ rot,
                       bounces=np.ones(len(s_idx), np.int64), target_class=cls[s_idx], object_id=obj_k,
                       point=_rows(sc.position, s_idx),
                       is_los=(obj_k == below_obj) & (rt_k - below_h <= settings.los_range_m)))
@@ -846,7 +855,8 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
     # ---------------------------------------------------------------------- double bounces
     if settings.max_bounces >= 2 and len(refl.offset) and m:
         parts.extend(_double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot, lam, loss,
-                                     settings, sig, g_t, rt, vt_vtx, theta_t, vis_se, (vr_c, rr_c, g_r_all, vr_vrx)))
+                                     settings, sig, g_t, rt, vt_vtx, vis_se, (vr_c, rr_c, g_r_all, vr_vrx),
+                                     phasor))
     if settings.max_bounces >= 2 and int(spec.sum()) >= 2:
         parts.append(_double_specular(counter, materials, front, refl, spec, tx, rx, v_tx, v_rx, rot, lam, loss,
                                       settings))
@@ -1028,11 +1038,14 @@ def _plane_screen(sc: Scatterers, refl: _Reflectors, s_sp: np.ndarray, s_xp: np.
 
 
 def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot, lam, loss, settings, sig, g_t,
-                    rt, vt_vtx, theta_t, vis_se, element_rays):
+                    rt, vt_vtx, vis_se, element_rays, phasor):
     """Diffuse + specular double bounces (module docstring, step 4): a list of path-array dicts.
 
     Candidates are screened on the (scatterer, reflector) matrix first (sides of the plane, reflection point
     inside the reflector's beam-hit box, facing the scatterer's normal); only survivors get rays.
+
+    A path's phasor is the scatterer's e^{j phase} (``phasor``) times Gamma / |Gamma|: the phase
+    phase + arg Gamma without an arctangent, a cosine and a sine per path.
     """
     c = SPEED_OF_LIGHT_M_S
     n_e = front.n_elements
@@ -1069,8 +1082,7 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
             u_tq, _ = _unit(_rows(q, g_idx) - tx[None, :])
             u_img, r_img = _unit(_rows(t_img, g_idx) - _rows(sc.position, gs))
             gam = _gamma(materials, refl.material[gj], np.abs(_dot(gn, gu_sq)), settings.polarization)
-            th_in = np.arccos(np.clip(_dot(_rows(sc.normal, gs), gu_sq), 0.0, 1.0))
-            sig_in = _sigma0(materials, sc.material[gs], th_in)
+            sig_in = _sigma0(materials, sc.material[gs], np.clip(_dot(_rows(sc.normal, gs), gu_sq), 0.0, 1.0))
             g_tq = _gain(front.tx_pattern, u_tq, rot)
             v_img = v_tx[None, :] - 2.0 * _dot(v_tx[None, :], gn)[:, None] * gn
             rate_in = _dot(u_img, v_img)
@@ -1079,16 +1091,17 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
             vr_c, rr_c, g_r_all, vr_vrx = element_rays
             col = ee * len(sc.area_m2) + ss
             u_er, r_er = np.take(vr_c, col, axis=1).T, rr_c[col]  # element -> scatterer
-            th_out = np.arccos(np.clip(-_dot(_rows(sc.normal, ss), u_er), 0.0, 1.0))
-            sig_b = np.sqrt(sig_in[gk] * _sigma0(materials, sc.material[ss], th_out))
-            gam, r_img = gam[gk], r_img[gk]
+            cos_out = np.clip(-_dot(_rows(sc.normal, ss), u_er), 0.0, 1.0)
+            sig_b = np.sqrt(sig_in[gk] * _sigma0(materials, sc.material[ss], cos_out))
+            abs_gam = np.abs(gam)  # per reflection
+            unit_gam = gam / np.where(abs_gam > 0, abs_gam, 1.0)
+            r_img = r_img[gk]
             power = (front.tx_power_w * lam**2 * g_tq[gk] * g_r_all[se]
-                     * sig_b * sc.area_m2[ss] * np.abs(gam) ** 2 / (FOUR_PI_CUBED * r_img**2 * r_er**2 * loss))
+                     * sig_b * sc.area_m2[ss] * abs_gam[gk] ** 2 / (FOUR_PI_CUBED * r_img**2 * r_er**2 * loss))
             live = np.flatnonzero(power > 0)
             rate = (rate_in[gk] - vr_vrx[col]) / c
-            phase = sc.phase_rad[ss] + np.angle(gam)
             out.append(dict(element=ee[live], delay_s=((r_img + r_er) / c)[live], delay_rate=rate[live],
-                            amplitude=np.sqrt(power[live]) * cis(phase[live]),
+                            amplitude=np.sqrt(power[live]) * (unit_gam[gk[live]] * phasor[ss[live]]),
                             direction=_rows(u_er, live) @ rot, bounces=np.full(len(live), 2, np.int64),
                             target_class=_class_of(materials, sc.material[ss][live]),
                             object_id=sc.object[ss][live], point=_rows(sc.position, ss[live]),
@@ -1147,17 +1160,18 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
             u_img, r_img = _unit(e_img - pos)
             cos_q = np.abs(_dot(nn, u_sq))
             gam = _gamma(materials, refl.material[jj], cos_q, settings.polarization)
-            th_out = np.arccos(np.clip(_dot(_rows(sc.normal, ss), u_sq), 0.0, 1.0))
-            sig_b = np.sqrt(sig[ss] * _sigma0(materials, sc.material[ss], th_out))
+            cos_out = np.clip(_dot(_rows(sc.normal, ss), u_sq), 0.0, 1.0)
+            sig_b = np.sqrt(sig[ss] * _sigma0(materials, sc.material[ss], cos_out))
+            abs_gam = np.abs(gam)
             power = (front.tx_power_w * lam**2 * g_t[ss] * _rx_gain(front, ee, u_eq, rot) * sig_b
-                     * sc.area_m2[ss] * np.abs(gam) ** 2 / (FOUR_PI_CUBED * rt[ss] ** 2 * r_img**2 * loss))
+                     * sc.area_m2[ss] * abs_gam**2 / (FOUR_PI_CUBED * rt[ss] ** 2 * r_img**2 * loss))
             live = np.flatnonzero(power > 0)
             v_e = _rows(v_rx, ee)
             v_img = v_e - 2.0 * _dot(v_e, nn)[:, None] * nn
             rate = (-vt_vtx[ss] + _dot(u_img, v_img)) / c
-            phase = sc.phase_rad[ss] + np.angle(gam)
+            g_live = gam[live]
             out.append(dict(element=ee[live], delay_s=((rt[ss] + r_img) / c)[live], delay_rate=rate[live],
-                            amplitude=np.sqrt(power[live]) * cis(phase[live]),
+                            amplitude=(np.sqrt(power[live]) / abs_gam[live]) * (g_live * phasor[ss[live]]),
                             direction=_rows(u_eq, live) @ rot, bounces=np.full(len(live), 2, np.int64),
                             target_class=_class_of(materials, refl.material[jj][live]),
                             object_id=refl.object[jj][live], point=_rows(q, live),

@@ -53,3 +53,17 @@ def test_registry_by_name():
         sigma0_model("muhleman", sigma0=1.0)
     with pytest.raises(ConfigError, match=r"^theta"):
         sigma0_model("table", theta_deg=[10, 5], sigma0_db=[0, 0])
+
+
+@pytest.mark.parametrize("model", [
+    sigma0_model("constant", sigma0_db=-20.0), ConstantGamma(-10.0), Muhleman(), Muhleman(k=0.05, c=0.3),
+    Hagfors(0.07, 100.0), Hagfors(0.2, 8.0), sigma0_model("table", theta_deg=[0, 30, 60], sigma0_db=[-5, -11, -17]),
+    mars_estimate(),
+], ids=lambda m: type(m).__name__)
+def test_sigma0_of_the_cosine_is_sigma0_of_the_angle(model):
+    # the propagation hands the models cos(theta); each closed form in the cosine (sin = sqrt(1 - cos^2) on
+    # [0, pi/2]) is the model's own law to rounding, from nadir to grazing
+    theta = np.linspace(0.0, math.pi / 2, 2001)
+    np.testing.assert_allclose(model.sigma0_cos(np.cos(theta)), model.sigma0(theta), rtol=1e-11, atol=1e-300)
+    # beyond the clip: a cosine a hair outside [-1, 1] from rounding is the end point, not a NaN
+    assert np.isfinite(model.sigma0_cos(np.array([1.0 + 1e-15])))[0]
