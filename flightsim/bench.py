@@ -310,7 +310,9 @@ def _frame(quick: bool) -> dict:
     through the scene's own; the FDM's terrain-height probes between frames are not radar rays. Reported
     beside it: the frame over the whole ray stage (``radar.propagation.propagate``, the stage that
     ``ray_efficiency`` measures: its rays and the bookkeeping that turns hits into paths),
-    ``frame_over_ray_stage``."""
+    ``frame_over_ray_stage``; and the process CPU seconds a frame on all threads (``frame_cpu_s``), the
+    cores the frames had on average (``frame_cores_used``) and the CPU over the rays
+    (``frame_cpu_over_rays``): divided by the cores, the least ``frame_over_rays`` the work allows."""
     from flightsim.runner import Simulation
     from flightsim.scenario import load_scenario
 
@@ -336,9 +338,11 @@ def _frame(quick: bool) -> dict:
     # hits into paths), the stage ray_efficiency measures; the runner looks it up at every frame
     import radar.propagation as propagation
 
-    # each ray-stage call's time and the ray seconds inside it, in frame order (the pipelined loop runs them
-    # in its worker, one at a time): frame j's are calls[j], whatever the worker does after the last frame
-    calls: list[tuple[float, float]] = []
+    # each ray-stage call's time and the ray seconds inside it, timed where the stage runs (a worker process
+    # or thread, or here when serial) and handed back with the frame's paths, in frame order: frame j's is
+    # stages[j], whatever the worker does after the last frame
+    calls: list[tuple[float, float]] = []  # in the process that runs the ray stage
+    stages: list[tuple[float, float]] = []  # here
     untimed = propagation.propagate
 
     def timed_propagate(*args, **kwargs):
@@ -348,6 +352,9 @@ def _frame(quick: bool) -> dict:
         finally:
             calls.append((time.perf_counter() - t, timed.thread_seconds - r))
 
+    # with the worker process's CPU clock, so the frames' CPU holds the child's share
+    sim._stage_probe = lambda: (*calls[-1], time.process_time(), os.getpid())
+    sim._stage_sink = stages.append
     limit = 5 if quick else None
     frames = sim.frames()
     propagation.propagate = timed_propagate
@@ -358,7 +365,7 @@ def _frame(quick: bool) -> dict:
     try:
         next(frames)  # warm-up (frame 0): the first frame builds the beam rays and the BVHs
         truth.seconds = 0.0
-        t0 = time.perf_counter()
+        t0, cpu0 = time.perf_counter(), time.process_time()
         first = last = None
         n = 0
         t_frame = t0
@@ -374,11 +381,13 @@ def _frame(quick: bool) -> dict:
             t_frame = now
             if limit is not None and n >= limit:
                 break
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
     finally:
         propagation.propagate = untimed
         frames.close()
-    frame_calls = calls[1:n + 1]  # frames 1..n (0 was the warm-up)
+    frame_calls = stages[1:n + 1]  # frames 1..n (0 was the warm-up)
+    if stages and stages[0][3] != os.getpid():  # the ray stages ran in a child: its CPU from frame 1 to n
+        cpu += frame_calls[-1][2] - stages[0][2]
     stage = sum(c[0] for c in frame_calls)
     truth_per = np.diff(np.concatenate([[0.0], truth_s]))
     ray_per = np.array([c[1] for c in frame_calls]) + truth_per
@@ -393,7 +402,12 @@ def _frame(quick: bool) -> dict:
     out = {"frame_s": wall / n, "frame_ray_s": rays / n, "frame_truth_ray_s": truth.seconds / n,
            "frame_over_rays": wall / max(rays, 1e-12), "realtime_factor": sim_span / wall,
            "frame_ray_stage_s": stage / n, "frame_over_ray_stage": wall / max(stage, 1e-12),
-           "frame_count": n, "frame_sim_s": sim_span, "frame_pipelined": bool(sim._pipelined())}
+           "frame_count": n, "frame_sim_s": sim_span, "frame_pipelined": bool(sim._pipelined()),
+           "frame_ray_stage_worker": sim.ray_stage_worker or "serial",
+           # the CPU the frames took on all threads, and the cores they had on average: the pipelined ratio
+           # above depends on how much of the second core the machine gives; frame_cpu_over_rays / cores
+           # is the least frame_over_rays could be with every core busy all the time
+           "frame_cpu_s": cpu / n, "frame_cores_used": cpu / wall, "frame_cpu_over_rays": cpu / max(rays, 1e-12)}
     for name, (k, w, r) in halves.items():
         if k:
             out[f"frame_{name}_half_s"] = w / k

@@ -33,7 +33,6 @@ import subprocess
 import sys
 import time
 from collections.abc import Iterator
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -270,6 +269,12 @@ class Simulation:
         # the frame loop's pipelining (:meth:`_pipelined`): None decides by the cores; the telemetry is the
         # same bit for bit either way
         self.pipeline = pipeline
+        #: the kind of ray-stage worker of the last pipelined run ("process" or "thread"), None when serial
+        self.ray_stage_worker: str | None = None
+        # a benchmark's hooks: _stage_probe() runs right after each frame's ray stage, where it ran (a worker
+        # process included), and what it returns is handed to _stage_sink in this process
+        self._stage_probe = None
+        self._stage_sink = None
         cfg = self.cfg = scenario.config
         where = f"{scenario.source}: radar"
         seed = cfg.simulation.seed
@@ -573,6 +578,12 @@ class Simulation:
         bias = math.radians(nav.attitude_bias_deg)
         return np.array([state.roll_rad + bias + noise[0], state.pitch_rad + bias + noise[1], state.yaw_rad])
 
+    def _stage_report(self, report) -> None:
+        """Hand what ``_stage_probe`` returned after a frame's ray stage (in the worker, or here when serial)
+        to ``_stage_sink``: a benchmark's hooks, None otherwise."""
+        if self._stage_sink is not None:
+            self._stage_sink(report)
+
     def _frame_paths(self, state):
         """The paths of the frame at ``state`` (the ray stage: pose, propagation, echoes beyond the design
         range dropped). It depends on the state and the radar mode only, so the pipelined frame loop runs
@@ -616,6 +627,8 @@ class Simulation:
         antenna = cg + r_body @ self.antenna_offset_body_m
         if paths is None:
             paths = self._frame_paths(state)
+            if self._stage_probe is not None:
+                self._stage_report(self._stage_probe())
         x = receive(fm, paths, self.receiver, rng_noise, n_ramps=self.ramps)
         row: dict = {"frame": k, "sim_time_s": float(state.time_s), "east_m": antenna[0], "north_m": antenna[1],
                      "up_m": antenna[2], "roll_rad": state.roll_rad, "pitch_rad": state.pitch_rad,
@@ -861,11 +874,15 @@ class Simulation:
         next_t = None
         pending = None  # the state of the next frame, waiting for its ramps to be flown
         pipelined = self._pipelined()
-        # pipelined: a frame's ray stage starts in a worker thread as the frame falls due, and the frame is
-        # processed (synthesis, estimators) once the next frame has fallen due and its ray stage is under way
-        # beside it. The FDM flies no differently (nothing the frames compute feeds back into it), and every
-        # end is decided in the serial order: a frame flown before an end is processed before it.
-        pool = ThreadPoolExecutor(1, thread_name_prefix="ray-stage") if pipelined else None
+        # pipelined: a frame's ray stage starts in a worker (flightsim.raystage: a forked process, or a thread)
+        # as the frame falls due, and the frame is processed (synthesis, estimators) once the next frame has
+        # fallen due and its ray stage is under way beside it. The FDM flies no differently (nothing the
+        # frames compute feeds back into it), and every end is decided in the serial order: a frame flown
+        # before an end is processed before it.
+        from flightsim import raystage
+
+        pool = raystage.start(self) if pipelined else None
+        self.ray_stage_worker = pool.kind if pool is not None else None
         threads_before = None
         if pipelined:
             from radar.synthesis import set_threads
@@ -875,10 +892,14 @@ class Simulation:
         ready = None  # pipelined: (k, state, future) of a frame flown and not yet processed
 
         def start(state):
-            return pool.submit(self._frame_paths, state) if pool is not None else None
+            return pool.submit(state) if pool is not None else None
 
         def measure(k_, state, fut):
-            return self._measure(k_, state, rng_nav, rng_noise, None if fut is None else fut.result())
+            paths = None
+            if fut is not None:
+                paths, report = fut.result()
+                self._stage_report(report)
+            return self._measure(k_, state, rng_nav, rng_noise, paths)
 
         def ended():
             return self.end_reason in ("crash", "touchdown")
@@ -951,7 +972,7 @@ class Simulation:
                 self.diverged = str(err)
         finally:
             if pool is not None:
-                pool.shutdown(wait=True, cancel_futures=True)
+                pool.close()
                 set_threads(threads_before)
             blas.restore_original_limits()
             if self.modes:  # the Simulation's radar is mode 0 again between runs

@@ -243,15 +243,20 @@ def _telemetry_of(sim: Simulation) -> tuple[list[dict], str, dict | None]:
     return rows, sim.end_reason, sim.crash
 
 
+@pytest.mark.parametrize("kind", ["process", "thread"])
 @pytest.mark.parametrize("case", ["urban", "crash", "touchdown"])
-def test_pipelined_frame_loop_gives_the_serial_telemetry_bit_for_bit(case):
-    """The pipelined loop (the next frame's ray stage in a worker beside this frame's processing) against
-    the serial one: the same frames, the same numbers, the same end (an urban descent among buildings,
-    a glider's crash between frames, a multirotor's touchdown)."""
+def test_pipelined_frame_loop_gives_the_serial_telemetry_bit_for_bit(case, kind):
+    """The pipelined loop (the next frame's ray stage in a worker, a forked process or a thread, beside this
+    frame's processing) against the serial one: the same frames, the same numbers, the same end (an urban
+    descent among buildings, a glider's crash between frames, a multirotor's touchdown)."""
     from pathlib import Path
 
+    from flightsim import raystage
     from flightsim.scenario import load_scenario
     from tests.flightsim.test_crash import glider_into_the_plain
+
+    if kind == "process" and not raystage.process_available():
+        pytest.skip("no fork here: the pipelined loop uses a thread")
 
     def build(pipeline):
         if case == "urban":
@@ -266,7 +271,14 @@ def test_pipelined_frame_loop_gives_the_serial_telemetry_bit_for_bit(case):
         return Simulation(scenario_from_dict(data), pipeline=pipeline)
 
     assert build(True)._pipelined() and not build(False)._pipelined()
-    serial, piped = _telemetry_of(build(False)), _telemetry_of(build(True))
+    before = raystage.set_worker_kind(kind)
+    try:
+        piped_sim = build(True)
+        piped = _telemetry_of(piped_sim)
+    finally:
+        raystage.set_worker_kind(before)
+    assert piped_sim.ray_stage_worker == kind
+    serial = _telemetry_of(build(False))
     assert len(serial[0]) == len(piped[0]) > 3
     assert all(_same(x, y) for x, y in zip(serial[0], piped[0], strict=True))
     assert serial[1:] == piped[1:]

@@ -1,0 +1,168 @@
+"""The pipelined frame loop's ray-stage worker: the next frame's paths, computed beside this frame's processing.
+
+:meth:`flightsim.runner.Simulation.frames` hands each frame's state to a worker as the frame falls due and
+takes the paths back when it processes the frame. Two workers share one interface (``submit(state)``
+returns a handle whose ``result()`` is ``(paths, report)``; ``close()``):
+
+- ``"process"``: a child forked from the simulation once its scene is built. It owns a copy of
+  everything the ray stage reads (scene, materials, antennas) and sends the paths back through a pipe
+  (pickled arrays, a few MB a frame). Two threads of one Python process overlap poorly on a machine with
+  few cores: both stages are hundreds of short numpy calls, and side by side in one process each took
+  1.7-2 times its time alone on the development machine (more CPU, not only waiting), while in two
+  processes each kept its own. Linux only (a forked child of a process with a built Embree scene), and
+  not inside a daemonic process (a Dask worker may not have children).
+- ``"thread"``: a worker thread; everywhere else.
+
+``report`` is what the simulation's ``_stage_probe`` (a benchmark's hook, normally None) returned in the
+worker right after the frame's ray stage, so a timing taken inside a child reaches the parent.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import pickle
+import sys
+from concurrent.futures import ThreadPoolExecutor
+
+_KINDS = ("auto", "process", "thread")
+_default_kind = "auto"
+
+
+def set_worker_kind(kind: str) -> str:
+    """Choose the ray-stage worker of pipelined frame loops started from now on: ``"process"``,
+    ``"thread"`` or ``"auto"`` (a process where :func:`process_available`, else a thread). Returns the
+    previous choice."""
+    global _default_kind
+    if kind not in _KINDS:
+        raise ValueError(f"kind: must be one of {', '.join(_KINDS)}, got {kind!r}")
+    previous, _default_kind = _default_kind, kind
+    return previous
+
+
+def process_available() -> bool:
+    """Whether this process can fork a ray-stage child: Linux with the fork start method, and not itself
+    a daemonic process (which may not have children)."""
+    return (sys.platform.startswith("linux") and "fork" in multiprocessing.get_all_start_methods()
+            and not multiprocessing.current_process().daemon)
+
+
+def worker_kind() -> str:
+    """The kind of worker :func:`start` gives now."""
+    if _default_kind == "auto":
+        return "process" if process_available() else "thread"
+    if _default_kind == "process" and not process_available():
+        return "thread"
+    return _default_kind
+
+
+def _run(sim, state):
+    paths = sim._frame_paths(state)
+    probe = getattr(sim, "_stage_probe", None)
+    return paths, (probe() if probe is not None else None)
+
+
+class _ThreadStage:
+    kind = "thread"
+
+    def __init__(self, sim):
+        self._sim = sim
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="ray-stage")
+
+    def submit(self, state):
+        return self._pool.submit(_run, self._sim, state)
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class _Handle:
+    def __init__(self, stage: _ProcessStage, seq: int):
+        self._stage, self._seq = stage, seq
+
+    def result(self):
+        return self._stage._result(self._seq)
+
+
+def _child(conn, sim) -> None:
+    """The forked child: one ray stage per state received, in order, until None or the pipe closes."""
+    while True:
+        try:
+            msg = conn.recv()
+        except (EOFError, OSError):
+            return
+        if msg is None:
+            return
+        seq, state = msg
+        try:
+            paths, report = _run(sim, state)
+            reply = (seq, True, paths, report)
+        except Exception as err:  # handed to the parent, which raises it where it takes the frame
+            try:
+                pickle.dumps(err)
+            except Exception:
+                err = RuntimeError(f"{type(err).__name__}: {err}")
+            reply = (seq, False, err, None)
+        try:
+            conn.send(reply)
+        except (BrokenPipeError, OSError):
+            return
+
+
+class _ProcessStage:
+    kind = "process"
+    #: how long a result may take before the child is checked for life, s (a frame takes well under this)
+    poll_s = 1.0
+
+    def __init__(self, sim):
+        ctx = multiprocessing.get_context("fork")
+        self._conn, child_end = ctx.Pipe(duplex=True)
+        self._proc = ctx.Process(target=_child, args=(child_end, sim), name="flightsim-ray-stage", daemon=True)
+        self._proc.start()
+        child_end.close()
+        self._next = 0
+        self._done: dict[int, tuple] = {}
+
+    def submit(self, state):
+        seq, self._next = self._next, self._next + 1
+        try:
+            self._conn.send((seq, state))
+        except OSError:  # a broken or reset pipe: the child is gone
+            raise self._gone(seq) from None
+        return _Handle(self, seq)
+
+    def _gone(self, seq: int) -> RuntimeError:
+        self._proc.join(timeout=1.0)
+        return RuntimeError(f"ray stage: its worker process ended (exit code {self._proc.exitcode}) before "
+                            f"sending frame {seq}'s paths")
+
+    def _result(self, seq: int):
+        while seq not in self._done:
+            try:
+                while not self._conn.poll(self.poll_s):
+                    if not self._proc.is_alive():
+                        raise self._gone(seq)
+                got, ok, payload, report = self._conn.recv()
+            except (EOFError, OSError):  # closed or reset by a child that ended
+                raise self._gone(seq) from None
+            self._done[got] = (ok, payload, report)
+        ok, payload, report = self._done.pop(seq)
+        if not ok:
+            raise payload
+        return payload, report
+
+    def close(self) -> None:
+        try:
+            self._conn.send(None)
+        except (BrokenPipeError, OSError):
+            pass
+        self._proc.join(timeout=5.0)
+        if self._proc.is_alive():
+            self._proc.terminate()
+            self._proc.join(timeout=5.0)
+        self._conn.close()
+
+
+def start(sim, kind: str | None = None):
+    """A ray-stage worker for ``sim`` (:func:`worker_kind` unless ``kind`` is given)."""
+    kind = worker_kind() if kind is None else kind
+    return _ProcessStage(sim) if kind == "process" else _ThreadStage(sim)
