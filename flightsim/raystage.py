@@ -22,6 +22,7 @@ from __future__ import annotations
 import multiprocessing
 import pickle
 import sys
+import warnings
 from concurrent.futures import ThreadPoolExecutor
 
 _KINDS = ("auto", "process", "thread")
@@ -117,7 +118,12 @@ class _ProcessStage:
         ctx = multiprocessing.get_context("fork")
         self._conn, child_end = ctx.Pipe(duplex=True)
         self._proc = ctx.Process(target=_child, args=(child_end, sim), name="flightsim-ray-stage", daemon=True)
-        self._proc.start()
+        with warnings.catch_warnings():
+            # Python 3.12+ warns at any fork of a process with threads (BLAS's, Rerun's): the child runs the
+            # ray stage alone (numpy, Embree) and touches nothing those threads hold
+            warnings.filterwarnings("ignore", message=r".*use of fork\(\) may lead to deadlocks",
+                                    category=DeprecationWarning)
+            self._proc.start()
         child_end.close()
         self._next = 0
         self._done: dict[int, tuple] = {}
