@@ -5,8 +5,9 @@ takes the paths back when it processes the frame. Two workers share one interfac
 returns a handle whose ``result()`` is ``(paths, report)``; ``close()``):
 
 - ``"process"``: a child forked from the simulation once its scene is built. It owns a copy of
-  everything the ray stage reads (scene, materials, antennas) and sends the paths back through a pipe
-  (pickled arrays, a few MB a frame). Two threads of one Python process overlap poorly on a machine with
+  everything the ray stage reads (scene, materials, antennas) and sends the paths back: the pickle's
+  structure through a pipe, the arrays' bytes (a few MB a frame) in a memory file whose descriptor it
+  hands over, which the parent maps. Two threads of one Python process overlap poorly on a machine with
   few cores: both stages are hundreds of short numpy calls, and side by side in one process each took
   1.7-2 times its time alone on the development machine (more CPU, not only waiting), while in two
   processes each kept its own. Linux only (a forked child of a process with a built Embree scene), and
@@ -19,11 +20,14 @@ worker right after the frame's ray stage, so a timing taken inside a child reach
 
 from __future__ import annotations
 
+import mmap
 import multiprocessing
+import os
 import pickle
 import sys
 import warnings
 from concurrent.futures import ThreadPoolExecutor
+from multiprocessing.reduction import recv_handle, send_handle
 
 _KINDS = ("auto", "process", "thread")
 _default_kind = "auto"
@@ -104,9 +108,59 @@ def _child(conn, sim) -> None:
                 err = RuntimeError(f"{type(err).__name__}: {err}")
             reply = (seq, False, err, None)
         try:
-            conn.send(reply)
+            _send_reply(conn, reply)
         except (BrokenPipeError, OSError):
             return
+
+
+_ALIGN = 64
+
+
+def _send_reply(conn, reply) -> None:
+    """Send ``reply`` with its arrays' bytes in a memory file handed over by descriptor (written once,
+    here) rather than through the pipe (copied through the kernel and again out of the pickle, ~17 ms a
+    frame of the parent's time for the ~20 MB of a frame near the ground). Without memory files, pickled
+    through the pipe."""
+    if not hasattr(os, "memfd_create"):
+        conn.send((pickle.dumps(reply, protocol=pickle.HIGHEST_PROTOCOL), None))
+        return
+    buffers: list = []
+    meta = pickle.dumps(reply, protocol=5, buffer_callback=buffers.append)
+    raws = [b.raw() for b in buffers]
+    layout, offset = [], 0
+    for raw in raws:
+        layout.append((offset, raw.nbytes))
+        offset += -(-raw.nbytes // _ALIGN) * _ALIGN
+    conn.send((meta, layout))
+    if not raws:
+        return
+    fd = os.memfd_create("flightsim-paths", os.MFD_CLOEXEC)
+    try:
+        os.ftruncate(fd, max(offset, 1))
+        with mmap.mmap(fd, max(offset, 1)) as mm:
+            for (start, n), raw in zip(layout, raws, strict=True):
+                mm[start:start + n] = raw
+        send_handle(conn, fd, 0)
+    finally:
+        os.close(fd)
+
+
+def _recv_reply(conn):
+    """The reply of :func:`_send_reply`: its arrays are views of the memory file, mapped here (it is freed
+    with the last of them)."""
+    meta, layout = conn.recv()
+    if layout is None:
+        return pickle.loads(meta)
+    if not layout:
+        return pickle.loads(meta, buffers=[])
+    fd = recv_handle(conn)
+    try:
+        size = os.fstat(fd).st_size
+        mm = mmap.mmap(fd, size)
+    finally:
+        os.close(fd)
+    view = memoryview(mm)
+    return pickle.loads(meta, buffers=[view[start:start + n] for start, n in layout])
 
 
 class _ProcessStage:
@@ -147,7 +201,7 @@ class _ProcessStage:
                 while not self._conn.poll(self.poll_s):
                     if not self._proc.is_alive():
                         raise self._gone(seq)
-                got, ok, payload, report = self._conn.recv()
+                got, ok, payload, report = _recv_reply(self._conn)
             except (EOFError, OSError):  # closed or reset by a child that ended
                 raise self._gone(seq) from None
             self._done[got] = (ok, payload, report)
