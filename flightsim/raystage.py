@@ -45,10 +45,10 @@ def set_worker_kind(kind: str) -> str:
 
 
 def process_available() -> bool:
-    """Whether this process can fork a ray-stage child: Linux with the fork start method, and not itself
-    a daemonic process (which may not have children)."""
+    """Whether this process can fork a ray-stage child: Linux with the fork start method and memory files,
+    and not itself a daemonic process (which may not have children)."""
     return (sys.platform.startswith("linux") and "fork" in multiprocessing.get_all_start_methods()
-            and not multiprocessing.current_process().daemon)
+            and hasattr(os, "memfd_create") and not multiprocessing.current_process().daemon)
 
 
 def worker_kind() -> str:
@@ -60,12 +60,6 @@ def worker_kind() -> str:
     return _default_kind
 
 
-def _run(sim, state):
-    paths = sim._frame_paths(state)
-    probe = getattr(sim, "_stage_probe", None)
-    return paths, (probe() if probe is not None else None)
-
-
 class _ThreadStage:
     kind = "thread"
 
@@ -74,7 +68,7 @@ class _ThreadStage:
         self._pool = ThreadPoolExecutor(1, thread_name_prefix="ray-stage")
 
     def submit(self, state):
-        return self._pool.submit(_run, self._sim, state)
+        return self._pool.submit(self._sim._ray_stage, state)
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
@@ -99,7 +93,7 @@ def _child(conn, sim) -> None:
             return
         seq, state = msg
         try:
-            paths, report = _run(sim, state)
+            paths, report = sim._ray_stage(state)
             reply = (seq, True, paths, report)
         except Exception as err:  # handed to the parent, which raises it where it takes the frame
             try:
@@ -119,11 +113,7 @@ _ALIGN = 64
 def _send_reply(conn, reply) -> None:
     """Send ``reply`` with its arrays' bytes in a memory file handed over by descriptor (written once,
     here) rather than through the pipe (copied through the kernel and again out of the pickle, ~17 ms a
-    frame of the parent's time for the ~20 MB of a frame near the ground). Without memory files, pickled
-    through the pipe."""
-    if not hasattr(os, "memfd_create"):
-        conn.send((pickle.dumps(reply, protocol=pickle.HIGHEST_PROTOCOL), None))
-        return
+    frame of the parent's time for the ~20 MB of a frame near the ground)."""
     buffers: list = []
     meta = pickle.dumps(reply, protocol=5, buffer_callback=buffers.append)
     raws = [b.raw() for b in buffers]
@@ -149,8 +139,6 @@ def _recv_reply(conn):
     """The reply of :func:`_send_reply`: its arrays are views of the memory file, mapped here (it is freed
     with the last of them)."""
     meta, layout = conn.recv()
-    if layout is None:
-        return pickle.loads(meta)
     if not layout:
         return pickle.loads(meta, buffers=[])
     fd = recv_handle(conn)

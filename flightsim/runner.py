@@ -584,6 +584,12 @@ class Simulation:
         if self._stage_sink is not None:
             self._stage_sink(report)
 
+    def _ray_stage(self, state):
+        """A frame's ray stage where it runs (a pipelined worker, or here when serial): its paths and what
+        ``_stage_probe`` returns right after it (None without the hook)."""
+        paths = self._frame_paths(state)
+        return paths, (self._stage_probe() if self._stage_probe is not None else None)
+
     def _frame_paths(self, state):
         """The paths of the frame at ``state`` (the ray stage: pose, propagation, echoes beyond the design
         range dropped). It depends on the state and the radar mode only, so the pipelined frame loop runs
@@ -626,9 +632,8 @@ class Simulation:
         cg = np.asarray(state.position_enu_m, float)
         antenna = cg + r_body @ self.antenna_offset_body_m
         if paths is None:
-            paths = self._frame_paths(state)
-            if self._stage_probe is not None:
-                self._stage_report(self._stage_probe())
+            paths, report = self._ray_stage(state)
+            self._stage_report(report)
         x = receive(fm, paths, self.receiver, rng_noise, n_ramps=self.ramps)
         row: dict = {"frame": k, "sim_time_s": float(state.time_s), "east_m": antenna[0], "north_m": antenna[1],
                      "up_m": antenna[2], "roll_rad": state.roll_rad, "pitch_rad": state.pitch_rad,

@@ -998,6 +998,11 @@ def _double_specular(counter, materials, front, refl, spec, tx, rx, v_tx, v_rx, 
                 object_id=refl.object[jb[idx]][live], point=q2[idx][live], is_los=np.zeros(int(live.sum()), bool))
 
 
+def _unit_phase(gam: np.ndarray, abs_gam: np.ndarray) -> np.ndarray:
+    """Gamma / |Gamma| (0 where Gamma is): e^{j arg Gamma} without the arctangent."""
+    return gam / np.where(abs_gam > 0, abs_gam, 1.0)
+
+
 def _empty_parts():
     z = np.zeros(0)
     zi = np.zeros(0, dtype=np.int64)
@@ -1094,7 +1099,7 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
             cos_out = np.clip(-_dot(_rows(sc.normal, ss), u_er), 0.0, 1.0)
             sig_b = np.sqrt(sig_in[gk] * _sigma0(materials, sc.material[ss], cos_out))
             abs_gam = np.abs(gam)  # per reflection
-            unit_gam = gam / np.where(abs_gam > 0, abs_gam, 1.0)
+            unit_gam = _unit_phase(gam, abs_gam)
             r_img = r_img[gk]
             power = (front.tx_power_w * lam**2 * g_tq[gk] * g_r_all[se]
                      * sig_b * sc.area_m2[ss] * abs_gam[gk] ** 2 / (FOUR_PI_CUBED * r_img**2 * r_er**2 * loss))
@@ -1169,9 +1174,9 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
             v_e = _rows(v_rx, ee)
             v_img = v_e - 2.0 * _dot(v_e, nn)[:, None] * nn
             rate = (-vt_vtx[ss] + _dot(u_img, v_img)) / c
-            g_live = gam[live]
+            unit_gam = _unit_phase(gam[live], abs_gam[live])
             out.append(dict(element=ee[live], delay_s=((rt[ss] + r_img) / c)[live], delay_rate=rate[live],
-                            amplitude=(np.sqrt(power[live]) / abs_gam[live]) * (g_live * phasor[ss[live]]),
+                            amplitude=np.sqrt(power[live]) * (unit_gam * phasor[ss[live]]),
                             direction=_rows(u_eq, live) @ rot, bounces=np.full(len(live), 2, np.int64),
                             target_class=_class_of(materials, refl.material[jj][live]),
                             object_id=refl.object[jj][live], point=_rows(q, live),
