@@ -56,12 +56,15 @@ Methods
   ``u = u_c + m / f_s`` (m = -N/2 ... N/2 - 1): path k is a tone at ``x_k = 2 pi (c1 + 2 c2 u_c) / f_s`` with
   weight ``a_k exp(j 2 pi (c0 + c1 u_c + c2 u_c^2))`` times the chirp ``exp(j 2 pi Q_k mu^2)``,
   ``mu = m / (N/2)``, ``Q_k = c2 (N / 2 f_s)^2``. The chirp common to the element's paths, ``Q_0`` (the
-  middle of their range), is a factor of the sum and multiplies the output sample by sample; the rest,
-  ``exp(j 2 pi (Q_k - Q_0) mu^2)``, is expanded in its Taylor series ``sum_p (j 2 pi (Q_k - Q_0))^p
-  mu^{2p} / p!`` with as many terms as needed for a truncation error below a tenth of the NUFFT tolerance
-  (``Q`` is ~1e-3 cycles for the landing and Mars settings and the spread about ``Q_0`` smaller: 1-4
-  terms); every term is one type-1 NUFFT (finufft, all terms batched with ``n_trans``): O(K + N log N) per
-  element and ramp.
+  middle of their range), is a factor of the sum and multiplies the output sample by sample; the rest is
+  centred on the middle of the window's ``mu^2`` range, ``exp(j 2 pi (Q_k - Q_0) mu^2) = exp(j pi (Q_k -
+  Q_0)) exp(j 2 pi (Q_k - Q_0) nu)`` with ``nu = mu^2 - 1/2`` in [-1/2, 1/2]: the first factor goes into
+  the path's weight, the second is expanded in its Taylor series ``sum_p (j 2 pi (Q_k - Q_0))^p nu^p / p!``
+  with as many terms as needed for a truncation error below a tenth of the NUFFT tolerance (centred, the
+  p-th term is 2^p times smaller than about ``mu^2 = 0``: a term fewer for a landing frame's spread of
+  closing speeds; ``Q`` is ~1e-3 cycles for the landing and Mars settings and the spread about ``Q_0``
+  smaller: 1-3 terms); every term is one type-1 NUFFT (finufft, all terms batched with ``n_trans``):
+  O(K + N log N) per element and ramp.
 - An optional LTI IF response ``H(f)`` (the receiver's high-pass) multiplies each path as a tone in steady
   state: at its beat at the window's centre (fast) or at each sample's instantaneous beat (exact); the two
   differ by |dH/df| times the beat's chirp over the window (a few Hz), ~1e-4 relative.
@@ -162,17 +165,22 @@ def _nufft_plan(n_modes: int, n_trans: int, eps: float) -> finufft.Plan:
     return plan
 
 
+def _mu2(n: int) -> np.ndarray:
+    """(n,) float: mu^2 of the fast synthesis's samples, mu = (m - N//2) / max(N//2, 1)."""
+    half = n // 2
+    return ((np.arange(n) - half) / max(half, 1)) ** 2
+
+
 def _taylor_powers(n: int, n_terms: int) -> np.ndarray:
-    """(n_terms, n) float: mu^(2p) of the fast synthesis, mu = (m - N//2) / max(N//2, 1) (read-only)."""
+    """(n_terms, n) float: nu^p of the fast synthesis, nu = mu^2 - 1/2 (read-only)."""
     cache = getattr(_LOCAL, "powers", None)
     if cache is None:
         cache = _LOCAL.powers = {}
     key = (n, n_terms)
     powers = cache.get(key)
     if powers is None:
-        half = n // 2
-        mu2 = ((np.arange(n) - half) / max(half, 1)) ** 2
-        powers = mu2[None, :] ** np.arange(n_terms)[:, None]
+        nu = _mu2(n) - 0.5
+        powers = nu[None, :] ** np.arange(n_terms)[:, None]
         powers.setflags(write=False)
         if len(cache) >= 64:
             cache.clear()
@@ -391,8 +399,8 @@ def _taylor_terms(q_max: float, tol: float) -> int:
     z = 2.0 * math.pi * q_max
     if z > 20.0:
         raise ConfigError(
-            f"delay_rate: the beat chirps by {q_max:.3g} cycles over the window; too much for the fast "
-            "synthesis's Taylor series, use method='exact'"
+            f"delay_rate: the paths' beats chirp {2.0 * q_max:.3g} cycles apart over the window (their "
+            "closing speeds differ too much); too much for the fast synthesis's Taylor series, use method='exact'"
         )
     p, term = 1, z  # the remainder after P terms is at most z^P / P! e^z
     while term * math.exp(z) > tol and p < _TAYLOR_MAX_TERMS:
@@ -434,23 +442,26 @@ def _fast(out, params, tau, tau_dot, amp, bounds, first_ramp, nufft_eps, max_err
         tau_r = tau + tau_dot * (r * params.ramp_duration_s)
         c0, c1, c2 = ramp_coefficients(params, first_ramp + r, tau_r, tau_dot)
         f_c = c1 + 2.0 * c2 * u_c  # Hz at the window centre
-        phase0 = _frac(_frac(c0) + _frac(c1 * u_c) + c2 * u_c * u_c)
+        q = c2 * (half / fs) ** 2  # cycles at mu = +-1
+        # per element: the chirp its paths share (the middle of their range), its tolerance and Taylor terms
+        q_hi, q_lo = np.maximum.reduceat(q, starts), np.minimum.reduceat(q, starts)
+        q0[r] = 0.5 * (q_hi + q_lo)
+        dq = q - np.repeat(q0[r], counts)  # each path's own chirp, cycles at mu = +-1
+        # the weight at the window's centre, with the own chirp's value at nu = 0 (mu^2 = 1/2)
+        phase0 = _frac(_frac(c0) + _frac(c1 * u_c) + c2 * u_c * u_c + 0.5 * dq)
         x = 2.0 * np.pi * (_frac(f_c / fs + 0.5) - 0.5)
         w = _cis_cycles(phase0)
         w *= amp
         if if_response is not None:
             w *= np.asarray(if_response(f_c), dtype=np.complex128)
-        q = c2 * (half / fs) ** 2  # cycles at mu = +-1
-        # per element: the chirp its paths share (the middle of their range), its tolerance and Taylor terms
-        q_hi, q_lo = np.maximum.reduceat(q, starts), np.minimum.reduceat(q, starts)
-        q0[r] = 0.5 * (q_hi + q_lo)
         eps = _element_eps(np.add.reduceat(np.abs(w), starts), nufft_eps, max_error)
-        spread = 0.5 * (q_hi - q_lo)
-        n_terms = [_taylor_terms(float(z), _TAYLOR_SHARE * e) for z, e in zip(spread, eps, strict=True)]
+        # the residual exp(j 2 pi dq nu), |nu| <= 1/2: at most half the spread of the chirps in cycles
+        half_spread = 0.25 * (q_hi - q_lo)
+        n_terms = [_taylor_terms(float(z), _TAYLOR_SHARE * e) for z, e in zip(half_spread, eps, strict=True)]
         terms = np.empty((max(n_terms), len(w)), dtype=np.complex128)
         terms[0] = w
         if len(terms) > 1:
-            z = 2j * np.pi * (q - np.repeat(q0[r], counts))
+            z = 2j * np.pi * dq
             for p in range(1, len(terms)):
                 np.multiply(terms[p - 1], z, out=terms[p])
                 terms[p] *= 1.0 / p
@@ -470,7 +481,7 @@ def _fast(out, params, tau, tau_dot, amp, bounds, first_ramp, nufft_eps, max_err
         out[live[i], r] = f if n_terms_k == 1 else np.einsum("pn,pn->n", f, _taylor_powers(n, n_terms_k))
     chirped = q0 != 0.0
     if np.any(chirped):
-        mu2 = _taylor_powers(n, 2)[1]
+        mu2 = _mu2(n)
         rr, ii = np.nonzero(chirped)
         out[live[ii], rr] *= cis(2.0 * np.pi * q0[rr, ii][:, None] * mu2[None, :])
 
