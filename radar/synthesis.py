@@ -160,8 +160,11 @@ def _nufft_plan(n_modes: int, n_trans: int, eps: float) -> finufft.Plan:
     if plan is None:
         if len(plans) >= 32:
             plans.clear()
+        # a fine grid of up to 2 x 16384 complex samples (512 KiB) stays in the core's cache while the points
+        # are spread in their own order: sorting them first costs more than it saves (4-30% of a transform
+        # for 5 000-60 000 points onto 1 600 modes)
         plan = plans[key] = finufft.Plan(1, (n_modes,), n_trans=n_trans, eps=eps, isign=1, nthreads=1,
-                                         dtype="complex128")
+                                         spread_sort=0 if n_modes <= 16384 else 2, dtype="complex128")
     return plan
 
 
