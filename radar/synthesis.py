@@ -304,9 +304,12 @@ def _check(params: FMCWParams, paths: PathSet, n_ramps: int, first_ramp: int, me
         raise ConfigError("delay_rate: |d tau/dt| >= 1e-3 (300 km/s): not a radar altimeter's geometry")
 
 
-def _delay_span(params: FMCWParams, paths: PathSet, n_ramps: int) -> tuple[np.ndarray, np.ndarray]:
-    """Smallest and largest total delay of each path over the sampled instants of the frame, s."""
-    tau = total_delays_s(params, paths)
+def _delay_span(params: FMCWParams, paths: PathSet, n_ramps: int,
+                tau: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Smallest and largest total delay of each path over the sampled instants of the frame, s (``tau``: the
+    paths' total delays, when already computed)."""
+    if tau is None:
+        tau = total_delays_s(params, paths)
     t_first = params.sample_times_s[0]
     t_last = (n_ramps - 1) * params.ramp_duration_s + params.sample_times_s[-1]
     a = tau + paths.delay_rate * t_first
@@ -362,7 +365,8 @@ def beat_signal(params: FMCWParams, paths: PathSet, *, n_ramps: int = 1, first_r
     n, n_el = params.n_samples, paths.n_elements
     out = np.zeros((n_el, n_ramps, n), dtype=np.complex128)
     if paths.n_paths:
-        lo, hi = _delay_span(params, paths, n_ramps)
+        tau = total_delays_s(params, paths)
+        lo, hi = _delay_span(params, paths, n_ramps, tau)
         if np.any(lo < 0):
             raise ConfigError("delay_rate: a path's delay becomes negative within the frame")
         if np.any(hi >= params.ramp_duration_s):
@@ -375,13 +379,13 @@ def beat_signal(params: FMCWParams, paths: PathSet, *, n_ramps: int = 1, first_r
                 f"delay_s: a path's delay ({hi.max():.6g} s) exceeds the blanking interval "
                 f"({params.sample_times_s[0]:.6g} s) within the frame; raise max_range_m or use method='exact'"
             )
-        tau, tau_dot, amp, element = total_delays_s(params, paths), paths.delay_rate, paths.amplitude, paths.element
+        tau_dot, amp, element = paths.delay_rate, paths.amplitude, paths.element
         if np.any(element[1:] < element[:-1]):
-            # grouped element by element, stably: one pass per element (a handful), not a sort of the paths
-            members = [np.flatnonzero(element == e) for e in range(n_el)]
-            order = np.concatenate(members)
-            tau, tau_dot, amp = tau[order], tau_dot[order], amp[order]
-            bounds = np.concatenate([[0], np.cumsum([len(m) for m in members])])
+            # grouped element by element, stably (the receiver's coupling paths come after the scene's: the
+            # paths are nearly in order, which a stable sort takes in a few linear passes)
+            order = np.argsort(element, kind="stable")
+            tau, tau_dot, amp = np.take(tau, order), np.take(tau_dot, order), np.take(amp, order)
+            bounds = np.concatenate([[0], np.cumsum(np.bincount(element, minlength=n_el))])
         else:
             bounds = np.searchsorted(element, np.arange(n_el + 1))
         if method == "fast":
