@@ -7,11 +7,13 @@ returns a handle whose ``result()`` is ``(paths, report)``; ``close()``):
 - ``"process"``: a child forked from the simulation once its scene is built. It owns a copy of
   everything the ray stage reads (scene, materials, antennas) and sends the paths back: the pickle's
   structure through a pipe, the arrays' bytes (a few MB a frame) in a memory file whose descriptor it
-  hands over, which the parent maps. Two threads of one Python process overlap poorly on a machine with
-  few cores: both stages are hundreds of short numpy calls, and side by side in one process each took
-  1.7-2 times its time alone on the development machine (more CPU, not only waiting), while in two
-  processes each kept its own. Linux only (a forked child of a process with a built Embree scene), and
-  not inside a daemonic process (a Dask worker may not have children).
+  hands over, which the parent maps. The files are recycled: once none of a frame's arrays is alive in
+  the parent, its file goes back to the child for a later frame (a frame kept by the caller keeps its
+  file), so neither side pays for fresh pages every frame. Two threads of one Python process overlap
+  poorly on a machine with few cores: both stages are hundreds of short numpy calls, and side by side in
+  one process each took 1.7-2 times its time alone on the development machine (more CPU, not only
+  waiting), while in two processes each kept its own. Linux only (a forked child of a process with a
+  built Embree scene), and not inside a daemonic process (a Dask worker may not have children).
 - ``"thread"``: a worker thread; everywhere else.
 
 ``report`` is what the simulation's ``_stage_probe`` (a benchmark's hook, normally None) returned in the
@@ -26,8 +28,11 @@ import os
 import pickle
 import sys
 import warnings
+import weakref
 from concurrent.futures import ThreadPoolExecutor
 from multiprocessing.reduction import recv_handle, send_handle
+
+import numpy as np
 
 _KINDS = ("auto", "process", "thread")
 _default_kind = "auto"
@@ -84,6 +89,7 @@ class _Handle:
 
 def _child(conn, sim) -> None:
     """The forked child: one ray stage per state received, in order, until None or the pipe closes."""
+    buffers = _ChildBuffers()
     while True:
         try:
             msg = conn.recv()
@@ -91,7 +97,8 @@ def _child(conn, sim) -> None:
             return
         if msg is None:
             return
-        seq, state = msg
+        seq, state, freed = msg
+        buffers.release(freed)
         try:
             paths, report = sim._ray_stage(state)
             reply = (seq, True, paths, report)
@@ -102,53 +109,76 @@ def _child(conn, sim) -> None:
                 err = RuntimeError(f"{type(err).__name__}: {err}")
             reply = (seq, False, err, None)
         try:
-            _send_reply(conn, reply)
+            _send_reply(conn, reply, buffers)
         except (BrokenPipeError, OSError):
             return
 
 
 _ALIGN = 64
+_PAGE = mmap.PAGESIZE
+_SPARE = 3  # free memory files the child keeps for reuse; any beyond are closed
 
 
-def _send_reply(conn, reply) -> None:
-    """Send ``reply`` with its arrays' bytes in a memory file handed over by descriptor (written once,
-    here) rather than through the pipe (copied through the kernel and again out of the pickle, ~17 ms a
-    frame of the parent's time for the ~20 MB of a frame near the ground)."""
-    buffers: list = []
-    meta = pickle.dumps(reply, protocol=5, buffer_callback=buffers.append)
-    raws = [b.raw() for b in buffers]
+class _ChildBuffers:
+    """The child's memory files. A new file's pages cost the kernel as much again as writing them (the ~20
+    MB of a frame near the ground: ~15 ms in a fresh file, ~3 ms in one already mapped), so a file comes
+    back for reuse once the parent has dropped every array of the reply it held; the parent keeps its own
+    mapping of each file, so reading a reused one faults no pages either."""
+
+    def __init__(self):
+        self._files: dict[int, tuple[int, mmap.mmap]] = {}  # id -> (descriptor, mapping); busy or free
+        self._free: list[int] = []
+        self._next = 0
+        self.dropped: list[int] = []  # files closed here, to be dropped by the parent with the next reply
+
+    def release(self, ids) -> None:
+        self._free.extend(i for i in ids if i in self._files)
+
+    def take(self, size: int) -> tuple[int, mmap.mmap, int | None]:
+        """A file of at least ``size`` bytes: (id, mapping, descriptor if new else None)."""
+        fits = [i for i in self._free if len(self._files[i][1]) >= size]
+        i = min(fits, key=lambda j: len(self._files[j][1])) if fits else None
+        if i is not None:
+            self._free.remove(i)
+        while len(self._free) > (_SPARE if i is not None else _SPARE - 1):
+            self._close(self._free.pop(0))  # the oldest spare (often outgrown as the paths grow)
+        if i is not None:
+            return i, self._files[i][1], None
+        n = max(size + size // 4, 1 << 20)  # a quarter to spare: the paths grow from frame to frame
+        n = -(-n // _PAGE) * _PAGE
+        fd = os.memfd_create("flightsim-paths", os.MFD_CLOEXEC)
+        os.ftruncate(fd, n)
+        i, self._next = self._next, self._next + 1
+        self._files[i] = (fd, mmap.mmap(fd, n))
+        return i, self._files[i][1], fd
+
+    def _close(self, i: int) -> None:
+        fd, mm = self._files.pop(i)
+        mm.close()
+        os.close(fd)
+        self.dropped.append(i)
+
+
+def _send_reply(conn, reply, buffers: _ChildBuffers) -> None:
+    """Send ``reply`` with its arrays' bytes in a memory file (written once, here; its descriptor handed
+    over the first time) rather than through the pipe (copied through the kernel and again out of the
+    pickle, ~17 ms a frame of the parent's time for the ~20 MB of a frame near the ground)."""
+    pickled: list = []
+    meta = pickle.dumps(reply, protocol=5, buffer_callback=pickled.append)
+    raws = [b.raw() for b in pickled]
     layout, offset = [], 0
     for raw in raws:
         layout.append((offset, raw.nbytes))
         offset += -(-raw.nbytes // _ALIGN) * _ALIGN
-    conn.send((meta, layout))
-    if not raws:
-        return
-    fd = os.memfd_create("flightsim-paths", os.MFD_CLOEXEC)
-    try:
-        os.ftruncate(fd, max(offset, 1))
-        with mmap.mmap(fd, max(offset, 1)) as mm:
-            for (start, n), raw in zip(layout, raws, strict=True):
-                mm[start:start + n] = raw
+    i = fd = None
+    if raws:
+        i, mm, fd = buffers.take(offset)
+        for (start, n), raw in zip(layout, raws, strict=True):
+            mm[start:start + n] = raw
+    dropped, buffers.dropped = buffers.dropped, []
+    conn.send((meta, layout, i, fd is not None, dropped))
+    if fd is not None:
         send_handle(conn, fd, 0)
-    finally:
-        os.close(fd)
-
-
-def _recv_reply(conn):
-    """The reply of :func:`_send_reply`: its arrays are views of the memory file, mapped here (it is freed
-    with the last of them)."""
-    meta, layout = conn.recv()
-    if not layout:
-        return pickle.loads(meta, buffers=[])
-    fd = recv_handle(conn)
-    try:
-        size = os.fstat(fd).st_size
-        mm = mmap.mmap(fd, size)
-    finally:
-        os.close(fd)
-    view = memoryview(mm)
-    return pickle.loads(meta, buffers=[view[start:start + n] for start, n in layout])
 
 
 class _ProcessStage:
@@ -169,11 +199,16 @@ class _ProcessStage:
         child_end.close()
         self._next = 0
         self._done: dict[int, tuple] = {}
+        self._maps: dict[int, mmap.mmap] = {}  # the child's memory files, mapped here once each
+        self._freed: list[int] = []  # files none of whose arrays are alive here any more, for the child
+        #: memory files the child created (the rest of its replies reused one)
+        self.files_created = 0
 
     def submit(self, state):
         seq, self._next = self._next, self._next + 1
+        freed, self._freed = self._freed, []
         try:
-            self._conn.send((seq, state))
+            self._conn.send((seq, state, freed))
         except OSError:  # a broken or reset pipe: the child is gone
             raise self._gone(seq) from None
         return _Handle(self, seq)
@@ -189,7 +224,7 @@ class _ProcessStage:
                 while not self._conn.poll(self.poll_s):
                     if not self._proc.is_alive():
                         raise self._gone(seq)
-                got, ok, payload, report = _recv_reply(self._conn)
+                got, ok, payload, report = self._recv_reply()
             except (EOFError, OSError):  # closed or reset by a child that ended
                 raise self._gone(seq) from None
             self._done[got] = (ok, payload, report)
@@ -197,6 +232,28 @@ class _ProcessStage:
         if not ok:
             raise payload
         return payload, report
+
+    def _release(self, i: int) -> None:
+        self._freed.append(i)  # the list of the moment: submit() hands it over and starts a new one
+
+    def _recv_reply(self):
+        """The reply of :func:`_send_reply`: its arrays are views of the memory file's mapping here. Once
+        the last of them is gone, the file goes back to the child with the next state it is sent."""
+        meta, layout, i, new, dropped = self._conn.recv()
+        for j in dropped:
+            self._maps.pop(j, None)  # no array of it is left (it was freed before the child closed it)
+        if i is None:
+            return pickle.loads(meta, buffers=[])
+        if new:
+            fd = recv_handle(self._conn)
+            try:
+                self._maps[i] = mmap.mmap(fd, os.fstat(fd).st_size)
+            finally:
+                os.close(fd)
+            self.files_created += 1
+        whole = np.frombuffer(self._maps[i], dtype=np.uint8)  # the base of every array of this reply
+        weakref.finalize(whole, self._release, i)
+        return pickle.loads(meta, buffers=[whole[start:start + n] for start, n in layout])
 
     def close(self) -> None:
         try:
@@ -208,6 +265,7 @@ class _ProcessStage:
             self._proc.terminate()
             self._proc.join(timeout=5.0)
         self._conn.close()
+        self._maps.clear()  # a mapping whose arrays are still held lives on with them
 
 
 def start(sim, kind: str | None = None):

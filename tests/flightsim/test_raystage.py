@@ -8,6 +8,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 
+import numpy as np
 import pytest
 
 from flightsim import raystage
@@ -86,3 +87,32 @@ def test_worker_kinds():
         raystage.set_worker_kind(before)
     with pytest.raises(ValueError, match="^kind: must be one of auto, process, thread"):
         raystage.set_worker_kind("fibre")
+
+
+def test_memory_files_are_reused_only_once_no_array_of_theirs_is_left(process_worker, monkeypatch):
+    """The child writes each frame's arrays into a memory file that comes back for reuse once the loop holds
+    none of that frame's arrays. Every third frame is kept here and the rest dropped: the kept frames'
+    paths must stay the serial loop's bit for bit while the dropped frames' files are written again."""
+    stages = []
+    real_start = raystage.start
+
+    def start(sim, kind=None):
+        stages.append(real_start(sim, kind))
+        return stages[-1]
+
+    monkeypatch.setattr(raystage, "start", start)
+    kept = []
+    n = 0
+    for f in _sim().frames():
+        if n % 3 == 0:
+            kept.append(f)
+        n += 1
+    assert n >= 15 and stages[0].kind == "process"
+    # files came back: far fewer than one a frame (those the kept frames hold, and a few in rotation)
+    assert stages[0].files_created <= len(kept) + 4 < n
+    serial = list(Simulation(scenario_from_dict(hover_data(duration_s=2.0)), pipeline=False).frames())
+    assert len(serial) == n
+    for f in kept:
+        s = serial[f.index].paths
+        for name in ("element", "delay_s", "delay_rate", "amplitude", "point", "direction", "object_id"):
+            assert np.array_equal(getattr(f.paths, name), getattr(s, name)), (f.index, name)
