@@ -22,6 +22,7 @@ worker right after the frame's ray stage, so a timing taken inside a child reach
 
 from __future__ import annotations
 
+import collections
 import mmap
 import multiprocessing
 import os
@@ -144,7 +145,9 @@ class _ChildBuffers:
             self._close(self._free.pop(0))  # the oldest spare (often outgrown as the paths grow)
         if i is not None:
             return i, self._files[i][1], None
-        n = max(size + size // 4, 1 << 20)  # a quarter to spare: the paths grow from frame to frame
+        # an eighth to spare: the paths grow from frame to frame (a landing's by ~0.3% a frame), and a file
+        # that a kept frame holds keeps its spare room too
+        n = max(size + size // 8, 1 << 16)
         n = -(-n // _PAGE) * _PAGE
         fd = os.memfd_create("flightsim-paths", os.MFD_CLOEXEC)
         os.ftruncate(fd, n)
@@ -200,13 +203,15 @@ class _ProcessStage:
         self._next = 0
         self._done: dict[int, tuple] = {}
         self._maps: dict[int, mmap.mmap] = {}  # the child's memory files, mapped here once each
-        self._freed: list[int] = []  # files none of whose arrays are alive here any more, for the child
+        # files none of whose arrays are alive here any more, for the child (a deque: the finalizers that fill
+        # it run in whichever thread drops a frame's last array, and none of them may be lost)
+        self._freed: collections.deque[int] = collections.deque()
         #: memory files the child created (the rest of its replies reused one)
         self.files_created = 0
 
     def submit(self, state):
         seq, self._next = self._next, self._next + 1
-        freed, self._freed = self._freed, []
+        freed = [self._freed.popleft() for _ in range(len(self._freed))]
         try:
             self._conn.send((seq, state, freed))
         except OSError:  # a broken or reset pipe: the child is gone
@@ -233,9 +238,6 @@ class _ProcessStage:
             raise payload
         return payload, report
 
-    def _release(self, i: int) -> None:
-        self._freed.append(i)  # the list of the moment: submit() hands it over and starts a new one
-
     def _recv_reply(self):
         """The reply of :func:`_send_reply`: its arrays are views of the memory file's mapping here. Once
         the last of them is gone, the file goes back to the child with the next state it is sent."""
@@ -252,7 +254,7 @@ class _ProcessStage:
                 os.close(fd)
             self.files_created += 1
         whole = np.frombuffer(self._maps[i], dtype=np.uint8)  # the base of every array of this reply
-        weakref.finalize(whole, self._release, i)
+        weakref.finalize(whole, self._freed.append, i)
         return pickle.loads(meta, buffers=[whole[start:start + n] for start, n in layout])
 
     def close(self) -> None:

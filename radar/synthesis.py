@@ -304,12 +304,9 @@ def _check(params: FMCWParams, paths: PathSet, n_ramps: int, first_ramp: int, me
         raise ConfigError("delay_rate: |d tau/dt| >= 1e-3 (300 km/s): not a radar altimeter's geometry")
 
 
-def _delay_span(params: FMCWParams, paths: PathSet, n_ramps: int,
-                tau: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def _delay_span(params: FMCWParams, paths: PathSet, n_ramps: int, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Smallest and largest total delay of each path over the sampled instants of the frame, s (``tau``: the
-    paths' total delays, when already computed)."""
-    if tau is None:
-        tau = total_delays_s(params, paths)
+    paths' total delays, :func:`total_delays_s`)."""
     t_first = params.sample_times_s[0]
     t_last = (n_ramps - 1) * params.ramp_duration_s + params.sample_times_s[-1]
     a = tau + paths.delay_rate * t_first
@@ -409,8 +406,8 @@ def _taylor_terms(q_max: float, tol: float) -> int:
     z = 2.0 * math.pi * q_max
     if z > 20.0:
         raise ConfigError(
-            f"delay_rate: the paths' beats chirp {2.0 * q_max:.3g} cycles apart over the window (their "
-            "closing speeds differ too much); too much for the fast synthesis's Taylor series, use method='exact'"
+            f"delay_rate: the paths' closing speeds differ too much for the fast synthesis's Taylor series (a "
+            f"residual chirp of {q_max:.3g} cycles over the window); use method='exact'"
         )
     p, term = 1, z  # the remainder after P terms is at most z^P / P! e^z
     while term * math.exp(z) > tol and p < _TAYLOR_MAX_TERMS:
