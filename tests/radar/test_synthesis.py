@@ -248,57 +248,44 @@ def test_max_error_bounds_the_fast_error(max_error):
         beat_signal(params, paths, max_error=-1.0)
 
 
-def test_shared_chirp_needs_no_taylor_terms():
-    # paths closing at one speed share one chirp: it is factored out, a single NUFFT term is exact
+def nufft_terms(monkeypatch) -> list[int]:
+    """The Taylor terms (n_trans) of every NUFFT plan the fast synthesis asks for from now on, in order."""
     from radar import synthesis
 
+    calls = []
+    orig = synthesis._nufft_plan
+    monkeypatch.setattr(synthesis, "_nufft_plan", lambda n_modes, n_trans, eps: calls.append(n_trans)
+                        or orig(n_modes, n_trans, eps))
+    return calls
+
+
+def test_shared_chirp_needs_no_taylor_terms(monkeypatch):
+    # paths closing at one speed share one chirp: it is factored out, a single NUFFT term is exact
     params = FMCWParams(sampling="iq", **LANDING)
     rng = np.random.default_rng(2)
     k = 20
     paths = PathSet(n_elements=1, element=np.zeros(k, int), delay_s=2 * rng.uniform(50.0, 150.0, k) / C,
                     delay_rate=np.full(k, -2 * 10.0 / C), amplitude=rng.standard_normal(k) + 0j)
-    calls = []
-    orig = synthesis._nufft_plan
-
-    def spy(n_modes, n_trans, eps):
-        calls.append(n_trans)
-        return orig(n_modes, n_trans, eps)
-
-    synthesis._nufft_plan = spy
-    try:
-        fast = beat_signal(params, paths, n_ramps=2)
-    finally:
-        synthesis._nufft_plan = orig
+    calls = nufft_terms(monkeypatch)
+    fast = beat_signal(params, paths, n_ramps=2)
     assert calls == [1, 1]
     assert rel_rms(fast, beat_signal(params, paths, n_ramps=2, method="exact")) < 1e-7
 
 
-def test_residual_chirp_is_expanded_about_the_middle_of_the_window():
+def test_residual_chirp_is_expanded_about_the_middle_of_the_window(monkeypatch):
     """A landing frame's paths close at 0 to 3 m/s (the descent seen at every angle): their chirps over a
     1600-sample window spread over 0 .. 1.5e-3 cycles. Expanded about mu^2 = 0 the Taylor remainder after
     3 terms, (2 pi 7.7e-4)^3 / 3!, is 1.9e-8, above the 1e-8 the 1e-7 tolerance leaves it; about the middle
     of the window (nu = mu^2 - 1/2, half the reach) it is 2.3e-9: 3 NUFFT terms instead of 4, and the samples
     still within the tolerance's bound of the exact sum."""
-    from radar import synthesis
-
     params = FMCWParams(sampling="iq", samples_per_ramp=1600, **LANDING)
     rng = np.random.default_rng(5)
     k = 400
     paths = PathSet(n_elements=1, element=np.zeros(k, int), delay_s=2 * rng.uniform(20.0, 60.0, k) / C,
                     delay_rate=-2 * np.concatenate([[0.0, 3.0], rng.uniform(0.0, 3.0, k - 2)]) / C,
                     amplitude=rng.standard_normal(k) + 1j * rng.standard_normal(k))
-    calls = []
-    orig = synthesis._nufft_plan
-
-    def spy(n_modes, n_trans, eps):
-        calls.append(n_trans)
-        return orig(n_modes, n_trans, eps)
-
-    synthesis._nufft_plan = spy
-    try:
-        fast = beat_signal(params, paths, n_ramps=2, nufft_eps=1e-7)
-    finally:
-        synthesis._nufft_plan = orig
+    calls = nufft_terms(monkeypatch)
+    fast = beat_signal(params, paths, n_ramps=2, nufft_eps=1e-7)
     assert calls == [3, 3]
     exact = beat_signal(params, paths, n_ramps=2, method="exact")
     err = np.sqrt(np.mean(np.abs(fast - exact) ** 2, axis=-1))
