@@ -121,8 +121,8 @@ _SPARE = 3  # free memory files the child keeps for reuse; any beyond are closed
 
 
 class _ChildBuffers:
-    """The child's memory files. A new file's pages cost the kernel as much again as writing them (the ~20
-    MB of a frame near the ground: ~15 ms in a fresh file, ~3 ms in one already mapped), so a file comes
+    """The child's memory files. A new file's pages cost the kernel several times the writing itself (the
+    ~20 MB of a frame near the ground: ~15 ms into a fresh file, ~3 ms into one already mapped), so a file comes
     back for reuse once the parent has dropped every array of the reply it held; the parent keeps its own
     mapping of each file, so reading a reused one faults no pages either."""
 
