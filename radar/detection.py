@@ -45,7 +45,7 @@ from scipy import special as _special
 
 from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.errors import ConfigError
-from radar.numeric import cis
+from radar.numeric import tones
 from radar.waveform import FMCWParams
 
 REFINEMENTS = ("none", "three_bin", "ml")
@@ -177,7 +177,7 @@ def _band_columns(weights, omega, kbins, nfft: int, real: bool):
     model a cos + b sin has the columns C = (E+ + E-)/2 and S = (E+ - E-)/(2j), so the negative-frequency
     image is part of the model.
     """
-    tone = cis(omega[:, None] * np.arange(weights.shape[0]))
+    tone = tones(omega, weights.shape[0])
     tone *= weights
     full = np.fft.fft(tone, n=nfft, axis=-1)
     ep = np.take_along_axis(full, kbins % nfft, axis=-1)
