@@ -161,8 +161,8 @@ def _nufft_plan(n_modes: int, n_trans: int, eps: float) -> finufft.Plan:
         if len(plans) >= 32:
             plans.clear()
         # a fine grid of up to 2 x 16384 complex samples (512 KiB) stays in the core's cache while the points
-        # are spread in their own order: sorting them first costs more than it saves (4-30% of a transform
-        # for 5 000-60 000 points onto 1 600 modes)
+        # are spread in their own order: sorting them first costs more than it saves (3-5% of a transform on a
+        # landing frame's points, 7-30% on 5 000-60 000 random points, onto 1 600 modes)
         plan = plans[key] = finufft.Plan(1, (n_modes,), n_trans=n_trans, eps=eps, isign=1, nthreads=1,
                                          spread_sort=0 if n_modes <= 16384 else 2, dtype="complex128")
     return plan
@@ -443,6 +443,9 @@ def _fast(out, params, tau, tau_dot, amp, bounds, first_ramp, nufft_eps, max_err
     u_c = params.blanking_s + half / fs
     live = np.flatnonzero(bounds[1:] > bounds[:-1])  # elements with paths
     starts, counts = bounds[live], np.diff(bounds)[live]
+    # each element's sum_k |a_k|, which sets its tolerance: the same on every ramp unless the IF response
+    # weighs the paths by their beats (|w| = |a| |H(f)|, the phasor being of modulus 1)
+    abs_total = np.add.reduceat(np.abs(amp), starts) if if_response is None else None
     jobs = []
     q0 = np.zeros((n_ramps, len(live)))
     for r in range(n_ramps):
@@ -461,7 +464,8 @@ def _fast(out, params, tau, tau_dot, amp, bounds, first_ramp, nufft_eps, max_err
         w *= amp
         if if_response is not None:
             w *= np.asarray(if_response(f_c), dtype=np.complex128)
-        eps = _element_eps(np.add.reduceat(np.abs(w), starts), nufft_eps, max_error)
+        totals = abs_total if abs_total is not None else np.add.reduceat(np.abs(w), starts)
+        eps = _element_eps(totals, nufft_eps, max_error)
         # the residual exp(j 2 pi dq nu), |nu| <= 1/2: at most half the spread of the chirps in cycles
         half_spread = 0.25 * (q_hi - q_lo)
         n_terms = [_taylor_terms(float(z), _TAYLOR_SHARE * e) for z, e in zip(half_spread, eps, strict=True)]
