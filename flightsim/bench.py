@@ -296,6 +296,41 @@ class _TimedCaster:
         return self._timed(self._caster.occluded, origins, targets)
 
 
+class _TimedPlan:
+    """A NUFFT plan of the synthesis (``setpts``, ``execute``), adding the wall time of both to ``clock``
+    while it is active."""
+
+    def __init__(self, plan, clock: _Clock):
+        self._plan, self._clock = plan, clock
+
+    def setpts(self, *args, **kwargs):
+        return self._clock.timed(self._plan.setpts, *args, **kwargs)
+
+    def execute(self, *args, **kwargs):
+        return self._clock.timed(self._plan.execute, *args, **kwargs)
+
+
+class _Clock:
+    """Seconds spent in the calls timed through it while ``active`` (a lock: the transforms may run on
+    several threads)."""
+
+    def __init__(self):
+        self.seconds = 0.0
+        self.active = False
+        self._lock = threading.Lock()
+
+    def timed(self, func, *args, **kwargs):
+        if not self.active:
+            return func(*args, **kwargs)
+        t0 = time.perf_counter()
+        try:
+            return func(*args, **kwargs)
+        finally:
+            dt = time.perf_counter() - t0
+            with self._lock:
+                self.seconds += dt
+
+
 @stage("frame")
 def _frame(quick: bool) -> dict:
     """The whole radar frame of the shipped urban landing (propagation, IF synthesis, three estimators,
@@ -312,7 +347,9 @@ def _frame(quick: bool) -> dict:
     ``ray_efficiency`` measures: its rays and the bookkeeping that turns hits into paths),
     ``frame_over_ray_stage``; and the process CPU seconds a frame on all threads (``frame_cpu_s``), the
     cores the frames had on average (``frame_cores_used``) and the CPU over the rays
-    (``frame_cpu_over_rays``): divided by the cores, the least ``frame_over_rays`` the work allows."""
+    (``frame_cpu_over_rays``): divided by the cores, the least ``frame_over_rays`` the work allows; and the
+    IF synthesis's transforms a frame (finufft's ``setpts`` and ``execute``, ``frame_transforms_s``) and
+    those over the rays (``frame_transforms_over_rays``)."""
     from flightsim.runner import Simulation
     from flightsim.scenario import load_scenario
 
@@ -327,13 +364,20 @@ def _frame(quick: bool) -> dict:
     radar_frame = sim._radar_frame
 
     def timed_frame(*args, **kwargs):
-        truth.active = True
+        truth.active = transforms.active = True
         try:
             return radar_frame(*args, **kwargs)
         finally:
-            truth.active = False
+            truth.active = transforms.active = False
 
     sim._radar_frame = timed_frame
+    # the synthesis's transforms (finufft's setpts and execute) inside the radar frame: the frame's share of
+    # a library's fixed cost per point and term, which no change of ours shortens (docs/performance.md)
+    import radar.synthesis as synthesis
+
+    transforms = _Clock()
+    untimed_plan = synthesis._nufft_plan
+    synthesis._nufft_plan = lambda *args: _TimedPlan(untimed_plan(*args), transforms)
     # the ray stage as a whole (radar.propagation.propagate: its rays and the bookkeeping that turns the
     # hits into paths), the stage ray_efficiency measures; the runner looks it up at every frame
     import radar.propagation as propagation
@@ -364,7 +408,7 @@ def _frame(quick: bool) -> dict:
     agls, truth_s = [], []
     try:
         next(frames)  # warm-up (frame 0): the first frame builds the beam rays and the BVHs
-        truth.seconds = 0.0
+        truth.seconds = transforms.seconds = 0.0
         t0, cpu0 = time.perf_counter(), time.process_time()
         first = last = None
         n = 0
@@ -384,6 +428,7 @@ def _frame(quick: bool) -> dict:
         wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
     finally:
         propagation.propagate = untimed
+        synthesis._nufft_plan = untimed_plan
         frames.close()
     frame_calls = stages[1:n + 1]  # frames 1..n (0 was the warm-up)
     if stages and stages[0][3] != os.getpid():  # the ray stages ran in a child: its CPU from frame 1 to n
@@ -407,7 +452,10 @@ def _frame(quick: bool) -> dict:
            # the CPU the frames took on all threads, and the cores they had on average: the pipelined ratio
            # above depends on how much of the second core the machine gives; frame_cpu_over_rays / cores
            # is the least frame_over_rays could be with every core busy all the time
-           "frame_cpu_s": cpu / n, "frame_cores_used": cpu / wall, "frame_cpu_over_rays": cpu / max(rays, 1e-12)}
+           "frame_cpu_s": cpu / n, "frame_cores_used": cpu / wall, "frame_cpu_over_rays": cpu / max(rays, 1e-12),
+           # the IF synthesis's transforms alone, against the same rays
+           "frame_transforms_s": transforms.seconds / n,
+           "frame_transforms_over_rays": transforms.seconds / max(rays, 1e-12)}
     for name, (k, w, r) in halves.items():
         if k:
             out[f"frame_{name}_half_s"] = w / k

@@ -18,6 +18,7 @@ def test_bench_quick_json_keys_are_finite(capsys):
                 "ray_efficiency", "raw_embree_rays_per_s", "propagation_rays_per_s", "heightfield_city_load_s",
                 "frame_s", "frame_ray_s", "frame_truth_ray_s", "frame_over_rays", "realtime_factor",
                 "frame_ray_stage_s", "frame_over_ray_stage", "frame_cpu_s", "frame_cores_used", "frame_cpu_over_rays",
+                "frame_transforms_s", "frame_transforms_over_rays",
                 "fft_detection_s", "range_cube_s", "beam_sweep_s", "mapping_s"):
         assert math.isfinite(result[key]) and result[key] > 0, key
     # the frame's ray casting holds the truth rays (nearest_in_beam_m's 1 089 and more) beside propagation's
@@ -25,6 +26,8 @@ def test_bench_quick_json_keys_are_finite(capsys):
     # the ray stage (propagation) holds propagation's rays; pipelined, it runs beside the rest of the frame,
     # so it may take longer than the frame's wall time
     assert result["frame_ray_s"] - result["frame_truth_ray_s"] < result["frame_ray_stage_s"]
+    # the synthesis's transforms are part of the frame's CPU
+    assert result["frame_transforms_s"] < result["frame_cpu_s"]
     # CPU on all threads over the wall time: never more cores than the machine has
     assert result["frame_cores_used"] <= len(os.sched_getaffinity(0)) + 0.05
     assert result["frame_count"] == 5 and result["frame_pipelined"] == (len(os.sched_getaffinity(0)) >= 2)
