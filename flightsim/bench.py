@@ -371,8 +371,9 @@ def _frame(quick: bool) -> dict:
             truth.active = transforms.active = False
 
     sim._radar_frame = timed_frame
-    # the synthesis's transforms (finufft's setpts and execute) inside the radar frame: the frame's share of
-    # a library's fixed cost per point and term, which no change of ours shortens (docs/performance.md)
+    # the synthesis's transforms (finufft's setpts and execute) inside the radar frame: the paths' points and
+    # Taylor terms at the library's cost per point and term, which hardly depends on the tolerance
+    # (docs/performance.md)
     import radar.synthesis as synthesis
 
     transforms = _Clock()
