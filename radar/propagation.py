@@ -424,7 +424,14 @@ def _plane_axes(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _dot(a, b):
-    return np.einsum("...i,...i->...", a, b)
+    """Dot products of 3-vectors along the last axis (broadcast), component by component: 1.5 to 3 times
+    faster than ``np.einsum("...i,...i->...")`` for rows of three, whose inner loop is a general sum of
+    products per row (and than ``(a * b).sum(-1)``, whose loops run three elements at a time); within a
+    rounding of it."""
+    s = a[..., 0] * b[..., 0]
+    s += a[..., 1] * b[..., 1]
+    s += a[..., 2] * b[..., 2]
+    return s
 
 
 def _rows(a: np.ndarray, index: np.ndarray) -> np.ndarray:
@@ -437,7 +444,7 @@ def _rows(a: np.ndarray, index: np.ndarray) -> np.ndarray:
 def _unit(v):
     """Unit vectors and norms of v (..., 3), normalised in place: pass a temporary (every caller here does;
     a fresh large temporary costs its page faults, about as much as the arithmetic)."""
-    norm = np.sqrt(np.einsum("...i,...i->...", v, v))
+    norm = np.sqrt(_dot(v, v))
     np.divide(v, np.where(norm > 0, norm, 1.0)[..., None], out=v)
     return v, norm
 
