@@ -1046,7 +1046,8 @@ def _plane_screen(sc: Scatterers, refl: _Reflectors, s_sp: np.ndarray, s_xp: np.
         facing += (q[2] - pos_c[2]) * nrm[2]
         keep &= facing > 0
     si, j = np.nonzero(keep.T)
-    return si, j, q[:, j, si].T
+    # the kept points by a flat gather (q[:, j, si], two index arrays after a slice, is several times slower)
+    return si, j, np.take(q.reshape(3, -1), j * q.shape[2] + si, axis=1).T
 
 
 def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot, lam, loss, settings, sig, g_t,
@@ -1132,7 +1133,7 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
         n_k = len(si)
         pos_c = np.ascontiguousarray(_rows(sc.position, si).T)  # (3, K)
         nrm_c = np.ascontiguousarray(_rows(sc.normal, si).T)
-        s_s = s_sp[si, j]  # (K,)
+        s_s = np.take(s_sp.reshape(-1), si * s_sp.shape[1] + j)  # (K,): s_sp[si, j], as a flat gather
         s_e = np.take(s_ep, j, axis=1)  # (n_e, K)
         with np.errstate(divide="ignore", invalid="ignore"):
             frac = s_s / (s_s + s_e)  # in (0, 1) where s and the element are on the same side
@@ -1167,7 +1168,8 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
             # the rest of the path only for the candidates that passed both checks
             ss, jj, ee, u_eq = si[k_idx[g]], jj[g], ee[g], _rows(u_eq, g)
             q, pos = np.take(q_c, col[g], axis=1).T, np.take(pos_c, k_idx[g], axis=1).T
-            nn, e_img = _rows(big_n, jj), e_img_p[jj, ee]
+            # e_img_p[jj, ee] as a flat gather of rows (indexing with two arrays is several times slower)
+            nn, e_img = _rows(big_n, jj), np.take(e_img_p.reshape(-1, 3), jj * n_e + ee, axis=0)
             u_sq, _ = _unit(q - pos)
             u_img, r_img = _unit(e_img - pos)
             cos_q = np.abs(_dot(nn, u_sq))
