@@ -88,8 +88,13 @@ class _Handle:
         return self._stage._result(self._seq)
 
 
-def _child(conn, sim) -> None:
-    """The forked child: one ray stage per state received, in order, until None or the pipe closes."""
+def _child(conn, parent_end, sim) -> None:
+    """The forked child: one ray stage per state received, in order, until None or the pipe closes.
+
+    The fork gave it a copy of the parent's end of the pipe too: closed first, so that the pipe reaches its
+    end when the parent's own copy goes (a parent killed or crashed), and the child ends with it instead of
+    waiting for a state forever."""
+    parent_end.close()
     buffers = _ChildBuffers()
     while True:
         try:
@@ -192,7 +197,8 @@ class _ProcessStage:
     def __init__(self, sim):
         ctx = multiprocessing.get_context("fork")
         self._conn, child_end = ctx.Pipe(duplex=True)
-        self._proc = ctx.Process(target=_child, args=(child_end, sim), name="flightsim-ray-stage", daemon=True)
+        self._proc = ctx.Process(target=_child, args=(child_end, self._conn, sim), name="flightsim-ray-stage",
+                                 daemon=True)
         with warnings.catch_warnings():
             # Python 3.12+ warns at any fork of a process with threads (BLAS's, Rerun's): the child runs the
             # ray stage alone (numpy, Embree) and touches nothing those threads hold

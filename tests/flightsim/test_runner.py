@@ -170,6 +170,9 @@ def test_killed_run_keeps_its_frames(tmp_path):
             if stream.exists() and stream.stat().st_size > 20_000:
                 break
             time.sleep(0.2)
+        # the pipelined loop's ray-stage worker (a forked child, on two cores or more)
+        children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children")
+        workers = [int(c) for c in children.read_text().split()] if children.exists() else []
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=10)
     finally:
@@ -178,6 +181,25 @@ def test_killed_run_keeps_its_frames(tmp_path):
     table = read_telemetry(out)
     assert table.num_rows >= 2
     assert table.column("frame").to_pylist() == list(range(table.num_rows))
+    # the worker sees its pipe close and ends too, instead of waiting for a state forever
+    deadline = time.monotonic() + 10
+    alive = workers
+    while alive and time.monotonic() < deadline:
+        time.sleep(0.1)
+        alive = [w for w in alive if Path(f"/proc/{w}").exists() and "Z" not in _proc_state(w)]
+    for w in alive:
+        os.kill(w, signal.SIGKILL)
+    assert not alive, f"ray-stage worker {alive} outlived its killed run"
+
+
+def _proc_state(pid: int) -> str:
+    """A process's state letter from /proc ("Z" once it is gone)."""
+    from pathlib import Path
+
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return "Z"
 
 
 def test_serve_web_serves_the_viewer_and_the_recording_until_ctrl_c(tmp_path):
