@@ -174,6 +174,42 @@ def _wall_scene(d_wall):
     return RayCaster(s), {0: GROUND, 1: CONCRETE}
 
 
+def _mirror(p, axis, at):
+    """Points mirrored in the plane where coordinate ``axis`` is ``at`` (the wall x = d, the ground z = 0)."""
+    q = np.array(p, dtype=float)
+    q[..., axis] = 2 * at - q[..., axis]
+    return q
+
+
+def _through(a, b, axis, at):
+    """The point on the line a -> b (extended) where coordinate ``axis`` is ``at``."""
+    return a + ((at - a[:, axis]) / (b[:, axis] - a[:, axis]))[:, None] * (b - a)
+
+
+def _length(*pts):
+    return sum(np.linalg.norm(pts[i + 1] - pts[i], axis=-1) for i in range(len(pts) - 1))
+
+
+def _double_bounce_kinds(t, e, pt, d_wall):
+    """For double bounces ending at ``pt`` (last point) from transmitter ``t`` to elements ``e``, off the wall
+    x = d_wall and the ground z = 0: each of the four image-method paths' length (4, K) and its diffuse
+    scatterer (4, K, 3), the point that stays put while the radar moves (a reflection point moves with it).
+    (a) ground scatterer S -> wall reflection -> element: S on the line E' -> Q (E' the element mirrored in
+    the wall), |T - S| + |S - E'|; (b) ground reflection -> wall scatterer S = Q -> element, |T'' - S| + |S - E|
+    (T'' mirrored in the ground); (c) wall reflection -> ground scatterer S -> element, |T' - S| + |S - E|;
+    (d) wall scatterer S -> ground reflection Q -> element, S on the line E'' -> Q, |T - S| + |S - E''|. The
+    kinds that cannot end at ``pt`` (a and b off the wall, c and d off the ground) are NaN."""
+    on_wall = np.abs(pt[:, 0] - d_wall) < 1e-9
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ew, eg = _mirror(e, 0, d_wall), _mirror(e, 2, 0.0)
+        s = np.stack([_through(ew, pt, 2, 0.0), pt, pt, _through(eg, pt, 0, d_wall)])
+        lengths = np.stack([_length(t, s[0], ew), _length(_mirror(t, 2, 0.0), s[1], e),
+                            _length(_mirror(t, 0, d_wall), s[2], e), _length(t, s[3], eg)])
+    lengths[:2, ~on_wall] = np.nan
+    lengths[2:, on_wall] = np.nan
+    return lengths, s
+
+
 def test_wall_double_bounce_delays_equal_image_method():
     d_wall, h = 6.0, 12.0
     scene, mats = _wall_scene(d_wall)
@@ -186,40 +222,15 @@ def test_wall_double_bounce_delays_equal_image_method():
     tx = pose.position_m
     elem = pose.position_m + rx @ pose.body_to_scene.T
 
-    def mirror(p, axis, at):  # in the plane x = d_wall (axis 0) or the ground z = 0 (axis 2)
-        q = np.array(p, dtype=float)
-        q[..., axis] = 2 * at - q[..., axis]
-        return q
-
-    def through(a, b, axis, at):  # the point on the line a -> b (extended) where coordinate `axis` is `at`
-        return a + ((at - a[:, axis]) / (b[:, axis] - a[:, axis]))[:, None] * (b - a)
-
-    def length(*pts):
-        return sum(np.linalg.norm(pts[i + 1] - pts[i], axis=-1) for i in range(len(pts) - 1))
-
     e = elem[paths.element[two]]
     pt = paths.point[two]
-    t = np.broadcast_to(tx, pt.shape)
-    on_wall = np.abs(pt[:, 0] - d_wall) < 1e-9
-    with np.errstate(divide="ignore", invalid="ignore"):
-        # last point on the wall: (a) ground scatterer -> wall reflection Q -> element: the scatterer is on the
-        # line E' -> Q (E' = element mirrored in the wall), length |T - S| + |S - E'|; or (b) ground reflection
-        # -> wall scatterer S -> element: length |T'' - S| + |S - E|, T'' = tx mirrored in the ground
-        ew = mirror(e, 0, d_wall)
-        s_a = through(ew, pt, 2, 0.0)
-        len_wall = np.stack([length(t, s_a, ew), length(mirror(t, 2, 0.0), pt, e)])
-        # last point on the ground: (c) wall reflection -> ground scatterer S -> element: |T' - S| + |S - E|;
-        # or (d) wall scatterer -> ground reflection Q -> element: scatterer on the line E'' -> Q
-        eg = mirror(e, 2, 0.0)
-        s_d = through(eg, pt, 0, d_wall)
-        len_ground = np.stack([length(mirror(t, 0, d_wall), pt, e), length(t, s_d, eg)])
-    lengths = np.where(on_wall[None, :], len_wall, len_ground)
+    lengths, _ = _double_bounce_kinds(np.broadcast_to(tx, pt.shape), e, pt, d_wall)
     rel = np.abs(paths.delay_s[two] * C / lengths - 1)
     best = np.nanmin(rel, axis=0)
     print(f"double-bounce delay vs image method: max rel error {np.max(best):.1e} over {two.sum()} paths")
     assert np.max(best) < 1e-9
     # all four kinds of double bounce occur
-    which = np.nanargmin(rel, axis=0) + 2 * (~on_wall)
+    which = np.nanargmin(rel, axis=0)
     assert np.all(np.bincount(which, minlength=4) > 20)
     delay = paths.delay_s[two]
     # the shortest double bounce is close to the dihedral corner path 2 sqrt(d^2 + h^2)
@@ -227,6 +238,50 @@ def test_wall_double_bounce_delays_equal_image_method():
     assert set(np.unique(paths.target_class[two])) == {TARGET_CLASSES.index("ground"),
                                                        TARGET_CLASSES.index("building")}
     assert np.isfinite(paths.delay_rate[two]).all()
+
+
+def test_wall_double_bounce_delay_rates_are_the_image_paths_derivatives():
+    """Each double bounce's delay rate against the central difference of its image-method length while the
+    radar moves (velocity and a yaw rate, so the elements' velocities differ), its diffuse scatterer fixed: a
+    wrong sign, a velocity left unmirrored or a missing leg is off by the whole closing speed of a leg."""
+    d_wall, h = 6.0, 12.0
+    scene, mats = _wall_scene(d_wall)
+    rx = np.array([[0.0, 0.0, 0.0], [0.0, 0.05, 0.0], [0.0, 0.10, 0.0]])
+    front, _ = _front("landing_paper", rx_positions=rx)
+    vel, omega = np.array([0.8, 0.3, -1.5]), np.array([0.0, 0.0, 0.4])  # m/s; rad/s about body z
+    pose = Pose([0.0, 0.0, h], velocity_m_s=vel, angular_rate_rad_s=omega)
+    paths = propagate(scene, mats, front, pose, 1)
+    two = paths.bounces == 2
+    rot = pose.body_to_scene
+    w = rot @ omega
+    tx = pose.position_m + rot @ front.tx_position_m
+    elem = pose.position_m + rx @ rot.T
+    e, pt = elem[paths.element[two]], paths.point[two]
+    t = np.broadcast_to(tx, pt.shape)
+    lengths, s = _double_bounce_kinds(t, e, pt, d_wall)
+    kind = np.nanargmin(np.abs(paths.delay_s[two] * C / lengths - 1), axis=0)
+    k = np.arange(len(kind))
+    s = s[kind, k]  # each path's own diffuse scatterer
+
+    def moved(p, dt):  # a point of the rigid radar after dt: translation plus the rotation about the CG
+        r = p - pose.position_m
+        return p + vel * dt + np.cross(w, r) * dt
+
+    def path_length(dt):
+        tt, ee = moved(t, dt), moved(e, dt)
+        ew, eg = _mirror(ee, 0, d_wall), _mirror(ee, 2, 0.0)
+        all4 = np.stack([_length(tt, s, ew), _length(_mirror(tt, 2, 0.0), s, ee),
+                         _length(_mirror(tt, 0, d_wall), s, ee), _length(tt, s, eg)])
+        return all4[kind, k]
+
+    dt = 1e-4
+    fd = (path_length(dt) - path_length(-dt)) / (2 * dt)  # m/s
+    err = np.abs(paths.delay_rate[two] * C - fd)
+    print(f"double-bounce delay rate vs image-path derivative: max {err.max():.1e} m/s over {two.sum()} paths, "
+          f"rates up to {np.abs(fd).max():.2f} m/s")
+    assert np.bincount(kind, minlength=4).min() > 20
+    assert np.abs(fd).max() > 1.0
+    assert err.max() < 1e-6
 
 
 def test_fresnel_coefficients():
