@@ -443,9 +443,13 @@ def _rows(a: np.ndarray, index: np.ndarray) -> np.ndarray:
 
 def _unit(v):
     """Unit vectors and norms of v (..., 3), normalised in place: pass a temporary (every caller here does;
-    a fresh large temporary costs its page faults, about as much as the arithmetic)."""
+    a fresh large temporary costs its page faults, about as much as the arithmetic). Each component times
+    the reciprocal norm: a (..., 3) by (..., 1) broadcast runs its loops three elements at a time, 1.5 times
+    slower for these rows."""
     norm = np.sqrt(_dot(v, v))
-    np.divide(v, np.where(norm > 0, norm, 1.0)[..., None], out=v)
+    inv = 1.0 / np.where(norm > 0, norm, 1.0)
+    for k in range(3):
+        v[..., k] *= inv
     return v, norm
 
 
@@ -1086,7 +1090,7 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
         g_idx = np.flatnonzero(good)
         # per reflection (tx -> Q -> s) first, then per visible element: the element -> scatterer legs and
         # receive gains are the direct paths' own
-        seen = vis_se[si[g_idx]]  # (G, n_e)
+        seen = np.take(vis_se, np.take(si, g_idx), axis=0)  # (G, n_e): rows by np.take, not fancy indexing
         flat = np.flatnonzero(seen)
         gk, ee = np.divmod(flat, n_e)
         if len(flat):
@@ -1097,8 +1101,8 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
             gam = _gamma(materials, refl.material[gj], np.abs(_dot(gn, gu_sq)), settings.polarization)
             sig_in = _sigma0(materials, sc.material[gs], np.clip(_dot(_rows(sc.normal, gs), gu_sq), 0.0, 1.0))
             g_tq = _gain(front.tx_pattern, u_tq, rot)
-            v_img = v_tx[None, :] - 2.0 * _dot(v_tx[None, :], gn)[:, None] * gn
-            rate_in = _dot(u_img, v_img)
+            # u . (v mirrored in the plane), v - 2 (v . n) n, without the mirrored (G, 3) rows
+            rate_in = _dot(u_img, v_tx) - 2.0 * _dot(gn, v_tx) * _dot(u_img, gn)
             ss = gs[gk]
             se = ss * n_e + ee
             vr_c, rr_c, g_r_all, vr_vrx = element_rays
@@ -1181,8 +1185,8 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
                      * sc.area_m2[ss] * abs_gam**2 / (FOUR_PI_CUBED * rt[ss] ** 2 * r_img**2 * loss))
             live = np.flatnonzero(power > 0)
             v_e = _rows(v_rx, ee)
-            v_img = v_e - 2.0 * _dot(v_e, nn)[:, None] * nn
-            rate = (-vt_vtx[ss] + _dot(u_img, v_img)) / c
+            # u . (v mirrored in the plane), v - 2 (v . n) n, without the mirrored (N, 3) rows
+            rate = (-vt_vtx[ss] + _dot(u_img, v_e) - 2.0 * _dot(v_e, nn) * _dot(u_img, nn)) / c
             unit_gam = _unit_phase(gam[live], abs_gam[live])
             out.append(dict(element=ee[live], delay_s=((rt[ss] + r_img) / c)[live], delay_rate=rate[live],
                             amplitude=np.sqrt(power[live]) * (unit_gam * phasor[ss[live]]),
