@@ -7,6 +7,7 @@ issue 7. The goals are checked at the end and printed as pass or fall-short line
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import platform
@@ -101,15 +102,20 @@ def _synthesis(quick: bool) -> dict:
 def _telemetry(quick: bool) -> dict:
     from flightsim.record.telemetry import TELEMETRY_COLUMNS, TelemetryWriter
 
-    n = 200 if quick else 2000
+    block, repeats = 100, (3 if quick else 20)
     row = {c.name: 1.0 for c in TELEMETRY_COLUMNS if c.type.__str__() == "double"}
+    frames = itertools.count()
+
     with tempfile.TemporaryDirectory() as d:
         w = TelemetryWriter(Path(d))
-        t0 = time.perf_counter()
-        for i in range(n):
-            row["sim_time_s"] = float(i)
-            w.write(row)
-        per_frame = (time.perf_counter() - t0) / n
+
+        def write_block():
+            for _ in range(block):
+                row["sim_time_s"] = float(next(frames))
+                w.write(row)
+
+        # blocks of frames (each frame one flushed batch), the median block over its frames
+        per_frame = median_time(write_block, repeats) / block
         w.close()
     return {"telemetry_per_frame_s": per_frame}
 
@@ -118,7 +124,7 @@ def _telemetry(quick: bool) -> dict:
 def _rerun(quick: bool) -> dict:
     from flightsim.record.rerun_log import FrameLog, RerunRecorder
 
-    n = 50 if quick else 300
+    repeats = 1 if quick else 5
     rng = np.random.default_rng(0)
     rays = rng.normal(size=(256, 2, 3))  # the default decimation logs a few hundred rays a family
     frame = dict(
@@ -131,15 +137,23 @@ def _rerun(quick: bool) -> dict:
         beat_spectrum_db=rng.normal(size=512),
         range_time_row=rng.normal(size=512),
     )
+    frames = itertools.count()
     with tempfile.TemporaryDirectory() as d:
         rec = RerunRecorder(Path(d) / "b.rrd", recording_id="bench")
-        t0 = time.perf_counter()
-        for i in range(n):
-            rec.log_frame(FrameLog(frame=i, sim_time_s=0.05 * i, **frame))
-        per_frame = (time.perf_counter() - t0) / n
+        # a block of frames holds whole periods of the recorder's periodic work (the scalars go out every 64
+        # frames, the trail and the range-time image every 10), so its mean per frame is the cost of a frame
+        block = math.lcm(rec._scalar_batch, rec._slow_every)
+
+        def log_block():
+            for _ in range(block):
+                i = next(frames)
+                rec.log_frame(FrameLog(frame=i, sim_time_s=0.05 * i, **frame))
+
+        per_frame = median_time(log_block, repeats) / block  # after a warm-up block
+        logged = next(frames)
         rec.close()
         size = (Path(d) / "b.rrd").stat().st_size
-    return {"rerun_per_frame_s": per_frame, "rerun_bytes_per_frame": size / n}
+    return {"rerun_per_frame_s": per_frame, "rerun_bytes_per_frame": size / logged}
 
 
 @stage("doa")
@@ -192,6 +206,7 @@ def _detection(quick: bool) -> dict:
 
 @stage("fdm")
 def _fdm(quick: bool) -> dict:
+    """JSBSim steps with the state read-out: the median of timed blocks of 2 400 steps after a warm-up."""
     from flightsim.fdm.bench import benchmark_fdm
 
     r = benchmark_fdm(seconds=0.5 if quick else 3.0)

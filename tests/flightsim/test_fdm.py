@@ -103,8 +103,10 @@ def test_bad_input_names_the_field():
 
 
 def test_benchmark_reports_steps_per_second():
-    out = benchmark_fdm(seconds=0.2)
-    assert out["fdm_steps_per_s"] > 2000.0  # 10 000+ on an idle core; loose here, the CI shares cores
+    """The median of at least three timed blocks after a warm-up (no speed is asserted: that is the bench's)."""
+    out = benchmark_fdm(seconds=0.05, block_steps=240)
+    assert out["repeats"] >= 3 and out["steps"] == 240 * out["repeats"]
+    assert math.isfinite(out["fdm_steps_per_s"]) and out["fdm_steps_per_s"] > 0
     assert out["realtime_factor"] == pytest.approx(out["fdm_steps_per_s"] * out["dt_s"])
 
 
