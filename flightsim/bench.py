@@ -275,25 +275,22 @@ def format_scaling(tables: dict[str, list[dict]]) -> str:
 
 
 # --- driver -------------------------------------------------------------------------------------------
-class _TimedCaster:
-    """The ray protocol (cast, occluded) of a caster, timing every call while ``active``; anything else is
-    the caster's own."""
+class _Clock:
+    """Seconds spent in the calls timed through it while ``active``, in all threads (under a lock: the
+    pipelined loop and the synthesis's transforms run on several) and in the calling thread alone."""
 
-    def __init__(self, caster, active: bool = True):
-        self._caster = caster
+    def __init__(self, active: bool = False):
         self.seconds = 0.0
         self.active = active
-        self._local = threading.local()  # this thread's share of ``seconds`` (the pipelined loop has two)
-
-    def __getattr__(self, name):
-        return getattr(self._caster, name)
+        self._local = threading.local()  # this thread's share of ``seconds``
+        self._lock = threading.Lock()
 
     @property
     def thread_seconds(self) -> float:
         """The seconds timed in the calling thread."""
         return getattr(self._local, "seconds", 0.0)
 
-    def _timed(self, func, *args, **kwargs):
+    def timed(self, func, *args, **kwargs):
         if not self.active:
             return func(*args, **kwargs)
         t0 = time.perf_counter()
@@ -301,14 +298,27 @@ class _TimedCaster:
             return func(*args, **kwargs)
         finally:
             dt = time.perf_counter() - t0
-            self.seconds += dt
+            with self._lock:
+                self.seconds += dt
             self._local.seconds = self.thread_seconds + dt
 
+
+class _TimedCaster(_Clock):
+    """The ray protocol (cast, occluded) of a caster, timing every call while ``active``; anything else is
+    the caster's own."""
+
+    def __init__(self, caster, active: bool = True):
+        super().__init__(active)
+        self._caster = caster
+
+    def __getattr__(self, name):
+        return getattr(self._caster, name)
+
     def cast(self, origins, directions, *args, **kwargs):
-        return self._timed(self._caster.cast, origins, directions, *args, **kwargs)
+        return self.timed(self._caster.cast, origins, directions, *args, **kwargs)
 
     def occluded(self, origins, targets):
-        return self._timed(self._caster.occluded, origins, targets)
+        return self.timed(self._caster.occluded, origins, targets)
 
 
 class _TimedPlan:
@@ -323,27 +333,6 @@ class _TimedPlan:
 
     def execute(self, *args, **kwargs):
         return self._clock.timed(self._plan.execute, *args, **kwargs)
-
-
-class _Clock:
-    """Seconds spent in the calls timed through it while ``active`` (a lock: the transforms may run on
-    several threads)."""
-
-    def __init__(self):
-        self.seconds = 0.0
-        self.active = False
-        self._lock = threading.Lock()
-
-    def timed(self, func, *args, **kwargs):
-        if not self.active:
-            return func(*args, **kwargs)
-        t0 = time.perf_counter()
-        try:
-            return func(*args, **kwargs)
-        finally:
-            dt = time.perf_counter() - t0
-            with self._lock:
-                self.seconds += dt
 
 
 @stage("frame")
