@@ -1090,11 +1090,12 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
         g_idx = np.flatnonzero(good)
         # per reflection (tx -> Q -> s) first, then per visible element: the element -> scatterer legs and
         # receive gains are the direct paths' own
-        seen = np.take(vis_se, np.take(si, g_idx), axis=0)  # (G, n_e): rows by np.take, not fancy indexing
+        gs = np.take(si, g_idx)
+        seen = np.take(vis_se, gs, axis=0)  # (G, n_e): rows by np.take, not fancy indexing
         flat = np.flatnonzero(seen)
         gk, ee = np.divmod(flat, n_e)
         if len(flat):
-            gs, gj = si[g_idx], j[g_idx]
+            gj = j[g_idx]
             gn, gu_sq = _rows(n, g_idx), _rows(u_sq, g_idx)
             u_tq, _ = _unit(_rows(q, g_idx) - tx[None, :])
             u_img, r_img = _unit(_rows(t_img, g_idx) - _rows(sc.position, gs))

@@ -186,7 +186,7 @@ def test_killed_run_keeps_its_frames(tmp_path):
     alive = workers
     while alive and time.monotonic() < deadline:
         time.sleep(0.1)
-        alive = [w for w in alive if Path(f"/proc/{w}").exists() and "Z" not in _proc_state(w)]
+        alive = [w for w in alive if _proc_state(w) != "Z"]
     for w in alive:
         os.kill(w, signal.SIGKILL)
     assert not alive, f"ray-stage worker {alive} outlived its killed run"

@@ -201,13 +201,20 @@ def _double_bounce_kinds(t, e, pt, d_wall):
     kinds that cannot end at ``pt`` (a and b off the wall, c and d off the ground) are NaN."""
     on_wall = np.abs(pt[:, 0] - d_wall) < 1e-9
     with np.errstate(divide="ignore", invalid="ignore"):
-        ew, eg = _mirror(e, 0, d_wall), _mirror(e, 2, 0.0)
-        s = np.stack([_through(ew, pt, 2, 0.0), pt, pt, _through(eg, pt, 0, d_wall)])
-        lengths = np.stack([_length(t, s[0], ew), _length(_mirror(t, 2, 0.0), s[1], e),
-                            _length(_mirror(t, 0, d_wall), s[2], e), _length(t, s[3], eg)])
+        s = np.stack([_through(_mirror(e, 0, d_wall), pt, 2, 0.0), pt, pt,
+                      _through(_mirror(e, 2, 0.0), pt, 0, d_wall)])
+        lengths = _kind_lengths(t, e, s, d_wall)
     lengths[:2, ~on_wall] = np.nan
     lengths[2:, on_wall] = np.nan
     return lengths, s
+
+
+def _kind_lengths(t, e, s, d_wall):
+    """(4, K) lengths of the four double-bounce kinds of :func:`_double_bounce_kinds` through the diffuse
+    scatterers ``s`` (4, K, 3), from transmitter ``t`` to elements ``e`` (K, 3)."""
+    ew, eg = _mirror(e, 0, d_wall), _mirror(e, 2, 0.0)
+    return np.stack([_length(t, s[0], ew), _length(_mirror(t, 2, 0.0), s[1], e),
+                     _length(_mirror(t, 0, d_wall), s[2], e), _length(t, s[3], eg)])
 
 
 def test_wall_double_bounce_delays_equal_image_method():
@@ -268,11 +275,7 @@ def test_wall_double_bounce_delay_rates_are_the_image_paths_derivatives():
         return p + vel * dt + np.cross(w, r) * dt
 
     def path_length(dt):
-        tt, ee = moved(t, dt), moved(e, dt)
-        ew, eg = _mirror(ee, 0, d_wall), _mirror(ee, 2, 0.0)
-        all4 = np.stack([_length(tt, s, ew), _length(_mirror(tt, 2, 0.0), s, ee),
-                         _length(_mirror(tt, 0, d_wall), s, ee), _length(tt, s, eg)])
-        return all4[kind, k]
+        return _kind_lengths(moved(t, dt), moved(e, dt), np.broadcast_to(s, (4, *s.shape)), d_wall)[kind, k]
 
     dt = 1e-4
     fd = (path_length(dt) - path_length(-dt)) / (2 * dt)  # m/s
