@@ -77,7 +77,8 @@ def our_solver(n_rays: int):
     """(solve, positions, scene): ``solve()`` runs :func:`radar.propagation.propagate` once on the peer
     scene and returns (paths, stats); positions are the receive elements in the scene frame."""
     from radar import presets
-    from radar.propagation import LEVEL_NORTH, Pose, PropagationSettings, RadarFrontEnd, RadioMaterial, propagate
+    from radar.frames import NED_TO_ENU
+    from radar.propagation import Pose, PropagationSettings, RadarFrontEnd, RadioMaterial, propagate
     from terrain.rays import RayCaster
 
     scene = peer_scene()
@@ -86,7 +87,7 @@ def our_solver(n_rays: int):
     tx, rx = pre.budget.antenna_patterns()
     pos = element_positions_m()
     centre = np.array([0.0, 0.0, HEIGHT_M])
-    body = (pos - centre) @ LEVEL_NORTH  # scene -> body frame
+    body = (pos - centre) @ NED_TO_ENU  # scene -> body frame
     front = RadarFrontEnd(CARRIER_HZ, pre.budget.tx_power_w, tx, rx, rx_positions_m=body,
                           loss_db=pre.budget.feeder_loss_db)
     materials = {int(i): RadioMaterial.from_spec(spec, CARRIER_HZ) for i, spec in scene.material_specs().items()}

@@ -41,6 +41,7 @@ import numpy as np
 from flightsim.errors import UserError
 from flightsim.scenario.loader import Scenario
 from flightsim.scenario.schema import BUILDING_LAYERS, SCHEMA_VERSION, ScenarioConfig
+from radar.frames import NED_TO_ENU, body_to_scene
 
 END_REASONS = ("duration", "touchdown", "crash", "diverged", "interrupted", "error")
 #: Each estimator's telemetry column and the truth it claims to measure.
@@ -164,12 +165,6 @@ def build_scene(cfg: ScenarioConfig, rng: np.random.Generator, base_dir: Path):
         if layer.type in BUILDING_LAYERS or (layer.type == "mesh_file" and layer.building):
             buildings.append(name)
     return scene, tuple(buildings)
-
-
-def _rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    from radar.imaging import body_to_scene
-
-    return body_to_scene(roll, pitch, yaw)
 
 
 # ----------------------------------------------------------------------------------------------- frame
@@ -303,10 +298,9 @@ class Simulation:
         self.half_angle_rad = min(float(two_way_half_angle_rad(tx_pat, rx_pat, level)), math.pi / 2)
         # mount and array, in the radar frame (body frame rotated by the mount orientation)
         m = cfg.radar.mount
-        self.r_mount = _rotation(*np.radians(m.orientation_deg))
-        # _rotation gives body->ENU for level-north; the mount rotation is body->radar relative: strip NED->ENU
-        ned_to_enu = _rotation(0.0, 0.0, 0.0)
-        self.r_mount = ned_to_enu.T @ self.r_mount
+        self.r_mount = body_to_scene(*np.radians(m.orientation_deg))
+        # body_to_scene gives body->ENU for level-north; the mount rotation is body->radar relative: strip NED->ENU
+        self.r_mount = NED_TO_ENU.T @ self.r_mount
         self.antenna_offset_body_m = np.asarray(m.position_m, float)
         tx_radar = self.r_mount.T @ self.antenna_offset_body_m
         a = cfg.radar.array
@@ -447,7 +441,7 @@ class Simulation:
         """
         events = []
         if self._mode is None:
-            r_body = _rotation(state.roll_rad, state.pitch_rad, state.yaw_rad)
+            r_body = body_to_scene(state.roll_rad, state.pitch_rad, state.yaw_rad)
             antenna = np.asarray(state.position_enu_m, float) + r_body @ self.antenna_offset_body_m
             agl = float(self.scene.agl_true_m(antenna[None])[0])
             new = self._mode_for(agl if np.isfinite(agl) else math.inf, None)
@@ -598,7 +592,7 @@ class Simulation:
         from radar.synthesis import total_delays_s
 
         fm = self.fmcw
-        r_radar = _rotation(state.roll_rad, state.pitch_rad, state.yaw_rad) @ self.r_mount
+        r_radar = body_to_scene(state.roll_rad, state.pitch_rad, state.yaw_rad) @ self.r_mount
         cg = np.asarray(state.position_enu_m, float)
         pose = Pose(cg, r_radar, np.asarray(state.velocity_enu_m_s, float), self.r_mount.T @ state.body_rates_rad_s)
         paths = propagate(self.caster, self.materials, self.front, pose, self.scene.seed, self.settings)
@@ -614,6 +608,7 @@ class Simulation:
             boresight_tilt_rad,
             vertical_range_m,
         )
+        from radar.frames import true_nadir_body
         from radar.imaging import (
             array_altitude,
             beam_profiles,
@@ -621,14 +616,13 @@ class Simulation:
             ground_inclination,
             noise_floor,
             range_cube,
-            true_nadir_body,
         )
 
         cfg, fm = self.cfg, self.fmcw
-        r_body = _rotation(state.roll_rad, state.pitch_rad, state.yaw_rad)
+        r_body = body_to_scene(state.roll_rad, state.pitch_rad, state.yaw_rad)
         r_radar = r_body @ self.r_mount
         att = self._attitude_estimate(state, rng_nav)
-        r_radar_est = _rotation(*att) @ self.r_mount
+        r_radar_est = body_to_scene(*att) @ self.r_mount
         cg = np.asarray(state.position_enu_m, float)
         antenna = cg + r_body @ self.antenna_offset_body_m
         if paths is None:
@@ -1036,7 +1030,7 @@ class Simulation:
                 return None
         af = self.airframe
         cg = np.asarray(s.position_enu_m, float)
-        r_body = _rotation(s.roll_rad, s.pitch_rad, s.yaw_rad)
+        r_body = body_to_scene(s.roll_rad, s.pitch_rad, s.yaw_rad)
         contact = self.collision.contact(af, cg, r_body)
         clear = self.collision.clearance(af, cg, r_body)
         self._clear_budget_m = min(clear.airframe_m, float(np.min(clear.gear_m, initial=np.inf))) - _CRASH_MARGIN_M

@@ -67,35 +67,12 @@ from scipy.signal import windows
 from radar.array import ULA, URA, ArrayGeometry, azel_from_direction, direction_from_azel
 from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.errors import ConfigError
+from radar.frames import body_to_scene, true_nadir_body
 from radar.paths import TARGET_CLASSES, PathSet
 from radar.waveform import FMCWParams
 
 #: Class names of :class:`DiscreteReturns` ``target_class``.
 RETURN_CLASSES = ("ground", "obstacle")
-
-_NED_TO_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
-
-
-# --- frames -------------------------------------------------------------------------------------------
-def body_to_scene(roll_rad: float = 0.0, pitch_rad: float = 0.0, yaw_rad: float = 0.0) -> np.ndarray:
-    """Rotation matrix (3, 3) taking body-frame (FRD) vectors to the scene frame (ENU).
-
-    C = C_ned_to_enu Rz(yaw) Ry(pitch) Rx(roll) (aerospace z-y-x Euler angles, yaw from North towards
-    East, pitch nose-up positive, roll right-wing-down positive).
-    """
-    cr, sr = np.cos(roll_rad), np.sin(roll_rad)
-    cp, sp = np.cos(pitch_rad), np.sin(pitch_rad)
-    cy, sy = np.cos(yaw_rad), np.sin(yaw_rad)
-    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
-    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
-    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
-    return _NED_TO_ENU @ rz @ ry @ rx
-
-
-def true_nadir_body(rotation: np.ndarray) -> np.ndarray:
-    """(3,) unit vector in the body frame pointing straight down in the scene."""
-    return np.asarray(rotation, dtype=float).T @ np.array([0.0, 0.0, -1.0])
-
 
 # --- range processing -----------------------------------------------------------------------------------
 @dataclass(frozen=True)

@@ -64,6 +64,7 @@ import numpy as np
 
 from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.errors import ConfigError
+from radar.frames import NED_TO_ENU
 from radar.numeric import cis
 from radar.paths import TARGET_CLASSES, PathSet, target_class_index
 
@@ -242,7 +243,7 @@ class Pose:
     """
 
     position_m: np.ndarray
-    body_to_scene: np.ndarray = field(default_factory=lambda: LEVEL_NORTH.copy())
+    body_to_scene: np.ndarray = field(default_factory=lambda: NED_TO_ENU.copy())
     velocity_m_s: np.ndarray = field(default_factory=lambda: np.zeros(3))
     angular_rate_rad_s: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
@@ -259,10 +260,6 @@ class Pose:
             raise ConfigError("pose.body_to_scene: not a proper rotation")
         for name, value in (("position_m", p), ("body_to_scene", r), ("velocity_m_s", v), ("angular_rate_rad_s", w)):
             object.__setattr__(self, name, value)
-
-
-#: FRD body axes of a level aircraft heading north, in ENU: x -> north, y -> east, z -> down.
-LEVEL_NORTH = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 
 
 @dataclass(frozen=True)

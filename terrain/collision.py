@@ -24,23 +24,6 @@ from terrain.errors import TerrainError
 #: Distance at or below which a part counts as touching (FCL reports touching spheres as ~1e-300).
 CONTACT_TOLERANCE_M = 1e-9
 
-#: Rotation from NED to ENU axes (x_enu = y_ned, y_enu = x_ned, z_enu = -z_ned).
-NED_TO_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
-
-
-def body_to_scene(roll_rad: float, pitch_rad: float, heading_rad: float) -> np.ndarray:
-    """(3, 3) rotation taking FRD body vectors to ENU scene vectors for aerospace Euler angles
-    (heading from north towards east, then pitch nose-up, then roll right-wing-down):
-    R = NED_TO_ENU @ Rz(heading) @ Ry(pitch) @ Rx(roll)."""
-    cr, sr = np.cos(roll_rad), np.sin(roll_rad)
-    cp, sp = np.cos(pitch_rad), np.sin(pitch_rad)
-    ch, sh = np.cos(heading_rad), np.sin(heading_rad)
-    rz = np.array([[ch, -sh, 0], [sh, ch, 0], [0, 0, 1]])
-    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
-    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
-    return NED_TO_ENU @ rz @ ry @ rx
-
-
 @dataclass(frozen=True)
 class Airframe:
     """The aircraft's collision geometry in the body frame (FRD, metres, origin at the reference point).

@@ -50,6 +50,7 @@ from flightsim.fdm.planet import (
     mars_glenn_atmosphere,
     speed_of_sound_m_s,
 )
+from radar.frames import body_to_ned, euler_from_body_to_ned
 
 # Unit conversions (exact definitions).
 FT_M = 0.3048
@@ -177,28 +178,6 @@ class FlightState:
     @property
     def vertical_speed_m_s(self) -> float:
         return float(self.velocity_enu_m_s[2])
-
-
-def euler_to_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """Body-to-NED rotation of z-y-x Euler angles, R = Rz(yaw) Ry(pitch) Rx(roll), (3, 3)."""
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
-
-
-def matrix_to_euler(r: np.ndarray) -> tuple[float, float, float]:
-    """Inverse of :func:`euler_to_matrix`: (roll, pitch, yaw) in radians, yaw in (-pi, pi]."""
-    pitch = -math.asin(max(-1.0, min(1.0, r[2, 0])))
-    roll = math.atan2(r[2, 1], r[2, 2])
-    yaw = math.atan2(r[1, 0], r[0, 0])
-    return roll, pitch, yaw
 
 
 class FDM:
@@ -505,8 +484,8 @@ class FDM:
         vel_enu = (vel * FT_M) @ r_t
         lat, lon = f["position/lat-geod-rad"], f["position/long-gc-rad"]
         r_local = enu_to_ecef_rotation(lat, lon) @ ENU_TO_NED
-        r_b_local = euler_to_matrix(f["attitude/phi-rad"], f["attitude/theta-rad"], f["attitude/psi-rad"])
-        roll, pitch, yaw = matrix_to_euler(ENU_TO_NED @ r_t.T @ r_local @ r_b_local)
+        r_b_local = body_to_ned(f["attitude/phi-rad"], f["attitude/theta-rad"], f["attitude/psi-rad"])
+        roll, pitch, yaw = euler_from_body_to_ned(ENU_TO_NED @ r_t.T @ r_local @ r_b_local)
         t_k, p_pa, rho = self.atmosphere()
         vt = f["velocities/vt-fps"] * FT_M
         if self._mars:

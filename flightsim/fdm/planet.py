@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from radar.frames import NED_TO_ENU
+
 
 @dataclass(frozen=True)
 class Planet:
@@ -170,8 +172,8 @@ def enu_to_ecef_rotation(lat_rad: float, lon_rad: float) -> np.ndarray:
     return np.array([[-so, -sl * co, cl * co], [co, -sl * so, cl * so], [0.0, cl, sl]])
 
 
-# The scene's North-East-Down axes from its East-North-Up axes (and back: the matrix is its own inverse).
-ENU_TO_NED = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+#: The scene's North-East-Down axes from its East-North-Up axes (radar.frames.NED_TO_ENU: its own inverse).
+ENU_TO_NED = NED_TO_ENU
 
 
 @dataclass(frozen=True)

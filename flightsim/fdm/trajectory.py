@@ -21,8 +21,9 @@ from scipy.interpolate import CubicSpline
 from scipy.spatial.transform import Rotation, Slerp
 
 from flightsim.errors import UserError
-from flightsim.fdm.jsbsim_fdm import FlightState, TerrainFn, flat_terrain, matrix_to_euler
+from flightsim.fdm.jsbsim_fdm import FlightState, TerrainFn, flat_terrain
 from flightsim.fdm.planet import EARTH, ENU_TO_NED, SceneFrame, mars_glenn_atmosphere, speed_of_sound_m_s
+from radar.frames import euler_from_body_to_ned
 
 ENU_COLUMNS = ("time_s", "east_m", "north_m", "up_m", "roll_deg", "pitch_deg", "yaw_deg")
 GEODETIC_COLUMNS = ("time_s", "lat_deg", "lon_deg", "alt_m", "roll_deg", "pitch_deg", "yaw_deg")
@@ -155,7 +156,7 @@ class KinematicFlight:
         pos = self._spline(t)
         vel = self._spline(t, 1)
         r_now = self._slerp([t])[0]
-        roll, pitch, yaw = matrix_to_euler(r_now.as_matrix())
+        roll, pitch, yaw = euler_from_body_to_ned(r_now.as_matrix())
         h = 1e-3
         ta, tb = max(self._t0, t - h), min(self._t1, t + h)
         ra, rb = self._slerp([ta, tb])

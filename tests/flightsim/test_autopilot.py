@@ -13,7 +13,7 @@ from flightsim.errors import UserError
 from flightsim.fdm import EARTH, FDM, MARS, InitialState, SceneFrame
 from flightsim.fdm.autopilot import Approach, BankStep, Climb, Cruise, Hover, PitchStep, Translate, VerticalDescent
 from flightsim.fdm.flight import fly
-from flightsim.fdm.jsbsim_fdm import euler_to_matrix
+from radar.frames import body_to_ned
 
 EARTH_FRAME = SceneFrame(EARTH, math.radians(45.0), math.radians(7.0), 0.0)
 MARS_FRAME = SceneFrame(MARS, math.radians(18.4), math.radians(77.5), 0.0)
@@ -79,7 +79,7 @@ def test_on_a_10_degree_slope_fcl_decides_which_gear_touches_first():
     rate = 0.5
 
     def check(s):
-        r_bn = euler_to_matrix(s.roll_rad, s.pitch_rad, s.yaw_rad)  # body -> scene NED
+        r_bn = body_to_ned(s.roll_rad, s.pitch_rad, s.yaw_rad)  # body -> scene NED
         ned = gear @ r_bn.T
         enu = s.position_enu_m + ned[:, [1, 0, 2]] * [1.0, 1.0, -1.0]
         for i, p in enumerate(enu):

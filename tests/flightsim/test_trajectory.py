@@ -9,7 +9,6 @@ from flightsim.errors import UserError
 from flightsim.fdm import FDM, MARS, InitialState, SceneFrame
 from flightsim.fdm.autopilot import BankStep, Cruise, PitchStep
 from flightsim.fdm.flight import fly
-from flightsim.fdm.jsbsim_fdm import euler_to_matrix
 from flightsim.fdm.trajectory import (
     GEODETIC_COLUMNS,
     KinematicFlight,
@@ -18,6 +17,7 @@ from flightsim.fdm.trajectory import (
     trajectory_from_log,
     write_trajectory_csv,
 )
+from radar.frames import body_to_ned
 
 FRAME = SceneFrame(MARS, math.radians(18.4), math.radians(77.5), 0.0)
 
@@ -46,12 +46,12 @@ def test_jsbsim_run_flown_back_in_kinematic_mode_within_1_cm(jsbsim_log, tmp_pat
     for k in range(n):
         s = kin.state()
         pos[k], agl[k] = s.position_enu_m, s.height_agl_m
-        att[k] = euler_to_matrix(s.roll_rad, s.pitch_rad, s.yaw_rad)
+        att[k] = body_to_ned(s.roll_rad, s.pitch_rad, s.yaw_rad)
         kin.step()
     truth = np.column_stack([log["east_m"], log["north_m"], log["up_m"]])[:n]
     assert np.max(np.linalg.norm(pos - truth, axis=1)) < 0.01
     assert np.max(np.abs(agl - log["height_agl_m"][:n])) < 0.01
-    r_truth = np.array([euler_to_matrix(*e) for e in traj.euler_rad[:n]])
+    r_truth = np.array([body_to_ned(*e) for e in traj.euler_rad[:n]])
     ang = np.arccos(np.clip((np.einsum("nij,nij->n", att, r_truth) - 1.0) / 2.0, -1.0, 1.0))
     assert np.max(ang) < 1e-3
     # velocity is the spline's derivative: close to JSBSim's ground velocity

@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
+from radar.frames import body_to_scene
 from terrain import generators as g
-from terrain.collision import Airframe, CollisionWorld, body_to_scene
+from terrain.collision import Airframe, CollisionWorld
 from terrain.scene import Scene
 
 SLOPE = np.radians(10.0)
