@@ -10,7 +10,9 @@ asks for the values bit for bit, as on the machine that recorded them. The summa
 alike.
 
 Regenerate (only for a change that means to alter the physics, said so in its commit):
-``python -m tests.flightsim.test_golden``.
+``python -m tests.flightsim.test_golden``. To check a refactoring bit for bit on one's own machine, record
+before it into a file of one's own (``python -m tests.flightsim.test_golden --out /some/file.json``) and run
+the test with ``FLIGHTSIM_GOLDEN=/some/file.json FLIGHTSIM_GOLDEN_EXACT=1`` after it.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-GOLDEN = Path(__file__).resolve().parent / "data" / "golden_telemetry.json"
+GOLDEN = Path(os.environ.get("FLIGHTSIM_GOLDEN") or Path(__file__).resolve().parent / "data" / "golden_telemetry.json")
 
 #: scenario -> overrides: a few frames of each, every estimator and option the scenario turns on still run
 SHORT = {
@@ -89,7 +91,12 @@ def test_every_shipped_scenario_is_recorded():
 if __name__ == "__main__":  # regenerate the recording
     import tempfile
 
-    names = sys.argv[1:] or sorted(SHORT)
+    args = sys.argv[1:]
+    if "--out" in args:
+        i = args.index("--out")
+        GOLDEN = Path(args[i + 1])
+        del args[i:i + 2]
+    names = args or sorted(SHORT)
     data = json.loads(GOLDEN.read_text()) if GOLDEN.exists() else {}
     for n in names:
         with tempfile.TemporaryDirectory() as d:
