@@ -85,7 +85,6 @@ from __future__ import annotations
 
 import math
 import threading
-import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 
@@ -544,51 +543,3 @@ def _exact_element(params, tau, tau_dot, amp, n_ramps, first_ramp, if_response) 
                 a = a * np.asarray(if_response(f_inst), dtype=np.complex128)
             out[r] += np.sum(a * np.exp(2j * np.pi * phi), axis=0)
     return out
-
-
-def benchmark_synthesis(n_paths: int = 10000, n_elements: int = 8, n_samples: int = 1024,
-                        repeats: int = 3, *, seed: int = 0) -> dict:
-    """Wall-clock times of the fast and exact synthesis and of one FFT of the same output.
-
-    The case: landing-paper sweep (4.3 GHz, B 200 MHz, f_m 300 Hz, f_s 1 MS/s, I/Q), ``n_paths`` paths per
-    element at ranges 50-150 m closing at up to 3 m/s, one ramp of ``n_samples`` samples.
-
-    Returns
-    -------
-    dict
-        ``fast_s``, ``exact_s``, ``fft_s`` (median of ``repeats`` after one warm-up run, s),
-        ``synthesis_speedup`` (exact/fast),
-        ``synthesis_vs_fft`` (fast/fft), ``max_rel_diff`` (fast vs exact, RMS-relative), and the case sizes.
-    """
-    rng = np.random.default_rng(seed)
-    params = FMCWParams(carrier_hz=4.3e9, sweep_bandwidth_hz=200e6, modulation_hz=300.0,
-                        sample_rate_hz=1e6, sampling="iq", samples_per_ramp=n_samples)
-    k = n_paths * n_elements
-    c = 299_792_458.0
-    paths = PathSet(
-        n_elements=n_elements,
-        element=np.repeat(np.arange(n_elements), n_paths),
-        delay_s=2.0 * rng.uniform(50.0, 150.0, k) / c,
-        delay_rate=-2.0 * rng.uniform(0.0, 3.0, k) / c,
-        amplitude=(rng.standard_normal(k) + 1j * rng.standard_normal(k)) * 1e-6,
-    )
-
-    def timed(fn):
-        result = fn()  # warm-up: FFT plans, NUFFT set-up, caches
-        times = []
-        for _ in range(repeats):
-            t = time.perf_counter()
-            result = fn()
-            times.append(time.perf_counter() - t)
-        return float(np.median(times)), result
-
-    fast_s, fast = timed(lambda: beat_signal(params, paths, method="fast"))
-    exact_s, exact = timed(lambda: beat_signal(params, paths, method="exact"))
-    fft_s, _ = timed(lambda: np.fft.fft(fast, axis=-1))
-    rel = float(np.sqrt(np.mean(np.abs(fast - exact) ** 2) / np.mean(np.abs(exact) ** 2)))
-    return {
-        "n_paths": n_paths, "n_elements": n_elements, "n_samples": n_samples, "repeats": repeats,
-        "fast_s": fast_s, "exact_s": exact_s, "fft_s": fft_s,
-        "synthesis_speedup": exact_s / fast_s, "synthesis_vs_fft": fast_s / fft_s,
-        "max_rel_diff": rel,
-    }

@@ -5,7 +5,6 @@
 - :mod:`flightsim.fdm.autopilot` holds the plan segments and autopilots, :func:`fly` flies a plan;
 - :mod:`flightsim.fdm.wind`: steady wind, cosine gusts, MIL-F-8785C turbulence;
 - :mod:`flightsim.fdm.trajectory`: kinematic mode (recorded trajectories);
-- :func:`benchmark_fdm`: FDM steps per second with the state read-out.
 """
 
 from flightsim.fdm.aircraft import AIRCRAFT, AircraftSpec, aircraft_spec
@@ -22,7 +21,6 @@ from flightsim.fdm.autopilot import (
     truth_agl,
     truth_altitude,
 )
-from flightsim.fdm.bench import benchmark_fdm
 from flightsim.fdm.flight import LOG_COLUMNS, FlightLog, fly
 from flightsim.fdm.jsbsim_fdm import FDM, DivergedError, FlightState, InitialState, data_root, flat_terrain
 from flightsim.fdm.planet import EARTH, MARS, Planet, SceneFrame
@@ -58,7 +56,6 @@ __all__ = [
     "VerticalDescent",
     "WindModel",
     "aircraft_spec",
-    "benchmark_fdm",
     "data_root",
     "flat_terrain",
     "fly",

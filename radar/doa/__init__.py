@@ -11,14 +11,12 @@ search and refinement):
 - :mod:`radar.doa.order`: model order by AIC and MDL (Wax and Kailath 1985);
 - :mod:`radar.doa.bounds`: deterministic and stochastic Cramer-Rao bounds (Stoica and Nehorai 1989, 1990),
   on theta for a ULA and on (azimuth, elevation) for any array;
-- :mod:`radar.doa.benchmark`: timing of one MUSIC and one ESPRIT estimate.
 
 Snapshots are ``(..., M, N)`` complex (elements x snapshots, any leading batch axes, e.g. Monte Carlo
 trials); angles are radians. For a :class:`radar.array.ULA`, 1-D angles are theta from broadside (eq. 16).
 """
 
 from radar.doa.beamforming import bartlett, bartlett_spectrum, mvdr, mvdr_spectrum
-from radar.doa.benchmark import benchmark_music
 from radar.doa.bounds import crb_deterministic, crb_deterministic_azel, crb_stochastic, crb_stochastic_azel
 from radar.doa.covariance import (
     forward_backward,
@@ -32,7 +30,7 @@ from radar.doa.rotational import esprit, esprit_2d
 from radar.doa.subspace import grid_music, music, music_2d, music_spectrum, root_music
 
 __all__ = [
-    "aic", "bartlett", "bartlett_spectrum", "benchmark_music", "crb_deterministic", "crb_deterministic_azel",
+    "aic", "bartlett", "bartlett_spectrum", "crb_deterministic", "crb_deterministic_azel",
     "crb_stochastic", "crb_stochastic_azel",
     "esprit", "esprit_2d", "forward_backward", "grid_music", "information_criteria", "mdl", "music",
     "music_2d", "music_spectrum", "mvdr", "mvdr_spectrum", "root_music", "sample_covariance",

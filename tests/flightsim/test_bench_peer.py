@@ -7,7 +7,8 @@ import sys
 import numpy as np
 import pytest
 
-from flightsim import bench, bench_peer
+from flightsim import bench
+from flightsim.bench import peer as bench_peer
 from radar.constants import SPEED_OF_LIGHT_M_S
 
 

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 import trimesh
 
+from flightsim.bench.fdm import benchmark_fdm
 from flightsim.errors import UserError
-from flightsim.fdm import EARTH, FDM, MARS, DivergedError, InitialState, SceneFrame, benchmark_fdm
+from flightsim.fdm import EARTH, FDM, MARS, DivergedError, InitialState, SceneFrame
 from flightsim.fdm.autopilot import BankStep, Cruise
 from flightsim.fdm.flight import fly
 

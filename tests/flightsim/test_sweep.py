@@ -364,7 +364,7 @@ def test_workers_and_scheduler_are_exclusive():
 
 @pytest.mark.slow
 def test_benchmark_sweep_scaling_reports_finite_numbers():
-    from flightsim.sweep import benchmark_sweep_scaling
+    from flightsim.bench.sweep import benchmark_sweep_scaling
 
     out = benchmark_sweep_scaling(n_runs=8, trials=16)
     assert set(out) >= {"sweep_scaling", "runs_per_s", "n_runs", "cores", "load_average"}

@@ -168,7 +168,9 @@ def test_batched_and_single_estimates_agree():
 
 
 def test_benchmark_reports_seconds_per_estimate():
-    out = doa.benchmark_music(repeats=3)
+    from flightsim.bench.doa import benchmark_music
+
+    out = benchmark_music(repeats=3)
     assert set(out) >= {"music_s", "esprit_s", "root_music_s"}
     assert 0 < out["esprit_s"] < 0.05 and 0 < out["music_s"] < 0.05
 

@@ -399,7 +399,7 @@ def test_dihedral_double_specular_equals_image_path():
 
 
 def test_stage_benchmark_helper_counts_rays(city):
-    from radar.propagation import stage_rays_per_second
+    from flightsim.bench.kernels import stage_rays_per_second
 
     scene, mats = city
     front, _ = _front("landing_paper")

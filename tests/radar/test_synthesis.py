@@ -3,10 +3,11 @@
 import numpy as np
 import pytest
 
+from flightsim.bench.kernels import benchmark_synthesis
 from radar import ConfigError, FMCWParams
 from radar.constants import SPEED_OF_LIGHT_M_S as C
 from radar.paths import PathSet
-from radar.synthesis import beat_signal, benchmark_synthesis, sweep_phase_integral_cycles
+from radar.synthesis import beat_signal, sweep_phase_integral_cycles
 
 LANDING = dict(carrier_hz=4.3e9, sweep_bandwidth_hz=200e6, modulation_hz=300.0, sample_rate_hz=1e6)
 MARS = dict(carrier_hz=24.15e9, sweep_bandwidth_hz=72.6e6, modulation_hz=66.7, sample_rate_hz=400e3,

@@ -1,4 +1,4 @@
-"""Timing of single DOA estimates (issue 7's benchmark wants MUSIC within 1 ms for 8 elements and 1024
+"""Timing of single DOA estimates (the benchmark's goal: MUSIC within 1 ms for 8 elements and 1024
 snapshots): one estimate = sample covariance, eigendecomposition and the search, on one snapshot block."""
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ co-located antennas and no refraction. Each time is the median of repeated solve
 ``sionna_ratio`` = Sionna's time / ours (above 1: ours is faster).
 
 Sionna RT is an optional extra, never a dependency: without it the stage reports ``sionna_ratio: None`` and
-``sionna: "not installed"``. Its solve runs in a child process (``python -m flightsim.bench_peer SPEC``)
+``sionna: "not installed"``. Its solve runs in a child process (``python -m flightsim.bench.peer SPEC``)
 because Dr.Jit's LLVM backend aborts the whole process when the system's libLLVM is too old for it.
 
 The two scenes are checked to be one: the ground's reflection below the radar (the LOS path) must come at
@@ -208,7 +208,7 @@ def run_sionna(n_rays: int, repeats: int, warmup: int = 1) -> dict:
         (folder / "spec.json").write_text(json.dumps(spec))
         root = str(Path(__file__).resolve().parents[1])
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p))
-        proc = subprocess.run([sys.executable, "-m", "flightsim.bench_peer", str(folder / "spec.json")],
+        proc = subprocess.run([sys.executable, "-m", "flightsim.bench.peer", str(folder / "spec.json")],
                               capture_output=True, text=True, cwd=root, env=env, timeout=CHILD_TIMEOUT_S)
     if proc.returncode != 0:
         tail = [line for line in (proc.stderr or proc.stdout).splitlines() if line.strip()]
@@ -233,7 +233,7 @@ def peer_stage(quick: bool) -> dict:
     version = sionna_version()
     if version is None:
         return {"sionna_ratio": None, "sionna": "not installed"}
-    from flightsim.bench import median_time
+    from flightsim.bench.timing import median_time
 
     n_rays = 1024 if quick else 4096
     repeats = 3 if quick else 9

@@ -1,6 +1,6 @@
 """Benchmark helpers (for ``flightsim bench``): raw Embree first-hit rays per second on a reference scene,
 and the load time of a large generated scene. :func:`ray_stage_benchmark` measures raw Embree and the
-propagation stage (a frame built by the radar side, e.g. ``radar.propagation.benchmark_frame``) on the same
+propagation stage (a frame built by the radar side, e.g. :func:`flightsim.bench.kernels.benchmark_frame`) on the same
 scene in one run, back to back, so ray_efficiency = stage / raw holds on a shared machine.
 """
 
@@ -101,7 +101,7 @@ def ray_stage_benchmark(make_stage, quick: bool = False, seed: int = 0, repeats:
     ----------
     make_stage : callable (scene, caster) -> (frame, n_elements)
         Builds one propagation frame on the scene (the radar side supplies it, e.g.
-        ``radar.propagation.benchmark_frame``); ``frame()`` runs it and returns the rays it handed to the
+        ``flightsim.bench.kernels.benchmark_frame``); ``frame()`` runs it and returns the rays it handed to the
         scene (beam, checks, multipath and occlusion rays).
     quick : bool
         Fewer repeats, fewer raw rays, and one load of the large scene instead of three.

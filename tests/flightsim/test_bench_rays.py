@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from terrain.bench import (
+from flightsim.bench.rays import (
     heightfield_city_load_seconds,
     raw_embree_rays_per_second,
     ray_stage_benchmark,
@@ -28,7 +28,8 @@ def test_ray_stage_benchmark_keys_and_counts():
     """The one-run ray benchmark reports every key, finite, and the frame's ray count is the stage's own."""
     import math
 
-    from radar.propagation import PropagationSettings, benchmark_frame
+    from flightsim.bench.kernels import benchmark_frame
+    from radar.propagation import PropagationSettings
 
     calls = []
 
