@@ -14,7 +14,9 @@ states ``false_estimate_tolerance_m``.
 The baseline is evaluated on the same telemetry: ``constant_initial_altitude`` replaces every AGL estimate
 by the first frame's agl_true_m, ``zero_vertical_speed`` every vertical-speed estimate by 0,
 ``uncorrected_single`` every AGL estimate by the raw single antenna (agl_single_m). It must FAIL at least
-one bound it applies to: a scenario whose naive answer also passes proves nothing.
+one bound it applies to: a scenario whose naive answer also passes proves nothing. Which columns are AGL or
+vertical-speed estimates, and which truth each estimate is scored against, the run's columns declare
+(flightsim.estimators.Output: ``quantity``, ``truth``, ``also_against``).
 """
 
 from __future__ import annotations
@@ -24,18 +26,13 @@ import math
 import numpy as np
 import pyarrow as pa
 
-from flightsim.runner import ESTIMATOR_TRUTH
-
-_AGL = ("agl_single_m", "agl_slant_corrected_m", "agl_array_m")
-_VZ = ("vz_single_mps", "vz_array_mps")
+from flightsim.errors import UserError
 
 
 def _col(table: pa.Table, name: str) -> np.ndarray:
     """(frames,) float, or (frames, items) float for a list column (rows padded with NaN; a null row is
     all NaN)."""
     if name not in table.column_names:
-        from flightsim.errors import UserError
-
         raise UserError(f"expect: unknown telemetry column {name!r}")
     col = table.column(name)
     if pa.types.is_list(col.type) or pa.types.is_large_list(col.type):
@@ -151,36 +148,39 @@ def _score(b, table: pa.Table, est: np.ndarray) -> dict:
     return {"bound": bound_label(b), "value": _finite(value), **counts, "pass": bool(ok)}
 
 
-def baseline_estimate(name: str, column: str, table: pa.Table) -> np.ndarray | None:
-    """The naive baseline's stand-in for ``column``, or None when the baseline does not replace it."""
+def baseline_estimate(name: str, column: str, table: pa.Table, quantity: str | None) -> np.ndarray | None:
+    """The naive baseline's stand-in for ``column`` (an estimate of ``quantity``: "agl", "vz" or None), or None
+    when the baseline does not replace it."""
     n = table.num_rows
-    if name == "constant_initial_altitude" and column in _AGL:
+    if name == "constant_initial_altitude" and quantity == "agl":
         first = _col(table, "agl_true_m")[:1]
         return np.full(n, first[0] if first.size else math.nan)
-    if name == "zero_vertical_speed" and column in _VZ:
+    if name == "zero_vertical_speed" and quantity == "vz":
         return np.zeros(n)
-    if name == "uncorrected_single" and column in _AGL:
+    if name == "uncorrected_single" and quantity == "agl":
         return _col(table, "agl_single_m")
     return None
 
 
-def evaluate_expect(expect, table: pa.Table, sim=None) -> dict:
-    """Score ``[expect]`` on a telemetry table: each bound, the touchdown/crash expectations and the
-    baseline. Returns ``{"pass": bool, "bounds": [...], "events": [...], "baseline": {...} or None}``."""
+def evaluate_expect(expect, table: pa.Table, state=None, outputs=()) -> dict:
+    """Score ``[expect]`` on a telemetry table: each bound, the touchdown/crash expectations (against the run's
+    ``state``, flightsim.run_state.RunState) and the baseline (the estimates of the run's ``outputs`` it
+    replaces). Returns ``{"pass": bool, "bounds": [...], "events": [...], "baseline": {...} or None}``."""
+    quantity = {o.name: o.quantity for o in outputs}
     bounds = [_score(b, table, _col(table, b.estimate)) for b in expect.bounds]
     events = []
     for key in ("touchdown", "crash"):
         want = getattr(expect, key)
         if want is None:
             continue
-        got = getattr(sim, key, None) is not None if sim is not None else None
+        got = getattr(state, key, None) is not None if state is not None else None
         events.append({"bound": f"{key} = {str(want).lower()}", "value": got, "pass": bool(got == want)})
     ok = all(b["pass"] for b in bounds) and all(e["pass"] for e in events)
     base = None
     if expect.baseline is not None:
         scored = []
         for b in expect.bounds:
-            est = baseline_estimate(expect.baseline, b.estimate, table)
+            est = baseline_estimate(expect.baseline, b.estimate, table, quantity.get(b.estimate))
             if est is not None:
                 scored.append(_score(b, table, est))
         fails = any(not s["pass"] for s in scored)
@@ -189,20 +189,14 @@ def evaluate_expect(expect, table: pa.Table, sim=None) -> dict:
     return {"pass": bool(ok), "bounds": bounds, "events": events, "baseline": base}
 
 
-def estimator_rmse(table: pa.Table) -> dict:
-    """Each estimator's RMSE against the truth it claims to measure (finite frames), plus the single
-    antenna against agl_true_m (what it misses)."""
+def estimator_rmse(table: pa.Table, outputs) -> dict:
+    """Each estimate's RMSE against the truth its column declares (finite frames), keyed by the column; and
+    against each truth of ``also_against`` (what it misses), keyed ``COLUMN_vs_TRUTH``. ``outputs`` are the run's
+    columns (flightsim.estimators.Output)."""
     out = {}
-    pairs = dict(ESTIMATOR_TRUTH)
-    pairs["agl_single_m vs agl_true_m"] = None
-    if "vz_single_triangles_mps" in table.column_names:
-        pairs["vz_single_triangles_mps"] = "vz_true_mps"
-    for est, truth in pairs.items():
-        if truth is None:
-            est, truth = "agl_single_m", "agl_true_m"
-            key = "agl_single_m_vs_agl_true_m"
-        else:
-            key = est
+    pairs = [(o.name, o.truth, o.name) for o in outputs if o.truth is not None]
+    pairs += [(o.name, t, f"{o.name}_vs_{t}") for o in outputs for t in o.also_against]
+    for est, truth, key in pairs:
         if table.num_rows == 0:
             out[key] = {"truth": truth, "rmse": None, "frames": 0}
             continue

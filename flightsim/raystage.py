@@ -1,7 +1,8 @@
 """The pipelined frame loop's ray-stage worker: the next frame's paths, computed beside this frame's processing.
 
-:meth:`flightsim.runner.Simulation.frames` hands each frame's state to a worker as the frame falls due and
-takes the paths back when it processes the frame. Two workers share one interface (``submit(state)``
+:meth:`flightsim.runner.Simulation.frames` hands each frame's state to a worker running its ray stage
+(:class:`flightsim.pipeline.RayStage`) as the frame falls due and takes the paths back when it processes the
+frame. Two workers share one interface (``submit(state)``
 returns a handle whose ``result()`` is ``(paths, report)``; ``close()``):
 
 - ``"process"``: a child forked from the simulation once its scene is built. It owns a copy of
@@ -16,8 +17,8 @@ returns a handle whose ``result()`` is ``(paths, report)``; ``close()``):
   built Embree scene), and not inside a daemonic process (a Dask worker may not have children).
 - ``"thread"``: a worker thread; everywhere else.
 
-``report`` is what the simulation's ``_stage_probe`` (a benchmark's hook, normally None) returned in the
-worker right after the frame's ray stage, so a timing taken inside a child reaches the parent.
+``report`` is what the ray stage's probe (a benchmark's hook, normally None) returned in the worker right
+after the frame's ray stage, so a timing taken inside a child reaches the parent.
 """
 
 from __future__ import annotations
@@ -69,12 +70,12 @@ def worker_kind() -> str:
 class _ThreadStage:
     kind = "thread"
 
-    def __init__(self, sim):
-        self._sim = sim
+    def __init__(self, stage):
+        self._stage = stage
         self._pool = ThreadPoolExecutor(1, thread_name_prefix="ray-stage")
 
     def submit(self, state):
-        return self._pool.submit(self._sim._ray_stage, state)
+        return self._pool.submit(self._stage, state)
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
@@ -88,7 +89,7 @@ class _Handle:
         return self._stage._result(self._seq)
 
 
-def _child(conn, parent_end, sim) -> None:
+def _child(conn, parent_end, stage) -> None:
     """The forked child: one ray stage per state received, in order, until None or the pipe closes.
 
     The fork gave it a copy of the parent's end of the pipe too: closed first, so that the pipe reaches its
@@ -106,7 +107,7 @@ def _child(conn, parent_end, sim) -> None:
         seq, state, freed = msg
         buffers.release(freed)
         try:
-            paths, report = sim._ray_stage(state)
+            paths, report = stage(state)
             reply = (seq, True, paths, report)
         except Exception as err:  # handed to the parent, which raises it where it takes the frame
             try:
@@ -194,10 +195,10 @@ class _ProcessStage:
     #: how long a result may take before the child is checked for life, s (a frame takes well under this)
     poll_s = 1.0
 
-    def __init__(self, sim):
+    def __init__(self, stage):
         ctx = multiprocessing.get_context("fork")
         self._conn, child_end = ctx.Pipe(duplex=True)
-        self._proc = ctx.Process(target=_child, args=(child_end, self._conn, sim), name="flightsim-ray-stage",
+        self._proc = ctx.Process(target=_child, args=(child_end, self._conn, stage), name="flightsim-ray-stage",
                                  daemon=True)
         with warnings.catch_warnings():
             # Python 3.12+ warns at any fork of a process with threads (BLAS's, Rerun's): the child runs the
@@ -276,7 +277,8 @@ class _ProcessStage:
         self._maps.clear()  # a mapping whose arrays are still held lives on with them
 
 
-def start(sim, kind: str | None = None):
-    """A ray-stage worker for ``sim`` (:func:`worker_kind` unless ``kind`` is given)."""
+def start(stage, kind: str | None = None):
+    """A worker running ``stage`` (a callable state -> (paths, report), the simulation's RayStage) for each
+    state submitted (:func:`worker_kind` unless ``kind`` is given)."""
     kind = worker_kind() if kind is None else kind
-    return _ProcessStage(sim) if kind == "process" else _ThreadStage(sim)
+    return _ProcessStage(stage) if kind == "process" else _ThreadStage(stage)

@@ -3,6 +3,7 @@ realtime_factor and the figures beside them."""
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import time
@@ -11,6 +12,17 @@ from pathlib import Path
 import numpy as np
 
 from flightsim.bench.timing import Clock, TimedCaster, TimedPlan
+
+
+class _TruthCaster(TimedCaster):
+    """The scene's caster, its rays timed on ``clock`` (the truth's, while a frame is processed)."""
+
+    def __init__(self, caster, clock: Clock):
+        super().__init__(caster)
+        self._clock = clock
+
+    def timed(self, func, *args, **kwargs):
+        return self._clock.timed(func, *args, **kwargs)
 
 
 def frame(quick: bool) -> dict:
@@ -31,59 +43,54 @@ def frame(quick: bool) -> dict:
     (``frame_cpu_over_rays``): divided by the cores, the least ``frame_over_rays`` the work allows; and the
     IF synthesis's transforms a frame (finufft's ``setpts`` and ``execute``, ``frame_transforms_s``) and
     those over the rays (``frame_transforms_over_rays``)."""
+    import radar.synthesis as synthesis
+    from flightsim.pipeline import Probes
     from flightsim.runner import Simulation
     from flightsim.scenario import load_scenario
 
     path = Path(__file__).resolve().parents[2] / "scenarios" / "earth_landing_urban.toml"
     if not path.exists():
         raise FileNotFoundError(f"{path.name}: the shipped scenario is not next to the package")
-    sim = Simulation(load_scenario(path))
-    timed = TimedCaster(sim.caster)
-    sim.caster = timed
-    truth = TimedCaster(sim.scene._caster, active=False)
-    sim.scene.__dict__["_caster"] = truth  # the truth queries' caster (a cached property of the scene)
-    radar_frame = sim._radar_frame
+    # the propagation's rays (timed always, in whichever process runs the ray stage), the truth's and the IF
+    # synthesis's transforms (finufft's setpts and execute: the paths' points and Taylor terms at the library's
+    # cost per point and term, which hardly depends on the tolerance, docs/performance.md) while a frame is
+    # processed
+    casters: list[TimedCaster] = []
+    truth = Clock()
+    transforms = Clock()
 
-    def timed_frame(*args, **kwargs):
+    def timed_caster(caster):
+        casters.append(TimedCaster(caster))
+        return casters[-1]
+
+    # each ray-stage call's time and the ray seconds inside it, timed where the stage runs (a worker process
+    # or thread, or here when serial) with that process's CPU clock, and handed back with the frame's paths in
+    # frame order: frame j's is stages[j], whatever the worker does after the last frame
+    def timed_stage(stage):
+        def run(state):
+            t, r = time.perf_counter(), casters[0].thread_seconds
+            paths, _ = stage(state)
+            return paths, (time.perf_counter() - t, casters[0].thread_seconds - r, time.process_time(), os.getpid())
+
+        return run
+
+    @contextlib.contextmanager
+    def processing():
         truth.active = transforms.active = True
         try:
-            return radar_frame(*args, **kwargs)
+            yield
         finally:
             truth.active = transforms.active = False
 
-    sim._radar_frame = timed_frame
-    # the synthesis's transforms (finufft's setpts and execute) inside the radar frame: the paths' points and
-    # Taylor terms at the library's cost per point and term, which hardly depends on the tolerance
-    # (docs/performance.md)
-    import radar.synthesis as synthesis
-
-    transforms = Clock()
+    stages: list[tuple[float, float, float, int]] = []
+    sim = Simulation(load_scenario(path), probes=Probes(ray_caster=timed_caster, ray_stage=timed_stage,
+                                                        on_report=stages.append, around_processing=processing))
+    scene_caster = sim.scene._caster
+    sim.scene.__dict__["_caster"] = _TruthCaster(scene_caster, truth)
     untimed_plan = synthesis._nufft_plan
     synthesis._nufft_plan = lambda *args: TimedPlan(untimed_plan(*args), transforms)
-    # the ray stage as a whole (radar.propagation.propagate: its rays and the bookkeeping that turns the
-    # hits into paths), the stage ray_efficiency measures; the runner looks it up at every frame
-    import radar.propagation as propagation
-
-    # each ray-stage call's time and the ray seconds inside it, timed where the stage runs (a worker process
-    # or thread, or here when serial) and handed back with the frame's paths, in frame order: frame j's is
-    # stages[j], whatever the worker does after the last frame
-    calls: list[tuple[float, float]] = []  # in the process that runs the ray stage
-    stages: list[tuple[float, float]] = []  # here
-    untimed = propagation.propagate
-
-    def timed_propagate(*args, **kwargs):
-        t, r = time.perf_counter(), timed.thread_seconds
-        try:
-            return untimed(*args, **kwargs)
-        finally:
-            calls.append((time.perf_counter() - t, timed.thread_seconds - r))
-
-    # with the worker process's CPU clock, so the frames' CPU holds the child's share
-    sim._stage_probe = lambda: (*calls[-1], time.process_time(), os.getpid())
-    sim._stage_sink = stages.append
     limit = 5 if quick else None
     frames = sim.frames()
-    propagation.propagate = timed_propagate
     # frames, wall and ray seconds of the descent's upper and lower half (AGL above and below half the first
     # frame's)
     halves = {"upper": [0, 0.0, 0.0], "lower": [0, 0.0, 0.0]}
@@ -109,7 +116,6 @@ def frame(quick: bool) -> dict:
                 break
         wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
     finally:
-        propagation.propagate = untimed
         synthesis._nufft_plan = untimed_plan
         frames.close()
     frame_calls = stages[1:n + 1]  # frames 1..n (0 was the warm-up)

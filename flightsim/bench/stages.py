@@ -40,14 +40,16 @@ def synthesis(quick: bool) -> dict:
 
 
 def telemetry(quick: bool) -> dict:
-    from flightsim.record.telemetry import TELEMETRY_COLUMNS, TelemetryWriter
+    from flightsim.pipeline import contract_columns
+    from flightsim.record.telemetry import TelemetryWriter
 
     block, repeats = 100, (3 if quick else 20)
-    row = {c.name: 1.0 for c in TELEMETRY_COLUMNS if c.type.__str__() == "double"}
+    columns = contract_columns()
+    row = {c.name: 1.0 for c in columns if c.type.__str__() == "double"}
     frames = itertools.count()
 
     with tempfile.TemporaryDirectory() as d:
-        w = TelemetryWriter(Path(d))
+        w = TelemetryWriter(Path(d), columns)
 
         def write_block():
             for _ in range(block):

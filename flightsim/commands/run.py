@@ -47,7 +47,8 @@ def scenario_overrides(args) -> list[str]:
 
 def run(args) -> int:
     from flightsim.errors import UserError
-    from flightsim.runner import Simulation, prepare_out_dir
+    from flightsim.rundir import prepare_out_dir
+    from flightsim.runner import Simulation
     from flightsim.scenario import load_scenario
 
     scenario = load_scenario(args.scenario, scenario_overrides(args))

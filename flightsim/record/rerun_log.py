@@ -34,33 +34,26 @@ ENTITY_PATHS = {
     "range_time": "radar/range_time",
     "events": "events",
 }
-#: Scalar series: plot entity -> telemetry column.
-SCALAR_SERIES = {
-    "plots/agl/true": "agl_true_m",
-    "plots/agl/nearest_in_beam": "nearest_in_beam_m",
-    "plots/agl/single": "agl_single_m",
-    "plots/agl/slant_corrected": "agl_slant_corrected_m",
-    "plots/agl/array": "agl_array_m",
-    "plots/vz/true": "vz_true_mps",
-    "plots/vz/single": "vz_single_mps",
-    "plots/vz/array": "vz_array_mps",
-    "plots/snr_db": "snr_db",
-}
 TIMELINES = ("frame", "sim_time")
 
 
-def default_blueprint():
-    """The layout a recording opens with: the 3-D scene, the altitude and speed plots, the radar views."""
+#: The plot groups the default layout always shows: entity path -> view title.
+PLOT_VIEWS = {"plots/agl": "AGL (m)", "plots/vz": "vertical speed (m/s)", "plots/snr_db": "SNR (dB)"}
+
+
+def default_blueprint(series=()):
+    """The layout a recording opens with: the 3-D scene, the altitude and speed plots (and a view for each
+    other group of ``series``, the scalar series' entity paths), the radar views."""
     import rerun.blueprint as rrb
 
+    groups = dict(PLOT_VIEWS)
+    for path in series:
+        group = "/".join(path.split("/")[:2])
+        groups.setdefault(group, group.split("/")[-1])
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(origin="world", name="scene"),
-            rrb.Vertical(
-                rrb.TimeSeriesView(origin="plots/agl", name="AGL (m)"),
-                rrb.TimeSeriesView(origin="plots/vz", name="vertical speed (m/s)"),
-                rrb.TimeSeriesView(origin="plots/snr_db", name="SNR (dB)"),
-            ),
+            rrb.Vertical(*[rrb.TimeSeriesView(origin=origin, name=name) for origin, name in groups.items()]),
             rrb.Vertical(
                 rrb.BarChartView(origin="radar/beat_spectrum", name="beat spectrum"),
                 rrb.Spatial2DView(origin="radar/doa_spectrum", name="DOA spectrum"),
@@ -109,6 +102,9 @@ class RerunRecorder:
         Start a local viewer and stream to it as well.
     connect_url : str, optional
         Stream to a running viewer at this gRPC URL as well ("" for Rerun's default URL).
+    series : mapping
+        The scalar series to plot: entity path (under ``plots/``) -> the FrameLog scalar (telemetry column) it
+        plots; every frame adds a value to each (NaN where the frame has none).
     scalar_batch : int
         Frames of scalar series buffered before one ``send_columns`` call.
     range_time_rows : int
@@ -127,6 +123,7 @@ class RerunRecorder:
         *,
         spawn: bool = False,
         connect_url: str | None = None,
+        series: Mapping[str, str] | None = None,
         scalar_batch: int = 64,
         range_time_rows: int = 128,
         slow_every: int = 10,
@@ -141,7 +138,8 @@ class RerunRecorder:
             sinks.append(rr.GrpcSink())
         if connect_url is not None:
             sinks.append(rr.GrpcSink(connect_url) if connect_url else rr.GrpcSink())
-        self.rec.set_sinks(*sinks, default_blueprint=default_blueprint())
+        self.series = dict(series or {})
+        self.rec.set_sinks(*sinks, default_blueprint=default_blueprint(self.series))
         self.rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         self._scalar_batch = scalar_batch
         self._scalars: dict[str, list[float]] = defaultdict(list)
@@ -216,7 +214,7 @@ class RerunRecorder:
         for level, text in f.events:
             rec.log(ENTITY_PATHS["events"], rr.TextLog(text, level=level))
         self._times.append((int(f.frame), float(f.sim_time_s)))
-        for path, column in SCALAR_SERIES.items():
+        for path, column in self.series.items():
             self._scalars[path].append(float(f.scalars.get(column, np.nan)))
         self.frames += 1
         if len(self._times) >= self._scalar_batch:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,37 +36,30 @@ class Column:
     labels: tuple[str, ...] = ()
 
 
-def _f(name: str, unit: str, description: str = "") -> Column:
-    return Column(name, pa.float64(), unit, description)
-
-
-#: The telemetry contract: the columns every run writes, in order (issue "scenario runner").
-TELEMETRY_COLUMNS: tuple[Column, ...] = (
-    Column("frame", pa.int64(), "1", "radar frame index"),
-    _f("sim_time_s", "s", "simulation time of the frame"),
-    _f("east_m", "m", "antenna position, scene frame (ENU)"),
-    _f("north_m", "m"),
-    _f("up_m", "m"),
-    _f("roll_rad", "rad", "attitude, true"),
-    _f("pitch_rad", "rad"),
-    _f("yaw_rad", "rad"),
-    _f("agl_true_m", "m", "vertical distance from the antenna to the first surface below"),
-    _f("nearest_in_beam_m", "m", "shortest range to a surface inside the beam: the -3 dB two-way cone, or the "
-       "cone processing.nearest_in_beam_level_db states (summary: nearest_in_beam_half_angle_deg)"),
-    _f("agl_single_m", "m", "single-antenna altimeter, raw (NaN when invalid)"),
-    Column("agl_single_valid", pa.bool_(), "1", "single-antenna estimate valid"),
-    _f("agl_slant_corrected_m", "m", "single antenna with the slant correction from the attitude estimate"),
-    _f("agl_array_m", "m", "array altimeter along true nadir (NaN when invalid)"),
-    Column("agl_array_valid", pa.bool_(), "1", "array estimate valid"),
-    _f("vz_true_mps", "m/s", "vertical speed, up positive"),
-    _f("vz_single_mps", "m/s"),
-    _f("vz_array_mps", "m/s"),
-    _f("snr_db", "dB", "per-sample IF SNR of the strongest return"),
-    Column("n_paths", pa.int64(), "1", "paths of the frame, all elements"),
-    Column("n_nlos_paths", pa.int64(), "1", "paths that are not the LOS"),
-    Column("n_obstacles", pa.int64(), "1", "obstacles the array reports"),
-    _f("clearance_m", "m", "minimum distance from the airframe to the scene"),
+#: The telemetry contract's column order: the columns every run writes first, in this order, then those of
+#: the options a scenario turns on; a column not named here (a new estimator's) goes after them, in the
+#: order the run declares it. The columns themselves (unit, description) are declared by whoever writes
+#: them: the frame pipeline and the registered estimators (flightsim.pipeline, flightsim.estimators).
+COLUMN_ORDER: tuple[str, ...] = (
+    "frame", "sim_time_s", "east_m", "north_m", "up_m", "roll_rad", "pitch_rad", "yaw_rad", "agl_true_m",
+    "nearest_in_beam_m", "agl_single_m", "agl_single_valid", "agl_slant_corrected_m", "agl_array_m",
+    "agl_array_valid", "vz_true_mps", "vz_single_mps", "vz_array_mps", "snr_db", "n_paths", "n_nlos_paths",
+    "n_obstacles", "clearance_m",
+    # written when the scenario asks for them
+    "ground_slope_deg", "ground_slope_true_deg", "snr_eq10_db", "radar_mode", "vz_single_triangles_mps",
 )
+
+
+def telemetry_columns(columns: Iterable[Column]) -> tuple[Column, ...]:
+    """``columns`` in the file's order (:data:`COLUMN_ORDER`, then the others as given); a name given twice is
+    an error."""
+    columns = tuple(columns)
+    names = [c.name for c in columns]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ValueError(f"telemetry: columns {twice} are declared twice")
+    rank = {n: i for i, n in enumerate(COLUMN_ORDER)}
+    return tuple(sorted(columns, key=lambda c: (rank.get(c.name, len(rank)), names.index(c.name))))
 
 
 def _metadata(c: Column) -> dict[str, str]:
@@ -88,10 +81,10 @@ class TelemetryWriter:
     out_dir : Path
         The run directory.
     columns : sequence of Column
-        The schema; default :data:`TELEMETRY_COLUMNS`. Extra columns a scenario adds go after these.
+        The schema, in file order (:func:`telemetry_columns`).
     """
 
-    def __init__(self, out_dir: Path, columns: Sequence[Column] = TELEMETRY_COLUMNS):
+    def __init__(self, out_dir: Path, columns: Sequence[Column]):
         self.out_dir = Path(out_dir)
         self.columns = tuple(columns)
         self.schema = schema_for(self.columns)

@@ -5,6 +5,7 @@ radar frames, and a frame whose ramps the aircraft did not survive is not measur
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -68,7 +69,7 @@ def test_a_frame_in_flight_at_the_crash_would_see_echoes_from_inside_the_ground(
     from radar.errors import ConfigError
 
     sim = Simulation(scenario_from_dict(glider_into_the_plain()))
-    sim.frame_time_s = 0.0  # measure each frame at once, as before
+    sim.setup = dataclasses.replace(sim.setup, frame_time_s=0.0)  # measure each frame at once, as before
     with pytest.raises(ConfigError, match="delay becomes negative"):
         list(sim.frames())
 

@@ -3,12 +3,14 @@ import json
 import numpy as np
 
 from flightsim.cli import main
+from flightsim.pipeline import contract_columns
 from flightsim.record.rerun_log import FrameLog, RerunRecorder
 from flightsim.record.telemetry import TelemetryWriter
 
 
 def test_inspect_reads_back_a_run_directory(tmp_path, capsys):
-    with TelemetryWriter(tmp_path) as w, RerunRecorder(tmp_path / "recording.rrd", recording_id="t") as rec:
+    with (TelemetryWriter(tmp_path, contract_columns()) as w,
+          RerunRecorder(tmp_path / "recording.rrd", recording_id="t", series={"plots/agl/true": "agl_true_m"}) as rec):
         for i in range(3):
             w.write({"frame": i, "sim_time_s": float(i)})
             rec.log_frame(FrameLog(i, float(i), np.zeros(3), np.eye(3), {"agl_true_m": 1.0}))

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from flightsim.errors import UserError
+from flightsim.radar_setup import ModeSelector
 from flightsim.record.rerun_log import ENTITY_PATHS, read_rrd
 from flightsim.record.telemetry import labels, units
 from flightsim.runner import Simulation
@@ -109,24 +110,25 @@ def test_switch_is_recorded_in_telemetry_summary_and_events(tmp_path):
 def test_hysteresis_keeps_a_noisy_estimate_from_chattering():
     sim = Simulation(start_at(3000.0))
     assert [m.name for m in sim.modes] == ["mars_20hz", "mars_table2"]
-    assert sim._mode_for(2499.0, None) == 1 and sim._mode_for(2500.0, None) == 0
-    assert sim._mode_for(2550.0, 1) == 1  # inside the 100 m band: stays low
-    assert sim._mode_for(2601.0, 1) == 0
-    assert sim._mode_for(2550.0, 0) == 0
+    sel = ModeSelector(sim.modes)
+    assert sel.band_for(2499.0, None) == 1 and sel.band_for(2500.0, None) == 0
+    assert sel.band_for(2550.0, 1) == 1  # inside the 100 m band: stays low
+    assert sel.band_for(2601.0, 1) == 0
+    assert sel.band_for(2550.0, 0) == 0
     # an estimate wandering +-60 m (uniform) around 2.5 km for 200 frames switches down once and stays
     rng = np.random.default_rng(1)
     agl = 2500.0 + rng.uniform(-60.0, 60.0, 200)
     m, switches = 0, 0
     for a in agl:
-        new = sim._mode_for(float(a), m)
+        new = sel.band_for(float(a), m)
         switches += new != m
         m = new
     assert switches == 1 and m == 1
     # without the hysteresis the same estimates flip the mode about every other frame
-    flat = Simulation(start_at(3000.0, 2.0, "radar.modes.0.hysteresis_m=0.0"))
+    flat = ModeSelector(Simulation(start_at(3000.0, 2.0, "radar.modes.0.hysteresis_m=0.0")).modes)
     m, switches = 0, 0
     for a in agl:
-        new = flat._mode_for(float(a), m)
+        new = flat.band_for(float(a), m)
         switches += new != m
         m = new
     assert switches > 50
@@ -136,20 +138,19 @@ def test_lost_ground_holds_the_mode_then_returns_to_mode_0():
     """An invalid estimate holds the mode (a dropout near the ground does not flip it); three in a row
     send the radar back to the long-range mode, where a climb out of mars_table2's 3.1 km reach finds
     the ground again."""
-    from types import SimpleNamespace
-
     sim = Simulation(start_at(2000.0))
-    sim.mode_switches, sim._mode, sim._mode_lost = [], 1, 0
+    sel = ModeSelector(sim.modes)
+    sel.current = 1
     modes, events = [], []
     for t, agl in enumerate([2000.0, math.nan, math.nan, math.nan, 2000.0]):
-        sim._mode_agl_m = agl
-        events.append(sim._select_mode(t + 1, SimpleNamespace(time_s=float(t + 1))))
-        modes.append(sim._mode)
-        assert sim.fmcw.modulation_hz == (20.0 if sim._mode == 0 else 66.7)
+        mode, ev = sel.select(t + 1, float(t + 1), agl)
+        events.append(ev)
+        modes.append(mode)
+        assert sim.modes[mode].fmcw.modulation_hz == (20.0 if mode == 0 else 66.7)
     assert modes == [1, 1, 1, 0, 1]
     assert events[3] == [("INFO", "radar mode mars_table2 -> mars_20hz at t = 4.00 s (no AGL estimate for 3 "
                                   "frames)")]
-    assert [s["to"] for s in sim.mode_switches] == ["mars_20hz", "mars_table2"]
+    assert [s["to"] for s in sel.switches] == ["mars_20hz", "mars_table2"]
 
 
 def test_no_modes_no_column():

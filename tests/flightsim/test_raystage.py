@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from flightsim import raystage
+from flightsim.pipeline import Probes
 from flightsim.runner import Simulation
 from flightsim.scenario import scenario_from_dict
 from radar.errors import ConfigError
@@ -27,21 +28,20 @@ def process_worker():
     raystage.set_worker_kind(before)
 
 
-def _sim(frame_paths=None):
-    sim = Simulation(scenario_from_dict(hover_data(duration_s=2.0)), pipeline=True)
-    if frame_paths is not None:
-        sim._frame_paths = frame_paths  # the child is forked from this object, so it runs this one
-    return sim
+def _sim(wrap=None):
+    """The hover, pipelined; ``wrap(stage, state)`` runs in place of the ray stage ``stage`` (in the worker)."""
+    probes = Probes(ray_stage=None if wrap is None else lambda stage: lambda state: wrap(stage, state))
+    return Simulation(scenario_from_dict(hover_data(duration_s=2.0)), pipeline=True, probes=probes)
 
 
 def test_an_error_in_the_worker_process_is_raised_where_the_frame_is_taken(process_worker):
     calls = []
 
-    def failing(state):
+    def failing(stage, state):
         calls.append(state.time_s)
         if state.time_s > 0.25:
             raise ConfigError("materials: no RadioMaterial for material id 7 hit by the beam")
-        return Simulation._frame_paths(sim, state)
+        return stage(state)
 
     sim = _sim(failing)
     frames = []
@@ -55,7 +55,7 @@ def test_an_error_in_the_worker_process_is_raised_where_the_frame_is_taken(proce
 
 
 def test_a_worker_process_that_dies_is_a_clear_error_not_a_hang(process_worker):
-    def dying(state):
+    def dying(stage, state):
         os._exit(3)
 
     sim = _sim(dying)
@@ -96,8 +96,8 @@ def test_memory_files_are_reused_only_once_no_array_of_theirs_is_left(process_wo
     stages = []
     real_start = raystage.start
 
-    def start(sim, kind=None):
-        stages.append(real_start(sim, kind))
+    def start(stage, kind=None):
+        stages.append(real_start(stage, kind))
         return stages[-1]
 
     monkeypatch.setattr(raystage, "start", start)

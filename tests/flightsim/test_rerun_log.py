@@ -2,13 +2,15 @@
 
 import numpy as np
 
-from flightsim.record.rerun_log import ENTITY_PATHS, SCALAR_SERIES, FrameLog, RerunRecorder, read_rrd
+from flightsim.record.rerun_log import ENTITY_PATHS, FrameLog, RerunRecorder, read_rrd
+
+SCALAR_SERIES = {"plots/agl/true": "agl_true_m", "plots/vz/true": "vz_true_mps", "plots/snr_db": "snr_db"}
 
 
 def test_recording_reads_back_with_contract_paths_and_frame_count(tmp_path):
     rrd = tmp_path / "recording.rrd"
     n = 70  # more than one scalar batch
-    with RerunRecorder(rrd, recording_id="test", scalar_batch=32) as rec:
+    with RerunRecorder(rrd, recording_id="test", series=SCALAR_SERIES, scalar_batch=32) as rec:
         v = np.array([[0, 0, 0], [10, 0, 0], [0, 10, 0]], float)
         rec.log_mesh("terrain", v, np.array([[0, 1, 2]]))
         rec.log_mesh("buildings", v + [0, 0, 5], np.array([[0, 1, 2]]))

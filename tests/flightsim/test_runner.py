@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from flightsim.errors import UserError
-from flightsim.record.rerun_log import ENTITY_PATHS, SCALAR_SERIES, read_rrd
-from flightsim.record.telemetry import TELEMETRY_COLUMNS, read_telemetry, units
+from flightsim.pipeline import FramePipeline, contract_columns, contract_outputs
+from flightsim.record.rerun_log import ENTITY_PATHS, read_rrd
+from flightsim.record.telemetry import read_telemetry, units
 from flightsim.runner import Simulation
 from flightsim.scenario import scenario_from_dict
 
@@ -45,7 +46,7 @@ def run_dir(tmp_path_factory):
 
 def test_telemetry_contract(run_dir):
     out, table, summary = run_dir
-    names = [c.name for c in TELEMETRY_COLUMNS]
+    names = [c.name for c in contract_columns()]
     assert table.column_names[: len(names)] == names
     assert table.num_rows == summary["frames"] == 6  # t = 0, 0.1, ..., 0.5 s
     u = units(read_telemetry(out))
@@ -103,7 +104,7 @@ def test_recording_reads_back(run_dir):
     must = {ENTITY_PATHS[k] for k in ("terrain", "aircraft", "rx_array", "trail", "rays_los", "hits",
                                       "beat_spectrum", "doa_spectrum", "range_time", "beam_footprint")}
     assert must <= set(rrd.entity_paths)
-    for path in SCALAR_SERIES:
+    for path in [o.plot for o in contract_outputs() if o.plot]:
         assert rrd.rows[path] == table.num_rows
 
 
@@ -122,14 +123,14 @@ def _same(x: dict, y: dict) -> bool:
 
 def test_failing_run_keeps_its_frames(tmp_path, monkeypatch):
     sim = Simulation(scenario_from_dict(hover_data()))
-    real = sim._radar_frame
+    real = FramePipeline.frame
 
-    def flaky(k, *a):
+    def flaky(self, k, *a):
         if k == 3:
             raise RuntimeError("boom")
-        return real(k, *a)
+        return real(self, k, *a)
 
-    monkeypatch.setattr(sim, "_radar_frame", flaky)
+    monkeypatch.setattr(FramePipeline, "frame", flaky)
     with pytest.raises(RuntimeError, match="boom"):
         sim.run(tmp_path)
     table = read_telemetry(tmp_path)
@@ -262,7 +263,7 @@ def test_serve_web_serves_the_viewer_and_the_recording_until_ctrl_c(tmp_path):
 
 def _telemetry_of(sim: Simulation) -> tuple[list[dict], str, dict | None]:
     rows = [f.estimates for f in sim.frames()]
-    return rows, sim.end_reason, sim.crash
+    return rows, sim.state.end_reason, sim.state.crash
 
 
 @pytest.mark.parametrize("kind", ["process", "thread"])

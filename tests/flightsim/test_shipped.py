@@ -12,7 +12,8 @@ import pytest
 
 from flightsim import Simulation, load_scenario
 from flightsim.cli import main
-from flightsim.record.rerun_log import ENTITY_PATHS, SCALAR_SERIES, read_rrd
+from flightsim.pipeline import contract_outputs
+from flightsim.record.rerun_log import ENTITY_PATHS, read_rrd
 from flightsim.record.telemetry import read_telemetry
 from radar.detection import sawtooth_range_bias_m
 
@@ -57,7 +58,7 @@ def test_shipped_scenario_passes_check_and_baseline_fails(name, tmp_path, capsys
     if any(table.column("agl_array_valid").to_pylist()):
         must |= {ENTITY_PATHS[k] for k in ("rx_array", "doa_spectrum", "range_time")}
     assert must <= set(rrd.entity_paths), f"{name}: missing {sorted(must - set(rrd.entity_paths))}"
-    for path in SCALAR_SERIES:
+    for path in [o.plot for o in contract_outputs() if o.plot]:
         assert rrd.rows[path] == table.num_rows, f"{name}: {path}"
 
 

@@ -7,19 +7,21 @@ import textwrap
 import pyarrow.parquet as pq
 import pytest
 
+from flightsim.pipeline import contract_columns
 from flightsim.record.telemetry import (
     PARQUET_NAME,
     STREAM_NAME,
-    TELEMETRY_COLUMNS,
     TelemetryWriter,
     compact,
     read_telemetry,
     units,
 )
 
+TELEMETRY_COLUMNS = contract_columns()
+
 
 def test_rows_compact_to_parquet_with_units_and_nan_for_missing(tmp_path):
-    with TelemetryWriter(tmp_path) as w:
+    with TelemetryWriter(tmp_path, TELEMETRY_COLUMNS) as w:
         for i in range(5):
             w.write({"frame": i, "sim_time_s": 0.1 * i, "agl_true_m": 10.0 - i, "agl_single_valid": i % 2 == 0})
     assert not (tmp_path / STREAM_NAME).exists()
@@ -33,7 +35,7 @@ def test_rows_compact_to_parquet_with_units_and_nan_for_missing(tmp_path):
 
 
 def test_unknown_column_is_an_error(tmp_path):
-    w = TelemetryWriter(tmp_path)
+    w = TelemetryWriter(tmp_path, TELEMETRY_COLUMNS)
     with pytest.raises(KeyError, match="agl_tru_m"):
         w.write({"agl_tru_m": 1.0})
     w.close()
@@ -44,8 +46,9 @@ def test_a_killed_writer_keeps_its_frames(tmp_path):
     code = textwrap.dedent(
         f"""
         import os, signal
+        from flightsim.pipeline import contract_columns
         from flightsim.record.telemetry import TelemetryWriter
-        w = TelemetryWriter({str(tmp_path)!r})
+        w = TelemetryWriter({str(tmp_path)!r}, contract_columns())
         for i in range(7):
             w.write({{"frame": i, "sim_time_s": float(i)}})
         os.kill(os.getpid(), signal.SIGKILL)

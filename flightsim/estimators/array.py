@@ -1,0 +1,100 @@
+"""The array altimeter: the leading edge of the first strong return along true nadir, the beam steered by
+the attitude estimate (radar.imaging.array_altitude), and its vertical speed from the nadir return's
+Doppler; optionally carried by a track of its own recent estimates (``processing.array_track``)."""
+
+from __future__ import annotations
+
+import collections
+import dataclasses
+import math
+
+import numpy as np
+
+from flightsim.estimators.base import Estimator, Measurement, Output, flag
+from flightsim.estimators.single import vertical_speed
+from radar.frames import true_nadir_body
+from radar.imaging import array_altitude, beam_profiles, noise_floor
+
+_NADIR_SCENE = np.array([0.0, 0.0, -1.0])
+
+
+class ArrayTrack:
+    """The array altitude predicted for a time from the last valid estimates.
+
+    Each valid estimate of the last second is carried forward with the median of their vertical speeds
+    (the array's Doppler) and the median of those predictions is the track; a track whose newest
+    estimate is more than three frames old is lost."""
+
+    def __init__(self, frame_dt_s: float):
+        self.frame_dt_s = frame_dt_s
+        self._history: collections.deque = collections.deque(maxlen=64)  # (t, agl_array_m, vz_array_mps)
+
+    def add(self, t_s: float, agl_m: float, vz_mps: float) -> None:
+        self._history.append((t_s, agl_m, vz_mps))
+
+    def predict_m(self, t_s: float) -> float | None:
+        h = self._history
+        if not h or t_s - h[-1][0] > 3.0 * self.frame_dt_s + 1e-9:
+            return None
+        recent = [e for e in h if e[0] >= h[-1][0] - 1.0]
+        vz = np.array([e[2] for e in recent])
+        vz = vz[np.isfinite(vz)]
+        slope = float(np.median(vz)) if vz.size else 0.0
+        # the median of the recent estimates carried forward: one wrong frame does not move the track
+        return float(np.median([e[1] + slope * (t_s - e[0]) for e in recent]))
+
+
+class ArrayAltimeter(Estimator):
+    """``agl_array_m`` (against agl_true_m), its ``agl_array_valid`` flag and ``vz_array_mps``; NaN without a
+    receive array. Its products (the array's cube, the estimate) feed the obstacle and inclination
+    estimators and the recording's range-time and DOA views."""
+
+    name = "array"
+    outputs = (
+        Output("agl_array_m", "m", "array altimeter along true nadir (NaN when invalid)", truth="agl_true_m",
+               quantity="agl", plot="plots/agl/array"),
+        flag("agl_array_valid", description="array estimate valid"),
+        Output("vz_array_mps", "m/s", truth="vz_true_mps", quantity="vz", plot="plots/vz/array"),
+    )
+
+    def __init__(self, setup):
+        super().__init__(setup)
+        self.track = ArrayTrack(setup.frame_dt_s)
+
+    def measure(self, inputs):
+        s, p = self.setup, self.setup.processing
+        if s.array is None:
+            return {"agl_array_m": math.nan, "agl_array_valid": False, "vz_array_mps": math.nan}
+        r_est = inputs.r_radar_est
+        cube = dataclasses.replace(inputs.cube, spectra=inputs.cube.spectra[1:])
+        nadir = true_nadir_body(r_est)
+        pw, _ = beam_profiles(cube, s.array, nadir[None])
+        threshold = p.threshold_db
+        if p.array_dynamic_range_db is not None:
+            # a return far below the nadir beam's strongest is a sidelobe/off-nadir echo, not the ground
+            peak_db = 10 * math.log10(float(pw.max()) / max(float(noise_floor(pw)[0, 0]), 1e-300))
+            threshold = max(threshold, peak_db - p.array_dynamic_range_db)
+        if p.nadir_tolerance_deg is not None:
+            tol = math.radians(p.nadir_tolerance_deg)
+        else:
+            # the leading-edge bin of a surface R below holds a disc of angular radius sqrt(2 w / R): the
+            # one-source direction of its return scatters within it; anything further off is not nadir
+            r_peak = float(cube.range_m[int(np.argmax(pw[0]))])
+            tol = float(np.clip(math.sqrt(2 * cube.kernel_width_m / max(r_peak, 1e-3)), math.radians(4.0),
+                                s.half_beam_rad))
+        t = float(inputs.state.time_s)
+        track = self.track.predict_m(t) if p.array_track else None
+        est = array_altitude(cube, s.array, rotation=r_est, threshold_db=threshold, min_rho=p.min_rho,
+                             nadir_tolerance_rad=tol, max_candidates=p.max_candidates, edge_fit=p.array_edge_fit,
+                             track_m=track)
+        ok = bool(np.isfinite(est.altitude_m))
+        agl = float(est.altitude_m) if ok else math.nan
+        v_r = est.radial_velocity_m_s if abs(est.radial_velocity_m_s) <= p.max_radial_speed_m_s else math.nan
+        vz = vertical_speed(v_r, _NADIR_SCENE, inputs.velocity_m_s) if ok else math.nan
+        if ok:
+            self.track.add(t, agl, vz)
+        power, _ = beam_profiles(cube, s.array, est.nadir_body[None])
+        return Measurement({"agl_array_m": agl, "agl_array_valid": ok, "vz_array_mps": vz},
+                           {"array_cube": cube, "array_estimate": est,
+                            "range_time_row": 10 * np.log10(np.maximum(power[0], 1e-30)),
+                            "range_axis_m": cube.range_m})

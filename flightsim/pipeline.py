@@ -1,0 +1,261 @@
+"""One radar frame, stage by stage, as the physics goes:
+
+    FDM state -> scene truth -> ray stage (paths) -> receiver (IF samples) -> range cube -> estimators -> row
+
+:class:`FramePipeline` holds the stages of one run. The ray stage (:class:`RayStage`) depends on the state and
+the radar mode only, so the pipelined frame loop runs it for the next frame in a worker while this frame's
+receiver and estimators run. What the estimators see is one frozen :class:`FrameInputs`; what the frame loop
+yields is a :class:`Frame`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, replace
+from types import MappingProxyType
+
+import numpy as np
+import pyarrow as pa
+
+from flightsim import estimators as registry
+from flightsim.estimators.base import Output, count
+from radar.channel import receive
+from radar.frames import body_to_scene
+from radar.imaging import range_cube
+from radar.propagation import Pose, propagate
+from radar.synthesis import total_delays_s
+
+_Z = np.array([0.0, 0.0, 1.0])
+
+#: The columns of the frame itself (pose) and of its truths, written by the pipeline, not by an estimator.
+FRAME_OUTPUTS: tuple[Output, ...] = (
+    count("frame", "radar frame index"),
+    Output("sim_time_s", "s", "simulation time of the frame"),
+    Output("east_m", "m", "antenna position, scene frame (ENU)"),
+    Output("north_m", "m"),
+    Output("up_m", "m"),
+    Output("roll_rad", "rad", "attitude, true"),
+    Output("pitch_rad", "rad"),
+    Output("yaw_rad", "rad"),
+    Output("agl_true_m", "m", "vertical distance from the antenna to the first surface below", plot="plots/agl/true"),
+    Output("nearest_in_beam_m", "m", "shortest range to a surface inside the beam: the -3 dB two-way cone, or the "
+           "cone processing.nearest_in_beam_level_db states (summary: nearest_in_beam_half_angle_deg)",
+           plot="plots/agl/nearest_in_beam"),
+    Output("vz_true_mps", "m/s", "vertical speed, up positive", plot="plots/vz/true"),
+    Output("clearance_m", "m", "minimum distance from the airframe to the scene"),
+)
+
+
+def mode_output(names) -> Output:
+    """The ``radar_mode`` column of a mode-switching radar, its values named."""
+    return Output("radar_mode", "1", "radar mode of the frame: 0 the [radar] table, i the i-th [[radar.modes]] "
+                  "(names in labels)", pa.int64(), labels=tuple(names))
+
+
+@dataclass(frozen=True)
+class Truth:
+    """The frame's truths from the scene (docs/conventions.md, truths): metres, m/s; NaN where there is none."""
+
+    agl_true_m: float
+    nearest_in_beam_m: float
+    vz_true_mps: float
+
+
+@dataclass(frozen=True)
+class FrameInputs:
+    """What one frame's estimators read.
+
+    Attributes
+    ----------
+    index : int
+    state : flightsim.fdm.FlightState
+        The aircraft's true state.
+    mode : flightsim.radar_setup.RadarMode
+        The radar mode of the frame.
+    attitude_estimate_rad : (3,) float
+        Roll, pitch, yaw the estimators use (navigation's estimate, not the truth).
+    r_body, r_radar, r_radar_est : (3, 3) float
+        Body -> scene, radar -> scene (true), radar -> scene from the attitude estimate.
+    antenna_m, velocity_m_s : (3,) float
+        The antenna's position and the aircraft's velocity, scene frame (ENU).
+    paths : radar.paths.PathSet
+        The ray stage's paths of every element.
+    if_samples : (1 + M, R, N) float or complex
+        ADC samples of the single antenna (0) and the array elements over the frame's R ramps.
+    cube : radar.imaging.RangeCube
+        The range spectra of every element, ``spectra`` (1 + M, R, bins).
+    truth : Truth
+    earlier : mapping
+        The measurements of the estimators that ran before, by estimator name.
+    """
+
+    index: int
+    state: object
+    mode: object
+    attitude_estimate_rad: np.ndarray
+    r_body: np.ndarray
+    r_radar: np.ndarray
+    r_radar_est: np.ndarray
+    antenna_m: np.ndarray
+    velocity_m_s: np.ndarray
+    paths: object
+    if_samples: np.ndarray
+    cube: object
+    truth: Truth
+    earlier: Mapping = field(default_factory=lambda: MappingProxyType({}))
+
+
+@dataclass
+class Frame:
+    """What the frame loop yields for one radar frame.
+
+    Attributes
+    ----------
+    index : int
+    state : flightsim.fdm.FlightState
+    attitude_estimate_rad : (3,) float
+    paths : radar.paths.PathSet
+    beat : (1 + M, R, N) float or complex
+        The IF samples, as in FrameInputs.if_samples.
+    estimates : dict
+        The telemetry row (column -> value).
+    extras : dict
+        The estimators' products for the recording (beat spectrum, range-time row, the array's cube, obstacles,
+        terrain map) and the frame's ``antenna`` position and ``r_body`` rotation.
+    events : list of (level, text)
+    """
+
+    index: int
+    state: object
+    attitude_estimate_rad: np.ndarray
+    paths: object
+    beat: np.ndarray
+    estimates: dict
+    extras: dict = field(default_factory=dict)
+    events: list = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class Probes:
+    """A benchmark's hooks into a Simulation's frames (none by default; the frames compute the same with any).
+
+    Attributes
+    ----------
+    ray_caster : callable, optional
+        ``caster -> caster``: wraps the ray stage's caster (built once, with the Simulation).
+    ray_stage : callable, optional
+        ``stage -> stage``: wraps the ray stage (``state -> (paths, report)``), where it runs (a worker process
+        included); what the wrapper returns as the report reaches ``on_report``.
+    on_report : callable, optional
+        ``report -> None``, handed each frame's report in the frame loop's process, in frame order.
+    around_processing : callable, optional
+        A context manager factory: each frame's processing (receiver, truth, estimators) runs inside it.
+    """
+
+    ray_caster: Callable | None = None
+    ray_stage: Callable | None = None
+    on_report: Callable | None = None
+    around_processing: Callable | None = None
+
+    @staticmethod
+    def wrap(hook, obj):
+        return obj if hook is None else hook(obj)
+
+    def processing(self):
+        return contextlib.nullcontext() if self.around_processing is None else self.around_processing()
+
+
+class RayStage:
+    """A frame's paths from its state (the pose, propagation, the echoes beyond the design range dropped), in
+    the radar mode ``mode_of()`` gives. Calling the stage returns ``(paths, None)``: the report slot is a
+    benchmark's (Probes.ray_stage). It is what the pipelined loop's worker runs."""
+
+    def __init__(self, setup, scene_seed: int, mode_of):
+        self.setup, self.scene_seed, self.mode_of = setup, scene_seed, mode_of
+
+    def __call__(self, state):
+        s, mode = self.setup, self.mode_of()
+        fm = mode.fmcw
+        r_radar = body_to_scene(state.roll_rad, state.pitch_rad, state.yaw_rad) @ s.r_mount
+        cg = np.asarray(state.position_enu_m, float)
+        pose = Pose(cg, r_radar, np.asarray(state.velocity_enu_m_s, float), s.r_mount.T @ state.body_rates_rad_s)
+        paths = propagate(s.caster, mode.materials, mode.front, pose, self.scene_seed, s.settings)
+        # echoes from beyond the radar's design range land in the blanked start of the next ramp: not sampled
+        far = total_delays_s(fm, paths) > fm.blanking_s
+        if np.any(far):
+            paths = paths.select(~far)
+        return paths, None
+
+
+class FramePipeline:
+    """The stages of one run's frames: built per run, with the run's estimators (their state lives one run)."""
+
+    def __init__(self, setup, scene, collision, navigation, mode_of, truth_rays: int = 1024):
+        self.setup, self.scene, self.collision, self.nav = setup, scene, collision, navigation
+        self.mode_of = mode_of
+        self.truth_rays = truth_rays
+        self.estimators = registry.build(setup)
+
+    def attitude_estimate(self, state, rng: np.random.Generator) -> np.ndarray:
+        """Roll, pitch, yaw of navigation's estimate: the truth, biased and noisy in roll and pitch."""
+        nav = self.nav
+        noise = rng.standard_normal(2) * math.radians(nav.attitude_noise_deg)
+        bias = math.radians(nav.attitude_bias_deg)
+        return np.array([state.roll_rad + bias + noise[0], state.pitch_rad + bias + noise[1], state.yaw_rad])
+
+    def truth(self, antenna: np.ndarray, boresight: np.ndarray, velocity: np.ndarray, half_angle_rad: float) -> Truth:
+        agl = float(self.scene.agl_true_m(antenna[None])[0])
+        nib = float(self.scene.nearest_in_beam_m(antenna, boresight, half_angle_rad, self.truth_rays))
+        return Truth(agl if np.isfinite(agl) else math.nan, nib if np.isfinite(nib) else math.nan, float(velocity[2]))
+
+    def frame(self, k: int, state, paths, airframe, rng_nav, rng_noise) -> Frame:
+        """Frame ``k`` at ``state`` from its ray stage's ``paths``: receiver, truth, estimators, clearance."""
+        s, mode = self.setup, self.mode_of()
+        p = s.processing
+        r_body = body_to_scene(state.roll_rad, state.pitch_rad, state.yaw_rad)
+        r_radar = r_body @ s.r_mount
+        att = self.attitude_estimate(state, rng_nav)
+        cg = np.asarray(state.position_enu_m, float)
+        antenna = cg + r_body @ s.antenna_offset_body_m
+        x = receive(mode.fmcw, paths, mode.receiver, rng_noise, n_ramps=s.ramps)
+        vel = np.asarray(state.velocity_enu_m_s, float)
+        truth = self.truth(antenna, r_radar @ _Z, vel, mode.half_angle_rad)
+        cube = range_cube(x, mode.fmcw, p.window, p.sidelobe_db, p.oversample)  # one FFT pass for every element
+        inputs = FrameInputs(k, state, mode, att, r_body, r_radar, body_to_scene(*att) @ s.r_mount, antenna, vel,
+                             paths, x, cube, truth)
+        row: dict = {"frame": k, "sim_time_s": float(state.time_s), "east_m": antenna[0], "north_m": antenna[1],
+                     "up_m": antenna[2], "roll_rad": state.roll_rad, "pitch_rad": state.pitch_rad,
+                     "yaw_rad": state.yaw_rad, "agl_true_m": truth.agl_true_m,
+                     "nearest_in_beam_m": truth.nearest_in_beam_m, "vz_true_mps": truth.vz_true_mps}
+        extras: dict = {}
+        done: dict = {}
+        for est in self.estimators:
+            m = registry.as_measurement(est.measure(replace(inputs, earlier=MappingProxyType(dict(done)))))
+            done[est.name] = m
+            row.update(m.row)
+            extras.update(m.products)
+        clear = self.collision.clearance(airframe, cg, r_body)
+        row["clearance_m"] = float(min(clear.airframe_m, np.min(clear.gear_m, initial=np.inf)))
+        extras["antenna"] = antenna
+        extras["r_body"] = r_body
+        return Frame(k, state, att, paths, x, row, extras)
+
+    def outputs(self) -> tuple[Output, ...]:
+        """Every column of the run: the frame's and the truths', then the estimators'."""
+        extra = (mode_output(m.name for m in self.setup.modes),) if self.setup.switching else ()
+        return FRAME_OUTPUTS + registry.outputs(self.estimators) + extra
+
+
+def contract_outputs() -> tuple[Output, ...]:
+    """The columns every run writes: the frame's, the truths' and those of the registered estimators no
+    ``[processing]`` switch turns on or off."""
+    return FRAME_OUTPUTS + tuple(o for cls in registry.ESTIMATORS.values() if cls.flag is None for o in cls.outputs)
+
+
+def contract_columns() -> tuple:
+    """:func:`contract_outputs` as telemetry columns (flightsim.record.telemetry.Column), in file order."""
+    from flightsim.record.telemetry import telemetry_columns
+
+    return telemetry_columns(o.column() for o in contract_outputs())

@@ -1,0 +1,122 @@
+"""The summary sink: ``summary.json`` when the run ends (why it ended, each estimator's RMSE against the truth
+it declares, the ``[expect]`` verdict and its baseline's, the false estimates, provenance), and the resolved
+scenario ``scenario.resolved.toml`` when it starts. It is the last sink: it reads the telemetry the telemetry
+sink closed."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from flightsim.expect import estimator_rmse, evaluate_expect, false_estimates
+from flightsim.scenario.schema import SCHEMA_VERSION
+from flightsim.sinks.base import RunContext, RunEnd, Sink
+
+SUMMARY_NAME = "summary.json"
+RESOLVED_NAME = "scenario.resolved.toml"
+
+
+class SummarySink(Sink):
+    name = "summary"
+    files = (SUMMARY_NAME, RESOLVED_NAME)
+
+    def __init__(self, ctx: RunContext):
+        super().__init__(ctx)
+        (ctx.out_dir / RESOLVED_NAME).write_text(ctx.sim.scenario.to_toml())
+
+    def close(self, end: RunEnd) -> dict:
+        """The summary dict, also written to summary.json."""
+        summary = build_summary(self.ctx, end, end.results["telemetry"])
+        (self.ctx.out_dir / SUMMARY_NAME).write_text(json.dumps(summary, indent=2, allow_nan=False,
+                                                                default=_json_default))
+        return summary
+
+
+def build_summary(ctx: RunContext, end: RunEnd, table) -> dict:
+    sim, st = ctx.sim, end.state
+    cfg = sim.cfg
+    summary = {
+        "schema_version": SCHEMA_VERSION,
+        "scenario": cfg.simulation.name,
+        "frames": int(table.num_rows),
+        "sim_time_s": float(end.last_time_s),
+        "wall_time_s": end.wall_time_s,
+        "seed": int(cfg.simulation.seed),
+        "planet": cfg.simulation.planet,
+        "end_reason": st.end_reason,
+        "touchdown": st.touchdown,
+        "crash": st.crash,
+        "gravity_mps2": _finite_or_none(st.gravity_mps2),
+        "nearest_in_beam_half_angle_deg": math.degrees(sim.setup.modes[0].half_angle_rad),
+        "initial_atmosphere": _atmosphere(st.initial_atmosphere),
+        "rmse": estimator_rmse(table, ctx.outputs),
+        "expect": evaluate_expect(cfg.expect, table, st, ctx.outputs),
+        "false_estimates": (None if cfg.expect.false_estimate_tolerance_m is None else
+                            false_estimates(table, cfg.expect.false_estimate_tolerance_m,
+                                            _lowest_snr_fmcw(sim.setup, table))),
+        "provenance": provenance(sim),
+    }
+    if end.error is not None:
+        summary["error"] = f"{type(end.error).__name__}: {end.error}"
+    if st.diverged:
+        summary["diverged"] = st.diverged
+    if sim.setup.switching:
+        summary["radar_modes"] = {"names": [m.name for m in sim.setup.modes], "switches": list(st.mode_switches)}
+    summary["realtime_factor"] = summary["sim_time_s"] / summary["wall_time_s"] if summary["wall_time_s"] else None
+    return summary
+
+
+def _lowest_snr_fmcw(setup, table):
+    """The waveform of the run's lowest-SNR frame (its radar mode's; the one radar without modes)."""
+    fmcw = setup.modes[0].fmcw
+    if not setup.switching or "radar_mode" not in table.column_names or table.num_rows == 0:
+        return fmcw
+    snr = np.asarray(table.column("snr_db").to_numpy(zero_copy_only=False), float)
+    if not np.any(np.isfinite(snr)):
+        return fmcw
+    mode = int(table.column("radar_mode")[int(np.nanargmin(snr))].as_py())
+    return setup.modes[mode].fmcw
+
+
+def _finite_or_none(v):
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+def _atmosphere(t_p_rho) -> dict:
+    t, p, rho = t_p_rho
+    return {"density_kg_m3": _finite_or_none(rho), "pressure_pa": _finite_or_none(p),
+            "temperature_k": _finite_or_none(t)}
+
+
+def _json_default(o):
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(type(o).__name__)
+
+
+def provenance(sim) -> dict:
+    """The versions of the packages the run used, the git revision of the code and the scenario's hash."""
+    import importlib.metadata as md
+
+    versions = {"python": sys.version.split()[0]}
+    for pkg in ("flightsim", "numpy", "scipy", "jsbsim", "trimesh", "embreex", "python-fcl", "rerun-sdk", "pyarrow",
+                "pydantic", "finufft"):
+        try:
+            versions[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            versions[pkg] = None
+    try:
+        rev = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
+                             cwd=Path(__file__).resolve().parent).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        rev = None
+    return {"versions": versions, "git_revision": rev, "ray_backend": sim.ray_backend,
+            "scenario_hash": sim.scenario.hash}
