@@ -459,15 +459,15 @@ def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: 
                    track_gate_m: float | None = None, track_tolerance_rad: float | None = None) -> AltitudeEstimate:
     """Leading edge of the first strong return along true nadir (beam steered for pitch and roll).
 
-    The range along the vertical is the altitude above the first surface directly below (DESIGN.md's
-    ``agl_true_m``). A small array's beam is wide (a 3 x 3 URA's main lobe reaches 25 deg off nadir),
-    so a strong near obstacle off to the side can be the nadir beam's first return; each candidate
-    return is therefore checked: it must arrive through the main lobe (rho >= ``min_rho``) and, for a
+    The range along the vertical is the altitude above the first surface directly below (the truth
+    ``agl_true_m`` of docs/conventions.md). A small array's beam is wide (a 3 x 3 URA's main lobe reaches
+    25 deg off nadir), so a strong near obstacle off to the side can be the nadir beam's first return; each
+    candidate return is therefore checked: it must arrive through the main lobe (rho >= ``min_rho``) and, for a
     2-D array, its direction (one-source MUSIC on its peak bin) must lie within ``nadir_tolerance_rad``
     of nadir (default half the array's -3 dB beamwidth, at least 3 deg). A rejected return is
     blanked and the search goes on to the next.
 
-    Doppler: an up ramp beats at f_b - f_d and a down ramp at f_b + f_d (DESIGN.md), so a closing return
+    Doppler: an up ramp beats at f_b - f_d and a down ramp at f_b + f_d (docs/conventions.md), so a closing return
     sits f_d / (2 S / c) metres short on up ramps and as much long on down ramps. When the cube holds
     both, the accepted return is measured on each set separately and the two ranges are averaged (the
     Doppler cancels); half their difference gives the radial velocity v_r = c f_d / (2 f_c).
@@ -996,8 +996,8 @@ def ground_inclination(cube: RangeCube, array: ArrayGeometry, rotation=None, pos
 
 def _tangent_basis(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Two unit vectors completing a unit ``axis`` to a right-handed basis: e1 = axis x x-hat (y-hat when the
-    axis is near x) normalised, e2 = axis x e1; written out in scalars (np.cross costs tens of microseconds
-    on 3-vectors, and the plane model asks for a basis at every evaluation)."""
+    axis is near x) normalised, e2 = axis x e1; written out in scalars (np.cross's fixed overhead dwarfs the
+    arithmetic on 3-vectors, and the plane model asks for a basis at every evaluation)."""
     ax, ay, az = (float(c) for c in axis)
     if abs(ax) < 0.9:  # axis x (1, 0, 0)
         x, y, z = 0.0, az, -ay
@@ -1108,7 +1108,7 @@ def fit_plane_model(cube: RangeCube, array: ArrayGeometry, rotation=None, positi
     about 11 range cells, each ring resolved into a few beams); a 6 x 6 URA has a 0.27 deg bound there
     and errs 0.15 deg RMS; a 4 x 2 URA 1.46 deg. More looks (motion over the frame) divide the bound by
     their square root. The fit multiplies many small matrices: limit BLAS to one thread in the caller
-    on a loaded machine (threadpoolctl), it is 5-10 times faster.
+    on a loaded machine (threadpoolctl), where more threads only contend for the cores.
 
     The Cramer-Rao bound at the estimate, F_jk = L sum_i tr(R_i^-1 dR_i/dj R_i^-1 dR_i/dk) over bins a
     kernel width apart (about independent) with L = ``independent_looks`` (independent speckle looks per

@@ -19,7 +19,7 @@ FAR = FMCWParams(4.3e9, 200e6, 300.0, 400e3, shape="triangle", sampling="iq", ma
 @pytest.fixture(autouse=True, scope="module")
 def _one_blas_thread():
     # the plane-model fit multiplies many 9 x 9 to 36 x 36 matrices: BLAS threads only contend for the
-    # cores (5-10 times slower on a loaded machine)
+    # cores (much slower on a loaded machine)
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(limits=1, user_api="blas"):
