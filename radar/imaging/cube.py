@@ -74,8 +74,9 @@ class RangeCube:
     def ramp_mean_total_power(self, ramps=None) -> np.ndarray:
         """(F,) float: mean over the ramps (all, or the (R,) bool ``ramps``) of sum over elements of |x|^2.
 
-        The denominator of every beam's rho (:func:`beam_profiles`); the same for all beams of a cube, so
-        it is kept on the cube after the first call (the spectra are not to be modified in place).
+        The denominator of every beam's rho (:func:`radar.imaging.beams.beam_profiles`); the same for all
+        beams of a cube, so it is kept on the cube after the first call (the spectra are not to be modified
+        in place).
         """
         key = None if ramps is None else np.asarray(ramps, dtype=bool).tobytes()
         cache = self.__dict__.get("_total_power_cache")
