@@ -168,7 +168,7 @@ class CollisionWorld:
         hits = self._rays.cast(points, up)
         hit = np.isfinite(hits.distance)
         raw_up = np.zeros(len(points), dtype=bool)
-        raw_up[hit] = self._rays._normal[hits.triangle[hit], 2] > 0
+        raw_up[hit] = self._rays.triangle_normal[hits.triangle[hit], 2] > 0
         return np.where(hit & raw_up, hits.distance, 0.0)
 
     def clearance(self, airframe: Airframe, position, rotation) -> Clearance:

@@ -20,7 +20,7 @@ import trimesh
 
 from terrain.errors import TerrainError
 from terrain.generators import MAX_GRID_SAMPLES, HeightField
-from terrain.scene import check_mesh
+from terrain.ray_base import check_mesh
 
 MESH_SUFFIXES = (".obj", ".stl", ".ply", ".glb", ".gltf", ".off")
 RASTER_SUFFIXES = (".npy", ".png", ".tif", ".tiff")

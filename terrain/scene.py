@@ -14,6 +14,8 @@ import trimesh
 
 from terrain.errors import TerrainError
 from terrain.materials import Material, material
+from terrain.ray_base import Caster, check_mesh
+from terrain.rays import new_caster
 
 #: Upper bound on the triangles of one scene (memory: about 100 bytes per triangle with the BVHs).
 MAX_SCENE_TRIANGLES = 20_000_000
@@ -26,19 +28,6 @@ class SceneObject:
     name: str
     mesh: trimesh.Trimesh
     material: str
-
-
-def check_mesh(mesh: trimesh.Trimesh, name: str) -> trimesh.Trimesh:
-    """Validate a mesh: triangles present, vertices finite, face indices in range."""
-    if not isinstance(mesh, trimesh.Trimesh):
-        raise TerrainError(f"{name}: not a triangle mesh (got {type(mesh).__name__})")
-    if len(mesh.faces) == 0 or len(mesh.vertices) == 0:
-        raise TerrainError(f"{name}: empty mesh (no triangles)")
-    if not np.all(np.isfinite(mesh.vertices)):
-        raise TerrainError(f"{name}: non-finite vertex coordinates")
-    if mesh.faces.min() < 0 or mesh.faces.max() >= len(mesh.vertices):
-        raise TerrainError(f"{name}: face indices out of range")
-    return mesh
 
 
 class Scene:
@@ -135,10 +124,8 @@ class Scene:
         return int(len(self.mesh.faces))
 
     @cached_property
-    def _caster(self):
-        from terrain.rays import RayCaster
-
-        return RayCaster(self)
+    def _caster(self) -> Caster:
+        return new_caster(self)
 
     # ------------------------------------------------------------------------------------ truth queries
     def height_below(self, points: np.ndarray) -> np.ndarray:
@@ -203,11 +190,11 @@ class Scene:
         best = float(np.min(hits.distance, initial=np.inf))
 
         tri = np.unique(hits.triangle[hits.triangle >= 0])
-        n = caster._normal[tri]
-        feet = p[None, :] - np.einsum("ij,ij->i", p[None, :] - caster._v0[tri], n)[:, None] * n
+        n = caster.triangle_normal[tri]
+        a = caster.triangle_v0[tri]
+        feet = p[None, :] - np.einsum("ij,ij->i", p[None, :] - a, n)[:, None] * n
         # nearest points on the edges of those triangles (roof and wall edges)
-        a = caster._v0[tri]
-        ends = np.stack([a, a + caster._e1[tri], a + caster._e2[tri]], axis=1)  # (k, 3, 3)
+        ends = np.stack([a, a + caster.triangle_e1[tri], a + caster.triangle_e2[tri]], axis=1)  # (k, 3, 3)
         e0 = ends.reshape(-1, 3)
         e1 = np.roll(ends, -1, axis=1).reshape(-1, 3)
         seg = e1 - e0
