@@ -20,6 +20,7 @@ import numpy as np
 import trimesh
 
 from terrain.errors import TerrainError
+from terrain.rays import RayCaster
 
 #: Distance at or below which a part counts as touching (FCL reports touching spheres as ~1e-300).
 CONTACT_TOLERANCE_M = 1e-9
@@ -110,11 +111,13 @@ class Clearance:
 
 
 class CollisionWorld:
-    """FCL objects for a scene (a terrain Scene, or a plain trimesh.Trimesh named "mesh")."""
+    """FCL objects for a scene (a terrain Scene, or a plain trimesh.Trimesh named "mesh").
+
+    The vertical depth of a point under a surface is cast with the scene's own ray caster
+    (``scene.caster``, of its ``ray_backend``); a plain mesh gets an Embree caster of its own.
+    """
 
     def __init__(self, scene) -> None:
-        from terrain.rays import RayCaster
-
         if isinstance(scene, trimesh.Trimesh):
             mesh, names, tri_obj = scene, ("mesh",), np.zeros(len(scene.faces), dtype=np.int64)
         else:

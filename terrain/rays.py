@@ -7,7 +7,9 @@
 
 Both are :class:`terrain.ray_base.Caster` subclasses, with the same public methods (``cast``, ``occluded``,
 ``distance_down``) and attributes; both return :class:`RayHits` and satisfy the radar package's ray
-protocol (``radar.geometry``).
+protocol (``radar.geometry``). A terrain Scene has one caster, of its ``ray_backend``
+(:attr:`terrain.scene.Scene.caster`), which its truth queries use; :func:`RayCaster` hands that one back
+for the scene's own backend instead of building a second acceleration structure.
 """
 
 from __future__ import annotations
@@ -39,7 +41,15 @@ def new_caster(scene, backend: str = DEFAULT_BACKEND) -> Caster:
     return CASTERS[check_backend(backend)](scene)
 
 
-def RayCaster(scene, backend: str = DEFAULT_BACKEND) -> Caster:  # the name callers have always constructed
-    """A ray caster of ``backend`` for a terrain Scene or a trimesh.Trimesh (a plain mesh gets material and
-    object id 0 on every triangle)."""
-    return new_caster(scene, backend)
+def RayCaster(scene, backend: str | None = None) -> Caster:  # the name callers have always constructed
+    """The ray caster of ``backend`` for a terrain Scene or a trimesh.Trimesh.
+
+    For a Scene and its own ``ray_backend`` (``backend`` None or the same name) this is the scene's one
+    caster, ``scene.caster``, the one its truth queries use; another backend, or a plain mesh, gets a new
+    caster (of ``DEFAULT_BACKEND`` when ``backend`` is None). A plain mesh gets material and object id 0 on
+    every triangle.
+    """
+    own = getattr(scene, "ray_backend", None)
+    if own is not None and backend in (None, own):
+        return scene.caster
+    return new_caster(scene, DEFAULT_BACKEND if backend is None else backend)

@@ -15,7 +15,7 @@ import trimesh
 from terrain.errors import TerrainError
 from terrain.materials import Material, material
 from terrain.ray_base import Caster, check_mesh
-from terrain.rays import new_caster
+from terrain.rays import DEFAULT_BACKEND, check_backend, new_caster
 
 #: Upper bound on the triangles of one scene (memory: about 100 bytes per triangle with the BVHs).
 MAX_SCENE_TRIANGLES = 20_000_000
@@ -38,6 +38,9 @@ class Scene:
     seed : int
         The scene's seed: it fixes the scatterers (positions and phases per facet) that propagation
         attaches to the terrain, so speckle is a property of the scene.
+    ray_backend : {"embree", "fcl"}
+        The backend of the scene's one ray caster (:attr:`caster`), which the truth queries use; settable
+        until the caster is built (the first query, or ``caster``; adding a mesh drops it).
 
     Attributes (after :meth:`add`)
     ------------------------------
@@ -47,14 +50,30 @@ class Scene:
         Index into :attr:`materials` of each triangle's material.
     triangle_object : (n_tri,) int
         Index into :attr:`objects` of each triangle's object.
+    caster : terrain.ray_base.Caster
+        The scene's ray caster, built on first use.
     """
 
-    def __init__(self, seed: int = 0) -> None:
+    def __init__(self, seed: int = 0, ray_backend: str = DEFAULT_BACKEND) -> None:
         if not isinstance(seed, int | np.integer) or seed < 0:
             raise TerrainError(f"scene.seed: must be a non-negative integer, got {seed!r}")
         self.seed = int(seed)
+        self.ray_backend = ray_backend
         self.objects: list[SceneObject] = []
         self.materials: list[Material] = []
+
+    @property
+    def ray_backend(self) -> str:
+        """The backend of :attr:`caster` ("embree" or "fcl"); a new name only until the caster is built."""
+        return self._ray_backend
+
+    @ray_backend.setter
+    def ray_backend(self, name: str) -> None:
+        name = check_backend(name, "scene.ray_backend")
+        if "_caster" in self.__dict__ and name != self._ray_backend:
+            raise TerrainError(f"scene.ray_backend: the scene's {self._ray_backend} caster is built already; "
+                               f"choose {name!r} before the first query")
+        self._ray_backend = name
 
     # ----------------------------------------------------------------------------------------- building
     def add(self, name: str, mesh: trimesh.Trimesh, mat: Material | str) -> Scene:
@@ -123,9 +142,16 @@ class Scene:
     def n_triangles(self) -> int:
         return int(len(self.mesh.faces))
 
+    @property
+    def caster(self) -> Caster:
+        """The scene's one ray caster (of :attr:`ray_backend`), built on first use. The truth queries cast
+        with it, and ``terrain.rays.RayCaster(scene)`` hands it out for the scene's backend."""
+        return self._caster
+
     @cached_property
     def _caster(self) -> Caster:
-        return new_caster(self)
+        # kept under this name, where a caller may put a wrapper (a timing one) that the truth queries use too
+        return new_caster(self, self.ray_backend)
 
     # ------------------------------------------------------------------------------------ truth queries
     def height_below(self, points: np.ndarray) -> np.ndarray:
