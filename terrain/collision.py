@@ -20,10 +20,12 @@ import numpy as np
 import trimesh
 
 from terrain.errors import TerrainError
+from terrain.ray_fcl import bvh_object
 from terrain.rays import RayCaster
 
 #: Distance at or below which a part counts as touching (FCL reports touching spheres as ~1e-300).
 CONTACT_TOLERANCE_M = 1e-9
+
 
 @dataclass(frozen=True)
 class Airframe:
@@ -130,12 +132,7 @@ class CollisionWorld:
     @cached_property
     def _scene(self):
         """The scene's FCL BVH, built on the first query (seconds for a million triangles)."""
-        mesh = self._mesh
-        model = fcl.BVHModel()
-        model.beginModel(len(mesh.vertices), len(mesh.faces))
-        model.addSubModel(np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64))
-        model.endModel()
-        return fcl.CollisionObject(model, fcl.Transform())
+        return bvh_object(self._mesh.vertices, self._mesh.faces)
 
     def _object_name(self, triangle: int) -> str:
         return self._names[int(self._tri_object[triangle])] if 0 <= triangle < len(self._tri_object) else ""
@@ -152,11 +149,7 @@ class CollisionWorld:
 
     def _airframe_object(self, airframe: Airframe, p, r):
         if airframe.mesh is not None:
-            geom = fcl.BVHModel()
-            geom.beginModel(len(airframe.mesh.vertices), len(airframe.mesh.faces))
-            geom.addSubModel(np.asarray(airframe.mesh.vertices, float), np.asarray(airframe.mesh.faces, np.int64))
-            geom.endModel()
-            return fcl.CollisionObject(geom, fcl.Transform(r, p))
+            return bvh_object(airframe.mesh.vertices, airframe.mesh.faces, fcl.Transform(r, p))
         center = p + r @ np.asarray(airframe.box_center_m, dtype=float)
         return fcl.CollisionObject(fcl.Box(*airframe.box_m), fcl.Transform(r, center))
 
