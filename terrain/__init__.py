@@ -5,7 +5,7 @@ Modules: :mod:`terrain.scene` (Scene, truth queries ``agl_true_m``, ``nearest_in
 craters, rocks, city blocks), :mod:`terrain.loaders` (mesh files, height rasters), :mod:`terrain.rays`
 (RayCaster: a backend by name; the Embree one in :mod:`terrain.ray_embree`, the FCL one in
 :mod:`terrain.ray_fcl`, what they share in :mod:`terrain.ray_base`), :mod:`terrain.collision` (FCL contact
-and clearance), :mod:`terrain.bench` (benchmark helpers).
+and clearance), :mod:`terrain.bench` (the benchmark's scene, rays and timings).
 
 This package knows nothing of radio waves; it depends on numpy, trimesh, embreex and python-fcl (and Pillow,
 through trimesh's image support, for PNG/TIFF height rasters).
