@@ -6,8 +6,9 @@ leaves the backend, so distances over flat ground are exact to float64 rounding.
 any-hit query on the shortened segment and confirms the candidates with the refined first hit.
 
 The caster may be shared by threads (a scene's one caster serves the truth queries and a pipelined ray
-stage): Embree's queries on a committed scene are thread-safe, and the caster's own scratch arrays are
-either per thread or only ever replaced by larger copies of the same values.
+stage): Embree's queries on a committed scene are thread-safe (embreex's ``run`` holds the GIL throughout,
+the first one committing the scene), and the caster's own scratch arrays are either per thread or only ever
+replaced by longer copies of the same values.
 """
 
 from __future__ import annotations
