@@ -14,6 +14,8 @@ import trimesh
 
 from terrain.errors import TerrainError
 from terrain.materials import Material, material
+from terrain.ray_base import Caster, check_mesh
+from terrain.rays import DEFAULT_BACKEND, check_backend, new_caster
 
 #: Upper bound on the triangles of one scene (memory: about 100 bytes per triangle with the BVHs).
 MAX_SCENE_TRIANGLES = 20_000_000
@@ -28,19 +30,6 @@ class SceneObject:
     material: str
 
 
-def check_mesh(mesh: trimesh.Trimesh, name: str) -> trimesh.Trimesh:
-    """Validate a mesh: triangles present, vertices finite, face indices in range."""
-    if not isinstance(mesh, trimesh.Trimesh):
-        raise TerrainError(f"{name}: not a triangle mesh (got {type(mesh).__name__})")
-    if len(mesh.faces) == 0 or len(mesh.vertices) == 0:
-        raise TerrainError(f"{name}: empty mesh (no triangles)")
-    if not np.all(np.isfinite(mesh.vertices)):
-        raise TerrainError(f"{name}: non-finite vertex coordinates")
-    if mesh.faces.min() < 0 or mesh.faces.max() >= len(mesh.vertices):
-        raise TerrainError(f"{name}: face indices out of range")
-    return mesh
-
-
 class Scene:
     """Named meshes with materials.
 
@@ -49,6 +38,9 @@ class Scene:
     seed : int
         The scene's seed: it fixes the scatterers (positions and phases per facet) that propagation
         attaches to the terrain, so speckle is a property of the scene.
+    ray_backend : {"embree", "fcl"}
+        The backend of the scene's one ray caster (:attr:`caster`), which the truth queries use; settable
+        until the caster is built (the first query, or ``caster``; adding a mesh drops it).
 
     Attributes (after :meth:`add`)
     ------------------------------
@@ -58,14 +50,30 @@ class Scene:
         Index into :attr:`materials` of each triangle's material.
     triangle_object : (n_tri,) int
         Index into :attr:`objects` of each triangle's object.
+    caster : terrain.ray_base.Caster
+        The scene's ray caster, built on first use.
     """
 
-    def __init__(self, seed: int = 0) -> None:
+    def __init__(self, seed: int = 0, ray_backend: str = DEFAULT_BACKEND) -> None:
         if not isinstance(seed, int | np.integer) or seed < 0:
             raise TerrainError(f"scene.seed: must be a non-negative integer, got {seed!r}")
         self.seed = int(seed)
+        self.ray_backend = ray_backend
         self.objects: list[SceneObject] = []
         self.materials: list[Material] = []
+
+    @property
+    def ray_backend(self) -> str:
+        """The backend of :attr:`caster` ("embree" or "fcl"); a new name only until the caster is built."""
+        return self._ray_backend
+
+    @ray_backend.setter
+    def ray_backend(self, name: str) -> None:
+        name = check_backend(name, "scene.ray_backend")
+        if "_caster" in self.__dict__ and name != self._ray_backend:
+            raise TerrainError(f"scene.ray_backend: the scene's {self._ray_backend} caster is built already; "
+                               f"choose {name!r} before the first query")
+        self._ray_backend = name
 
     # ----------------------------------------------------------------------------------------- building
     def add(self, name: str, mesh: trimesh.Trimesh, mat: Material | str) -> Scene:
@@ -134,11 +142,16 @@ class Scene:
     def n_triangles(self) -> int:
         return int(len(self.mesh.faces))
 
-    @cached_property
-    def _caster(self):
-        from terrain.rays import RayCaster
+    @property
+    def caster(self) -> Caster:
+        """The scene's one ray caster (of :attr:`ray_backend`), built on first use. The truth queries cast
+        with it, and ``terrain.rays.RayCaster(scene)`` hands it out for the scene's backend."""
+        return self._caster
 
-        return RayCaster(self)
+    @cached_property
+    def _caster(self) -> Caster:
+        # kept under this name, where a caller may put a wrapper (a timing one) that the truth queries use too
+        return new_caster(self, self.ray_backend)
 
     # ------------------------------------------------------------------------------------ truth queries
     def height_below(self, points: np.ndarray) -> np.ndarray:
@@ -203,11 +216,11 @@ class Scene:
         best = float(np.min(hits.distance, initial=np.inf))
 
         tri = np.unique(hits.triangle[hits.triangle >= 0])
-        n = caster._normal[tri]
-        feet = p[None, :] - np.einsum("ij,ij->i", p[None, :] - caster._v0[tri], n)[:, None] * n
+        n = caster.triangle_normal[tri]
+        a = caster.triangle_v0[tri]
+        feet = p[None, :] - np.einsum("ij,ij->i", p[None, :] - a, n)[:, None] * n
         # nearest points on the edges of those triangles (roof and wall edges)
-        a = caster._v0[tri]
-        ends = np.stack([a, a + caster._e1[tri], a + caster._e2[tri]], axis=1)  # (k, 3, 3)
+        ends = np.stack([a, a + caster.triangle_e1[tri], a + caster.triangle_e2[tri]], axis=1)  # (k, 3, 3)
         e0 = ends.reshape(-1, 3)
         e1 = np.roll(ends, -1, axis=1).reshape(-1, 3)
         seg = e1 - e0
