@@ -33,7 +33,6 @@ from flightsim.scenario.loader import Scenario
 from flightsim.scene_builder import build_plan, build_scene
 from radar.frames import body_to_scene
 from terrain.collision import CollisionWorld
-from terrain.rays import RayCaster
 
 _PIPELINE_BY_DEFAULT = True
 
@@ -71,7 +70,7 @@ class Simulation:
         # scene, rays, radar
         self.scene, self.building_names = build_scene(cfg, np.random.default_rng(s_scene), scenario.base_dir)
         self.ray_backend = cfg.terrain.ray_backend
-        self.caster = self.probes.wrap(self.probes.ray_caster, RayCaster(self.scene, backend=self.ray_backend))
+        self.caster = self.probes.wrap(self.probes.ray_caster, self.scene.caster)
         self.setup = build_radar_setup(cfg, self.scene, self.caster, f"{scenario.source}: radar")
         self._mode_index = 0
         # flight
@@ -202,12 +201,12 @@ class Simulation:
                 if cls.enabled(ctx):
                     opened.append(cls(ctx))
             for f in frames:
-                for sink in opened:
-                    sink.write(f)
                 n += 1
                 if bar is not None:
                     bar.update(f.estimates["sim_time_s"] - last_t)
                 last_t = f.estimates["sim_time_s"]
+                for sink in opened:
+                    sink.write(f)
         except KeyboardInterrupt as err:
             self.state.end("interrupted")
             error = err

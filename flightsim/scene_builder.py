@@ -97,7 +97,7 @@ LAYER_BUILDERS = {
 def build_scene(cfg: ScenarioConfig, rng: np.random.Generator, base_dir: Path):
     """The terrain Scene of ``[terrain]`` and the names of its building objects."""
     t = cfg.terrain
-    scene = Scene(seed=cfg.simulation.seed)
+    scene = Scene(seed=cfg.simulation.seed, ray_backend=t.ray_backend)
     mats = {}
     for name, m in t.materials.items():
         changes = {k: v for k, v in (("backscatter", m.backscatter), ("near_nadir", m.near_nadir),

@@ -1,6 +1,6 @@
 """Receive antenna arrays: element positions, steering vectors, array factor and beamwidths.
 
-Frames and angles (DESIGN.md)
+Frames and angles (docs/conventions.md)
 -----------------------------
 Element positions are given in the body frame (x forward, y right, z down, metres). A 3-D direction
 (azimuth ``az``, elevation ``el``) is the unit vector
@@ -54,7 +54,7 @@ _AXES = {"x": np.array([1.0, 0.0, 0.0]), "y": np.array([0.0, 1.0, 0.0]), "z": np
 
 
 def direction_from_azel(az_rad, el_rad) -> np.ndarray:
-    """Unit vectors from azimuth and elevation (DESIGN.md).
+    """Unit vectors from azimuth and elevation (docs/conventions.md).
 
     Parameters
     ----------

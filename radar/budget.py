@@ -18,7 +18,7 @@ closed form pi G0^2 sigma0 Phi^2 / (8 ln 2 h^2) (:func:`received_power_gaussian_
 eq. (10): eq. (10)'s 1.33 would have to be sqrt(2 ln 2) = 1.177 to match a Gaussian beam.
 
 Noise. The Mars paper's eq. (9) prints k T B F_n; the simulation uses T_sys = T_ant + 290 (F - 1) over
-the noise bandwidth (DESIGN.md, :mod:`radar.noise`). Both are given: ``snr_db`` (eq. 9 as printed) and
+the noise bandwidth (docs/conventions.md, :mod:`radar.noise`). Both are given: ``snr_db`` (eq. 9 as printed) and
 ``snr_tsys_db``.
 
 Point target: P_r = P_t G_t G_r lambda^2 sigma / ((4 pi)^3 R^4 L_s) (:func:`received_power_point_w`).

@@ -1,4 +1,4 @@
-"""Receiver noise: system temperature and noise power (DESIGN.md conventions).
+"""Receiver noise: system temperature and noise power (docs/conventions.md).
 
 T_sys = T_antenna + 290 K (F - 1), F the receiver noise factor (linear); noise power k T_sys B_noise over the
 noise bandwidth (f_s/2 for real samples, f_s for I/Q). The Mars paper's eq. (9) writes k T B F instead;

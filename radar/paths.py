@@ -7,7 +7,7 @@ receiver, the landing paper's Fig. 12). Paths are stored flat: path k belongs to
 Amplitude convention: ``amplitude[k]`` is a complex amplitude in sqrt(W) referred to the receiver input,
 with |a_k|^2 the received power of that path (the radar equation). The complex IF of an element is
 sum_k a_k exp(j phi_k(t)); a real-sampled IF is sqrt(2) Re(...) so that its variance is sum_k |a_k|^2 too.
-Noise of variance k T_sys B_noise is added on the same scale, so SNR is the per-sample IF SNR of DESIGN.md.
+Noise of variance k T_sys B_noise is added on the same scale, so SNR is the per-sample IF SNR of docs/conventions.md.
 
 Delay is the total propagation delay tx -> ... -> element at the frame's reference time t0 (the installation
 delay is added by the synthesis, not here, except to paths of class ``"coupling"``, whose delay is total);

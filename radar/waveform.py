@@ -1,6 +1,6 @@
 """FM-CW waveform parameters and the numbers derived from them.
 
-Conventions (DESIGN.md): ``sweep_bandwidth_hz`` is the peak-to-peak sweep B, ``modulation_hz`` is f_m and
+Conventions (docs/conventions.md): ``sweep_bandwidth_hz`` is the peak-to-peak sweep B, ``modulation_hz`` is f_m and
 the period is T = 1/f_m.
 
 - Triangle: an up ramp and a down ramp, each T/2 long, slope S = 2 B f_m, beat f_b = S tau = 4 B f_m R / c
@@ -54,7 +54,7 @@ class FMCWParams:
         The largest range the radar is designed for. Checked against the Nyquist frequency and the T/4
         delay limit; it also sets the blanking interval. Default: ``max_unambiguous_range_m``.
     noise_bandwidth_hz : float, optional
-        Receiver noise bandwidth; default f_s/2 for real sampling, f_s for I/Q (DESIGN.md).
+        Receiver noise bandwidth; default f_s/2 for real sampling, f_s for I/Q (docs/conventions.md).
     adc_bits : int, optional
         ADC resolution; ``None`` for an ideal ADC.
     installation_delay_s : float
@@ -229,7 +229,7 @@ class FMCWParams:
         return (beat_hz / self.slope_hz_per_s - self.installation_delay_s) * SPEED_OF_LIGHT_M_S / 2.0
 
     def doppler_hz(self, radial_velocity_m_s):
-        """f_d = 2 v_r f_c / c, v_r > 0 closing (DESIGN.md)."""
+        """f_d = 2 v_r f_c / c, v_r > 0 closing (docs/conventions.md)."""
         return 2.0 * radial_velocity_m_s * self.carrier_hz / SPEED_OF_LIGHT_M_S
 
     @property

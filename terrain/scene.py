@@ -150,8 +150,13 @@ class Scene:
 
     @cached_property
     def _caster(self) -> Caster:
-        # kept under this name, where a caller may put a wrapper (a timing one) that the truth queries use too
         return new_caster(self, self.ray_backend)
+
+    def wrap_caster(self, wrapper) -> None:
+        """Route the scene's own queries (truth, heights) through ``wrapper(caster)`` from now on: a
+        benchmark's timer of them. The wrapper must keep the caster's interface; adding a mesh drops it with
+        the caster."""
+        self.__dict__["_caster"] = wrapper(self.caster)
 
     # ------------------------------------------------------------------------------------ truth queries
     def height_below(self, points: np.ndarray) -> np.ndarray:

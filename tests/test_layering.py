@@ -131,8 +131,6 @@ def _report(cycles) -> str:
     return "import cycles:\n" + "\n".join("  " + " -> ".join(c) for c in cycles)
 
 
-@pytest.mark.xfail(strict=False, reason="flightsim.bench <-> flightsim.bench_peer and flightsim.expect <-> "
-                                        "flightsim.runner import each other until they are rearranged")
 def test_no_import_cycle_anywhere():
     cycles = import_cycles(import_graph(ROOT, PACKAGES))
     assert not cycles, _report(cycles)
@@ -169,3 +167,13 @@ def test_cycle_checker_catches_cycles_through_every_kind_of_import(tmp_path):
     (tmp_path / "pkg" / "c.py").write_text("def g():\n    pass\n")
     (tmp_path / "pkg" / "sub" / "e.py").write_text("")
     assert import_cycles(import_graph(tmp_path, ["pkg"])) == []
+
+
+#: The most lines a module may have: one concept a module, each readable whole.
+MAX_MODULE_LINES = 700
+
+
+def test_no_module_is_longer_than_the_limit():
+    long = {str(f.relative_to(ROOT)): n for pkg in PACKAGES for f in sorted((ROOT / pkg).rglob("*.py"))
+            if (n := len(f.read_text().splitlines())) > MAX_MODULE_LINES}
+    assert not long, f"modules over {MAX_MODULE_LINES} lines: {long}"

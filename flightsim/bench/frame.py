@@ -85,8 +85,7 @@ def frame(quick: bool) -> dict:
     stages: list[tuple[float, float, float, int]] = []
     sim = Simulation(load_scenario(path), probes=Probes(ray_caster=timed_caster, ray_stage=timed_stage,
                                                         on_report=stages.append, around_processing=processing))
-    scene_caster = sim.scene._caster
-    sim.scene.__dict__["_caster"] = _TruthCaster(scene_caster, truth)
+    sim.scene.wrap_caster(lambda caster: _TruthCaster(caster, truth))
     untimed_plan = synthesis._nufft_plan
     synthesis._nufft_plan = lambda *args: TimedPlan(untimed_plan(*args), transforms)
     limit = 5 if quick else None

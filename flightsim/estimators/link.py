@@ -20,7 +20,8 @@ class Link(Estimator):
 
     name = "link"
     outputs = (
-        Output("snr_db", "dB", "per-sample IF SNR of the strongest return", plot="plots/snr_db"),
+        Output("snr_db", "dB", "per-sample IF SNR of element 0: the power of all its paths over the IF noise variance",
+               plot="plots/snr_db"),
         count("n_paths", "paths of the frame, all elements"),
         count("n_nlos_paths", "paths that are not the LOS"),
     )

@@ -30,8 +30,9 @@ class RunContext:
 
 @dataclass
 class RunEnd:
-    """What a sink is closed with: the run's state (``state.end_reason`` says why it ended), the frames it
-    was handed, the error that ended it (None when it ended normally), its wall time, and what the sinks
+    """What a sink is closed with: the run's state (``state.end_reason`` says why it ended), the frames the
+    run yielded (an interrupt in the middle of handing one out leaves the sinks after it without it), the
+    error that ended it (None when it ended normally), its wall time, and what the sinks
     closed before it returned (``results``: sink name -> value)."""
 
     state: object
