@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
 import sys
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
@@ -180,6 +181,16 @@ class FlightState:
         return float(self.velocity_enu_m_s[2])
 
 
+def _no_output_logs(fdm) -> None:
+    """Turn off the <output> logs an aircraft file declares (the JSBSim data's ball asks for BallOut.csv):
+    JSBSim opens each file at the first initial condition, in its root folder, whether or not output is
+    disabled, so each is pointed at the null device as well."""
+    fdm.disable_output()
+    for n in range(64):
+        if not fdm.set_output_filename(n, os.devnull):
+            break
+
+
 class FDM:
     """One JSBSim aircraft flying over a scene.
 
@@ -215,6 +226,7 @@ class FDM:
             fdm = jsbsim.FGFDMExec(str(aircraft_root))
             fdm.set_debug_level(0)
             loaded = fdm.load_model(self.spec.name)
+            _no_output_logs(fdm)
             planet_ok = planet.planet_file is None or fdm.load_planet(str(root / planet.planet_file), False)
         if not loaded:
             raise UserError(f"aircraft: JSBSim could not load {self.spec.name!r}")

@@ -1,6 +1,7 @@
 """The JSBSim wrapper: scene frame on a curved planet, AGL, JSBSim's own NEU track, divergence, bad input."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -151,3 +152,28 @@ def test_fly_50_km_over_a_flat_scene_on_mars():
     d = math.hypot(log["east_m"][-1], log["north_m"][-1])
     climb = log["altitude_geodetic_m"][-1] - log["up_m"][-1]
     assert climb == pytest.approx(d**2 / (2 * 3390e3), rel=0.01)
+
+
+def test_an_aircraft_file_that_asks_for_a_jsbsim_log_leaves_none_behind(tmp_path, monkeypatch):
+    """JSBSim writes the <output> logs an aircraft file asks for (the JSBSim data's ball asks for BallOut.csv)
+    into its root folder or the working directory; the wrapper turns them off, so a run writes nothing
+    outside its --out."""
+    import dataclasses
+
+    import jsbsim
+
+    from flightsim.fdm import aircraft
+
+    log = Path(jsbsim.get_default_root_dir()) / "BallOut.csv"
+    before = log.stat().st_mtime_ns if log.exists() else None
+    quad = next(s for s in aircraft.AIRCRAFT.values() if s.data == "jsbsim")
+    monkeypatch.setitem(aircraft.AIRCRAFT, "ball", dataclasses.replace(quad, name="ball"))
+    monkeypatch.chdir(tmp_path)
+    fdm = FDM("ball", SceneFrame(EARTH, math.radians(47.0), math.radians(8.0), 0.0))
+    jsb = fdm.exec  # the ball has none of a multirotor's controls: JSBSim itself is run
+    jsb["ic/h-sl-ft"] = 300.0
+    jsb.run_ic()
+    for _ in range(10):
+        jsb.run()
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+    assert (log.stat().st_mtime_ns if log.exists() else None) == before
