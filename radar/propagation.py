@@ -75,7 +75,6 @@ FOUR_PI_SQUARED = (4.0 * math.pi) ** 2
 #: (tests/radar/test_propagation.py doubles it).
 DEFAULT_RAYS = 4096
 _GOLDEN_ANGLE = math.pi * (3.0 - math.sqrt(5.0))
-_MASK64 = np.uint64(0xFFFFFFFFFFFFFFFF)
 
 
 # ------------------------------------------------------------------------------------------ materials
