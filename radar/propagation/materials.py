@@ -1,0 +1,166 @@
+"""Radio materials: complex permittivity and Fresnel reflection (ITU-R P.2040), :class:`RadioMaterial`
+(what propagation needs of a surface material), and the per-material lookups the stages make for their
+scatterers and reflector planes (sigma0, Gamma, target class)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from radar.errors import ConfigError
+from radar.paths import TARGET_CLASSES, target_class_index
+
+EPSILON_0_F_M = 8.854_187_8128e-12
+
+
+def complex_permittivity(relative_permittivity: float, conductivity_s_m: float, frequency_hz: float) -> complex:
+    """eps_r' - j sigma / (omega eps0) (ITU-R P.2040 eq. 9b)."""
+    return complex(relative_permittivity, -conductivity_s_m / (2.0 * math.pi * frequency_hz * EPSILON_0_F_M))
+
+
+def fresnel_coefficients(cos_incidence: np.ndarray, permittivity: complex) -> tuple[np.ndarray, np.ndarray]:
+    """Fresnel reflection coefficients of a half space (non-magnetic), ITU-R P.2040 eqs. 31a-b.
+
+    cos_incidence : (n,) float, cosine of the incidence angle from the normal; permittivity : complex
+    relative permittivity. Returns (Gamma_TE, Gamma_TM), (n,) complex: E perpendicular and parallel to the
+    plane of incidence; both -> -1 at grazing incidence, and Gamma_TE = Gamma_TM at normal incidence up to
+    the sign convention (here both equal (1 - sqrt eps) / (1 + sqrt eps) there).
+    """
+    return _fresnel_one(cos_incidence, permittivity, "te"), _fresnel_one(cos_incidence, permittivity, "tm")
+
+
+def _fresnel_one(cos_incidence: np.ndarray, permittivity: complex, polarization: str) -> np.ndarray:
+    """Gamma_TE or Gamma_TM of :func:`fresnel_coefficients` alone (the propagation uses one polarization)."""
+    c = np.clip(np.asarray(cos_incidence, dtype=float), 0.0, 1.0)
+    root = np.sqrt(permittivity - (1.0 - c**2) + 0j)
+    if polarization == "te":
+        return (c - root) / (c + root)
+    return -((permittivity * c - root) / (permittivity * c + root))
+
+
+@dataclass(frozen=True)
+class RadioMaterial:
+    """What propagation needs of a surface material.
+
+    Attributes
+    ----------
+    sigma0 : callable or model
+        sigma0(theta_rad) -> linear, vectorized (a model of :mod:`radar.backscatter` or any callable).
+    permittivity : complex
+        Complex relative permittivity at the carrier (see :func:`complex_permittivity`).
+    target_class : str
+        One of :data:`radar.paths.TARGET_CLASSES`.
+    near_nadir : {"sigma0", "specular"}
+        Which term carries the near-nadir return: "specular" adds the coherent Fresnel reflection (the
+        sigma0 model must then be purely diffuse); "sigma0" adds none.
+    """
+
+    sigma0: Callable | object
+    permittivity: complex = complex(5.0, -0.5)
+    target_class: str = "ground"
+    near_nadir: str = "sigma0"
+
+    def __post_init__(self) -> None:
+        fn = self.sigma0.sigma0 if hasattr(self.sigma0, "sigma0") else self.sigma0
+        if not callable(fn):
+            raise ConfigError("sigma0: must be a callable sigma0(theta_rad) or a backscatter model")
+        if self.target_class not in TARGET_CLASSES:
+            raise ConfigError(f"target_class: unknown class {self.target_class!r}")
+        if self.near_nadir not in ("sigma0", "specular"):
+            raise ConfigError(f"near_nadir: must be 'sigma0' or 'specular', got {self.near_nadir!r}")
+        if self.near_nadir == "specular" and getattr(self.sigma0, "includes_quasi_specular", False):
+            raise ConfigError("near_nadir: 'specular' with a quasi-specular sigma0 model counts the return twice")
+        eps = complex(self.permittivity)
+        if not (np.isfinite(eps.real) and np.isfinite(eps.imag)) or eps.real < 1.0 or eps.imag > 0:
+            raise ConfigError(f"permittivity: need eps' >= 1 and eps'' <= 0 (eps' - j eps''), got {eps}")
+        object.__setattr__(self, "permittivity", eps)
+
+    @classmethod
+    def from_spec(cls, spec: Mapping, frequency_hz: float) -> RadioMaterial:
+        """A RadioMaterial from plain data, e.g. a terrain material's fields::
+
+            {"itu_abcd": (a, b, c, d), "backscatter": {"model": "constant", "sigma0_db": -10},
+             "near_nadir": "sigma0", "target_class": "ground"}
+
+        eps_r' = a f_GHz^b and sigma = c f_GHz^d (ITU-R P.2040 eqs. 28-29) evaluated at ``frequency_hz``;
+        the backscatter model is built by :func:`radar.backscatter.sigma0_model`.
+        """
+        from radar.backscatter import sigma0_model
+
+        try:
+            a, b, c, d = (float(v) for v in spec["itu_abcd"])
+            bs = dict(spec["backscatter"])
+        except (KeyError, TypeError, ValueError) as err:
+            raise ConfigError(f"material: need itu_abcd (4 numbers) and backscatter ({err})") from None
+        name = bs.pop("model", None)
+        if not isinstance(name, str):
+            raise ConfigError("backscatter.model: missing model name")
+        f_ghz = frequency_hz / 1e9
+        eps = complex_permittivity(a * f_ghz**b, c * f_ghz**d, frequency_hz)
+        return cls(sigma0_model(name, **bs), eps, spec.get("target_class", "ground"), spec.get("near_nadir", "sigma0"))
+
+    def sigma0_of(self, theta_rad: np.ndarray) -> np.ndarray:
+        fn = self.sigma0.sigma0 if hasattr(self.sigma0, "sigma0") else self.sigma0
+        return np.asarray(fn(np.asarray(theta_rad, dtype=float)), dtype=float)
+
+    def sigma0_of_cos(self, cos_theta: np.ndarray) -> np.ndarray:
+        """:meth:`sigma0_of` at the angles whose cosines are ``cos_theta``: the model's closed form in the
+        cosine where it has one (:mod:`radar.backscatter`), else its sigma0 of the arccos."""
+        fn = getattr(self.sigma0, "sigma0_cos", None)
+        if fn is None:
+            return self.sigma0_of(np.arccos(np.clip(np.asarray(cos_theta, dtype=float), -1.0, 1.0)))
+        return np.asarray(fn(np.asarray(cos_theta, dtype=float)), dtype=float)
+
+
+def _material_table(materials: Mapping[int, RadioMaterial], ids: np.ndarray):
+    if len(ids) == 0:
+        return
+    missing = sorted(set(np.unique(ids).tolist()) - set(materials))
+    if missing:
+        raise ConfigError(f"materials: no RadioMaterial for material id {missing[0]} hit by the beam")
+
+
+def _material_ids(mat_ids: np.ndarray) -> np.ndarray:
+    """The distinct material ids present, ascending (a bincount: a handful of materials, not a sort)."""
+    ids = np.asarray(mat_ids, dtype=np.int64)
+    if len(ids) == 0:
+        return ids
+    lo = int(ids.min())
+    return np.flatnonzero(np.bincount(ids - lo)) + lo
+
+
+def _sigma0(materials, mat_ids: np.ndarray, cos_theta: np.ndarray) -> np.ndarray:
+    """sigma0 of each scatterer's material at the incidence whose cosine is ``cos_theta``."""
+    present = _material_ids(mat_ids)
+    out = np.zeros(len(mat_ids))
+    if len(present) == 1:
+        out[:] = materials[int(present[0])].sigma0_of_cos(cos_theta)
+        return out
+    for mid in present:  # a handful of materials, not scatterers
+        sel = mat_ids == mid
+        out[sel] = materials[int(mid)].sigma0_of_cos(cos_theta[sel])
+    return out
+
+
+def _gamma(materials, mat_ids, cos_inc, polarization):
+    present = _material_ids(mat_ids)
+    if len(present) == 1:
+        return np.asarray(_fresnel_one(cos_inc, materials[int(present[0])].permittivity, polarization), dtype=complex)
+    out = np.zeros(len(mat_ids), dtype=complex)
+    for mid in present:
+        sel = mat_ids == mid
+        out[sel] = _fresnel_one(cos_inc[sel], materials[int(mid)].permittivity, polarization)
+    return out
+
+
+def _class_of(materials, mat_ids):
+    mat_ids = np.asarray(mat_ids, dtype=np.int64)
+    if len(mat_ids) == 0:
+        return np.zeros(0, np.int64)
+    lut = np.full(max(max(materials), int(mat_ids.max())) + 1, target_class_index("other"), dtype=np.int64)
+    for k, mat in materials.items():
+        lut[int(k)] = target_class_index(mat.target_class)
+    return lut[mat_ids]

@@ -1,0 +1,62 @@
+"""The knobs of the propagation stage: :class:`PropagationSettings`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from radar.errors import ConfigError
+
+#: Default number of beam rays: incoherent power converges to well under 0.5 dB at this count
+#: (tests/radar/test_propagation.py doubles it).
+DEFAULT_RAYS = 4096
+
+
+@dataclass(frozen=True)
+class PropagationSettings:
+    """Knobs of the propagation stage.
+
+    Attributes
+    ----------
+    n_rays : int
+        Beam rays per frame (the converged default :data:`DEFAULT_RAYS`).
+    max_bounces : {1, 2}
+        2 adds the specular double-bounce paths.
+    uniform_fraction : float
+        Share of the beam rays spread uniformly over the beam's support (sidelobes, rim).
+    support_level : float
+        The beam's support ends where the two-way pattern falls below this fraction of its peak.
+    max_reflectors : int
+        Largest number of reflector planes for multipath (ranked by beam-hit area).
+    polarization : {"te", "tm"}
+        Which Fresnel coefficient the specular reflections use.
+    los_range_m : float
+        A direct path counts as LOS when it comes from the object directly below the transmitter and is
+        at most this much longer (one-way) than the vertical distance to it.
+    base_cell_m : float
+        Cell side of lattice level 0; level l has side base_cell_m * 2^l.
+    """
+
+    n_rays: int = DEFAULT_RAYS
+    max_bounces: int = 2
+    uniform_fraction: float = 0.1
+    support_level: float = 1e-6
+    max_reflectors: int = 8
+    polarization: str = "te"
+    los_range_m: float = 0.75
+    base_cell_m: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.n_rays, int | np.integer) and 16 <= self.n_rays <= 10_000_000):
+            raise ConfigError(f"n_rays: must be an integer in [16, 1e7], got {self.n_rays!r}")
+        if self.max_bounces not in (1, 2):
+            raise ConfigError(f"max_bounces: must be 1 or 2, got {self.max_bounces!r}")
+        if not 0.0 <= self.uniform_fraction < 1.0:
+            raise ConfigError(f"uniform_fraction: must lie in [0, 1), got {self.uniform_fraction!r}")
+        if not 0.0 < self.support_level < 1.0:
+            raise ConfigError(f"support_level: must lie in (0, 1), got {self.support_level!r}")
+        if self.polarization not in ("te", "tm"):
+            raise ConfigError(f"polarization: must be 'te' or 'tm', got {self.polarization!r}")
+        if not self.los_range_m >= 0 or not self.base_cell_m > 0 or self.max_reflectors < 0:
+            raise ConfigError("los_range_m/base_cell_m/max_reflectors: need >= 0, > 0, >= 0")
