@@ -10,7 +10,8 @@ One frame, :func:`propagate` (:mod:`radar.propagation.pipeline`), one module per
    follows the two-way pattern, each carrying its solid angle.
 2. **Scatterers belong to the terrain** (:mod:`radar.propagation.scatterers`): the beam rays are cast and
    their hits mapped to the scatterers of cells anchored on the facets, fixed by the scene seed.
-3. **Direct paths**, tx -> scatterer -> element: the bistatic radar equation for an extended target.
+3. **Direct paths** (:mod:`radar.propagation.direct`): tx -> scatterer -> element, the bistatic radar
+   equation for an extended target.
 4. **Reflector planes** (:mod:`radar.propagation.reflectors`): the facet planes the beam lit.
 5. **Near-nadir specular paths** (:mod:`radar.propagation.specular`): the coherent Fresnel reflection of
    the materials whose sigma0 does not hold it.

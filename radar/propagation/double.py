@@ -15,14 +15,18 @@ at the outgoing incidence angle, and |Gamma|^2 (Fresnel, ITU-R P.2040 eqs. 31-32
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 
 from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.propagation._vec import _dot, _rows, _unit
-from radar.propagation.frontend import FOUR_PI_CUBED, _gain, _rx_gain
-from radar.propagation.materials import _class_of, _gamma, _sigma0
+from radar.propagation.direct import DirectPaths
+from radar.propagation.frontend import FOUR_PI_CUBED, SceneRadar, _gain, _rx_gain
+from radar.propagation.materials import RadioMaterial, _class_of, _gamma, _sigma0
 from radar.propagation.reflectors import _on_plane, _Reflectors
 from radar.propagation.scatterers import Scatterers
+from radar.propagation.settings import PropagationSettings
 
 
 def _unit_phase(gam: np.ndarray, abs_gam: np.ndarray) -> np.ndarray:
@@ -63,9 +67,10 @@ def _plane_screen(sc: Scatterers, refl: _Reflectors, s_sp: np.ndarray, s_xp: np.
     return si, j, np.take(q.reshape(3, -1), j * q.shape[2] + si, axis=1).T
 
 
-def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot, lam, loss, settings, sig, g_t,
-                    rt, vt_vtx, vis_se, element_rays, phasor):
-    """Diffuse + specular double bounces (the module docstring): a list of path-array dicts.
+def double_bounces(scene, materials: Mapping[int, RadioMaterial], radar: SceneRadar, sc: Scatterers,
+                   refl: _Reflectors, settings: PropagationSettings, direct: DirectPaths) -> list[dict]:
+    """Diffuse + specular double bounces (the module docstring): a list of path-array dicts. ``direct``: the
+    direct paths' per-scatterer quantities and element legs, which both kinds reuse.
 
     Candidates are screened on the (scatterer, reflector) matrix first (sides of the plane, reflection point
     inside the reflector's beam-hit box, facing the scatterer's normal); only survivors get rays.
@@ -73,6 +78,9 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
     A path's phasor is the scatterer's e^{j phase} (``phasor``) times Gamma / |Gamma|: the phase
     phase + arg Gamma without an arctangent, a cosine and a sine per path.
     """
+    front, tx, rx, v_tx, v_rx, rot, lam, loss = radar
+    sig, g_t, rt, vt_vtx, phasor = direct.sig, direct.g_t, direct.rt, direct.vt_vtx, direct.phasor
+    vis_se = direct.visible
     c = SPEED_OF_LIGHT_M_S
     n_e = front.n_elements
     big_n, big_d = refl.normal, refl.offset
@@ -92,10 +100,10 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
         n, pos, t_img = _rows(big_n, j), _rows(sc.position, si), _rows(t_img_p, j)
         u_sq, r_sq = _unit(q - pos)
         step = 1e-9 * r_sq + 1e-9
-        hits = counter.cast(pos + u_sq * step[:, None], u_sq)
+        hits = scene.cast(pos + u_sq * step[:, None], u_sq)
         good = _on_plane(hits, refl, j, r_sq - step, r_sq)
         if np.any(good):
-            good[good] = ~np.asarray(counter.occluded(np.broadcast_to(tx, (int(good.sum()), 3)).copy(), _rows(q, good)))
+            good[good] = ~np.asarray(scene.occluded(np.broadcast_to(tx, (int(good.sum()), 3)).copy(), _rows(q, good)))
         g_idx = np.flatnonzero(good)
         # per reflection (tx -> Q -> s) first, then per visible element: the element -> scatterer legs and
         # receive gains are the direct paths' own
@@ -115,7 +123,7 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
             rate_in = _dot(u_img, v_tx) - 2.0 * _dot(gn, v_tx) * _dot(u_img, gn)
             ss = gs[gk]
             se = ss * n_e + ee
-            vr_c, rr_c, g_r_all, vr_vrx = element_rays
+            vr_c, rr_c, g_r_all, vr_vrx = direct.element_rays
             col = ee * len(sc.area_m2) + ss
             u_er, r_er = np.take(vr_c, col, axis=1).T, rr_c[col]  # element -> scatterer
             cos_out = np.clip(-_dot(_rows(sc.normal, ss), u_er), 0.0, 1.0)
@@ -173,11 +181,11 @@ def _double_bounces(counter, materials, front, sc, refl, tx, rx, v_tx, v_rx, rot
         u_eq = np.ascontiguousarray(v_c.T)
         good = np.zeros(len(jj), dtype=bool)
         if len(jj):
-            hits = counter.cast(rx_e, u_eq)
+            hits = scene.cast(rx_e, u_eq)
             good = _on_plane(hits, refl, jj, r_eq, r_eq)
         g = np.flatnonzero(good)
         if len(g):
-            g = g[~np.asarray(counter.occluded(np.take(pos_c, k_idx[g], axis=1).T, np.take(q_c, col[g], axis=1).T))]
+            g = g[~np.asarray(scene.occluded(np.take(pos_c, k_idx[g], axis=1).T, np.take(q_c, col[g], axis=1).T))]
         if len(g):
             # the rest of the path only for the candidates that passed both checks
             ss, jj, ee, u_eq = si[k_idx[g]], jj[g], ee[g], _rows(u_eq, g)

@@ -1,11 +1,13 @@
 """The radar and its pose: transmitter and receive elements (:class:`RadarFrontEnd`), the aircraft's pose at
-the frame's reference time (:class:`Pose`), and the antenna gains towards scene-frame vectors."""
+the frame's reference time (:class:`Pose`), the radar placed at the pose in the scene frame
+(:func:`scene_radar`), and the antenna gains towards scene-frame vectors."""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -72,10 +74,12 @@ class RadarFrontEnd:
 
     @property
     def n_elements(self) -> int:
-        return int(self.rx_positions_m.shape[0])
+        """The number of receive elements."""
+        return len(self.rx_positions_m)
 
     @property
     def wavelength_m(self) -> float:
+        """The carrier's wavelength, m."""
         return SPEED_OF_LIGHT_M_S / self.carrier_hz
 
 
@@ -110,6 +114,35 @@ class Pose:
             raise ConfigError("pose.body_to_scene: not a proper rotation")
         for name, value in (("position_m", p), ("body_to_scene", r), ("velocity_m_s", v), ("angular_rate_rad_s", w)):
             object.__setattr__(self, name, value)
+
+
+class SceneRadar(NamedTuple):
+    """The radar of one frame in the scene frame (ENU, metres): what every path stage starts from.
+
+    front : the RadarFrontEnd; tx (3,), rx (n_e, 3): the antennas' positions; v_tx (3,), v_rx (n_e, 3): their
+    velocities (the aircraft's plus omega x r), m/s; rot (3, 3): body to scene; lam: the carrier's
+    wavelength, m; loss: the linear system loss L.
+    """
+
+    front: RadarFrontEnd
+    tx: np.ndarray
+    rx: np.ndarray
+    v_tx: np.ndarray
+    v_rx: np.ndarray
+    rot: np.ndarray
+    lam: float
+    loss: float
+
+
+def scene_radar(front: RadarFrontEnd, pose: Pose) -> SceneRadar:
+    """The front end at ``pose``: its antennas' positions and velocities in the scene frame."""
+    rot = pose.body_to_scene
+    tx = pose.position_m + rot @ front.tx_position_m
+    rx = pose.position_m + front.rx_positions_m @ rot.T
+    omega = rot @ pose.angular_rate_rad_s
+    v_tx = pose.velocity_m_s + np.cross(omega, tx - pose.position_m)
+    v_rx = pose.velocity_m_s + np.cross(omega, rx - pose.position_m)
+    return SceneRadar(front, tx, rx, v_tx, v_rx, rot, front.wavelength_m, 10.0 ** (front.loss_db / 10.0))
 
 
 def _gain(pattern, vec_scene, rot):

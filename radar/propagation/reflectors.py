@@ -9,17 +9,33 @@ from dataclasses import dataclass
 import numpy as np
 
 from radar.propagation._vec import _dot, _rows
+from radar.propagation.direct import DirectPaths
+from radar.propagation.materials import _material_table
 from radar.propagation.scatterers import Scatterers, _unique_rows
+from radar.propagation.settings import PropagationSettings
 
 
 @dataclass(frozen=True)
 class _Reflectors:
+    """A frame's reflector planes (p of them): the plane n . x = offset, its material and object, and the box
+    where its reflection points are searched."""
+
     normal: np.ndarray  # (p, 3) canonical
     offset: np.ndarray  # (p,)
     material: np.ndarray
     object: np.ndarray
     lo: np.ndarray  # (p, 3) bounding box of the beam hits on the plane, with a margin
     hi: np.ndarray
+
+
+def reflector_planes(materials, sc: Scatterers, direct: DirectPaths, settings: PropagationSettings) -> _Reflectors:
+    """The frame's reflector planes, ranked by the direct power their scatterers return (G_t sigma0 dA / R_t^4
+    per scatterer), every plane's material checked against ``materials``."""
+    refl = _reflectors(sc, settings.max_reflectors, float(np.max(direct.rt, initial=1.0)),
+                       direct.g_t * direct.sig * sc.area_m2 / direct.rt**4)
+    if len(refl.offset):
+        _material_table(materials, refl.material)
+    return refl
 
 
 def _reflectors(sc: Scatterers, max_reflectors: int, scale_m: float, weight: np.ndarray) -> _Reflectors:

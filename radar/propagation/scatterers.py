@@ -94,18 +94,31 @@ def _hits_object(hits, n):
 
 def select_scatterers(scene, tx_world: np.ndarray, dirs_world: np.ndarray, solid_angle: np.ndarray, seed: int,
                       base_cell_m: float = 1.0) -> tuple[Scatterers, object]:
-    """Cast the beam rays (:mod:`radar.propagation.beams`) and map them to the terrain's scatterers (the module
-    docstring).
+    """Cast the beam rays (:mod:`radar.propagation.beams`) and map them to the terrain's scatterers:
+    :func:`cast_beam`, then :func:`scatterers_of_hits`.
 
     Returns the scatterers and the beam-ray hits.
     """
+    hits = cast_beam(scene, tx_world, dirs_world)
+    return scatterers_of_hits(scene, hits, tx_world, dirs_world, solid_angle, seed, base_cell_m), hits
+
+
+def cast_beam(scene, tx_world: np.ndarray, dirs_world: np.ndarray):
+    """The beam rays from the transmitter along ``dirs_world`` (n, 3), scene frame: their first hits."""
     n = len(dirs_world)
     origins = np.broadcast_to(tx_world, (n, 3))
-    hits = scene.cast(np.ascontiguousarray(origins), dirs_world)
+    return scene.cast(np.ascontiguousarray(origins), dirs_world)
+
+
+def scatterers_of_hits(scene, hits, tx_world: np.ndarray, dirs_world: np.ndarray, solid_angle: np.ndarray,
+                       seed: int, base_cell_m: float = 1.0) -> Scatterers:
+    """The scatterers the beam rays' ``hits`` select (the module docstring); ``scene`` casts the rays to the
+    foot points and the visibility checks, ``solid_angle`` (n,) sr is each beam ray's."""
+    n = len(dirs_world)
     dist = np.asarray(hits.distance, dtype=float)
     ok = np.isfinite(dist) & (np.asarray(hits.triangle) >= 0)
     if not np.any(ok):
-        return _empty_scatterers(), hits
+        return _empty_scatterers()
     idx = np.flatnonzero(ok)
     point = np.asarray(hits.point, dtype=float)[idx]
     normal_view = np.asarray(hits.normal, dtype=float)[idx]
@@ -187,7 +200,7 @@ def select_scatterers(scene, tx_world: np.ndarray, dirs_world: np.ndarray, solid
     pos = np.where(good[:, None], pos, point[first])
     on_foot &= good
     normal_s = normal_view[first]
-    return Scatterers(pos, normal_s, area_s, phase, mat[first], obj[first], t_s, on_foot, n_s, d_s, cell_s), hits
+    return Scatterers(pos, normal_s, area_s, phase, mat[first], obj[first], t_s, on_foot, n_s, d_s, cell_s)
 
 
 def _plane_groups(normal: np.ndarray, offset: np.ndarray, scale_m: float):

@@ -17,6 +17,8 @@ DEFAULT_RAYS = 4096
 class PropagationSettings:
     """Knobs of the propagation stage.
 
+    Validated at construction: a value out of its range raises :class:`radar.errors.ConfigError`.
+
     Attributes
     ----------
     n_rays : int

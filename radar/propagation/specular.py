@@ -9,20 +9,31 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 
 from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.numeric import cis
 from radar.propagation._parts import _empty_parts
 from radar.propagation._vec import _dot, _unit
-from radar.propagation.frontend import FOUR_PI_SQUARED, _gain, _rx_gain
-from radar.propagation.materials import _class_of, _gamma
-from radar.propagation.reflectors import _on_plane
+from radar.propagation.frontend import FOUR_PI_SQUARED, SceneRadar, _gain, _rx_gain
+from radar.propagation.materials import RadioMaterial, _class_of, _gamma
+from radar.propagation.reflectors import _on_plane, _Reflectors
+from radar.propagation.settings import PropagationSettings
 
 
-def _specular_single(counter, materials, front, refl, spec, tx, rx, v_tx, v_rx, rot, lam, loss, settings,
-                     below_obj, below_h):
-    """Coherent Fresnel reflection tx -> plane -> element for 'specular' materials (image method)."""
+def specular_planes(materials: Mapping[int, RadioMaterial], refl: _Reflectors) -> np.ndarray:
+    """(p,) bool: the reflector planes whose material carries its near-nadir return as a specular reflection."""
+    return np.array([materials[int(k)].near_nadir == "specular" for k in refl.material], dtype=bool)
+
+
+def specular_paths(scene, materials: Mapping[int, RadioMaterial], radar: SceneRadar, refl: _Reflectors,
+                   spec: np.ndarray, settings: PropagationSettings, below: tuple[int, float]) -> dict:
+    """Coherent Fresnel reflection tx -> plane -> element from the ``spec`` planes (image method); ``below``:
+    :func:`radar.propagation.direct.los_reference`."""
+    front, tx, rx, v_tx, v_rx, rot, lam, loss = radar
+    below_obj, below_h = below
     j_all = np.flatnonzero(spec)
     n_e = front.n_elements
     jj = np.repeat(j_all, n_e)
@@ -39,11 +50,11 @@ def _specular_single(counter, materials, front, refl, spec, tx, rx, v_tx, v_rx, 
     res = _empty_parts()
     if not np.any(ok):
         return res
-    hits = counter.cast(rx[ee][ok], u_eq[ok])
+    hits = scene.cast(rx[ee][ok], u_eq[ok])
     good = np.zeros(len(jj), dtype=bool)
     good[ok] = _on_plane(hits, refl, jj[ok], r_eq[ok], r_eq[ok])
     if np.any(good):
-        good[good] = ~np.asarray(counter.occluded(np.broadcast_to(tx, (good.sum(), 3)).copy(), q[good]))
+        good[good] = ~np.asarray(scene.occluded(np.broadcast_to(tx, (good.sum(), 3)).copy(), q[good]))
     u_tq, r_tq = _unit(q - tx[None, :])
     cos_inc = np.abs(_dot(n, u_tq))
     gam = _gamma(materials, refl.material[jj], cos_inc, settings.polarization)
@@ -70,14 +81,16 @@ def _mirror_vec(vectors: np.ndarray, normal: np.ndarray) -> np.ndarray:
     return vectors - 2.0 * _dot(normal, vectors)[:, None] * normal
 
 
-def _double_specular(counter, materials, front, refl, spec, tx, rx, v_tx, v_rx, rot, lam, loss, settings):
-    """Two Fresnel reflections tx -> A -> B -> element between 'specular' reflector planes (image method).
+def double_specular(scene, materials: Mapping[int, RadioMaterial], radar: SceneRadar, refl: _Reflectors,
+                    spec: np.ndarray, settings: PropagationSettings) -> dict:
+    """Two Fresnel reflections tx -> A -> B -> element between the ``spec`` reflector planes (image method).
 
     E_B is the element mirrored in B, E_BA that image mirrored in A; the path is the straight line
     tx -> E_BA unfolded: Q1 where it crosses A, Q2 where Q1 -> E_B crosses B, length |tx - E_BA|, power
     P_t G_t G_r lambda^2 |Gamma_A Gamma_B|^2 / ((4 pi)^2 L^2 L_s). For a dihedral (ground and wall) seen by a
     monostatic radar, Q1 = Q2 = the corner and L = twice the distance to the corner line.
     """
+    front, tx, rx, v_tx, v_rx, rot, lam, loss = radar
     c = SPEED_OF_LIGHT_M_S
     ids = np.flatnonzero(spec)
     a_idx, b_idx = np.meshgrid(ids, ids, indexing="ij")
@@ -106,16 +119,16 @@ def _double_specular(counter, materials, front, refl, spec, tx, rx, v_tx, v_rx, 
         return res
     idx = np.flatnonzero(ok)
     u1, r1 = _unit(q1[idx] - tx[None, :])
-    h1 = counter.cast(np.broadcast_to(tx, (len(idx), 3)).copy(), u1)
+    h1 = scene.cast(np.broadcast_to(tx, (len(idx), 3)).copy(), u1)
     good = np.abs(np.asarray(h1.distance, dtype=float) - r1) <= 1e-7 * r1 + 1e-7
     u12, r12 = _unit(q2[idx] - q1[idx])
     leg = good & (r12 > 1e-6 * (1.0 + r1))
     if np.any(leg):
         step = 1e-9 * r12[leg] + 1e-9
-        h2 = counter.cast(q1[idx][leg] + u12[leg] * step[:, None], u12[leg])
+        h2 = scene.cast(q1[idx][leg] + u12[leg] * step[:, None], u12[leg])
         good[leg] = np.abs(np.asarray(h2.distance, dtype=float) - (r12[leg] - step)) <= 1e-7 * r12[leg] + 1e-7
     if np.any(good):
-        good[good] = ~np.asarray(counter.occluded(q2[idx][good], e[idx][good]))
+        good[good] = ~np.asarray(scene.occluded(q2[idx][good], e[idx][good]))
     idx = idx[good]
     if len(idx) == 0:
         return res
