@@ -261,31 +261,6 @@ def ramp_coefficients(params: FMCWParams, ramp_index: int, tau_r: np.ndarray, ta
     return c0, c1, c2
 
 
-def beat_frequencies_hz(params: FMCWParams, paths: PathSet, *, n_ramps: int = 1, first_ramp: int = 0,
-                        u_s: float | None = None) -> np.ndarray:
-    """Instantaneous (signed) beat frequency of every path on every ramp.
-
-    Parameters
-    ----------
-    u_s : float, optional
-        Time from the ramp's start at which to evaluate, s; default the centre of the sample window.
-
-    Returns
-    -------
-    (n_ramps, K) float, Hz
-        ``c1 + 2 c2 u``: ``s tau(t) + f_start tau_dot`` to first order; negative on a triangle's down ramps.
-    """
-    if u_s is None:
-        u_s = params.blanking_s + (params.n_samples // 2) / params.sample_rate_hz
-    tau = total_delays_s(params, paths)
-    out = np.empty((n_ramps, paths.n_paths))
-    for r in range(n_ramps):
-        tau_r = tau + paths.delay_rate * (r * params.ramp_duration_s)
-        _, c1, c2 = ramp_coefficients(params, first_ramp + r, tau_r, paths.delay_rate)
-        out[r] = c1 + 2.0 * c2 * u_s
-    return out
-
-
 def _check(params: FMCWParams, paths: PathSet, n_ramps: int, first_ramp: int, method: str) -> None:
     if not isinstance(params, FMCWParams):
         raise ConfigError(f"params: expected FMCWParams, got {type(params).__name__}")
