@@ -5,12 +5,13 @@ Every pattern is a frozen dataclass with
 - ``gain(off_boresight_rad)``: linear power gain (not dB) at the angle psi from boresight, vectorized over
   any array shape;
 - ``gain_direction(directions)``: the same for direction vectors in the body frame (x forward, y right,
-  z down, DESIGN.md); the boresight is body +z (nadir in level flight) unless the pattern says otherwise;
+  z down, docs/conventions.md); the boresight is body +z (nadir in level flight) unless the pattern says
+  otherwise;
 - ``peak_gain`` (linear) and ``half_power_beamwidth_rad`` (the full -3 dB one-way beamwidth).
 
 Helpers give the half-power (-3 dB one-way) beamwidth and the -3 dB *two-way* beam half-angle of any
 pattern (where G_t G_r = G^2 falls to half its peak, i.e. G to -1.5 dB): the latter defines the beam of the
-``nearest_in_beam_m`` truth (DESIGN.md).
+``nearest_in_beam_m`` truth (docs/conventions.md).
 
 Gain and beamwidth. A pattern of solid angle Omega_A has directivity D = 4 pi / Omega_A. For a Gaussian
 beam G0 exp(-4 ln 2 psi^2 / Phi^2) (small angles) Omega_A = pi Phi^2 / (4 ln 2), so D = 16 ln 2 / Phi^2
@@ -272,7 +273,7 @@ def two_way_half_angle_rad(pattern, rx_pattern=None, level_db: float | None = No
 
     With ``rx_pattern`` None the same pattern transmits and receives: G(psi) = G0 10^(-level_db / 20)
     (-1.5 dB one way for the default). The -3 dB cone is the beam of the ``nearest_in_beam_m`` truth
-    (DESIGN.md); a scenario may widen it to the reach of its detector.
+    (docs/conventions.md); a scenario may widen it to the reach of its detector.
     """
     if level_db is None:
         fraction = 0.5

@@ -1,8 +1,8 @@
 """Single-antenna FM-CW detection: FFT beat estimation, level crossing, range and velocity from ramps.
 
-Conventions (DESIGN.md): SNR without a qualifier is the per-sample IF SNR, signal variance over noise
-variance at the ADC (landing paper eq. 25); for a real tone A cos(.) in white noise of variance sigma^2 it
-is A^2 / (2 sigma^2). Beats of real samples are >= 0; beats of complex (I/Q) samples are signed.
+Conventions (docs/conventions.md): SNR without a qualifier is the per-sample IF SNR, signal variance over
+noise variance at the ADC (landing paper eq. 25); for a real tone A cos(.) in white noise of variance
+sigma^2 it is A^2 / (2 sigma^2). Beats of real samples are >= 0; beats of complex (I/Q) samples are signed.
 
 FFT detector
     :func:`estimate_beats` (batched over leading axes) and :func:`estimate_beat` (one 1-D signal):
@@ -26,9 +26,9 @@ Level crossing
     cycle instead of two). Landing paper Sec. II and Figs. 6-7, after Vidmar's altimeter.
 
 Ramps
-    :func:`triangle_range_velocity` (f_b = (f_b1 + f_b2)/2, f_d = (f_b2 - f_b1)/2, DESIGN's signs) and
-    :func:`sawtooth_range_m` with :func:`sawtooth_range_bias_m` (the range-Doppler coupling), and the
-    slant-range correction :func:`vertical_range_m`.
+    :func:`triangle_range_velocity` (f_b = (f_b1 + f_b2)/2, f_d = (f_b2 - f_b1)/2, the signs of
+    docs/conventions.md) and :func:`sawtooth_range_m` with :func:`sawtooth_range_bias_m` (the range-Doppler
+    coupling), and the slant-range correction :func:`vertical_range_m`.
 
 False beat estimate
     :func:`false_beat_probability`: the closed-form probability that the FFT peak lies more than one bin
@@ -60,8 +60,8 @@ ML_HALF_BAND = 5
 def crb_real_tone_hz2(snr, n_samples: int, sample_rate_hz: float):
     """Cramer-Rao bound on the variance of a real tone's frequency, Hz^2.
 
-    CRB_real = 12 f_s^2 / ((2 pi)^2 SNR N (N^2 - 1)), SNR = A^2 / (2 sigma^2) linear (DESIGN.md, the
-    Rife-Boorstyn bound for a tone away from DC and Nyquist).
+    CRB_real = 12 f_s^2 / ((2 pi)^2 SNR N (N^2 - 1)), SNR = A^2 / (2 sigma^2) linear (docs/conventions.md,
+    the Rife-Boorstyn bound for a tone away from DC and Nyquist).
 
     Parameters
     ----------
@@ -504,7 +504,7 @@ def level_crossing_beats(x, sample_rate_hz: float, hysteresis: float) -> np.ndar
 
 
 def triangle_range_velocity(up_beat_hz, down_beat_hz, params: FMCWParams):
-    """Range and radial velocity from a triangle's up- and down-ramp beats (DESIGN.md signs).
+    """Range and radial velocity from a triangle's up- and down-ramp beats (the signs of docs/conventions.md).
 
     f_b1 = f_b - f_d (up), f_b2 = f_b + f_d (down), so f_b = (f_b1 + f_b2)/2 and f_d = (f_b2 - f_b1)/2
     (Mars paper eqs. 4-5; its eq. 6 prints the opposite sign). R from f_b with the installation delay

@@ -29,11 +29,11 @@ With ``tau_r = tau_k + tau_dot_k r T_r`` the delay at the start of ramp r and ``
 
 exactly (a quadratic in u, no approximation once the delay is linear in time). The linear coefficient is the
 beat: ``s_i tau + f_i tau_dot``; with ``f_d = -f_c tau_dot`` (closing: ``tau_dot < 0``, ``f_d > 0``) an up
-ramp (``s_i = +S``) beats at ``f_b - f_d`` and a down ramp (``s_i = -S``) at ``-(f_b + f_d)``, the DESIGN's
-f_b1 and f_b2. The Doppler part, ``f_i tau_dot`` plus the ``s tau_dot u`` of the quadratic term, is
-``tau_dot`` times the transmitted frequency at the sample, f_c at the centre of a ramp. Note the sign of
-the ``tau_dot`` terms: the form sometimes quoted, ``(s tau - f_start tau_dot) u - s tau_dot u^2``, has
-them the other way round, which would put a closing target's up-ramp beat above the static beat.
+ramp (``s_i = +S``) beats at ``f_b - f_d`` and a down ramp (``s_i = -S``) at ``-(f_b + f_d)``, the f_b1 and
+f_b2 of docs/conventions.md. The Doppler part, ``f_i tau_dot`` plus the ``s tau_dot u`` of the quadratic
+term, is ``tau_dot`` times the transmitted frequency at the sample, f_c at the centre of a ramp. Note the
+sign of the ``tau_dot`` terms: the form sometimes quoted, ``(s tau - f_start tau_dot) u - s tau_dot u^2``,
+has them the other way round, which would put a closing target's up-ramp beat above the static beat.
 
 **Sign of the I/Q beat on down ramps**: negative (``-(f_b + f_d)``), as a quadrature mixer with this
 ``tx conj(rx)`` convention delivers it; an up-ramp beat is positive. Detectors take the magnitude on down
@@ -160,8 +160,8 @@ def _nufft_plan(n_modes: int, n_trans: int, eps: float) -> finufft.Plan:
         if len(plans) >= 32:
             plans.clear()
         # a fine grid of up to 2 x 16384 complex samples (512 KiB) stays in the core's cache while the points
-        # are spread in their own order: sorting them first costs more than it saves (3-5% of a transform on a
-        # landing frame's points, 7-30% on 5 000-60 000 random points, onto 1 600 modes)
+        # are spread in their own order: sorting them first costs more than it saves, on a landing frame's
+        # points and on random ones alike (measured with flightsim bench)
         plan = plans[key] = finufft.Plan(1, (n_modes,), n_trans=n_trans, eps=eps, isign=1, nthreads=1,
                                          spread_sort=0 if n_modes <= 16384 else 2, dtype="complex128")
     return plan
@@ -354,8 +354,8 @@ def beat_signal(params: FMCWParams, paths: PathSet, *, n_ramps: int = 1, first_r
         if np.any(element[1:] < element[:-1]):
             # grouped element by element, stably: a radix sort of the element index as 16-bit integers (linear;
             # propagation's paths come scatterer by scatterer, each with its elements, so the order is far from
-            # sorted: 0.5 ms for a 25 m urban frame's 173 000 paths, against 1.3 ms for a pass per element and
-            # 3.3 ms for a stable sort of the 64-bit index)
+            # sorted; faster than a pass per element or a stable sort of the 64-bit index, measured with
+            # flightsim bench)
             order = np.argsort(element.astype(np.int16 if n_el <= np.iinfo(np.int16).max else np.int64),
                                kind="stable")
             tau, tau_dot, amp = np.take(tau, order), np.take(tau_dot, order), np.take(amp, order)

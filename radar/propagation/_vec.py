@@ -1,6 +1,6 @@
-"""Row operations of the propagation stage for (n, 3) arrays of 3-vectors: dot products, row gathers, unit
-vectors. numpy's general loops are slow for rows of three (docs/performance.md); these give the same
-values (the dot products within a rounding)."""
+"""Row operations of the propagation stage on (n, 3) arrays of 3-vectors: dot products, row gathers, unit
+vectors. numpy's general loops are slow for rows of three (docs/performance.md); these give numpy's values
+(the dot products within a rounding of einsum's)."""
 
 from __future__ import annotations
 
@@ -8,10 +8,9 @@ import numpy as np
 
 
 def _dot(a, b):
-    """Dot products of 3-vectors along the last axis (broadcast), component by component: 1.5 to 3 times
-    faster than ``np.einsum("...i,...i->...")`` for rows of three, whose inner loop is a general sum of
-    products per row (and than ``(a * b).sum(-1)``, whose loops run three elements at a time); within a
-    rounding of it."""
+    """Dot products of 3-vectors along the last axis (broadcast), component by component: faster than
+    ``np.einsum("...i,...i->...")`` for rows of three, whose inner loop is a general sum of products per row
+    (and than ``(a * b).sum(-1)``, whose loops run three elements at a time); within a rounding of it."""
     s = a[..., 0] * b[..., 0]
     s += a[..., 1] * b[..., 1]
     s += a[..., 2] * b[..., 2]
@@ -28,8 +27,8 @@ def _rows(a: np.ndarray, index: np.ndarray) -> np.ndarray:
 def _unit(v):
     """Unit vectors and norms of v (..., 3), normalised in place: pass a temporary (every caller here does;
     a fresh large temporary costs its page faults, about as much as the arithmetic). Each component times
-    the reciprocal norm: a (..., 3) by (..., 1) broadcast runs its loops three elements at a time, 1.5 times
-    slower for these rows."""
+    the reciprocal norm: a (..., 3) by (..., 1) broadcast runs its loops three elements at a time, slower
+    for these rows."""
     norm = np.sqrt(_dot(v, v))
     inv = 1.0 / np.where(norm > 0, norm, 1.0)
     for k in range(3):

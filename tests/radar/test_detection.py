@@ -42,7 +42,7 @@ def rmse_over_crb(refine, snr_db, trials, seed):
 
 @pytest.mark.parametrize("snr_db", [0.0, 5.0, 10.0, 15.0, 20.0])
 def test_ml_refinement_meets_the_crb_bar(snr_db):
-    # DESIGN's bar: RMSE <= 1.2 sqrt(CRB_real), 500 trials, N 1024. Measured about 1.00-1.04.
+    # the bar: RMSE <= 1.2 sqrt(CRB_real), 500 trials, N 1024. Measured about 1.00-1.04.
     ratio = rmse_over_crb("ml", snr_db, 500, seed=int(100 + snr_db))
     assert 0.85 < ratio <= 1.2
 

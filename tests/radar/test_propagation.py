@@ -1,4 +1,4 @@
-"""Propagation: ray hits to paths. The physics bars of issue 4 (delays, incoherent power against the
+"""Propagation: ray hits to paths. The physics bars (delays, incoherent power against the
 extended-target radar equation, image-method multipath, convergence, frozen speckle)."""
 
 import math
