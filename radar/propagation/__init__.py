@@ -24,6 +24,9 @@ Beside them: :mod:`radar.propagation.materials` (permittivity, Fresnel, :class:`
 
 Conventions are those of :mod:`radar.paths`: |a|^2 in W at the receiver input, ``delay_rate`` d(tau)/dt,
 ``direction`` in the body frame from the element towards the last scattering point.
+
+Callers take :func:`propagate` from this package (``radar.propagation.propagate``), not from
+:mod:`radar.propagation.pipeline`: a benchmark replaces the package's attribute at run time.
 """
 
 from radar.propagation.beams import BeamRays, beam_rays

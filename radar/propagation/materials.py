@@ -115,7 +115,8 @@ class RadioMaterial:
         return np.asarray(fn(np.asarray(cos_theta, dtype=float)), dtype=float)
 
 
-def _material_table(materials: Mapping[int, RadioMaterial], ids: np.ndarray):
+def _check_materials(materials: Mapping[int, RadioMaterial], ids: np.ndarray):
+    """ConfigError unless every material id in ``ids`` has its RadioMaterial in ``materials``."""
     if len(ids) == 0:
         return
     missing = sorted(set(np.unique(ids).tolist()) - set(materials))

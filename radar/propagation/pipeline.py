@@ -15,7 +15,7 @@ from radar.propagation.beams import beam_rays
 from radar.propagation.direct import direct_paths, los_reference
 from radar.propagation.double import double_bounces
 from radar.propagation.frontend import Pose, RadarFrontEnd, scene_radar
-from radar.propagation.materials import RadioMaterial, _material_table
+from radar.propagation.materials import RadioMaterial, _check_materials
 from radar.propagation.reflectors import _Reflectors, reflector_planes
 from radar.propagation.scatterers import Scatterers, cast_beam, scatterers_of_hits
 from radar.propagation.settings import PropagationSettings
@@ -52,7 +52,7 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
     dirs = beam.directions @ radar.rot.T
     hits = cast_beam(scene, radar.tx, dirs)
     sc = scatterers_of_hits(scene, hits, radar.tx, dirs, beam.solid_angle_sr, int(seed), settings.base_cell_m)
-    _material_table(materials, sc.material)
+    _check_materials(materials, sc.material)
     below = los_reference(scene, radar.tx)
     direct = direct_paths(scene, materials, radar, sc, settings, below)
     parts = [direct.paths]

@@ -10,7 +10,7 @@ import numpy as np
 
 from radar.propagation._vec import _dot, _rows
 from radar.propagation.direct import DirectPaths
-from radar.propagation.materials import _material_table
+from radar.propagation.materials import _check_materials
 from radar.propagation.scatterers import Scatterers, _unique_rows
 from radar.propagation.settings import PropagationSettings
 
@@ -34,7 +34,7 @@ def reflector_planes(materials, sc: Scatterers, direct: DirectPaths, settings: P
     refl = _reflectors(sc, settings.max_reflectors, float(np.max(direct.rt, initial=1.0)),
                        direct.g_t * direct.sig * sc.area_m2 / direct.rt**4)
     if len(refl.offset):
-        _material_table(materials, refl.material)
+        _check_materials(materials, refl.material)
     return refl
 
 
