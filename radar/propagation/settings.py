@@ -30,7 +30,7 @@ class PropagationSettings:
     support_level : float
         The beam's support ends where the two-way pattern falls below this fraction of its peak.
     max_reflectors : int
-        Largest number of reflector planes for multipath (ranked by beam-hit area).
+        Largest number of reflector planes for multipath (ranked by the direct power their scatterers return).
     polarization : {"te", "tm"}
         Which Fresnel coefficient the specular reflections use.
     los_range_m : float
