@@ -30,25 +30,8 @@ child ``run_id`` (63 bits of its state), so the numbers of a run depend on (seed
 workers or resuming never changes them. A run's overrides are applied like ``--set field.path=value`` to
 the study's ``base`` table, or handed to ``flightsim.load_scenario`` for task "scenario".
 
-Tasks
------
-A task is a function ``(params: dict, seed: int) -> dict[str, float | int | str | bool]``, a row of
-metrics. Task "scenario" loads ``base`` with the run's overrides (and ``simulation.seed`` = the run's
-seed unless the sweep sets it), runs ``flightsim.Simulation(scenario).run(DIR/runs/run_XXXXXX)`` and
-returns the summary's scalar metrics flattened with dotted keys (``rmse.agl_array_m``).
-
-Output (DIR)
-------------
-- ``parts/run_XXXXXX.parquet``: one row per finished run, written as it completes (atomically), so a
-  killed sweep keeps them; a rerun skips the runs that have a part.
-- ``results.parquet``: all parts sorted by ``run_id``: ``run_id, point_id, repeat, seed``, the parameter
-  columns (named by field path), ``status`` ("ok" or "error"), ``error`` (one line, null when ok),
-  ``wall_time_s`` and ``cpu_time_s`` (of the run's process: their ratio shows CPU contention), then the
-  metrics (a metric named like one of these columns gets the prefix ``metric.``).
-- ``sweep.resolved.toml`` (the sweep after ``--set``) and ``sweep.json`` (spec hash and the run list).
-  A DIR holding another sweep's parts (another spec hash) is refused unless ``overwrite``. A run that
-  raises is a row with status "error" and does not stop the sweep; a rerun keeps it unless
-  ``retry_errors``.
+Tasks (one run on a worker) are :mod:`flightsim.sweep.tasks`, the output directory
+:mod:`flightsim.sweep.store`.
 
 Execution
 ---------
@@ -63,37 +46,50 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
-import importlib
 import itertools
 import json
 import math
 import os
 import re
-import shutil
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 from pydantic import Field, model_validator
 
-from flightsim.config import StrictModel, apply_overrides, dump_toml, load_toml, toml_literal, validate
+from flightsim.config import StrictModel, apply_overrides, dump_toml, load_toml, toml_literal, validate  # noqa: F401
 from flightsim.errors import UserError
+from flightsim.sweep.store import (  # noqa: F401
+    LEADING_COLUMNS,
+    PARTS_DIR,
+    RESERVED_COLUMNS,
+    RESOLVED_NAME,
+    RESULTS_NAME,
+    RUN_LIST_NAME,
+    RUNS_DIR,
+    SCHEMA_VERSION,
+    STATUS_COLUMNS,
+    _errored,
+    _part_ids,
+    _prepare_out_dir,
+    assemble_results,
+    part_path,
+    write_part,
+)
+from flightsim.sweep.tasks import (  # noqa: F401
+    _limit_threads_once,
+    error_row,
+    execute_run,
+    flatten_scalars,
+    one_line,
+    resolve_task,
+    run_params,
+    scenario_task,
+)
 
-RESULTS_NAME = "results.parquet"
-PARTS_DIR = "parts"
-RUNS_DIR = "runs"
-RESOLVED_NAME = "sweep.resolved.toml"
-RUN_LIST_NAME = "sweep.json"
-SCHEMA_VERSION = 1
-#: Columns every row has, in this order (the parameter columns follow ``seed``).
-LEADING_COLUMNS = ("run_id", "point_id", "repeat", "seed")
-STATUS_COLUMNS = ("status", "error", "wall_time_s", "cpu_time_s")
-RESERVED_COLUMNS = LEADING_COLUMNS + STATUS_COLUMNS
 _MAX_RUNS = 10_000_000
 _FIELD_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*(\.([A-Za-z_][A-Za-z0-9_]*|[0-9]+))*$"
 _TASK_PATTERN = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
@@ -382,276 +378,6 @@ def expand_runs(sweep: Sweep) -> list[Run]:
                 runs.append(Run(run_id, point, r, run_seed(spec.seed, run_id), overrides))
             point += 1
     return runs
-
-
-
-
-# --- running one run (on a worker) ------------------------------------------------------------------
-_TASK_CACHE: dict[str, Callable] = {}
-_THREADS_LIMITED = False
-
-
-def one_line(err: BaseException) -> str:
-    """An exception as one line: ``Type: message`` (the message's whitespace collapsed)."""
-    message = " ".join(str(err).split())
-    name = type(err).__name__
-    if isinstance(err, UserError) or not message:
-        return message or name
-    return f"{name}: {message}"
-
-
-def resolve_task(task: str) -> Callable:
-    """The function of a task: a built-in study by name, or ``package.module:function``."""
-    fn = _TASK_CACHE.get(task)
-    if fn is None:
-        from flightsim.studies import STUDIES
-
-        if task in STUDIES:
-            fn = STUDIES[task].function
-        else:
-            module, _, name = task.partition(":")
-            fn = getattr(importlib.import_module(module), name)
-        _TASK_CACHE[task] = fn
-    return fn
-
-
-def run_params(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
-    """The base table with a run's overrides applied like ``--set field.path=value``."""
-    return apply_overrides(base, [f"{k}={toml_literal(v)}" for k, v in overrides.items()])
-
-
-def flatten_scalars(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Scalar leaves of a nested dict with dotted keys (``{"rmse": {"agl_m": 1}}`` -> ``rmse.agl_m``);
-    lists and nulls are left out."""
-    out: dict[str, Any] = {}
-    for key, value in data.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, dict):
-            out.update(flatten_scalars(value, name + "."))
-        elif isinstance(value, bool | int | float | str | np.generic):
-            out[name] = value
-    return out
-
-
-def scenario_task(scenario_path: str, overrides: dict[str, Any], seed: int, out_dir: str) -> dict[str, Any]:
-    """Task "scenario": one simulation with the run's overrides; the summary's scalar metrics.
-
-    Calls ``flightsim.load_scenario(path, overrides)`` (overrides as ``field.path=value`` strings, plus
-    ``simulation.seed=<seed>`` unless the sweep sets it) and ``flightsim.Simulation(scenario).run(out_dir)``;
-    the metrics are ``out_dir/summary.json`` (or the summary the run returns) flattened with dotted keys.
-    """
-    from flightsim import Simulation as simulation
-    from flightsim import load_scenario as load
-
-    sets = [f"{k}={toml_literal(v)}" for k, v in overrides.items()]
-    if "simulation.seed" not in overrides:
-        sets.append(f"simulation.seed={int(seed)}")
-    run_dir = Path(out_dir)
-    if run_dir.exists():
-        shutil.rmtree(run_dir)  # a run interrupted before its part was written starts again
-    run_dir.parent.mkdir(parents=True, exist_ok=True)
-    result = simulation(load(scenario_path, sets)).run(run_dir)
-    summary_file = run_dir / "summary.json"
-    if summary_file.exists():
-        summary = json.loads(summary_file.read_text())
-    elif isinstance(result, dict):
-        summary = result
-    elif isinstance(result, tuple) and result and isinstance(result[-1], dict):
-        summary = result[-1]
-    else:
-        summary = dict(getattr(result, "summary", None) or {})
-    return flatten_scalars(summary)
-
-
-def _limit_threads_once() -> None:
-    """One BLAS/OpenMP thread, one synthesis thread and no pipelined frame loop in this worker process
-    (workers are processes: they scale, threads fight)."""
-    global _THREADS_LIMITED
-    if not _THREADS_LIMITED:
-        from threadpoolctl import threadpool_limits
-
-        from flightsim.runner import set_pipeline_default
-        from radar.synthesis import set_threads
-
-        threadpool_limits(limits=1)
-        set_threads(1)
-        set_pipeline_default(False)
-        _THREADS_LIMITED = True
-
-
-def _clean_metrics(metrics: Any, reserved: set[str]) -> dict[str, Any]:
-    if not isinstance(metrics, dict):
-        raise TypeError(f"the task returned {type(metrics).__name__}, expected a dict of metrics")
-    out: dict[str, Any] = {}
-    for key, value in metrics.items():
-        if not isinstance(key, str):
-            raise TypeError(f"metric name {key!r} is not a string")
-        if isinstance(value, np.generic):
-            value = value.item()
-        if value is None:
-            value = math.nan
-        if not isinstance(value, bool | int | float | str):
-            raise TypeError(f"metric {key!r} is a {type(value).__name__}, expected a number, string or bool")
-        out[f"metric.{key}" if key in reserved else key] = value
-    return out
-
-
-def execute_run(task: str, base: str | dict[str, Any], run: dict[str, Any], out_dir: str,
-                limit_threads: bool = True) -> dict[str, Any]:
-    """Run one run and return its row; an exception becomes ``status = "error"`` with a one-line message.
-
-    Parameters
-    ----------
-    task : str
-        "scenario", a built-in study or ``package.module:function``.
-    base : str or dict
-        The scenario file's path ("scenario") or the base parameter table.
-    run : dict
-        :meth:`Run.to_dict`.
-    out_dir : str
-        The sweep's directory (task "scenario" writes ``runs/run_XXXXXX`` there).
-    limit_threads : bool
-        Limit this process's BLAS/OpenMP pools to one thread (on a worker).
-    """
-    if limit_threads:
-        _limit_threads_once()
-    overrides = run["overrides"]
-    row: dict[str, Any] = {k: run[k] for k in LEADING_COLUMNS}
-    row.update(overrides)
-    t0, c0 = time.perf_counter(), time.process_time()
-    try:
-        if task == "scenario":
-            metrics = scenario_task(base, overrides, run["seed"],
-                                    str(Path(out_dir) / RUNS_DIR / f"run_{run['run_id']:06d}"))
-        else:
-            metrics = resolve_task(task)(run_params(base, overrides), run["seed"])
-        metrics = _clean_metrics(metrics, set(RESERVED_COLUMNS) | set(overrides))
-        status, error = "ok", None
-    except Exception as err:
-        metrics, status, error = {}, "error", one_line(err)
-    row.update(status=status, error=error, wall_time_s=time.perf_counter() - t0,
-               cpu_time_s=time.process_time() - c0)
-    row.update(metrics)
-    return row
-
-
-def error_row(run: Run, err: BaseException, wall_time_s: float = math.nan) -> dict[str, Any]:
-    """The row of a run whose execution failed outside the task (a worker died, a result was lost)."""
-    row: dict[str, Any] = {k: getattr(run, k) for k in LEADING_COLUMNS}
-    row.update(run.overrides)
-    row.update(status="error", error=one_line(err), wall_time_s=wall_time_s, cpu_time_s=math.nan)
-    return row
-
-
-# --- parts and results ------------------------------------------------------------------------------
-_FIXED_TYPES = {"run_id": pa.int64(), "point_id": pa.int64(), "repeat": pa.int64(), "seed": pa.int64(),
-                "status": pa.string(), "error": pa.string(), "wall_time_s": pa.float64(),
-                "cpu_time_s": pa.float64()}
-
-
-def part_path(out_dir: Path, run_id: int) -> Path:
-    return Path(out_dir) / PARTS_DIR / f"run_{run_id:06d}.parquet"
-
-
-def write_part(out_dir: Path, row: dict[str, Any]) -> Path:
-    """Write one run's row as ``parts/run_XXXXXX.parquet``, atomically (a temporary file, then rename)."""
-    arrays = [pa.array([v], type=_FIXED_TYPES.get(k)) for k, v in row.items()]
-    table = pa.Table.from_arrays(arrays, names=list(row))
-    path = part_path(out_dir, row["run_id"])
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    pq.write_table(table, tmp)
-    os.replace(tmp, path)
-    return path
-
-
-def _part_ids(out_dir: Path) -> set[int]:
-    parts = Path(out_dir) / PARTS_DIR
-    if not parts.is_dir():
-        return set()
-    ids = set()
-    for p in parts.glob("run_*.parquet"):
-        stem = p.stem[4:]
-        if stem.isdigit():
-            ids.add(int(stem))
-    return ids
-
-
-def _errored(out_dir: Path, run_ids: set[int]) -> set[int]:
-    bad = set()
-    for run_id in run_ids:
-        status = pq.read_table(part_path(out_dir, run_id), columns=["status"]).column(0)[0].as_py()
-        if status != "ok":
-            bad.add(run_id)
-    return bad
-
-
-def assemble_results(out_dir: Path, runs: list[Run], parameter_fields: list[str]) -> pa.Table | None:
-    """All parts of ``runs`` in ``run_id`` order as one table, written to ``results.parquet``.
-
-    Columns: ``run_id, point_id, repeat, seed``, the parameters, ``status, error, wall_time_s,
-    cpu_time_s``, then
-    the metrics in the order they first appear. Types are unified across parts (an int metric that is a
-    float in another part becomes float; a metric missing from a part, e.g. an errored run, is null).
-    """
-    out_dir = Path(out_dir)
-    have = _part_ids(out_dir)
-    tables = [pq.read_table(part_path(out_dir, r.run_id)) for r in runs if r.run_id in have]
-    if not tables:
-        return None
-    table = pa.concat_tables(tables, promote_options="permissive").sort_by("run_id")
-    lead = [*LEADING_COLUMNS, *parameter_fields, *STATUS_COLUMNS]
-    names = [n for n in lead if n in table.column_names]
-    names += [n for n in table.column_names if n not in names]
-    table = table.select(names)
-    tmp = out_dir / f".{RESULTS_NAME}.tmp"
-    pq.write_table(table, tmp)
-    os.replace(tmp, out_dir / RESULTS_NAME)
-    return table
-
-
-def _prepare_out_dir(out_dir: Path, sweep: Sweep, runs: list[Run], overwrite: bool) -> None:
-    out_dir = Path(out_dir)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise UserError(f"--out {out_dir}: is a file, not a directory")
-    info = out_dir / RUN_LIST_NAME
-    has_parts = bool(_part_ids(out_dir)) or (out_dir / RESULTS_NAME).exists()
-    old_hash, old_name = None, None
-    if info.exists():
-        try:
-            old = json.loads(info.read_text())
-            old_hash, old_name = old.get("spec_hash"), old.get("name")
-        except (json.JSONDecodeError, AttributeError):
-            old_hash = "unreadable"
-    if overwrite:
-        for name in (PARTS_DIR, RUNS_DIR):
-            shutil.rmtree(out_dir / name, ignore_errors=True)
-        (out_dir / RESULTS_NAME).unlink(missing_ok=True)
-    elif has_parts and old_hash != sweep.spec_hash:
-        what = f"sweep {old_name!r} (spec {old_hash})" if old_hash else "a sweep without sweep.json"
-        raise UserError(
-            f"--out {out_dir}: holds the results of another {what}, not of {sweep.name!r} "
-            f"(spec {sweep.spec_hash}); use --overwrite to replace them, or another --out"
-        )
-    out_dir.mkdir(parents=True, exist_ok=True)
-    from flightsim import __version__
-
-    (out_dir / RESOLVED_NAME).write_text(
-        f"# {sweep.name}: resolved from {Path(sweep.source).name} (spec {sweep.spec_hash})\n"
-        + dump_toml(sweep.resolved()))
-    payload = {
-        "schema_version": SCHEMA_VERSION,
-        "name": sweep.name,
-        "task": sweep.task,
-        "spec_hash": sweep.spec_hash,
-        "flightsim_version": __version__,
-        "parameters": [p.field for p in sweep.spec.parameter],
-        "n_runs": len(runs),
-        "runs": [r.to_dict() for r in runs],
-    }
-    tmp = out_dir / f".{RUN_LIST_NAME}.tmp"
-    tmp.write_text(json.dumps(payload, indent=1, default=repr))
-    os.replace(tmp, info)
 
 
 # --- executing the run list ---------------------------------------------------------------------------
