@@ -138,7 +138,7 @@ def beat_crb_hz2(sample_rate_hz: float, snr: float, n: int, sampling: str) -> fl
     """Cramér–Rao bound on the frequency variance of one tone in white noise, Hz^2.
 
     Real tone: CRB = 12 f_s^2 / ((2 pi)^2 SNR N (N^2 - 1)) with SNR = A^2 / (2 sigma^2), the per-sample
-    SNR (DESIGN.md's physics bar); a complex tone has half of it, 6 f_s^2 / ((2 pi)^2 SNR N (N^2 - 1)).
+    SNR (docs/conventions.md); a complex tone has half of it, 6 f_s^2 / ((2 pi)^2 SNR N (N^2 - 1)).
     """
     factor = 12.0 if sampling == "real" else 6.0
     return factor * sample_rate_hz**2 / ((2.0 * math.pi) ** 2 * snr * n * (n * n - 1.0))
@@ -164,7 +164,7 @@ def beat_snr(params: dict[str, Any], seed: int) -> Row:
 
     The ground is one path at the nadir delay ``2 h / c`` with a random phase (drawn from the run's
     generator) and the received power ``power_w``, or ``snr_db`` times the noise power
-    ``k T_sys B_n`` (:func:`radar.channel.noise_variance_w`; DESIGN.md's per-sample SNR, landing paper
+    ``k T_sys B_n`` (:func:`radar.channel.noise_variance_w`; the per-sample SNR of docs/conventions.md, landing paper
     eq. 25). ``trials`` consecutive ramps go through :func:`radar.channel.receive` in one call (no
     coupling, high-pass, loss or ADC), so each ramp is one trial with its own noise.
 

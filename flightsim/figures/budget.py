@@ -1,6 +1,6 @@
 """Link-budget figures: landing paper Fig. 10, Mars paper Figs. 5, 6, 11, 12 and 13.
 
-All are closed forms or quadratures (no Monte Carlo). SNR is the per-sample IF SNR (DESIGN.md). Where the
+All are closed forms or quadratures (no Monte Carlo). SNR is the per-sample IF SNR (docs/conventions.md). Where the
 Mars paper prints eq. (9) with k T B F_n, the figures show that form beside k T_sys B_noise, which is what
 the simulation uses.
 """
@@ -292,7 +292,8 @@ def mars_fig13(ctx: FigureContext) -> FigureResult:
     c_foot = _crossing(theta_deg, foot, MIN_SNR_DB)
     i60 = int(np.nonzero(theta_deg == 60.0)[0][0])
     claims = [
-        Claim("SNR > 6 dB for abs(theta) < 60 deg: the simulation's footprint integral with T_sys", "abs(theta) < 60 deg",
+        Claim("SNR > 6 dB for abs(theta) < 60 deg: the simulation's footprint integral with T_sys",
+              "abs(theta) < 60 deg",
               f"abs(theta) < {c_foot:.1f} deg (SNR {foot[i60]:.2f} dB at 60 deg)",
               bool(foot[i60] >= MIN_SNR_DB and abs(c_foot - 60.0) <= 5.0)),
         Claim("same, eqs. (9)-(10) at R' without the elongation", "abs(theta) < 60 deg",

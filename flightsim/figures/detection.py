@@ -7,9 +7,9 @@ Doppler of a pitched aircraft with triangle vs up-ramp-only (sawtooth) ranging.
 
 Beat signals come from :func:`radar.synthesis.beat_signal` (noise-free, unit amplitude, complex IF) and
 :func:`radar.channel.receive` (the bench: coupling, high-pass, noise). Monte Carlo trials rotate the path
-phases (a_k exp(j phi)) and add white Gaussian noise at the stated per-sample SNR (DESIGN.md), batched as an
-array axis. Landing figures: 100 runs per point (the paper's count), real sampling at 1 MS/s, noise white
-up to f_s/2 (the noise bandwidth DESIGN gives real samples, so the IF bandwidth is 500 kHz).
+phases (a_k exp(j phi)) and add white Gaussian noise at the stated per-sample SNR (docs/conventions.md),
+batched as an array axis. Landing figures: 100 runs per point (the paper's count), real sampling at 1 MS/s,
+noise white up to f_s/2 (the noise bandwidth of real samples, so the IF bandwidth is 500 kHz).
 """
 
 from __future__ import annotations
@@ -136,7 +136,7 @@ def crossing_snr_db(snr_db: np.ndarray, err: np.ndarray, level: float) -> float:
 
 def crb_ratios(snr_db, trials: int, rng: np.random.Generator, n: int = 1024) -> dict:
     """RMSE / sqrt(CRB_real) of the ML and three-bin refinements per SNR: real tones of random frequency
-    (>= 10 bins from DC and Nyquist) and phase, N = 1024 (DESIGN's physics bar)."""
+    (>= 10 bins from DC and Nyquist) and phase, N = 1024 (the accuracy bar: RMSE <= 1.2 sqrt(CRB_real))."""
     from radar.detection import crb_real_tone_hz2
 
     out = {}
@@ -862,7 +862,7 @@ def mars_fig17(ctx: FigureContext) -> FigureResult:
 
 
 # --------------------------------------------------------------------------------------------------------
-# Extension: Doppler from pitch (Mars paper eq. 11) with DESIGN's signs
+# Extension: Doppler from pitch (Mars paper eq. 11) with the project's signs (docs/conventions.md)
 # --------------------------------------------------------------------------------------------------------
 
 DOPPLER_ALTITUDE_M = 1000.0
@@ -878,7 +878,7 @@ def ext_mars_doppler_pitch(ctx: FigureContext) -> FigureResult:
                    shape="triangle", sampling="real", samples_per_ramp=1024, max_range_m=3000.0)
     pitch_deg = np.arange(-20.0, 20.0 + 1e-9, 1.0)
     psi = np.deg2rad(pitch_deg)
-    v_r = -DOPPLER_CRUISE_M_S * np.sin(psi)  # DESIGN: nose-up pitch opens the range
+    v_r = -DOPPLER_CRUISE_M_S * np.sin(psi)  # nose-up pitch opens the range: v_r < 0
     slant = DOPPLER_ALTITUDE_M / np.cos(psi)
     z = unit_iq(p, slant, n_ramps=2, radial_velocity_m_s=v_r)  # (P, 2, N)
     snr = 10.0

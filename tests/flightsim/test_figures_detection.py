@@ -1,4 +1,4 @@
-"""The detection figures' headline numbers (issue 2, "what must hold"), on the project's synthesis."""
+"""The detection figures' headline numbers (what the papers' figures must show), on the project's synthesis."""
 
 import numpy as np
 import pytest
