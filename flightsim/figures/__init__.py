@@ -1,9 +1,9 @@
 """Reproductions of the papers' figures: a registry of figure functions and their writer.
 
 A figure module in this package registers functions with :func:`figure`. Each takes a
-:class:`FigureContext` and returns a :class:`FigureResult`: the CSV columns, a matplotlib figure, and the
-claims it checks (the paper's value beside the number this run measured). ``flightsim figures`` writes one
-PNG and one CSV per figure and ``report.md`` with every claim.
+:class:`FigureContext` and returns a :class:`FigureResult`: the CSV columns, a matplotlib figure (drawn with
+:func:`pyplot`), and the claims it checks (the paper's value beside the number this run measured).
+``flightsim figures`` writes one PNG and one CSV per figure and ``report.md`` with every claim.
 """
 
 from __future__ import annotations
@@ -89,6 +89,14 @@ def registry() -> dict[str, FigureSpec]:
         if not info.name.startswith("_"):
             importlib.import_module(f"{__name__}.{info.name}")
     return dict(sorted(_REGISTRY.items()))
+
+
+def pyplot():
+    """``matplotlib.pyplot``, for a figure function to draw with (imported when a figure is drawn, after
+    :func:`run_figure` has chosen the backend)."""
+    import matplotlib.pyplot as plt
+
+    return plt
 
 
 def run_figure(spec: FigureSpec, seed: int = 0, trials: int | None = None) -> FigureResult:

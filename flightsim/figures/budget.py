@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from flightsim.figures import Claim, FigureContext, FigureResult, figure
+from flightsim.figures import Claim, FigureContext, FigureResult, figure, pyplot
 from radar import presets
 from radar.backscatter import ConstantGamma, Hagfors, Muhleman, mars_estimate
 from radar.budget import (
@@ -28,10 +28,14 @@ MARS_SWEEP_HZ = 72.6e6  # Delta f = 22 MHz/V * 3.3 V
 MARS_FS_HZ = 400e3
 
 
-def _plt():
-    import matplotlib.pyplot as plt
-
-    return plt
+def _finish_axes(ax, xlabel: str, ylabel: str, ylim: tuple[float, float], title: str, legend_fontsize: int = 8):
+    """Label the axes, limit y, title them, and draw a light grid and the legend (in this order)."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_ylim(*ylim)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=legend_fontsize)
 
 
 def _crossing(x, y, level):
@@ -56,7 +60,7 @@ def landing_fig10(ctx: FigureContext) -> FigureResult:
     att_ext = relative_attenuation_db(altitude, 1.0, "extended")
     snr = snr_eq10_db(radar.budget, radar.fmcw.wavelength_m, radar.fmcw.effective_noise_bandwidth_hz, altitude,
                       -10.0, "tsys")
-    plt = _plt()
+    plt = pyplot()
     fig = plt.figure(figsize=(11, 4.5))
     ax3 = fig.add_subplot(1, 2, 1, projection="3d")
     ax3.plot(altitude, tau * 1e9, att_point, label="point target (R^-4)")
@@ -107,7 +111,7 @@ def mars_fig5(ctx: FigureContext) -> FigureResult:
     beat10 = 4.0 * MARS_SWEEP_HZ * f_m * 10_000.0 / SPEED_OF_LIGHT_M_S
     fm_max3 = MARS_FS_HZ / 2 * SPEED_OF_LIGHT_M_S / (4.0 * MARS_SWEEP_HZ * 3000.0)
     fm_max10 = MARS_FS_HZ / 2 * SPEED_OF_LIGHT_M_S / (4.0 * MARS_SWEEP_HZ * 10_000.0)
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     ax.plot(f_m, beat3 / 1e3, label="R = 3 km")
     ax.plot(f_m, beat10 / 1e3, label="R = 10 km")
@@ -116,12 +120,8 @@ def mars_fig5(ctx: FigureContext) -> FigureResult:
         ax.axvline(fm, ls=":", c="gray", lw=1)
         ax.annotate(f"{fm:.1f} Hz ({lab})", (fm, 210), rotation=90, fontsize=8, va="bottom")
     ax.axvline(20.0, ls="-.", c="tab:red", lw=1, label="paper: 20.0 Hz")
-    ax.set_xlabel("frequency of the triangular waveform f_m (Hz)")
-    ax.set_ylabel("maximum beat frequency (kHz)")
-    ax.set_ylim(0, 600)
-    ax.set_title("Mars paper Fig. 5: eq. (3), Delta f = 72.6 MHz")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    _finish_axes(ax, "frequency of the triangular waveform f_m (Hz)", "maximum beat frequency (kHz)", (0, 600),
+                 "Mars paper Fig. 5: eq. (3), Delta f = 72.6 MHz")
     b20 = 4.0 * MARS_SWEEP_HZ * 20.0 * 10_000.0 / SPEED_OF_LIGHT_M_S
     claims = [
         Claim("largest f_m for 3 km within 200 kHz", "68.8 Hz", f"{fm_max3:.2f} Hz", abs(fm_max3 - 68.8) < 0.1),
@@ -140,7 +140,7 @@ def mars_fig6(ctx: FigureContext) -> FigureResult:
     res_667 = np.array([fft_bin_range_eq8_m(66.7, MARS_SWEEP_HZ, MARS_FS_HZ, int(k)) for k in n])
     res_20 = np.array([fft_bin_range_eq8_m(20.0, MARS_SWEEP_HZ, MARS_FS_HZ, int(k)) for k in n])
     n_needed = int(n[np.nonzero(res_667 <= 10.0)[0][0]])
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     ax.loglog(n, res_667, "o-", label="f_m = 66.7 Hz (observation)")
     ax.loglog(n, res_20, "s-", label="f_m = 20 Hz (cruise)")
@@ -176,7 +176,7 @@ def mars_fig11(ctx: FigureContext) -> FigureResult:
     cols = {"incidence_deg": theta_deg}
     for k, m in models.items():
         cols[k] = m.sigma0_db(t)
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     ax.plot(theta_deg, cols["mars_estimate_db"], "k-.", lw=2, label="Mars estimate (paper's chained line, ours)")
     ax.plot(theta_deg, cols["constant_gamma_m10db_db"], label="constant gamma = -10 dB")
@@ -185,12 +185,8 @@ def mars_fig11(ctx: FigureContext) -> FigureResult:
     for v in (-20.0, -10.0, 0.0):
         ax.axhline(v, c="gray", lw=0.6, ls=":")
     ax.plot([3.0, 75.0], [-5.0, -20.0], "rv", label="paper: -5 dB at 3 deg, -20 dB at 75 deg")
-    ax.set_xlabel("incidence angle (deg)")
-    ax.set_ylabel("sigma0 (dB)")
-    ax.set_ylim(-40, 15)
-    ax.set_title("sigma0 models vs incidence (Mars paper Fig. 11)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    _finish_axes(ax, "incidence angle (deg)", "sigma0 (dB)", (-40, 15),
+                 "sigma0 models vs incidence (Mars paper Fig. 11)")
     m3, m75 = float(mars.sigma0_db(math.radians(3.0))), float(mars.sigma0_db(math.radians(75.0)))
     claims = [
         Claim("Mars estimate near nadir (3 deg)", "-5 dB", f"{m3:.2f} dB", abs(m3 + 5.0) < 0.01),
@@ -216,7 +212,7 @@ def mars_fig12(ctx: FigureContext) -> FigureResult:
     eq9 = snr_eq10_db(lb, lam, bn, altitude[:, None], sig[None, :], "eq9")
     tsys = snr_eq10_db(lb, lam, bn, altitude[:, None], sig[None, :], "tsys")
     foot_unit = snr_footprint_db(lb, lam, bn, altitude, 1.0, 0.0, "tsys")
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for j, s in enumerate(sig):
         (line,) = ax.plot(altitude / 1e3, eq9[:, j], label=f"sigma0 = {s:g} dB, eq. (9) as printed")
@@ -224,12 +220,8 @@ def mars_fig12(ctx: FigureContext) -> FigureResult:
     ax.plot(altitude / 1e3, foot_unit - 20.0, ls=":", c="k", lw=1.2,
             label="sigma0 = -20 dB, footprint integral, T_sys (simulation)")
     ax.axhline(MIN_SNR_DB, c="k", ls=(0, (1, 2)), lw=1.5, label="6 dB (paper's minimum)")
-    ax.set_xlabel("altitude R (km)")
-    ax.set_ylabel("SNR (dB)")
-    ax.set_ylim(0, 80)
-    ax.set_title("Mars paper Fig. 12 (solid: k T B F_n; dashed: k T_sys B)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    _finish_axes(ax, "altitude R (km)", "SNR (dB)", (0, 80), "Mars paper Fig. 12 (solid: k T B F_n; dashed: k T_sys B)",
+                 legend_fontsize=7)
     i20 = 0
     e = float(eq9[-1, i20])
     ts = float(tsys[-1, i20])
@@ -271,7 +263,7 @@ def mars_fig13(ctx: FigureContext) -> FigureResult:
     eq9_elong = eq9_printed + 10.0 * np.log10(1.0 / np.cos(t))
     foot = np.array([float(snr_footprint_db(lb, lam, bn, h, mars, float(x), "tsys", n_theta=160, n_phi=160))
                      for x in t])
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     ax.plot(theta_deg, eq9_printed, label="eqs. (9)-(10) at R', no elongation, k T B F_n")
     ax.plot(theta_deg, eq9_elong, label="eqs. (9)-(10) at R', footprint sec(theta) elongation, k T B F_n")
