@@ -1,9 +1,10 @@
 """Reproductions of the papers' figures: a registry of figure functions and their writer.
 
-A figure module in this package registers functions with :func:`figure`. Each takes a
-:class:`FigureContext` and returns a :class:`FigureResult`: the CSV columns, a matplotlib figure (drawn with
-:func:`pyplot`), and the claims it checks (the paper's value beside the number this run measured).
-``flightsim figures`` writes one PNG and one CSV per figure and ``report.md`` with every claim.
+A figure module in this package registers functions with :func:`figure` (a subpackage, such as
+``detection``, by importing its figure modules in its ``__init__``). Each takes a :class:`FigureContext`
+and returns a :class:`FigureResult`: the CSV columns, a matplotlib figure (drawn with :func:`pyplot`), and
+the claims it checks (the paper's value beside the number this run measured). ``flightsim figures`` writes
+one PNG and one CSV per figure and ``report.md`` with every claim.
 """
 
 from __future__ import annotations

@@ -5,7 +5,8 @@ import pytest
 
 from flightsim.figures import detection as fd
 from flightsim.figures import registry, run_figure
-from radar.detection import estimate_beats, false_beat_probability, spectrum_peaks
+from radar.detection import estimate_beats, false_beat_probability, spectrum_peaks, triangle_range_velocity
+from radar.waveform import FMCWParams
 
 DETECTION_FIGURES = ("landing_fig5", "landing_fig6", "landing_fig7", "landing_fig8", "landing_fig9", "landing_fig11",
                      "landing_fig13", "landing_fig14", "landing_fig15", "mars_fig9", "mars_fig16", "mars_fig17",
@@ -87,13 +88,13 @@ def test_mars_bench_coupling_wins_without_highpass_and_highpass_restores_10_m():
 
 def test_doppler_from_pitch_signs_on_synthesized_ramps():
     # nose-up pitch: v_r = -v_h sin(psi) < 0 (opening); the up-ramp beat f_b1 = f_b - f_d is above f_b
-    p = fd.FMCWParams(carrier_hz=24.15e9, sweep_bandwidth_hz=72.6e6, modulation_hz=66.7, sample_rate_hz=400e3,
-                      shape="triangle", sampling="real", samples_per_ramp=1024, max_range_m=3000.0)
+    p = FMCWParams(carrier_hz=24.15e9, sweep_bandwidth_hz=72.6e6, modulation_hz=66.7, sample_rate_hz=400e3,
+                   shape="triangle", sampling="real", samples_per_ramp=1024, max_range_m=3000.0)
     psi = np.deg2rad(10.0)
     v_r = -100.0 * np.sin(psi)
     z = fd.unit_iq(p, [1000.0 / np.cos(psi)], n_ramps=2, radial_velocity_m_s=v_r)[0]
     f1, f2 = estimate_beats(np.sqrt(2) * z.real, p.sample_rate_hz)
-    r_tri, v_est = fd.triangle_range_velocity(f1, f2, p)
+    r_tri, v_est = triangle_range_velocity(f1, f2, p)
     assert v_est == pytest.approx(v_r, abs=0.05)
     assert f1 > f2  # opening: f_d < 0
     assert r_tri == pytest.approx(1000.0 / np.cos(psi), abs=0.1)
