@@ -131,7 +131,7 @@ def mars_fig5(ctx: FigureContext) -> FigureResult:
         Claim("f_m = 20.0 Hz keeps the 10 km beat below 200 kHz", "yes", f"{b20 / 1e3:.1f} kHz", b20 <= 200e3),
     ]
     return FigureResult({"modulation_hz": f_m, "max_beat_3km_hz": beat3, "max_beat_10km_hz": beat10}, fig, claims,
-                        ["f_b = 4 Delta f f_m R / c (Mars eq. 3; DESIGN.md's 4 B f_m R / c for a triangle)."])
+                        ["f_b = 4 Delta f f_m R / c (Mars eq. 3; 4 B f_m R / c for a triangle, docs/conventions.md)."])
 
 
 @figure("mars_fig6", "FFT points vs altitude resolution", "Mars paper Fig. 6")
@@ -155,7 +155,7 @@ def mars_fig6(ctx: FigureContext) -> FigureResult:
     claims = [
         Claim("N needed for 10 m at f_m = 66.7 Hz", "N >= 1024", f"N = {n_needed} (Delta R = {res_667[i1024]:.2f} m;"
               f" 512 gives {res_667[i1024 - 1]:.2f} m)", n_needed == 1024),
-        Claim("eq. (8) at N = 1024, f_m = 66.7 Hz (issue: 6.05 m)", "6.05 m", f"{res_667[i1024]:.3f} m",
+        Claim("eq. (8) at N = 1024, f_m = 66.7 Hz (the paper: 6.05 m)", "6.05 m", f"{res_667[i1024]:.3f} m",
               abs(res_667[i1024] - 6.05) < 0.01),
     ]
     return FigureResult({"fft_points": n, "resolution_66_7hz_m": res_667, "resolution_20hz_m": res_20}, fig, claims,
@@ -242,8 +242,8 @@ def mars_fig12(ctx: FigureContext) -> FigureResult:
         cols[f"snr_tsys_sigma0_{tag}db_db"] = tsys[:, j]
     cols["snr_footprint_tsys_sigma0_m20db_db"] = foot_unit - 20.0
     notes = ["Table II (mars_20hz preset): 23 dBm, 32 dBi, 12.41 mm, L_s 1 dB, T 210 K, B 200 kHz, F_n 6 dB, 5.1 deg.",
-             "The simulation uses T_sys (DESIGN.md): its SNR at 10 km for sigma0 = -20 dB is the footprint-integral "
-             f"value {fo:.2f} dB (eq. (10) with T_sys: {ts:.2f} dB)."]
+             "The simulation uses T_sys (docs/conventions.md): its SNR at 10 km for sigma0 = -20 dB is the "
+             f"footprint-integral value {fo:.2f} dB (eq. (10) with T_sys: {ts:.2f} dB)."]
     return FigureResult(cols, fig, claims, notes)
 
 

@@ -13,12 +13,9 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from flightsim.sweep.spec import Distribution, Sweep
 
 
 def _kind(value: Any) -> str:
@@ -51,7 +48,8 @@ def run_seed(base_seed: int, run_id: int) -> int:
     return int(child.generate_state(1, np.uint64)[0] >> np.uint64(1))
 
 
-def _draw(dist: Distribution, samples: int, rng: np.random.Generator) -> list[Any]:
+def _draw(dist: Any, samples: int, rng: np.random.Generator) -> list[Any]:
+    """``samples`` values of a random axis's distribution (a flightsim.sweep.spec.Distribution: its ``kind``)."""
     if dist.kind == "uniform":
         return [float(v) for v in rng.uniform(dist.low, dist.high, samples)]
     if dist.kind == "normal":
@@ -67,8 +65,8 @@ def _normalize_values(values: list[Any]) -> list[Any]:
     return list(values)
 
 
-def expand_runs(sweep: Sweep) -> list[Run]:
-    """The sweep's runs, in ``run_id`` order (the module docstring)."""
+def expand_runs(sweep: Any) -> list[Run]:
+    """The runs of a loaded sweep (flightsim.sweep.spec.Sweep), in ``run_id`` order (the module docstring)."""
     spec = sweep.spec
     grid = [(p.field, _normalize_values(p.values)) for p in spec.parameter if p.values is not None]
     draws: dict[str, list[Any]] = {}

@@ -117,7 +117,7 @@ def landing_fig5(ctx: FigureContext) -> FigureResult:
     ]
     claims.append(Claim(
         "beat RMSE <= 1.2 sqrt(CRB_real), N 1024, beats >= 10 bins from DC/Nyquist, random offsets",
-        "DESIGN bar <= 1.2", ", ".join(f"{s:g} dB: ML {r['ml']:.3f} (three-bin {r['three_bin']:.3f})"
+        "the project's bar: <= 1.2", ", ".join(f"{s:g} dB: ML {r['ml']:.3f} (three-bin {r['three_bin']:.3f})"
                                        for s, r in ratios.items()),
         bool(max(r["ml"] for r in ratios.values()) <= 1.2)))
     notes = [f"Per-sample SNR {snr_db:g} dB, {trials} runs per altitude, random phases; eq. (14) uses c = 3e8 "

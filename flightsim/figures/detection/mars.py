@@ -100,7 +100,7 @@ def mars_fig9(ctx: FigureContext) -> FigureResult:
               bool(zscore[valid].max() < 4.0)),
         Claim("SNR of the 1e-4 crossing (closed form)", "6 dB", f"{crossing:.2f} dB (simulation {sim_cross:.1f} dB)",
               None, "under eq. (25)'s per-sample SNR the 6 dB is not reproduced; about -10.5 dB expected"),
-        Claim("1e-4 crossing near -10.5 dB per-sample SNR", "about -10.5 dB (issue)", f"{crossing:.2f} dB",
+        Claim("1e-4 crossing near -10.5 dB per-sample SNR", "about -10.5 dB under eq. (25)", f"{crossing:.2f} dB",
               bool(abs(crossing + 10.5) < 0.6)),
     ]
     notes = [f"Beat from the synthesis: Table II sweep at {mars_fig9_params()[1]:.1f} m gives {f_true:.1f} Hz "
@@ -300,7 +300,7 @@ def ext_mars_doppler_pitch(ctx: FigureContext) -> FigureResult:
     fd_err = float(np.max(np.abs(fd_m - fd_eq)))
     bias_err = float(np.max(np.abs(bias_m - bias_cf)))
     claims = [
-        Claim("Doppler from pitch follows eq. (11) with DESIGN's signs", "f_d = 2 v f_0 / c (eq. 6)",
+        Claim("Doppler from pitch follows eq. (11) with the signs of docs/conventions.md", "f_d = 2 v f_0 / c (eq. 6)",
               f"max |mean - closed form| {fd_err:.1f} Hz (f_d at 20 deg {fd_eq[-1]:.0f} Hz)",
               bool(fd_err < 0.01 * np.max(np.abs(fd_eq)) + 5)),
         Claim("up-ramp-only range is biased by -v_r f_c / S", "(coupling; not in the paper)",
