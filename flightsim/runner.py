@@ -99,29 +99,19 @@ class Simulation:
     # --- the radar of the frame being processed (its mode's) -------------------------------------------------
     @property
     def mode(self):
+        """The radar mode (flightsim.radar_setup.RadarMode: radar, fmcw, receiver, front, materials) of the frame
+        being processed; mode 0, the [radar] table, between runs."""
         return self.setup.modes[self._mode_index]
 
     @property
     def mode_index(self) -> int:
+        """The index of :attr:`mode` in ``setup.modes``."""
         return self._mode_index
 
     @property
     def modes(self) -> tuple:
         """The radar modes of ``[[radar.modes]]`` (mode 0 the [radar] table); empty without them."""
         return self.setup.modes if self.setup.switching else ()
-
-    radar = property(lambda self: self.mode.radar)
-    fmcw = property(lambda self: self.mode.fmcw)
-    receiver = property(lambda self: self.mode.receiver)
-    front = property(lambda self: self.mode.front)
-    materials = property(lambda self: self.mode.materials)
-    half_angle_rad = property(lambda self: self.mode.half_angle_rad)
-    array = property(lambda self: self.setup.array)
-    r_mount = property(lambda self: self.setup.r_mount)
-    settings = property(lambda self: self.setup.settings)
-    ramps = property(lambda self: self.setup.ramps)
-    frame_dt_s = property(lambda self: self.setup.frame_dt_s)
-    frame_time_s = property(lambda self: self.setup.frame_time_s)
 
     def ray_stage(self) -> RayStage:
         """The ray stage of this Simulation's frames (what a pipelined loop's worker runs)."""
@@ -294,7 +284,7 @@ class _FrameLoop:
                     break
                 # a pending frame is measured once its ramps are flown, or at the latest when the next frame
                 # falls due (ramps that fill the frame to within one FDM step)
-                flown = pending is not None and (s.time_s + 1e-9 >= pending.time_s + sim.frame_time_s
+                flown = pending is not None and (s.time_s + 1e-9 >= pending.time_s + sim.setup.frame_time_s
                                                  or s.time_s + 1e-9 >= next_t)
                 crash = self.watch.crash(s)
                 if flown:
@@ -321,7 +311,7 @@ class _FrameLoop:
                     continue
                 pending = s
                 pending_fut = pool.submit(s) if pool is not None else None
-                next_t += sim.frame_dt_s
+                next_t += sim.setup.frame_dt_s
                 yield from flush()  # processed while the new frame's ray stage runs
                 if st.ended_by_contact:
                     break

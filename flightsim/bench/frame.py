@@ -148,5 +148,5 @@ def frame(quick: bool) -> dict:
             out[f"frame_{name}_half_s"] = w / k
             out[f"frame_{name}_half_over_rays"] = w / max(r, 1e-12)
     return out | {
-        "frame_rate_hz": sim.cfg.radar.frame_rate_hz, "frame_beam_rays": int(sim.settings.n_rays),
-        "frame_elements": int(sim.front.n_elements)}
+        "frame_rate_hz": sim.cfg.radar.frame_rate_hz, "frame_beam_rays": int(sim.setup.settings.n_rays),
+        "frame_elements": int(sim.mode.front.n_elements)}

@@ -188,9 +188,9 @@ def closed_form_terms(sim: Simulation, tx: np.ndarray, elements_m: np.ndarray, r
     tx : (3,) and elements_m : (k, 3) float, metres, scene frame; elements : their indices in the radar's
     front end (0 the single antenna, 1... the array), for their patterns. Patches out to ``r_max_m``.
     """
-    front = sim.front
-    lam, loss_db, f_c = front.wavelength_m, sim.receiver.loss_db, front.carrier_hz
-    mats = sim.materials
+    front = sim.mode.front
+    lam, loss_db, f_c = front.wavelength_m, sim.mode.receiver.loss_db, front.carrier_hz
+    mats = sim.mode.materials
     ground, plates = scene_plates(sim)
     occluders = [ground, *plates]
 
@@ -205,7 +205,7 @@ def closed_form_terms(sim: Simulation, tx: np.ndarray, elements_m: np.ndarray, r
 
     def gamma(refl, cos):
         te, tm = fresnel_coefficients(np.abs(cos), mats[refl.material].permittivity)
-        return te if sim.settings.polarization == "te" else tm
+        return te if sim.setup.settings.polarization == "te" else tm
 
     def reflection(refl, pts, n, src, cand):
         """Indices (of cand) whose reflection point Q on refl towards src is on it, seen from both ends;
@@ -340,9 +340,9 @@ class Fig12Frame:
 
 def _geometry(sim: Simulation, frame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     s = frame.state
-    rot = body_to_scene(s.roll_rad, s.pitch_rad, s.yaw_rad) @ sim.r_mount
+    rot = body_to_scene(s.roll_rad, s.pitch_rad, s.yaw_rad) @ sim.setup.r_mount
     cg = np.asarray(s.position_enu_m, float)
-    return rot, cg + rot @ sim.front.tx_position_m, cg + sim.front.rx_positions_m @ rot.T
+    return rot, cg + rot @ sim.mode.front.tx_position_m, cg + sim.mode.front.rx_positions_m @ rot.T
 
 
 def return_windows(sim: Simulation, tx: np.ndarray) -> list[tuple[str, float, float]]:
@@ -370,7 +370,7 @@ def frames(sim):
     p = sim.cfg.processing
     for f in sim.frames(duration_s=FRAMES_S):
         rot, tx, el = _geometry(sim, f)
-        cube = range_cube(f.beat, sim.fmcw, p.window, p.sidelobe_db, p.oversample, max_range_m=MAX_RANGE_M)
+        cube = range_cube(f.beat, sim.mode.fmcw, p.window, p.sidelobe_db, p.oversample, max_range_m=MAX_RANGE_M)
         assert cube.kernel_width_m == pytest.approx(KERNEL_WIDTH_M, abs=0.01)
         out.append(Fig12Frame(f, rot, tx, el, cube, return_windows(sim, tx)))
     return out
@@ -395,12 +395,12 @@ def test_the_ground_quadrature_is_the_footprint_integral(sim, frames):
     h = float(ground.side(fr.tx))
     pts, area = ground_samples(ground, fr.tx, h / math.cos(math.radians(80.0)))
     u, r = _unit(pts - fr.tx)
-    front = sim.front
+    front = sim.mode.front
     g = front.tx_pattern.gain_direction(u @ fr.rot) * front.rx_patterns[0].gain_direction(u @ fr.rot)
-    sig = sim.materials[ground.material].sigma0_of(np.arccos(np.clip(-u @ ground.normal, 0.0, 1.0)))
+    sig = sim.mode.materials[ground.material].sigma0_of(np.arccos(np.clip(-u @ ground.normal, 0.0, 1.0)))
     quad = float(np.sum(received_power_point_w(front.tx_power_w, g, 1.0, front.wavelength_m, sig * area, r)))
     ref = float(received_power_footprint_w(front.tx_power_w, front.tx_pattern, front.rx_patterns[0],
-                                           front.wavelength_m, sim.materials[ground.material].sigma0, h))
+                                           front.wavelength_m, sim.mode.materials[ground.material].sigma0, h))
     assert 10 * math.log10(quad / ref) == pytest.approx(0.0, abs=0.01)
 
 
@@ -422,7 +422,7 @@ def test_paths_of_every_element_follow_the_bistatic_radar_equation(sim, frames, 
     """The frame's paths through the window's power response against the closed form, per element and
     return: the direct and the dihedral terms each (where they carry 2 % of the peak), and their sum (the
     spectrum the FFT averages to over speckle, but for the coherent pairs)."""
-    real_if = sim.fmcw.sampling == "real"
+    real_if = sim.mode.fmcw.sampling == "real"
     for fr, cfs in zip(frames, closed_forms, strict=True):
         kern = fr.cube.kernel
         rax = fr.cube.range_m
@@ -455,16 +455,16 @@ def test_speckle_averaged_fft_peaks_within_1_db_of_the_radar_equation(sim, frame
     fr, cf = frames[0], closed_forms[0][0]
     s = fr.frame.state
     pose = Pose(np.asarray(s.position_enu_m, float), fr.rot, np.asarray(s.velocity_enu_m_s, float),
-                sim.r_mount.T @ np.asarray(s.body_rates_rad_s, float))
-    front = dataclasses.replace(sim.front, rx_patterns=sim.front.rx_patterns[:1],
-                                rx_positions_m=sim.front.rx_positions_m[:1])
-    fm, p = sim.fmcw, sim.cfg.processing
+                sim.setup.r_mount.T @ np.asarray(s.body_rates_rad_s, float))
+    front = dataclasses.replace(sim.mode.front, rx_patterns=sim.mode.front.rx_patterns[:1],
+                                rx_positions_m=sim.mode.front.rx_positions_m[:1])
+    fm, p = sim.mode.fmcw, sim.cfg.processing
     rng = np.random.default_rng(2024)
     looks = [np.mean(np.abs(fr.cube.spectra[0]) ** 2, axis=0)]
     for seed in range(1, LOOKS):
-        paths = propagate(sim.caster, sim.materials, front, pose, sim.scene.seed + 1000 * seed, sim.settings)
+        paths = propagate(sim.caster, sim.mode.materials, front, pose, sim.scene.seed + 1000 * seed, sim.setup.settings)
         paths = paths.select(total_delays_s(fm, paths) <= fm.blanking_s)
-        x = receive(fm, paths, sim.receiver, rng, n_ramps=sim.ramps)
+        x = receive(fm, paths, sim.mode.receiver, rng, n_ramps=sim.setup.ramps)
         cube = range_cube(x, fm, p.window, p.sidelobe_db, p.oversample, max_range_m=MAX_RANGE_M)
         looks.append(np.mean(np.abs(cube.spectra[0]) ** 2, axis=0))
     looks = np.array(looks)
@@ -497,9 +497,9 @@ def test_the_array_separates_the_ground_from_the_block(sim, frames, method):
     down = np.array([0.0, 0.0, -1.0])
     for fr in frames:
         f = fr.frame
-        rot_est = body_to_scene(*f.attitude_estimate_rad) @ sim.r_mount
+        rot_est = body_to_scene(*f.attitude_estimate_rad) @ sim.setup.r_mount
         array_cube = dataclasses.replace(fr.cube, spectra=fr.cube.spectra[1:])
-        ret = discrete_returns(array_cube, sim.array, rotation=rot_est, altitude_m=f.estimates["agl_array_m"],
+        ret = discrete_returns(array_cube, sim.setup.array, rotation=rot_est, altitude_m=f.estimates["agl_array_m"],
                                position_m=f.extras["antenna"], method=method, max_returns=p.max_obstacles,
                                near_field=p.obstacles_near_field)
         (_, b_lo, b_hi), (_, g_lo, g_hi) = fr.windows

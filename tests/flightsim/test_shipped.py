@@ -119,11 +119,11 @@ def _sawtooth_frames(overrides: list[str]) -> tuple[np.ndarray, object]:
     sim = Simulation(load_scenario(GUST, overrides))
     rows = []
     for f in sim.frames():
-        boresight = f.extras["r_body"] @ sim.r_mount @ np.array([0.0, 0.0, 1.0])  # true attitude, scene frame
+        boresight = f.extras["r_body"] @ sim.setup.r_mount @ np.array([0.0, 0.0, 1.0])  # true attitude, scene frame
         e = f.estimates
         rows.append((e["sim_time_s"], e["agl_single_m"] - e["nearest_in_beam_m"],
                      float(np.asarray(f.state.velocity_enu_m_s) @ boresight)))
-    return np.array(rows), sim.fmcw
+    return np.array(rows), sim.mode.fmcw
 
 
 def test_sawtooth_gust_range_bias_is_vr_fc_over_s(tmp_path):
