@@ -243,7 +243,7 @@ def false_estimates(table: pa.Table, tolerance_m: float, fmcw=None) -> dict:
         beat = float(fmcw.beat_hz(float(np.median(truth[scored]))))
         if 0.0 < beat < fmcw.nyquist_hz:
             s_min = float(np.min(snr))
-            # 300 grid points: within 2 % of the default 1500's from 3e-2 down to 4e-5, five times faster
+            # 300 grid points: within 2 % of the default 1500's from 3e-2 down to 4e-5, a fifth of the work
             p = float(false_beat_probability(10 ** (s_min / 10), fmcw.n_samples, beat, fmcw.sample_rate_hz, n_grid=300))
             out.update(snr_db_min=s_min, closed_form_probability=p, closed_form_expected_count=p * n)
     return out

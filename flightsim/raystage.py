@@ -127,9 +127,8 @@ _SPARE = 3  # free memory files the child keeps for reuse; any beyond are closed
 
 
 class _ChildBuffers:
-    """The child's memory files. A new file's pages cost the kernel several times the writing itself (the
-    ~20 MB of a frame near the ground: ~15 ms into a fresh file, ~3 ms into one already mapped), so a file comes
-    back for reuse once the parent has dropped every array of the reply it held; the parent keeps its own
+    """The child's memory files. A new file's pages cost the kernel several times the writing itself (a frame
+    near the ground holds tens of MB of paths), so a file comes back for reuse once the parent has dropped every array of the reply it held; the parent keeps its own
     mapping of each file, so reading a reused one faults no pages either."""
 
     def __init__(self):
@@ -171,7 +170,7 @@ class _ChildBuffers:
 def _send_reply(conn, reply, buffers: _ChildBuffers) -> None:
     """Send ``reply`` with its arrays' bytes in a memory file (written once, here; its descriptor handed
     over the first time) rather than through the pipe (copied through the kernel and again out of the
-    pickle, ~17 ms a frame of the parent's time for the ~20 MB of a frame near the ground)."""
+    pickle, on the parent's time: a large share of a frame near the ground, flightsim bench's frame stage)."""
     pickled: list = []
     meta = pickle.dumps(reply, protocol=5, buffer_callback=pickled.append)
     raws = [b.raw() for b in pickled]

@@ -103,9 +103,9 @@ class RayHits:
 
 
 def rowdot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(n,) dot products of the rows of (n, 3) arrays, column by column: 1.5 to 3 times faster than
-    ``np.einsum("ij,ij->i")`` for rows of three, strided rows (a plane table's first three columns)
-    included."""
+    """(n,) dot products of the rows of (n, 3) arrays, column by column: faster than
+    ``np.einsum("ij,ij->i")``, whose inner loop is a general sum of products a row, for rows of three, strided
+    rows (a plane table's first three columns) included."""
     s = a[:, 0] * b[:, 0]
     s += a[:, 1] * b[:, 1]
     s += a[:, 2] * b[:, 2]
