@@ -128,8 +128,9 @@ _SPARE = 3  # free memory files the child keeps for reuse; any beyond are closed
 
 class _ChildBuffers:
     """The child's memory files. A new file's pages cost the kernel several times the writing itself (a frame
-    near the ground holds tens of MB of paths), so a file comes back for reuse once the parent has dropped every array of the reply it held; the parent keeps its own
-    mapping of each file, so reading a reused one faults no pages either."""
+    near the ground holds tens of MB of paths), so a file comes back for reuse once the parent has dropped every
+    array of the reply it held; the parent keeps its own mapping of each file, so reading a reused one faults no
+    pages either."""
 
     def __init__(self):
         self._files: dict[int, tuple[int, mmap.mmap]] = {}  # id -> (descriptor, mapping); busy or free
