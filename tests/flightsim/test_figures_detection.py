@@ -6,6 +6,7 @@ import pytest
 from flightsim.figures import detection as fd
 from flightsim.figures import registry, run_figure
 from radar.detection import estimate_beats, false_beat_probability, spectrum_peaks, triangle_range_velocity
+from radar.frames import body_to_ned
 from radar.waveform import FMCWParams
 
 DETECTION_FIGURES = ("landing_fig5", "landing_fig6", "landing_fig7", "landing_fig8", "landing_fig9", "landing_fig11",
@@ -87,16 +88,19 @@ def test_mars_bench_coupling_wins_without_highpass_and_highpass_restores_10_m():
 
 
 def test_doppler_from_pitch_signs_on_synthesized_ramps():
-    # nose-up pitch: v_r = -v_h sin(psi) < 0 (opening); the up-ramp beat f_b1 = f_b - f_d is above f_b
+    # nose-up pitch tilts the nadir beam forward: v_r = +v_h sin(psi) > 0 (closing, docs/conventions.md); the
+    # up-ramp beat f_b1 = f_b - f_d is below f_b
     p = FMCWParams(carrier_hz=24.15e9, sweep_bandwidth_hz=72.6e6, modulation_hz=66.7, sample_rate_hz=400e3,
                    shape="triangle", sampling="real", samples_per_ramp=1024, max_range_m=3000.0)
     psi = np.deg2rad(10.0)
-    v_r = -100.0 * np.sin(psi)
+    v_r = 100.0 * np.sin(psi)
+    beam = body_to_ned(0.0, psi, 0.0) @ [0.0, 0.0, 1.0]  # the body-fixed nadir beam, NED, heading north
+    assert v_r == pytest.approx(np.array([100.0, 0.0, 0.0]) @ beam)  # the velocity along the look direction
     z = fd.unit_iq(p, [1000.0 / np.cos(psi)], n_ramps=2, radial_velocity_m_s=v_r)[0]
     f1, f2 = estimate_beats(np.sqrt(2) * z.real, p.sample_rate_hz)
     r_tri, v_est = triangle_range_velocity(f1, f2, p)
     assert v_est == pytest.approx(v_r, abs=0.05)
-    assert f1 > f2  # opening: f_d < 0
+    assert f1 < f2  # closing: f_d > 0
     assert r_tri == pytest.approx(1000.0 / np.cos(psi), abs=0.1)
     assert p.range_from_beat_m(f1) - 1000.0 / np.cos(psi) == pytest.approx(-v_r * p.carrier_hz / p.slope_hz_per_s,
                                                                            abs=0.1)

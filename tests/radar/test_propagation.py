@@ -84,7 +84,7 @@ def test_mars_eq10_closed_form_beside_the_integral(h):
 def test_tilted_beam_and_table_sigma0_match_the_integral():
     front, pre = _front("mars_table2")
     tilt = math.radians(20.0)
-    # pitch the aircraft nose-up by 20 deg: the body-fixed beam looks 20 deg aft of nadir
+    # pitch the aircraft nose-up by 20 deg: the body-fixed beam looks 20 deg ahead of nadir
     c, s = math.cos(tilt), math.sin(tilt)
     rot = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]) @ np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
     sigma0 = mars_estimate()

@@ -262,7 +262,9 @@ def ext_mars_doppler_pitch(ctx: FigureContext) -> FigureResult:
     p = mars_params()
     pitch_deg = np.arange(-20.0, 20.0 + 1e-9, 1.0)
     psi = np.deg2rad(pitch_deg)
-    v_r = -DOPPLER_CRUISE_M_S * np.sin(psi)  # nose-up pitch opens the range: v_r < 0
+    # nose-up pitch tilts the body-fixed nadir beam forward, so the aircraft closes on what it sees: v_r > 0
+    # (radar.frames.body_to_ned(0, psi, 0) turns body +z into (sin psi, 0, cos psi) in NED)
+    v_r = DOPPLER_CRUISE_M_S * np.sin(psi)
     slant = DOPPLER_ALTITUDE_M / np.cos(psi)
     z = unit_iq(p, slant, n_ramps=2, radial_velocity_m_s=v_r)  # (P, 2, N)
     snr = 10.0
@@ -282,7 +284,7 @@ def ext_mars_doppler_pitch(ctx: FigureContext) -> FigureResult:
     tri_bias = np.abs(r_tri.mean(axis=-1) - slant)
     plt = pyplot()
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6.5), sharex=True)
-    a1.plot(pitch_deg, fd_eq / 1e3, "k-", lw=1, label="eq. (11) with eq. (6): 2 v_r f_c / c, v_r = -v_h sin(psi)")
+    a1.plot(pitch_deg, fd_eq / 1e3, "k-", lw=1, label="eq. (11) with eq. (6): 2 v_r f_c / c, v_r = v_h sin(psi)")
     a1.errorbar(pitch_deg, fd_m / 1e3, yerr=[(fd_m - fd_lo) / 1e3, (fd_hi - fd_m) / 1e3], fmt="o", ms=3,
                 label="(f_b2 - f_b1)/2 from the synthesized ramps")
     a1.set_ylabel("Doppler f_d (kHz)")
