@@ -306,3 +306,18 @@ def test_pipelined_frame_loop_gives_the_serial_telemetry_bit_for_bit(case, kind)
     assert all(_same(x, y) for x, y in zip(serial[0], piped[0], strict=True))
     assert serial[1:] == piped[1:]
     assert serial[1] == {"urban": "duration", "crash": "crash", "touchdown": "touchdown"}[case]
+
+
+def test_ray_backend_fcl_is_the_one_caster_of_the_rays_and_the_truth():
+    """terrain.ray_backend = "fcl": the ray stage and the scene's truth queries cast through one FCL caster, and
+    its truth agrees with Embree's over flat ground."""
+    from terrain.ray_fcl import FCLCaster
+
+    data = hover_data(duration_s=0.1)
+    data["terrain"]["ray_backend"] = "fcl"
+    sim = Simulation(scenario_from_dict(data))
+    assert isinstance(sim.scene.caster, FCLCaster) and sim.caster is sim.scene.caster
+    fcl = next(iter(sim.frames())).estimates
+    embree = next(iter(Simulation(scenario_from_dict(hover_data(duration_s=0.1))).frames())).estimates
+    assert fcl["agl_true_m"] == pytest.approx(embree["agl_true_m"], abs=1e-9)
+    assert fcl["nearest_in_beam_m"] == pytest.approx(embree["nearest_in_beam_m"], abs=1e-6)
