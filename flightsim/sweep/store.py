@@ -20,17 +20,14 @@ import json
 import os
 import shutil
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import pyarrow as pa
 import pyarrow.parquet as pq
 
 from flightsim.config import dump_toml
 from flightsim.errors import UserError
-
-if TYPE_CHECKING:
-    from flightsim.sweep.plan import Run
-    from flightsim.sweep.spec import Sweep
+from flightsim.sweep.plan import Run
 
 RESULTS_NAME = "results.parquet"
 PARTS_DIR = "parts"
@@ -110,7 +107,8 @@ def assemble_results(out_dir: Path, runs: list[Run], parameter_fields: list[str]
     return table
 
 
-def _prepare_out_dir(out_dir: Path, sweep: Sweep, runs: list[Run], overwrite: bool) -> None:
+def _prepare_out_dir(out_dir: Path, sweep: Any, runs: list[Run], overwrite: bool) -> None:
+    """Make ``out_dir`` ready for the runs of ``sweep`` (a flightsim.sweep.spec.Sweep): new, or resumed."""
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise UserError(f"--out {out_dir}: is a file, not a directory")
