@@ -1,13 +1,19 @@
 """The aircraft flightsim flies, and what the wrapper and autopilot must know about each.
 
-The JSBSim definitions live in ``flightsim/data/aircraft/<name>/``; the numbers here are the ones the
-Python side needs (kind, rate limits, divergence bounds, autopilot gains). Sizing and sources of the
-aerodynamic tables: docs/aircraft.md.
+The JSBSim definitions live in ``flightsim/data/aircraft/<name>/``, and beside each its ``spec.toml``: the
+numbers the Python side needs (kind, rate limits, divergence bounds, autopilot gains), read here into an
+:class:`AircraftSpec`. Sizing and sources of the aerodynamic tables: docs/aircraft.md.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+import tomllib
+from dataclasses import MISSING, dataclass, field, fields, is_dataclass
+from importlib import resources
+from pathlib import Path
+from types import NoneType, UnionType
+from typing import get_args, get_origin, get_type_hints
 
 from flightsim.errors import UserError
 
@@ -122,155 +128,92 @@ class AircraftSpec:
     notes: str = field(default="")
 
 
-_MARS_GAINS = FixedWingGains(
-    qbar_ref_pa=19.5,
-    pitch_kp=0.6,
-    pitch_kq=0.35,
-    pitch_ki=0.3,
-    roll_kp=1.0,
-    roll_kpr=0.6,
-    yaw_damper=0.5,
-    alt_to_vs=0.12,
-    vs_max_m_s=6.0,
-    vs_kp=0.04,
-    vs_ki=0.01,
-    speed_kp=0.10,
-    speed_ki=0.02,
-    heading_kp=1.0,
-    bank_max_rad=0.52,
-    pitch_min_rad=-0.35,
-    pitch_max_rad=0.35,
-)
+SPEC_FILE = "spec.toml"
+"""Each aircraft's spec is ``flightsim/data/aircraft/<name>/spec.toml``: a key per field of
+:class:`AircraftSpec` (the name is the directory's), the gains a table, ``[fixed_wing_gains]`` or
+``[multirotor_gains]``, or the name of another aircraft whose gains it shares."""
 
-_EARTH_UAV_GAINS = FixedWingGains(
-    qbar_ref_pa=160.0,
-    pitch_kp=0.25,
-    pitch_kq=0.04,
-    pitch_ki=0.10,
-    roll_kp=0.5,
-    roll_kpr=0.05,
-    yaw_damper=0.05,
-    alt_to_vs=0.25,
-    vs_max_m_s=3.0,
-    vs_kp=0.02,
-    vs_ki=0.01,
-    speed_kp=0.08,
-    speed_ki=0.03,
-    heading_kp=0.8,
-    bank_max_rad=0.52,
-    pitch_min_rad=-0.35,
-    pitch_max_rad=0.35,
-)
+SHIPPED = ("mars_airplane", "mars_glider", "earth_uav", "earth_quad", "F450")
+"""The aircraft that ship, in the order :data:`AIRCRAFT` lists them."""
 
-AIRCRAFT: dict[str, AircraftSpec] = {
-    "mars_airplane": AircraftSpec(
-        name="mars_airplane",
-        kind="fixed_wing",
-        planet="mars",
-        mass_kg=4.2,
-        wing_area_m2=1.0,
-        span_m=2.4,
-        chord_m=0.417,
-        cruise_airspeed_m_s=58.0,
-        cl0=0.35,
-        cl_alpha_per_rad=4.2,
-        cruise_throttle=0.41,
-        fixed_wing_gains=_MARS_GAINS,
-        notes="4.2 kg, 2.4 m span, 300 W electric tractor propeller",
-    ),
-    "mars_glider": AircraftSpec(
-        name="mars_glider",
-        kind="glider",
-        planet="mars",
-        mass_kg=4.0,
-        wing_area_m2=1.0,
-        span_m=2.4,
-        chord_m=0.417,
-        cruise_airspeed_m_s=56.0,
-        cl0=0.35,
-        cl_alpha_per_rad=4.2,
-        fixed_wing_gains=_MARS_GAINS,
-        notes="the Mars airplane without motor and propeller",
-    ),
-    "earth_uav": AircraftSpec(
-        name="earth_uav",
-        kind="fixed_wing",
-        planet="earth",
-        mass_kg=2.0,
-        wing_area_m2=0.40,
-        span_m=1.6,
-        chord_m=0.25,
-        cruise_airspeed_m_s=18.0,
-        cl0=0.30,
-        cl_alpha_per_rad=4.5,
-        cruise_throttle=0.3,
-        fixed_wing_gains=_EARTH_UAV_GAINS,
-        notes="2 kg electric fixed wing for approaches",
-    ),
-    "earth_quad": AircraftSpec(
-        name="earth_quad",
-        kind="multirotor",
-        planet="earth",
-        mass_kg=1.5,
-        wing_area_m2=0.05,
-        span_m=0.45,
-        chord_m=0.45,
-        cruise_airspeed_m_s=0.0,
-        max_body_rate_rad_s=30.0,
-        rotor_count=4,
-        rotor_arm_m=0.225,
-        rotor_max_thrust_n=9.0,
-        rotor_yaw_torque_per_n_m=0.016,
-        inertia_kg_m2=(0.020, 0.020, 0.035),
-        multirotor_gains=MultirotorGains(
-            att_kp=40.0,
-            att_kd=12.0,
-            yaw_kp=4.0,
-            yaw_kd=3.0,
-            pos_kp=0.6,
-            vel_kp=0.25,
-            vel_ki=0.05,
-            tilt_max_rad=0.35,
-            speed_max_m_s=8.0,
-            vz_kp=3.0,
-            vz_ki=1.5,
-            alt_kp=0.8,
-        ),
-        notes="1.5 kg quadrotor, X layout, 4 x 9 N rotors (hover throttle 0.41)",
-    ),
-    "F450": AircraftSpec(
-        name="F450",
-        kind="multirotor",
-        planet="earth",
-        mass_kg=1.4,
-        wing_area_m2=0.016,
-        span_m=0.47,
-        chord_m=0.127,
-        cruise_airspeed_m_s=0.0,
-        max_body_rate_rad_s=30.0,
-        rotor_count=4,
-        inertia_kg_m2=(0.019, 0.019, 0.0252),
-        cruise_throttle=0.41,
-        data="jsbsim",
-        control="collective_rates",
-        rate_per_cmd_rad_s=0.75,
-        multirotor_gains=MultirotorGains(
-            att_kp=4.0,  # here: body-rate command per rad of attitude error, 1/s
-            att_kd=0.0,
-            yaw_kp=1.0,
-            yaw_kd=0.0,
-            pos_kp=0.6,
-            vel_kp=0.25,
-            vel_ki=0.05,
-            tilt_max_rad=0.3,
-            speed_max_m_s=6.0,
-            vz_kp=0.08,  # here: throttle per m/s of vertical-speed error
-            vz_ki=0.04,
-            alt_kp=0.8,
-        ),
-        notes="JSBSim's own F450 example quadrotor, from the installed jsbsim package (not shipped here)",
-    ),
-}
+
+def read_spec(path: str | Path) -> AircraftSpec:
+    """The :class:`AircraftSpec` of a ``spec.toml`` (see :data:`SPEC_FILE`); ``UserError`` naming the file and
+    the field on a missing, unknown or bad value."""
+    path = Path(path)
+    table = _read_table(path)
+    if "name" in table:
+        raise UserError(f"{path}: name: the aircraft's name is its directory's, {path.parent.name!r}")
+    return _record(AircraftSpec, {"name": path.parent.name, **table}, path, "")
+
+
+def _read_table(path: Path) -> dict:
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as e:
+        raise UserError(f"{path}: cannot read the aircraft spec: {e.strerror or e}") from None
+    except tomllib.TOMLDecodeError as e:
+        raise UserError(f"{path}: not valid TOML: {e}") from None
+
+
+def _record(cls, table: dict, path: Path, prefix: str):
+    """``cls`` (a dataclass) from a TOML table, each value checked against its field's type."""
+    known = {f.name: f for f in fields(cls)}
+    for key in table:
+        if key not in known:
+            raise UserError(f"{path}: {prefix}{key}: not a field of {cls.__name__}; one of {sorted(known)}")
+    for name, f in known.items():
+        if name not in table and f.default is MISSING and f.default_factory is MISSING:
+            raise UserError(f"{path}: {prefix}{name}: missing")
+    hints = get_type_hints(cls)
+    return cls(**{key: _value(hints[key], v, path, prefix + key) for key, v in table.items()})
+
+
+def _value(tp, v, path: Path, where: str):
+    """A TOML value as the field type ``tp`` wants it: whole numbers become floats where a float is due, lists
+    tuples; a gains field may name another aircraft whose table it takes."""
+
+    def bad(what: str) -> UserError:
+        return UserError(f"{path}: {where}: {what}, got {v!r}")
+
+    if tp is float:
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise bad("must be a finite number")
+        return float(v)
+    if tp is int:
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise bad("must be a whole number")
+        return v
+    if tp is str:
+        if not isinstance(v, str):
+            raise bad("must be a string")
+        return v
+    if get_origin(tp) is tuple:
+        items = get_args(tp)
+        if not isinstance(v, list) or len(v) != len(items):
+            raise bad(f"must be a list of {len(items)} numbers")
+        return tuple(_value(t, x, path, f"{where}[{i}]") for i, (t, x) in enumerate(zip(items, v)))
+    if get_origin(tp) is UnionType:  # an optional table: TOML has no None, the field is left out instead
+        (tp,) = (t for t in get_args(tp) if t is not NoneType)
+    if is_dataclass(tp):
+        if isinstance(v, str):
+            other = path.parent.parent / v / SPEC_FILE
+            shared = _read_table(other).get(where) if other.is_file() else None
+            if not isinstance(shared, dict):
+                raise bad(f"names no aircraft with a [{where}] table of its own")
+            return _record(tp, shared, other, where + ".")
+        if not isinstance(v, dict):
+            raise bad("must be a table or the name of another aircraft")
+        return _record(tp, v, path, where + ".")
+    raise TypeError(f"{where}: no TOML form for the type {tp!r}")  # pragma: no cover - a new field's type
+
+
+def _data_dir() -> Path:
+    return Path(str(resources.files("flightsim") / "data" / "aircraft"))
+
+
+AIRCRAFT: dict[str, AircraftSpec] = {name: read_spec(_data_dir() / name / SPEC_FILE) for name in SHIPPED}
+"""The shipped aircraft by name, read from their ``spec.toml``."""
 
 
 def aircraft_spec(name: str) -> AircraftSpec:

@@ -177,3 +177,104 @@ def test_an_aircraft_file_that_asks_for_a_jsbsim_log_leaves_none_behind(tmp_path
         jsb.run()
     assert sorted(p.name for p in tmp_path.iterdir()) == []
     assert (log.stat().st_mtime_ns if log.exists() else None) == before
+
+
+# ------------------------------------------------------------------------------------------ aircraft specs
+_SPEC = """kind = "fixed_wing"
+planet = "earth"
+mass_kg = 2.0
+wing_area_m2 = 0.4
+span_m = 1.6
+chord_m = 0.25
+cruise_airspeed_m_s = 18
+"""
+
+
+def _write_spec(root: Path, name: str, text: str) -> Path:
+    path = root / name / "spec.toml"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+    return path
+
+
+def test_the_shipped_specs_are_read_with_the_types_of_their_fields():
+    import dataclasses
+    from typing import get_type_hints
+
+    from flightsim.fdm import aircraft
+
+    assert tuple(aircraft.AIRCRAFT) == aircraft.SHIPPED
+    hints = get_type_hints(aircraft.AircraftSpec)
+    for name, spec in aircraft.AIRCRAFT.items():
+        assert spec.name == name
+        for f in dataclasses.fields(spec):
+            v = getattr(spec, f.name)
+            if hints[f.name] is float:
+                assert type(v) is float, (name, f.name)
+        assert type(spec.inertia_kg_m2) is tuple and all(type(x) is float for x in spec.inertia_kg_m2)
+        gains = spec.multirotor_gains if spec.kind == "multirotor" else spec.fixed_wing_gains
+        assert isinstance(gains, aircraft.MultirotorGains if spec.kind == "multirotor" else aircraft.FixedWingGains)
+        assert all(type(getattr(gains, f.name)) is float for f in dataclasses.fields(gains))
+    # the glider is the airplane's airframe and names the airplane's gains instead of repeating them
+    assert aircraft.AIRCRAFT["mars_glider"].fixed_wing_gains == aircraft.AIRCRAFT["mars_airplane"].fixed_wing_gains
+    assert aircraft.AIRCRAFT["earth_quad"].inertia_kg_m2 == (0.020, 0.020, 0.035)
+
+
+def test_a_spec_takes_its_name_from_its_directory_and_whole_numbers_as_floats(tmp_path):
+    from flightsim.fdm.aircraft import read_spec
+
+    spec = read_spec(_write_spec(tmp_path, "my_uav", _SPEC))
+    assert spec.name == "my_uav"
+    assert spec.cruise_airspeed_m_s == 18.0 and type(spec.cruise_airspeed_m_s) is float
+    assert spec.fixed_wing_gains is None and spec.data == "flightsim"
+
+
+def test_a_spec_may_share_another_aircrafts_gains(tmp_path):
+    from flightsim.fdm.aircraft import AIRCRAFT, read_spec
+
+    gains = AIRCRAFT["earth_uav"].fixed_wing_gains
+    table = "\n".join(f"{k} = {v!r}" for k, v in vars(gains).items())
+    _write_spec(tmp_path, "powered", _SPEC + "\n[fixed_wing_gains]\n" + table + "\n")
+    glider = read_spec(_write_spec(tmp_path, "glider", _SPEC + 'fixed_wing_gains = "powered"\n'))
+    assert glider.fixed_wing_gains == gains
+    with pytest.raises(UserError, match=r"glider/spec\.toml: fixed_wing_gains: names no aircraft"):
+        read_spec(_write_spec(tmp_path, "glider", _SPEC + 'fixed_wing_gains = "nothing_there"\n'))
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ('mass_kg = "heavy"', "mass_kg: must be a finite number, got 'heavy'"),
+        ("mass_kg = true", "mass_kg: must be a finite number, got True"),
+        ("mass_kg = nan", "mass_kg: must be a finite number, got nan"),
+        ("rotor_count = 4.0", "rotor_count: must be a whole number, got 4.0"),
+        ("notes = 3", "notes: must be a string, got 3"),
+        ("inertia_kg_m2 = [0.1, 0.1]", "inertia_kg_m2: must be a list of 3 numbers, got [0.1, 0.1]"),
+        ('inertia_kg_m2 = [0.1, "a", 0.1]', "inertia_kg_m2[1]: must be a finite number, got 'a'"),
+        ("mass = 2.0", "mass: not a field of AircraftSpec; one of"),
+        ('name = "other"', "name: the aircraft's name is its directory's, 'bad'"),
+        ("fixed_wing_gains = 1", "fixed_wing_gains: must be a table or the name of another aircraft, got 1"),
+        ("[fixed_wing_gains]\npitch_kp = 0.5", "fixed_wing_gains.qbar_ref_pa: missing"),
+        ("mass_kg = = 2", "not valid TOML: "),
+    ],
+)
+def test_a_bad_spec_is_a_one_line_error_naming_the_file_and_the_field(tmp_path, change, message):
+    from flightsim.fdm.aircraft import read_spec
+
+    key = change.split("=")[0].strip()
+    lines = [ln for ln in _SPEC.splitlines() if ln.split("=")[0].strip() != key]
+    path = _write_spec(tmp_path, "bad", "\n".join([*lines, change]) + "\n")
+    with pytest.raises(UserError) as err:
+        read_spec(path)
+    text = str(err.value)
+    assert "\n" not in text
+    assert text.startswith(f"{path}: ")
+    assert message in text, text
+
+
+def test_a_spec_without_a_required_field_names_it(tmp_path):
+    from flightsim.fdm.aircraft import read_spec
+
+    path = _write_spec(tmp_path, "bad", _SPEC.replace("span_m = 1.6\n", ""))
+    with pytest.raises(UserError, match=r"bad/spec\.toml: span_m: missing$"):
+        read_spec(path)
