@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import MISSING, dataclass, field, fields, is_dataclass
+from dataclasses import KW_ONLY, MISSING, dataclass, fields, is_dataclass
 from importlib import resources
 from pathlib import Path
 from types import NoneType, UnionType
-from typing import get_args, get_origin, get_type_hints
+from typing import Literal, get_args, get_origin, get_type_hints
 
 from flightsim.errors import UserError
 
@@ -67,65 +67,84 @@ class MultirotorGains:
 class AircraftSpec:
     """What the Python side knows about one JSBSim aircraft.
 
+    The eight fields that say what it is come first and may be given by position; the rest, grouped by what
+    they serve, are keywords.
+
     Attributes
     ----------
     name : str
         Directory and file name under ``flightsim/data/aircraft``.
-    kind : str
-        ``"fixed_wing"``, ``"glider"`` or ``"multirotor"``.
-    planet : str
-        The planet it is designed for (``"earth"`` or ``"mars"``); flying it elsewhere is allowed.
+    kind : {"fixed_wing", "glider", "multirotor"}
+    planet : {"earth", "mars"}
+        The planet it is designed for; flying it elsewhere is allowed.
     mass_kg, wing_area_m2, span_m, chord_m : float
+        kg, m², m, m.
     cruise_airspeed_m_s : float
+        m/s (0 for a multirotor).
+    data : {"flightsim", "jsbsim"}
+        ``"flightsim"``: the aircraft ships in ``flightsim/data``; ``"jsbsim"``: it is loaded at run time from
+        the installed jsbsim package's own aircraft data (JSBSim's F450 example), if that is there.
+    notes : str
+        One line on what it is.
     throttle_rate_per_s : float
-        Largest throttle change per second the wrapper lets through: an electric engine stepped to full
+        Largest throttle change per second the wrapper lets through, 1/s: an electric engine stepped to full
         throttle at low rpm diverges in JSBSim 1.3.3 (explicit integration of P / omega).
     max_body_rate_rad_s : float
-        Body rates beyond this are taken as a diverged state.
-    rotor_count : int
-        Multirotors: number of rotors, commands ``fcs/rotor-<i>-cmd-norm``, i = 1..n.
-    rotor_arm_m, rotor_max_thrust_n, rotor_yaw_torque_per_n_m : float
-        Multirotor geometry (X layout) and rotor model; the mixer needs them.
-    inertia_kg_m2 : tuple of 3 floats
-        Ixx, Iyy, Izz (multirotor attitude control).
+        Body rates beyond this are taken as a diverged state, rad/s.
     cl0, cl_alpha_per_rad : float
-        Lift at zero angle of attack and lift slope of the aero tables (initial angle of attack estimate).
+        Lift at zero angle of attack and lift slope (1/rad) of the aero tables (initial angle of attack
+        estimate).
     cruise_throttle : float
         Throttle near level cruise, where the autopilot's speed loop starts (multirotors with a collective
         throttle: the hover throttle).
-    data : str
-        ``"flightsim"``: the aircraft ships in ``flightsim/data``; ``"jsbsim"``: it is loaded at run time from
-        the installed jsbsim package's own aircraft data (JSBSim's F450 example), if that is there.
-    control : str
+    fixed_wing_gains : FixedWingGains or None
+        Fixed wings and gliders: the autopilot's gains.
+    control : {"rotors", "collective_rates"}
         Multirotors: ``"rotors"`` (one thrust command per rotor, ``fcs/rotor-<i>-cmd-norm``) or
         ``"collective_rates"`` (``fcs/throttle-cmd-norm`` and body-rate commands through
         ``fcs/{aileron,elevator,rudder}-cmd-norm``, ``rate_per_cmd_rad_s`` per unit, as the F450's FCS takes).
+    rotor_count : int
+        Multirotors: number of rotors, commands ``fcs/rotor-<i>-cmd-norm``, i = 1..n.
+    rotor_arm_m, rotor_max_thrust_n, rotor_yaw_torque_per_n_m : float
+        Multirotor geometry (X layout) and rotor model (m, N, N m of yaw torque per N of thrust); the mixer
+        needs them.
+    inertia_kg_m2 : tuple of 3 floats
+        Ixx, Iyy, Izz, kg m² (multirotor attitude control).
+    rate_per_cmd_rad_s : float
+        ``"collective_rates"``: body rate per unit of rate command, rad/s.
+    multirotor_gains : MultirotorGains or None
+        Multirotors: the autopilot's gains.
     """
 
+    # what it is
     name: str
-    kind: str
-    planet: str
+    kind: Literal["fixed_wing", "glider", "multirotor"]
+    planet: Literal["earth", "mars"]
     mass_kg: float
     wing_area_m2: float
     span_m: float
     chord_m: float
     cruise_airspeed_m_s: float
+    _: KW_ONLY
+    data: Literal["flightsim", "jsbsim"] = "flightsim"
+    notes: str = ""
+    # what the wrapper lets through
     throttle_rate_per_s: float = 0.5
     max_body_rate_rad_s: float = 20.0
+    # fixed wings (and a multirotor's collective hover throttle)
+    cl0: float = 0.0
+    cl_alpha_per_rad: float = 0.0
+    cruise_throttle: float = 0.0
+    fixed_wing_gains: FixedWingGains | None = None
+    # multirotors
+    control: Literal["rotors", "collective_rates"] = "rotors"
     rotor_count: int = 0
     rotor_arm_m: float = 0.0
     rotor_max_thrust_n: float = 0.0
     rotor_yaw_torque_per_n_m: float = 0.0
     inertia_kg_m2: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    cl0: float = 0.0
-    cl_alpha_per_rad: float = 0.0
-    cruise_throttle: float = 0.0
-    data: str = "flightsim"
-    control: str = "rotors"
     rate_per_cmd_rad_s: float = 0.0
-    fixed_wing_gains: FixedWingGains | None = None
     multirotor_gains: MultirotorGains | None = None
-    notes: str = field(default="")
 
 
 SPEC_FILE = "spec.toml"
@@ -187,6 +206,10 @@ def _value(tp, v, path: Path, where: str):
     if tp is str:
         if not isinstance(v, str):
             raise bad("must be a string")
+        return v
+    if get_origin(tp) is Literal:
+        if v not in get_args(tp):
+            raise bad(f"must be one of {list(get_args(tp))}")
         return v
     if get_origin(tp) is tuple:
         items = get_args(tp)

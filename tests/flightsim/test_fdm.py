@@ -1,6 +1,7 @@
 """The JSBSim wrapper: scene frame on a curved planet, AGL, JSBSim's own NEU track, divergence, bad input."""
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -277,4 +278,16 @@ def test_a_spec_without_a_required_field_names_it(tmp_path):
 
     path = _write_spec(tmp_path, "bad", _SPEC.replace("span_m = 1.6\n", ""))
     with pytest.raises(UserError, match=r"bad/spec\.toml: span_m: missing$"):
+        read_spec(path)
+
+
+@pytest.mark.parametrize(
+    ("field", "value"), [("kind", "blimp"), ("planet", "venus"), ("data", "web"), ("control", "wishes")]
+)
+def test_a_spec_names_the_choices_of_a_field_that_has_them(tmp_path, field, value):
+    from flightsim.fdm.aircraft import read_spec
+
+    lines = [ln for ln in _SPEC.splitlines() if not ln.startswith(f"{field} =")]
+    path = _write_spec(tmp_path, "bad", "\n".join([*lines, f'{field} = "{value}"']) + "\n")
+    with pytest.raises(UserError, match=rf"^{re.escape(str(path))}: {field}: must be one of \[.*\], got '{value}'$"):
         read_spec(path)
