@@ -62,53 +62,57 @@ def _clip(x: float, lo: float, hi: float) -> float:
 # ---------------------------------------------------------------------------------------------------------
 
 
+SEGMENT_TIMEOUT_S = 600.0
+"""How long a segment that ends on an event (an altitude, a touchdown, a target reached) lasts at the most
+unless it says otherwise, s."""
+
+
 @dataclass(frozen=True)
 class Cruise:
-    """Hold altitude (m, from the altitude source), airspeed (m/s) and heading (rad) for ``duration_s``.
-    ``heading_rad`` None keeps the heading at the segment's start."""
+    """Hold an altitude, an airspeed and a heading for ``duration_s``."""
 
     duration_s: float
-    altitude_m: float
+    altitude_m: float  # from the altitude source
     airspeed_m_s: float
-    heading_rad: float | None = None
+    heading_rad: float | None = None  # from north towards east; None: the heading the segment starts with
 
 
 @dataclass(frozen=True)
 class Climb:
-    """Climb (or descend, negative) at ``vertical_speed_m_s`` until ``altitude_m`` or ``duration_s``."""
+    """Climb (or descend) at ``vertical_speed_m_s`` until ``altitude_m`` or for ``duration_s``."""
 
-    vertical_speed_m_s: float
+    vertical_speed_m_s: float  # up positive; with an altitude, the largest rate towards it
     airspeed_m_s: float
-    altitude_m: float | None = None
-    duration_s: float = 600.0
-    heading_rad: float | None = None
+    altitude_m: float | None = None  # ends within 1 m of it (from the altitude source); None: at duration_s
+    duration_s: float = SEGMENT_TIMEOUT_S
+    heading_rad: float | None = None  # from north towards east; None: the heading the segment starts with
 
 
 @dataclass(frozen=True)
 class Glide:
-    """Unpowered glide: hold ``airspeed_m_s`` with pitch (throttle idle) and a heading, for ``duration_s``."""
+    """Unpowered glide for ``duration_s``: the throttle idles and pitch holds the airspeed."""
 
     duration_s: float
-    airspeed_m_s: float
-    heading_rad: float | None = None
+    airspeed_m_s: float  # held with pitch
+    heading_rad: float | None = None  # from north towards east; None: the heading the segment starts with
 
 
 @dataclass(frozen=True)
 class PitchStep:
-    """Hold pitch ``pitch_rad`` and wings level for ``duration_s`` (speed held by throttle)."""
+    """Hold a pitch, wings level, for ``duration_s``; the throttle holds the airspeed."""
 
     duration_s: float
-    pitch_rad: float
+    pitch_rad: float  # nose up positive
     airspeed_m_s: float
 
 
 @dataclass(frozen=True)
 class BankStep:
-    """Hold bank ``bank_rad`` for ``duration_s`` while holding altitude and airspeed."""
+    """Hold a bank for ``duration_s`` while holding an altitude and an airspeed."""
 
     duration_s: float
-    bank_rad: float
-    altitude_m: float
+    bank_rad: float  # right wing down positive
+    altitude_m: float  # from the altitude source
     airspeed_m_s: float
 
 
@@ -122,42 +126,42 @@ class Approach:
     Ends at weight on wheels or after ``duration_s``.
     """
 
-    touchdown_enu_m: tuple[float, float, float]
-    heading_rad: float
-    slope_rad: float
+    touchdown_enu_m: tuple[float, float, float]  # scene frame
+    heading_rad: float  # the approach course, from north towards east
+    slope_rad: float  # below the horizontal
     airspeed_m_s: float
     flare_height_m: float = 3.0
     flare_tau_s: float = 1.5
-    duration_s: float = 600.0
+    duration_s: float = SEGMENT_TIMEOUT_S
 
 
 @dataclass(frozen=True)
 class Hover:
-    """Multirotor: hold ``position_enu_m`` (None: where the segment starts) for ``duration_s``."""
+    """Multirotor: hold a point and a yaw for ``duration_s``."""
 
     duration_s: float
-    position_enu_m: tuple[float, float, float] | None = None
-    yaw_rad: float = 0.0
+    position_enu_m: tuple[float, float, float] | None = None  # None: where the segment starts
+    yaw_rad: float = 0.0  # from north towards east
 
 
 @dataclass(frozen=True)
 class Translate:
     """Multirotor: fly to ``target_enu_m`` at up to ``speed_m_s``; ends within ``tolerance_m``."""
 
-    target_enu_m: tuple[float, float, float]
-    speed_m_s: float
+    target_enu_m: tuple[float, float, float]  # scene frame
+    speed_m_s: float  # the fastest; slower near the target
     tolerance_m: float = 0.5
-    duration_s: float = 600.0
-    yaw_rad: float = 0.0
+    duration_s: float = SEGMENT_TIMEOUT_S
+    yaw_rad: float = 0.0  # from north towards east
 
 
 @dataclass(frozen=True)
 class VerticalDescent:
-    """Multirotor: descend at ``rate_m_s`` (> 0) over the point where it starts, until touchdown."""
+    """Multirotor: descend over the point where the segment starts, until touchdown."""
 
-    rate_m_s: float
-    duration_s: float = 600.0
-    yaw_rad: float = 0.0
+    rate_m_s: float  # downwards, > 0
+    duration_s: float = SEGMENT_TIMEOUT_S
+    yaw_rad: float = 0.0  # from north towards east
 
 
 Segment = Cruise | Climb | Glide | PitchStep | BankStep | Approach | Hover | Translate | VerticalDescent
