@@ -251,12 +251,15 @@ class FixedWingAutopilot:
             throttle_c = thr
         self.fdm.set_throttle(throttle_c)
 
+    def _vs_towards(self, altitude_m: float, h: float, vs_max: float) -> float:
+        """The vertical speed command from altitude ``h`` towards ``altitude_m``, at most ``vs_max`` either way."""
+        return _clip(self.g.alt_to_vs * (altitude_m - h), -vs_max, vs_max)
+
     def segment_step(self, seg: Segment, s: FlightState, dt: float, t_seg: float) -> bool:
         """Fly one step of a segment; True when the segment is over."""
         g = self.g
         if isinstance(seg, Cruise):
-            h = self.altitude_source(s)
-            vs_c = _clip(g.alt_to_vs * (seg.altitude_m - h), -g.vs_max_m_s, g.vs_max_m_s)
+            vs_c = self._vs_towards(seg.altitude_m, self.altitude_source(s), g.vs_max_m_s)
             self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, heading_c=seg.heading_rad)
             return t_seg >= seg.duration_s
         if isinstance(seg, Climb):
@@ -264,8 +267,7 @@ class FixedWingAutopilot:
             vs_c = seg.vertical_speed_m_s
             done = False
             if seg.altitude_m is not None:
-                w = abs(vs_c)
-                vs_c = _clip(g.alt_to_vs * (seg.altitude_m - h), -w, w)
+                vs_c = self._vs_towards(seg.altitude_m, h, abs(vs_c))
                 done = abs(seg.altitude_m - h) < 1.0
             self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, heading_c=seg.heading_rad)
             return done or t_seg >= seg.duration_s
@@ -284,8 +286,7 @@ class FixedWingAutopilot:
             self.control(s, dt, pitch_c=seg.pitch_rad, airspeed_c=seg.airspeed_m_s, bank_c=0.0)
             return t_seg >= seg.duration_s
         if isinstance(seg, BankStep):
-            h = self.altitude_source(s)
-            vs_c = _clip(g.alt_to_vs * (seg.altitude_m - h), -g.vs_max_m_s, g.vs_max_m_s)
+            vs_c = self._vs_towards(seg.altitude_m, self.altitude_source(s), g.vs_max_m_s)
             self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, bank_c=seg.bank_rad)
             return t_seg >= seg.duration_s
         if isinstance(seg, Approach):
