@@ -106,8 +106,8 @@ class AircraftSpec:
     rotor_count : int
         Multirotors: number of rotors, commands ``fcs/rotor-<i>-cmd-norm``, i = 1..n.
     rotor_arm_m, rotor_max_thrust_n, rotor_yaw_torque_per_n_m : float
-        Multirotor geometry (X layout) and rotor model (m, N, N m of yaw torque per N of thrust); the mixer
-        needs them.
+        Multirotor geometry (X layout) and rotor model: arm, m; largest thrust of a rotor, N; yaw reaction
+        torque per newton of thrust, N m / N. The mixer needs them.
     inertia_kg_m2 : tuple of 3 floats
         Ixx, Iyy, Izz, kg m² (multirotor attitude control).
     rate_per_cmd_rad_s : float
