@@ -59,6 +59,12 @@ class FMCWParams:
         ADC resolution; ``None`` for an ideal ADC.
     installation_delay_s : float
         Fixed delay of cables and circuits added to every path (the Mars bench's internal delay).
+
+    Attributes
+    ----------
+    n_samples : int
+        Samples kept per ramp (after blanking), worked out at construction from ``samples_per_ramp`` or
+        ``time_window`` (neither: all that fit).
     """
 
     carrier_hz: float
@@ -73,7 +79,7 @@ class FMCWParams:
     noise_bandwidth_hz: float | None = None
     adc_bits: int | None = None
     installation_delay_s: float = 0.0
-    _n_samples: int = field(init=False, repr=False, compare=False)
+    n_samples: int = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         for name in ("carrier_hz", "sweep_bandwidth_hz", "modulation_hz", "sample_rate_hz"):
@@ -138,7 +144,7 @@ class FMCWParams:
             raise ConfigError(
                 f"sample_rate_hz: {self.sample_rate_hz:g} Hz gives fewer than 2 samples per ramp"
             )
-        object.__setattr__(self, "_n_samples", n)
+        object.__setattr__(self, "n_samples", n)
 
     # --- timing -------------------------------------------------------------------------------------
     @property
@@ -186,11 +192,6 @@ class FMCWParams:
     def blanking_s(self) -> float:
         """Start of every ramp that is discarded because it holds echoes of the previous ramp, s."""
         return self.max_delay_s
-
-    @property
-    def n_samples(self) -> int:
-        """Samples kept per ramp (after blanking)."""
-        return self._n_samples
 
     @property
     def sample_times_s(self):

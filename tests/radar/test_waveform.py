@@ -76,3 +76,16 @@ def test_delay_limit_refuses_range_beyond_c_t_over_8():
     assert p.max_unambiguous_range_m == pytest.approx(C / 300 / 8, rel=1e-9)
     with pytest.raises(ConfigError, match="T/4"):
         landing(sample_rate_hz=1e9, samples_per_ramp=1024, max_range_m=C / 300 / 8 * 1.01)
+
+
+def test_n_samples_is_worked_out_at_construction_and_read_only():
+    assert landing(samples_per_ramp=512).n_samples == 512
+    assert landing(time_window=0.25).n_samples == round(0.25 / 300.0 * 1e6)
+    p = landing()
+    assert p.n_samples == int((p.ramp_duration_s - p.blanking_s) * p.sample_rate_hz + 1e-9)  # all that fit
+    assert p.sample_times_s.shape == (p.n_samples,)
+    assert "n_samples" not in repr(p)
+    with pytest.raises(AttributeError):
+        p.n_samples = 3
+    with pytest.raises(TypeError):
+        landing(n_samples=512)
