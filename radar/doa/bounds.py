@@ -19,13 +19,31 @@ from radar.array import ULA
 from radar.errors import ConfigError
 
 
-def _setup(array, theta_rad, source_cov, noise_var, n_snapshots):
-    if not isinstance(array, ULA):
-        raise ConfigError("array: these bounds are for theta of a radar.array.ULA")
+def _check_noise(noise_var, n_snapshots) -> None:
     if not (n_snapshots >= 1):
         raise ConfigError(f"n_snapshots: must be >= 1, got {n_snapshots!r}")
     if not (noise_var > 0):
         raise ConfigError(f"noise_var: must be positive, got {noise_var!r}")
+
+
+def _projected(a, d):
+    """A^H and D^H P_perp D for steering A (..., M, K) and its derivatives D (..., M, K'), P_perp the
+    projector onto the orthogonal complement of A's columns."""
+    ah = np.swapaxes(a.conj(), -1, -2)
+    p_perp = np.eye(a.shape[-2]) - a @ np.linalg.solve(ah @ a, ah)
+    return ah, np.swapaxes(d.conj(), -1, -2) @ p_perp @ d
+
+
+def _stochastic_weight(a, ah, p, noise_var):
+    """P A^H R^-1 A P with R = A P A^H + sigma^2 I: what the stochastic bound weights D^H P_perp D by."""
+    r = a @ p @ ah + noise_var * np.eye(a.shape[-2])
+    return p @ ah @ np.linalg.solve(r, a) @ p
+
+
+def _setup(array, theta_rad, source_cov, noise_var, n_snapshots):
+    if not isinstance(array, ULA):
+        raise ConfigError("array: these bounds are for theta of a radar.array.ULA")
+    _check_noise(noise_var, n_snapshots)
     th = np.atleast_1d(np.asarray(theta_rad, dtype=float))
     k = th.shape[-1]
     p = np.asarray(source_cov, dtype=complex)
@@ -33,11 +51,7 @@ def _setup(array, theta_rad, source_cov, noise_var, n_snapshots):
         p = np.eye(k) * p if p.ndim == 0 else np.diag(p)
     a, da, _ = array.steering_theta_derivatives(th)  # (..., K, M)
     a = np.swapaxes(a, -1, -2)
-    d = np.swapaxes(da, -1, -2)
-    ah = np.swapaxes(a.conj(), -1, -2)
-    m = array.n_elements
-    p_perp = np.eye(m) - a @ np.linalg.solve(ah @ a, ah)
-    h = np.swapaxes(d.conj(), -1, -2) @ p_perp @ d
+    ah, h = _projected(a, np.swapaxes(da, -1, -2))
     return a, ah, h, p
 
 
@@ -57,9 +71,7 @@ def crb_stochastic(array: ULA, theta_rad, source_cov, noise_var: float, n_snapsh
     (..., K, K) float, rad^2 (the diagonal is the per-source variance bound).
     """
     a, ah, h, p = _setup(array, theta_rad, source_cov, noise_var, n_snapshots)
-    m = a.shape[-2]
-    r = a @ p @ ah + noise_var * np.eye(m)
-    b = p @ ah @ np.linalg.solve(r, a) @ p
+    b = _stochastic_weight(a, ah, p, noise_var)
     fim = np.real(h * np.swapaxes(b, -1, -2))
     return noise_var / (2 * n_snapshots) * np.linalg.inv(fim)
 
@@ -76,10 +88,7 @@ def _azel_setup(array, az_rad, el_rad, source_cov, noise_var, n_snapshots, step=
 
     if not isinstance(array, ArrayGeometry):
         raise ConfigError("array: must be a radar.array geometry")
-    if not (n_snapshots >= 1):
-        raise ConfigError(f"n_snapshots: must be >= 1, got {n_snapshots!r}")
-    if not (noise_var > 0):
-        raise ConfigError(f"noise_var: must be positive, got {noise_var!r}")
+    _check_noise(noise_var, n_snapshots)
     az = np.atleast_1d(np.asarray(az_rad, dtype=float))
     el = np.atleast_1d(np.asarray(el_rad, dtype=float))
     az, el = np.broadcast_arrays(az, el)
@@ -96,11 +105,7 @@ def _azel_setup(array, az_rad, el_rad, source_cov, noise_var, n_snapshots, step=
     a = steer(az, el)
     d_az = (steer(az + step, el) - steer(az - step, el)) / (2 * step)
     d_el = (steer(az, el + step) - steer(az, el - step)) / (2 * step)
-    d = np.concatenate([d_az, d_el], axis=-1)  # (..., M, 2K)
-    ah = np.swapaxes(a.conj(), -1, -2)
-    m = array.n_elements
-    p_perp = np.eye(m) - a @ np.linalg.solve(ah @ a, ah)
-    h = np.swapaxes(d.conj(), -1, -2) @ p_perp @ d
+    ah, h = _projected(a, np.concatenate([d_az, d_el], axis=-1))  # D (..., M, 2K)
     return a, ah, h, p
 
 
@@ -120,9 +125,7 @@ def crb_stochastic_azel(array, az_rad, el_rad, source_cov, noise_var: float, n_s
     (..., 2K, 2K) float, rad^2, parameters ordered (az_1..az_K, el_1..el_K).
     """
     a, ah, h, p = _azel_setup(array, az_rad, el_rad, source_cov, noise_var, n_snapshots)
-    m = a.shape[-2]
-    r = a @ p @ ah + noise_var * np.eye(m)
-    b = p @ ah @ np.linalg.solve(r, a) @ p
+    b = _stochastic_weight(a, ah, p, noise_var)
     bb = np.kron(np.ones((2, 2)), np.swapaxes(b, -1, -2))
     return noise_var / (2 * n_snapshots) * np.linalg.inv(np.real(h * bb))
 
