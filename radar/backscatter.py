@@ -28,7 +28,7 @@ Models (``sigma0_model(name, **params)`` builds one by name, so a material can n
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import MISSING, dataclass, field, fields
 
 import numpy as np
 
@@ -39,8 +39,20 @@ def _theta(theta_rad) -> np.ndarray:
     return np.abs(np.asarray(theta_rad, dtype=float))
 
 
+def _number(default=MISSING, *, positive: bool = False, name: str | None = None):
+    """A model's numeric parameter: a dataclass field that construction checks is a finite number (and > 0
+    with ``positive``), calling it ``name`` (default: the field's name) in the error."""
+    return field(default=default, metadata={"number": (name, positive)})
+
+
 class _Sigma0:
     includes_quasi_specular: bool = False
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            if "number" in f.metadata:
+                name, positive = f.metadata["number"]
+                check_number(name or f.name, getattr(self, f.name), positive=positive)
 
     def sigma0_cos(self, cos_theta) -> np.ndarray:
         """sigma0 at the incidence angles whose cosines are ``cos_theta`` (clipped to [-1, 1])."""
@@ -54,12 +66,9 @@ class _Sigma0:
 class ConstantSigma0(_Sigma0):
     """sigma0 = 10^(sigma0_db / 10) at every incidence angle."""
 
-    sigma0_db_value: float
+    sigma0_db_value: float = _number(name="sigma0_db")
 
     includes_quasi_specular = False
-
-    def __post_init__(self) -> None:
-        check_number("sigma0_db", self.sigma0_db_value)
 
     def sigma0(self, theta_rad) -> np.ndarray:
         return np.full(np.shape(theta_rad), 10.0 ** (self.sigma0_db_value / 10.0))
@@ -72,12 +81,9 @@ class ConstantSigma0(_Sigma0):
 class ConstantGamma(_Sigma0):
     """sigma0 = gamma cos(theta), gamma = 10^(gamma_db / 10)."""
 
-    gamma_db: float
+    gamma_db: float = _number()
 
     includes_quasi_specular = False
-
-    def __post_init__(self) -> None:
-        check_number("gamma_db", self.gamma_db)
 
     def sigma0(self, theta_rad) -> np.ndarray:
         return 10.0 ** (self.gamma_db / 10.0) * np.clip(np.cos(_theta(theta_rad)), 0.0, None)
@@ -93,14 +99,10 @@ class Muhleman(_Sigma0):
     Defaults k = 0.0188, c = 0.111: the Magellan fit for Venus (Pettengill et al. 1991). sigma0(0) = k/c^3.
     """
 
-    k: float = 0.0188
-    c: float = 0.111
+    k: float = _number(0.0188, positive=True)
+    c: float = _number(0.111, positive=True)
 
     includes_quasi_specular = True
-
-    def __post_init__(self) -> None:
-        check_number("k", self.k, positive=True)
-        check_number("c", self.c, positive=True)
 
     def sigma0(self, theta_rad) -> np.ndarray:
         t = _theta(theta_rad)
@@ -127,19 +129,14 @@ class Hagfors(_Sigma0):
         Hagfors's C = 1 / (rms slope)^2; 100 is an rms slope of 5.7 deg.
     """
 
-    reflectivity: float = 0.07
-    c_param: float = 100.0
+    reflectivity: float = _number(0.07, positive=True)
+    c_param: float = _number(100.0, positive=True)
 
     includes_quasi_specular = True
 
-    def __post_init__(self) -> None:
-        check_number("reflectivity", self.reflectivity, positive=True)
-        check_number("c_param", self.c_param, positive=True)
-
     def sigma0(self, theta_rad) -> np.ndarray:
         t = _theta(theta_rad)
-        c = self.c_param
-        return 0.5 * self.reflectivity * c * (np.cos(t) ** 4 + c * np.sin(t) ** 2) ** -1.5
+        return 0.5 * self.reflectivity * self.c_param * (np.cos(t) ** 4 + self.c_param * np.sin(t) ** 2) ** -1.5
 
     def sigma0_cos(self, cos_theta) -> np.ndarray:
         ct = np.clip(np.asarray(cos_theta, dtype=float), -1.0, 1.0)

@@ -5,6 +5,7 @@ import pytest
 
 from radar.backscatter import (
     ConstantGamma,
+    ConstantSigma0,
     Hagfors,
     Muhleman,
     mars_estimate,
@@ -67,3 +68,23 @@ def test_sigma0_of_the_cosine_is_sigma0_of_the_angle(model):
     np.testing.assert_allclose(model.sigma0_cos(np.cos(theta)), model.sigma0(theta), rtol=1e-11, atol=1e-300)
     # beyond the clip: a cosine a hair outside [-1, 1] from rounding is the end point, not a NaN
     assert np.isfinite(model.sigma0_cos(np.array([1.0 + 1e-15])))[0]
+
+
+@pytest.mark.parametrize("make, name", [
+    (lambda: ConstantSigma0(float("nan")), "sigma0_db"),  # the parameter as a file names it
+    (lambda: ConstantSigma0(True), "sigma0_db"),
+    (lambda: ConstantGamma(float("inf")), "gamma_db"),
+    (lambda: Muhleman(k=0.0), "k"),
+    (lambda: Muhleman(k=-1.0, c=-1.0), "k"),  # checked in field order
+    (lambda: Muhleman(c=-0.1), "c"),
+    (lambda: Hagfors(reflectivity=-0.07), "reflectivity"),
+    (lambda: Hagfors(c_param=0), "c_param"),
+])
+def test_bad_parameters_name_the_parameter(make, name):
+    with pytest.raises(ConfigError, match=f"^{name}: must be a finite"):
+        make()
+
+
+def test_constant_levels_may_be_any_finite_number():
+    assert ConstantSigma0(0.0).sigma0(0.3) == 1.0
+    assert ConstantGamma(20.0).sigma0(0.0) == pytest.approx(100.0)
