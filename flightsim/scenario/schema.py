@@ -178,19 +178,24 @@ class WindConfig(Model):
 class _Layer(Model):
     name: str | None = Field(None, description="scene object name (default: type and index)")
     material: str | None = Field(None, description="material name (library or [terrain.materials])")
+    type: str  # each layer narrows it to its Literal (the Layer union's tag); declared here, it precedes size_m
 
 
-class FlatLayer(_Layer):
-    type: Literal["flat"]
+class _Patch(_Layer):
+    """A layer generated on a footprint of ``size_m`` (a square side or x, y)."""
+
     size_m: float | Vec2 = 1000.0
+
+
+class FlatLayer(_Patch):
+    type: Literal["flat"]
     height_m: float = 0.0
     center_m: Vec2 = (0.0, 0.0)
     pixel_m: float | None = Field(None, gt=0)
 
 
-class TiltedLayer(_Layer):
+class TiltedLayer(_Patch):
     type: Literal["tilted"]
-    size_m: float | Vec2 = 1000.0
     slope_deg: float = Field(..., ge=0, lt=80)
     aspect_deg: float = 0.0
     height_m: float = 0.0
@@ -198,16 +203,15 @@ class TiltedLayer(_Layer):
     pixel_m: float | None = Field(None, gt=0)
 
 
-class FractalLayer(_Layer):
+class FractalLayer(_Patch):
     type: Literal["fractal"]
-    size_m: float | Vec2 = 1000.0
     pixel_m: float = Field(4.0, gt=0)
     hurst: float = Field(0.8, gt=0, lt=1)
     rms_height_m: float = Field(10.0, ge=0)
     height_m: float = 0.0
 
 
-class CratersLayer(_Layer):
+class CratersLayer(_Patch):
     type: Literal["craters"]
     size_m: float | Vec2 = 2000.0
     pixel_m: float = Field(4.0, gt=0)
@@ -233,7 +237,7 @@ class MeshFileLayer(_Layer):
     building: bool = False
 
 
-class CityBlocksLayer(_Layer):
+class CityBlocksLayer(_Patch):
     type: Literal["city_blocks"]
     size_m: float | Vec2 = 500.0
     block_m: float = Field(60.0, gt=0)

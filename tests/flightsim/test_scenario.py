@@ -114,3 +114,20 @@ def test_package_exports_the_api():
     from flightsim.runner import Simulation
 
     assert flightsim.load_scenario is load_scenario and flightsim.Simulation is Simulation
+
+
+def test_terrain_layer_keys_keep_their_order_and_size_defaults():
+    # the schema (and the resolved scenario) list a layer's keys in this order: name, material, type, its own
+    from flightsim.scenario.schema import ScenarioConfig
+
+    defs = ScenarioConfig.model_json_schema()["$defs"]
+    assert list(defs["FlatLayer"]["properties"]) == ["name", "material", "type", "size_m", "height_m", "center_m",
+                                                     "pixel_m"]
+    assert list(defs["TiltedLayer"]["properties"]) == ["name", "material", "type", "size_m", "slope_deg",
+                                                       "aspect_deg", "height_m", "center_m", "pixel_m"]
+    assert list(defs["WallLayer"]["properties"])[:4] == ["name", "material", "type", "start_m"]
+    sizes = {k: defs[k]["properties"]["size_m"]["default"]
+             for k in ("FlatLayer", "TiltedLayer", "FractalLayer", "CratersLayer", "CityBlocksLayer")}
+    assert sizes == {"FlatLayer": 1000.0, "TiltedLayer": 1000.0, "FractalLayer": 1000.0, "CratersLayer": 2000.0,
+                     "CityBlocksLayer": 500.0}
+    assert defs["TiltedLayer"]["required"] == ["type", "slope_deg"]
