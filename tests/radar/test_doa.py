@@ -11,15 +11,20 @@ from radar.errors import ConfigError
 M, N, SNR_DB = 8, 1024, 10.0
 
 
-@pytest.fixture(scope="module")
-def one_source_trials():
-    """>= 500 trials of one source, angles uniform in +/-60 deg (off any grid), element SNR 10 dB."""
-    rng = np.random.default_rng(20261214)
+def _one_source(seed: int, trials: int):
+    """``trials`` trials of one source, angles uniform in +/-60 deg (off any grid), element SNR 10 dB: the
+    array, the angles, the snapshots and the stochastic CRB of each."""
+    rng = np.random.default_rng(seed)
     ula = ULA(M)
-    theta = rng.uniform(-np.pi / 3, np.pi / 3, (500, 1))
+    theta = rng.uniform(-np.pi / 3, np.pi / 3, (trials, 1))
     x = ula_snapshots(ula, theta, N, SNR_DB, rng)
     crb = doa.crb_stochastic(ula, theta, 10 ** (SNR_DB / 10), 1.0, N)[..., 0, 0]
     return ula, theta, x, crb
+
+
+@pytest.fixture(scope="module")
+def one_source_trials():
+    return _one_source(20261214, 500)
 
 
 def _ratio(est, theta, crb):
@@ -177,11 +182,7 @@ def test_benchmark_reports_seconds_per_estimate():
 
 @pytest.mark.slow
 def test_crb_ratios_with_2000_trials():
-    rng = np.random.default_rng(99)
-    ula = ULA(M)
-    theta = rng.uniform(-np.pi / 3, np.pi / 3, (2000, 1))
-    x = ula_snapshots(ula, theta, N, SNR_DB, rng)
-    crb = doa.crb_stochastic(ula, theta, 10 ** (SNR_DB / 10), 1.0, N)[..., 0, 0]
+    ula, theta, x, crb = _one_source(99, 2000)
     assert 0.9 <= _ratio(doa.music(x, ula, 1), theta, crb) <= 1.1
     assert _ratio(doa.esprit(x, ula, 1), theta, crb) <= 1.4
     assert 1.4 <= _ratio(doa.grid_music(x, ula, 1), theta, crb) <= 1.7
