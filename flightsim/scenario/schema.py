@@ -215,12 +215,12 @@ class CratersLayer(_Patch):
     type: Literal["craters"]
     size_m: float | Vec2 = 2000.0
     pixel_m: float = Field(4.0, gt=0)
-    d_min_m: float = Field(10.0, gt=0)
-    d_max_m: float = Field(400.0, gt=0)
-    density_per_km2: float = Field(50.0, ge=0)
-    slope: float = 2.0
-    depth_ratio: float = Field(0.2, ge=0)
-    rim_ratio: float = Field(0.04, ge=0)
+    d_min_m: float = Field(10.0, gt=0, description="smallest crater diameter")
+    d_max_m: float = Field(400.0, gt=0, description="largest crater diameter")
+    density_per_km2: float = Field(50.0, ge=0, description="craters wider than d_min_m per km^2")
+    slope: float = Field(2.0, gt=0, description="cumulative size-frequency power law N(>D) ~ D^-slope")
+    depth_ratio: float = Field(0.2, ge=0, description="bowl depth over diameter (fresh simple craters: 0.2)")
+    rim_ratio: float = Field(0.04, ge=0, description="rim height over diameter (fresh simple craters: 0.04)")
     base_rms_height_m: float = Field(0.0, ge=0, description="fractal relief under the craters")
 
 
