@@ -10,6 +10,10 @@ Studies
 ``beat_snr``
     One radar over flat ground: the per-sample SNR measured on the receiver's samples against the one
     requested, and the range error of the beat-frequency estimate (:func:`beat_snr`).
+``pitch_doppler``
+    The Mars altimeter on an aircraft cruising level with a pitch: the Doppler of the boresight's return,
+    the range error of a triangle and of a sawtooth (the range-Doppler coupling) and the triangle's
+    vertical-speed error, each beside its closed form (:func:`pitch_doppler`).
 """
 
 from __future__ import annotations
@@ -26,6 +30,8 @@ from flightsim.config import StrictModel, validate
 from flightsim.errors import UserError
 from radar.channel import ReceiverParams, noise_variance_w, receive
 from radar.constants import SPEED_OF_LIGHT_M_S
+from radar.detection import estimate_beats, sawtooth_range_bias_m, sawtooth_range_m, triangle_range_velocity
+from radar.frames import body_to_scene
 from radar.paths import PathSet
 from radar.synthesis import beat_signal
 from radar.waveform import FMCWParams
@@ -33,10 +39,9 @@ from radar.waveform import FMCWParams
 Row = dict[str, float | int | str | bool]
 
 
-class BeatSnrParams(StrictModel):
-    """Parameters of :func:`beat_snr`. Defaults: the Mars altimeter (Mars paper, Table II and Sec. III:
-    24.15 GHz, B = 72.6 MHz, f_m = 66.7 Hz, f_s = 400 kS/s, N = 1024, real samples), 1 km above flat
-    ground, 10 dB per-sample SNR."""
+class MarsRadarParams(StrictModel):
+    """The sweep and receiver of a study's radar. Defaults: the Mars altimeter (Mars paper, Table II and
+    Sec. III: 24.15 GHz, B = 72.6 MHz, f_m = 66.7 Hz, f_s = 400 kS/s, N = 1024, real samples)."""
 
     carrier_hz: float = Field(24.15e9, gt=0)
     sweep_bandwidth_hz: float = Field(72.6e6, gt=0)
@@ -46,11 +51,27 @@ class BeatSnrParams(StrictModel):
     shape: Literal["triangle", "sawtooth"] = "triangle"
     sampling: Literal["real", "iq"] = "real"
     max_range_m: float | None = Field(None, gt=0)
+    noise_figure_db: float = Field(6.0, ge=0)
+    antenna_temperature_k: float = Field(210.0, ge=0)
+
+    def fmcw(self) -> FMCWParams:
+        return FMCWParams(
+            carrier_hz=self.carrier_hz, sweep_bandwidth_hz=self.sweep_bandwidth_hz,
+            modulation_hz=self.modulation_hz, sample_rate_hz=self.sample_rate_hz, shape=self.shape,
+            sampling=self.sampling, samples_per_ramp=self.samples_per_ramp, max_range_m=self.max_range_m,
+        )
+
+    def receiver(self) -> ReceiverParams:
+        return ReceiverParams(noise_figure_db=self.noise_figure_db, antenna_temperature_k=self.antenna_temperature_k)
+
+
+class BeatSnrParams(MarsRadarParams):
+    """Parameters of :func:`beat_snr`: the Mars altimeter (:class:`MarsRadarParams`) 1 km above flat
+    ground, 10 dB per-sample SNR."""
+
     altitude_m: float = Field(1000.0, gt=0)
     snr_db: float | None = None
     power_w: float | None = Field(None, gt=0)
-    noise_figure_db: float = Field(6.0, ge=0)
-    antenna_temperature_k: float = Field(210.0, ge=0)
     trials: int = Field(64, ge=1, le=1_000_000)
     window: Literal["hann", "boxcar"] = "hann"
     method: Literal["fast", "exact"] = "fast"
@@ -193,17 +214,13 @@ def beat_snr(params: dict[str, Any], seed: int) -> Row:
         range_bin_m, p_false, n_samples, estimator``.
     """
     p = BeatSnrParams.model_validate(params)
-    radar = FMCWParams(
-        carrier_hz=p.carrier_hz, sweep_bandwidth_hz=p.sweep_bandwidth_hz, modulation_hz=p.modulation_hz,
-        sample_rate_hz=p.sample_rate_hz, shape=p.shape, sampling=p.sampling,
-        samples_per_ramp=p.samples_per_ramp, max_range_m=p.max_range_m,
-    )
+    radar = p.fmcw()
     if p.altitude_m > radar.max_unambiguous_range_m * (1 + 1e-12):
         raise UserError(
             f"altitude_m: {p.altitude_m:g} m is beyond what this sweep can measure "
             f"({radar.max_unambiguous_range_m:.6g} m)"
         )
-    receiver = ReceiverParams(noise_figure_db=p.noise_figure_db, antenna_temperature_k=p.antenna_temperature_k)
+    receiver = p.receiver()
     noise_w = noise_variance_w(radar, receiver)
     power_w = p.power_w if p.power_w is not None else noise_w * 10.0 ** ((10.0 if p.snr_db is None else p.snr_db) / 10)
     rng = np.random.default_rng(seed)
@@ -239,7 +256,112 @@ def beat_snr(params: dict[str, Any], seed: int) -> Row:
     }
 
 
+class PitchDopplerParams(MarsRadarParams):
+    """Parameters of :func:`pitch_doppler`: the Mars altimeter (:class:`MarsRadarParams`, designed for
+    3 km) on the Mars airplane cruising level at its cruise airspeed, 58 m/s, 1.5 km above flat ground (the
+    shipped Mars scenarios' cruise), at 10 dB per-sample SNR. ``trials`` triangles (or up ramps), each with
+    its own scatterer phase and noise."""
+
+    max_range_m: float | None = Field(3000.0, gt=0)
+    altitude_m: float = Field(1500.0, gt=0)
+    pitch_deg: float = Field(0.0, ge=-60.0, le=60.0)
+    horizontal_speed_m_s: float = Field(58.0, ge=0)
+    vertical_speed_m_s: float = 0.0
+    snr_db: float = 10.0
+    trials: int = Field(32, ge=2, le=100_000)
+    method: Literal["fast", "exact"] = "fast"
+
+
+def pitch_doppler(params: dict[str, Any], seed: int) -> Row:
+    """Doppler, range and vertical speed of a pitched aircraft cruising over flat ground (Mars paper eq. 11).
+
+    Geometry (docs/conventions.md): heading North with roll 0, the body-fixed nadir boresight is
+    ``body_to_scene(0, psi, 0) @ (0, 0, 1)``; the ground's return is one path along it, at the slant range
+    h / cos psi, with the delay rate -2 v_r / c of the velocity (0, v_h, v_z) along the boresight, so nose-up
+    pitch closes: v_r = v_h sin psi - v_z cos psi. The closed forms beside each measurement are written from
+    that formula, the measurements from the rotation and the signal alone.
+
+    Each trial is one triangle (an up and a down ramp) or one sawtooth up ramp through
+    :func:`radar.channel.receive` (trials are the receive elements of one call: each its own scatterer phase
+    and noise, all at the same slant range when the ramp starts). The beats are
+    :func:`radar.detection.estimate_beats`' (boxcar, least-squares refinement); a triangle gives range and
+    v_r by :func:`radar.detection.triangle_range_velocity`, a sawtooth its up-ramp range
+    (:func:`radar.detection.sawtooth_range_m`) and no Doppler (its metrics are NaN). The vertical speed is
+    v_z = (v_r - v_h . b_h) / b_z with the true attitude and horizontal velocity.
+
+    The range truth is the slant range at the mean of the ramps' sample windows' centres. Closed forms:
+    Doppler 2 v_r f_c / c; range error 0 for a triangle (its mean beat cancels f_d), -v_r f_c / S for a
+    sawtooth (:func:`radar.detection.sawtooth_range_bias_m`). What the closed forms leave out: the range
+    shrinks by v_r T/2 between a triangle's up and down ramps, so (f_b2 - f_b1)/2 reads f_d (1 - B / 2 f_c),
+    0.15 % low with the Mars sweep; and the windows' instantaneous carriers are not f_c (the up window sits
+    below it, the down window above), which leaves the triangle's range a few centimetres of f_d in it.
+
+    Returns
+    -------
+    dict
+        ``radial_velocity_closed_form_mps, radial_velocity_mps, doppler_hz, doppler_std_hz,
+        doppler_closed_form_hz, doppler_error_hz, range_true_m, range_m, range_error_m, range_error_std_m,
+        range_error_closed_form_m, vz_error_mps, vz_rmse_mps, beat_up_hz, snr_db_requested``.
+    """
+    p = PitchDopplerParams.model_validate(params)
+    radar, receiver = p.fmcw(), p.receiver()
+    psi = math.radians(p.pitch_deg)
+    look = body_to_scene(0.0, psi, 0.0) @ np.array([0.0, 0.0, 1.0])  # radar -> ground, ENU
+    velocity = np.array([0.0, p.horizontal_speed_m_s, p.vertical_speed_m_s])
+    v_r = float(velocity @ look)
+    slant_m = float(p.altitude_m / -look[2])
+    n_ramps = radar.ramps_per_period
+    design_m = radar.max_range_m if radar.max_range_m is not None else radar.max_unambiguous_range_m
+    farthest_m = max(slant_m, slant_m - v_r * n_ramps * radar.ramp_duration_s)
+    if farthest_m > design_m * (1 + 1e-12):
+        raise UserError(
+            f"altitude_m, pitch_deg: the slant range {farthest_m:.6g} m is beyond the range the radar is "
+            f"designed for ({design_m:.6g} m, max_range_m)"
+        )
+    rng = np.random.default_rng(seed)
+    power_w = noise_variance_w(radar, receiver) * 10.0 ** (p.snr_db / 10)
+    paths = PathSet(
+        n_elements=p.trials, element=np.arange(p.trials), delay_s=np.full(p.trials, 2.0 * slant_m / SPEED_OF_LIGHT_M_S),
+        delay_rate=np.full(p.trials, -2.0 * v_r / SPEED_OF_LIGHT_M_S),
+        amplitude=math.sqrt(power_w) * np.exp(1j * rng.uniform(0.0, 2.0 * math.pi, p.trials)),
+    )
+    y = receive(radar, paths, receiver, rng, n_ramps=n_ramps, method=p.method)  # (trials, ramps, N)
+    beats = np.abs(estimate_beats(y, radar.sample_rate_hz))  # an I/Q down ramp's beat is negative
+    t_ref = float(np.mean(radar.ramp_duration_s * np.arange(n_ramps)) + np.mean(radar.sample_times_s))
+    range_true = slant_m - v_r * t_ref
+    v_r_closed = p.horizontal_speed_m_s * math.sin(psi) - p.vertical_speed_m_s * math.cos(psi)
+    nan = np.full(p.trials, math.nan)
+    if radar.shape == "triangle":
+        range_est, v_est = triangle_range_velocity(beats[:, 0], beats[:, 1], radar)
+        vz_err = (v_est - velocity[:2] @ look[:2]) / look[2] - p.vertical_speed_m_s
+        bias_closed = 0.0
+    else:
+        range_est, v_est, vz_err = sawtooth_range_m(beats[:, 0], radar), nan, nan
+        bias_closed = float(sawtooth_range_bias_m(v_r_closed, radar))
+    doppler = radar.doppler_hz(v_est)
+    doppler_closed = float(radar.doppler_hz(v_r_closed))
+    err = range_est - range_true
+    return {
+        "radial_velocity_closed_form_mps": v_r_closed,
+        "radial_velocity_mps": float(np.mean(v_est)),
+        "doppler_hz": float(np.mean(doppler)),
+        "doppler_std_hz": float(np.std(doppler, ddof=1)),
+        "doppler_closed_form_hz": doppler_closed,
+        "doppler_error_hz": float(np.mean(doppler)) - doppler_closed,
+        "range_true_m": range_true,
+        "range_m": float(np.mean(range_est)),
+        "range_error_m": float(np.mean(err)),
+        "range_error_std_m": float(np.std(err, ddof=1)),
+        "range_error_closed_form_m": bias_closed,
+        "vz_error_mps": float(np.mean(vz_err)),
+        "vz_rmse_mps": float(np.sqrt(np.mean(vz_err**2))),
+        "beat_up_hz": float(np.mean(beats[:, 0])),
+        "snr_db_requested": p.snr_db,
+    }
+
+
 #: Built-in studies by name (a sweep's ``task``).
 STUDIES: dict[str, Study] = {
     "beat_snr": Study("beat_snr", beat_snr, BeatSnrParams),
+    "pitch_doppler": Study("pitch_doppler", pitch_doppler, PitchDopplerParams),
 }
