@@ -138,3 +138,27 @@ def test_the_shipped_pitch_sweep_is_the_grid_it_says():
     assert len(runs) == 54
     assert {r.overrides["shape"] for r in runs} == {"triangle", "sawtooth"}
     assert min(r.overrides["pitch_deg"] for r in runs) == -10.0 and max(r.overrides["pitch_deg"] for r in runs) == 10.0
+
+
+# --- the shipped gust sweep (task "scenario") -------------------------------------------------------
+def test_the_shipped_gust_sweep_loads_every_magnitude_into_the_mars_gust_scenario():
+    sweep = load_sweep(SWEEPS / "gust_magnitude.toml")  # loads the scenario with each magnitude
+    assert sweep.task == "scenario" and Path(sweep.base).name == "mars_gust_doppler.toml"
+    runs = expand_runs(sweep)
+    assert len(runs) == 12  # modest: runnable on 2 workers in a couple of minutes
+    assert sorted({r.overrides["wind.gusts.0.magnitude_m_s"] for r in runs}) == [0.0, 2.0, 4.0, 6.0, 8.0, 10.0]
+    larger = load_sweep(SWEEPS / "gust_magnitude.toml",
+                        ["sweep.repeats=20", "sweep.parameter.0.values=[0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, "
+                         "8.0, 9.0, 10.0]"])  # the larger run its comment gives
+    assert len(expand_runs(larger)) == 220
+
+
+@pytest.mark.slow
+def test_the_gust_sweep_scores_the_mars_airplane_with_and_without_a_gust(tmp_path):
+    sets = ["sweep.repeats=1", "sweep.parameter.0.values=[0.0, 10.0]"]
+    report = run_sweep(SWEEPS / "gust_magnitude.toml", tmp_path, overrides=sets, workers=2, progress=False)
+    rows = pq.read_table(tmp_path / "results.parquet").to_pylist()
+    assert report.errors == 0, [r["error"] for r in rows]
+    assert [r["wind.gusts.0.magnitude_m_s"] for r in rows] == [0.0, 10.0]
+    assert [r["expect.pass"] for r in rows] == [False, True]  # the bounds need a gust: std(vz_true) >= 1.5 m/s
+    assert all(r["rmse.vz_single_mps.rmse"] < 0.7 and r["rmse.agl_single_m.rmse"] < 6.0 for r in rows)
