@@ -20,6 +20,7 @@ from flightsim.estimators.inclination import Inclination
 from flightsim.estimators.link import Link, SnrReference
 from flightsim.estimators.obstacles import Obstacles
 from flightsim.estimators.single import SingleAntenna
+from flightsim.estimators.track import ArrayTracker, SingleTrack
 
 #: name -> estimator class, in the order they run.
 ESTIMATORS: dict[str, type[Estimator]] = {}
@@ -55,7 +56,7 @@ def outputs(estimators) -> tuple[Output, ...]:
     return tuple(o for e in estimators for o in type(e).outputs_for(e.setup))
 
 
-for _cls in (SingleAntenna, Link, ArrayAltimeter, Obstacles, SnrReference, Inclination):
+for _cls in (SingleAntenna, Link, ArrayAltimeter, Obstacles, SnrReference, Inclination, SingleTrack, ArrayTracker):
     register(_cls)
 
 __all__ = ["ESTIMATORS", "QUANTITIES", "Estimator", "Measurement", "Output", "as_measurement", "build", "outputs",

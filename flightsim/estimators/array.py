@@ -55,6 +55,7 @@ class ArrayAltimeter(Estimator):
                quantity="agl", plot="plots/agl/array"),
         flag("agl_array_valid", description="array estimate valid"),
         Output("vz_array_mps", "m/s", truth="vz_true_mps", quantity="vz", plot="plots/vz/array"),
+        flag("vz_array_valid", description="array vertical speed valid"),
     )
 
     def __init__(self, setup):
@@ -64,7 +65,8 @@ class ArrayAltimeter(Estimator):
     def measure(self, inputs):
         s, p = self.setup, self.setup.processing
         if s.array is None:
-            return {"agl_array_m": math.nan, "agl_array_valid": False, "vz_array_mps": math.nan}
+            return {"agl_array_m": math.nan, "agl_array_valid": False, "vz_array_mps": math.nan,
+                    "vz_array_valid": False}
         r_est = inputs.r_radar_est
         cube = dataclasses.replace(inputs.cube, spectra=inputs.cube.spectra[1:])
         nadir = true_nadir_body(r_est)
@@ -94,7 +96,8 @@ class ArrayAltimeter(Estimator):
         if ok:
             self.track.add(t, agl, vz)
         power, _ = beam_profiles(cube, s.array, est.nadir_body[None])
-        return Measurement({"agl_array_m": agl, "agl_array_valid": ok, "vz_array_mps": vz},
+        return Measurement({"agl_array_m": agl, "agl_array_valid": ok, "vz_array_mps": vz,
+                            "vz_array_valid": bool(math.isfinite(vz))},
                            {"array_cube": cube, "array_estimate": est,
                             "range_time_row": 10 * np.log10(np.maximum(power[0], 1e-30)),
                             "range_axis_m": cube.range_m})

@@ -97,6 +97,7 @@ class SingleAntenna(Estimator):
         Output("agl_slant_corrected_m", "m", "single antenna with the slant correction from the attitude estimate",
                truth="agl_true_m", quantity="agl", plot="plots/agl/slant_corrected"),
         Output("vz_single_mps", "m/s", truth="vz_true_mps", quantity="vz", plot="plots/vz/single"),
+        flag("vz_single_valid", description="single-antenna vertical speed valid"),
     )
 
     @classmethod
@@ -125,6 +126,7 @@ class SingleAntenna(Estimator):
         row = {"agl_single_m": rng_single if valid else math.nan, "agl_single_valid": valid,
                "agl_slant_corrected_m": float(vertical_range_m(rng_single, tilt)) if valid else math.nan,
                "vz_single_mps": vertical_speed(vr_single, b_est, vel) if valid else math.nan}
+        row["vz_single_valid"] = bool(math.isfinite(row["vz_single_mps"]))
         if vr_triangles is not None:
             # each triangle converted like the frame (no plausibility gate on one triangle); NaN when the
             # single antenna's range is invalid

@@ -332,6 +332,19 @@ class ScenarioRadarConfig(RadarConfig):
 
 
 # ----------------------------------------------------------------------------------------- processing
+class TrackerConfig(StrictModel):
+    """``[processing.tracker]``: the altitude trackers' settings (flightsim.estimators.track); each left out is
+    the default."""
+
+    accel_noise_mps2: float | None = Field(None, gt=0, description="white vertical acceleration of the "
+                                           "constant-rate model, m/s^2 (default 0.3)")
+    gate_sigma: float | None = Field(None, gt=0, description="innovations beyond this many sigma are outliers "
+                                     "(default 3)")
+    coast_s: float | None = Field(None, gt=0, description="seconds without an accepted measurement before the "
+                                  "output is no computed data (default 1)")
+    latency_s: float | None = Field(None, ge=0, description="the output bus's transport delay (default 0.02 s)")
+
+
 class ProcessingConfig(Model):
     n_rays: int = Field(4096, ge=16, le=10_000_000)
     max_bounces: Literal[1, 2] = 2
@@ -378,6 +391,7 @@ class ProcessingConfig(Model):
     snr_reference: bool = Field(False, description="add snr_eq10_db: the Mars paper's eqs. (9)-(10) at agl_true_m "
                                 "with sigma0 of the surface below at normal incidence (noise k T_sys B_n)")
     doa_grid: int = Field(15, ge=3, le=101, description="DOA image size (az x el points)")
+    tracker: TrackerConfig = Field(default_factory=TrackerConfig)
 
 
 class OutputConfig(Model):
