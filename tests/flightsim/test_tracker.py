@@ -1,0 +1,98 @@
+"""The altitude trackers (flightsim.estimators.track): the Kalman filter against closed forms on synthetic
+measurements (convergence, the outlier gate, no computed data after the coast time), the measurement noise
+from the radar's predicted accuracy, and the tracked outputs of the shipped urban descent against its truth."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from flightsim import Simulation, load_scenario
+from flightsim.estimators.track import KalmanTrack, TrackerSettings, measurement_sigmas, settings_of
+from radar import presets
+from radar.detection import crb_real_tone_hz2
+from tests.flightsim.test_golden import ROOT
+
+
+def _descent(n: int, dt: float = 0.1, h0: float = 50.0, rate: float = -2.5):
+    t = np.arange(n) * dt
+    return t, h0 + rate * t, np.full(n, rate)
+
+
+def test_a_constant_sink_rate_is_tracked_below_the_measurement_noise():
+    rng = np.random.default_rng(3)
+    t, h, v = _descent(300)
+    sh, sv = 0.2, 0.5
+    tr = KalmanTrack(TrackerSettings())
+    out = np.array([tr.step(ti, hi + sh * rng.standard_normal(), sh, vi + sv * rng.standard_normal(), sv)
+                    for ti, hi, vi in zip(t, h, v)])
+    assert out[:, 2].all()
+    # after the first second the filter averages many frames: its errors are well below one measurement's
+    assert np.sqrt(np.mean((out[10:, 1] - v[10:]) ** 2)) < 0.3 * sv
+    assert np.sqrt(np.mean((out[10:, 0] - h[10:]) ** 2)) < 0.6 * sh
+
+
+def test_an_outlier_is_gated_out_and_a_lost_track_is_no_computed_data():
+    t, h, v = _descent(60)
+    tr = KalmanTrack(TrackerSettings(coast_s=0.5))
+    for ti, hi, vi in zip(t[:30], h[:30], v[:30]):
+        tr.step(ti, hi, 0.1, vi, 0.3)
+    agl, vz, ok = tr.step(t[30], h[30] + 15.0, 0.1, v[30] - 20.0, 0.3)  # a sidelobe's return, a wrong beat peak
+    assert ok and agl == pytest.approx(h[30], abs=0.05) and vz == pytest.approx(v[30], abs=0.05)
+    # no measurement for longer than the coast time: no computed data, then a new track from the next one
+    for ti in t[31:37]:
+        agl, vz, ok = tr.step(ti, math.nan, 0.1, math.nan, 0.3)
+    assert not ok and math.isnan(agl) and math.isnan(vz)
+    agl, vz, ok = tr.step(t[40], h[40], 0.1, v[40], 0.3)
+    assert ok and agl == h[40]
+
+
+def test_the_measurement_noise_is_the_radars_predicted_accuracy():
+    fm = presets.get("landing_paper").fmcw  # triangle, B = 200 MHz: range resolution 0.75 m
+    grid = fm.range_resolution_m / 8
+    sigma_h, sigma_v = measurement_sigmas(fm, 30.0, 2, 1, grid)
+    crb_m = math.sqrt(crb_real_tone_hz2(1e3, fm.n_samples, fm.sample_rate_hz) * (0.5 if fm.sampling == "iq" else 1)
+                      ) / fm.beat_hz_per_m
+    assert sigma_h == pytest.approx(math.hypot(crb_m / math.sqrt(2), fm.range_resolution_m / math.sqrt(12)))
+    # the rate: half the up/down edge difference, each edge its CRB and its grid quantization
+    edge = math.hypot(crb_m, grid / math.sqrt(12))
+    assert sigma_v == pytest.approx(0.5 * math.sqrt(2) * edge * fm.beat_hz_per_m * 299_792_458.0 / (2 * fm.carrier_hz))
+    assert 0.4 < sigma_v < 0.7 and 0.2 < sigma_h < 0.25  # 0.53 m/s and 0.22 m at 30 dB
+    # more SNR cannot beat the surface's floor; an array's coherent gain lowers only the CRB part
+    assert measurement_sigmas(fm, 90.0, 2, 9, grid)[0] == pytest.approx(fm.range_resolution_m / math.sqrt(12),
+                                                                        rel=1e-6)
+
+
+def test_processing_tracker_overrides_the_defaults():
+    sc = load_scenario(ROOT / "scenarios" / "tilted_ground.toml", ["processing.tracker.gate_sigma=5.0"])
+    s = settings_of(sc.config.processing)
+    assert s.gate_sigma == 5.0 and s.accel_noise_mps2 == TrackerSettings().accel_noise_mps2
+
+
+@pytest.fixture(scope="module")
+def urban():
+    sim = Simulation(load_scenario(ROOT / "scenarios" / "earth_landing_urban.toml", ["output.rerun=false"]))
+    rows = [f.estimates for f in sim.frames()]
+    return {k: np.array([r[k] for r in rows], float) for k in rows[0] if not isinstance(rows[0][k], list)}
+
+
+def test_urban_descent_tracked_sink_rate_and_altitude(urban):
+    """The shipped urban descent (2.5 m/s into a street, 100 m to touchdown): the raw vertical speeds are worse
+    than guessing zero (2.7 and 4.1 m/s RMS against 2.5, spikes to 25 m/s); the tracked ones are 0.41 m/s
+    (single) and 0.29 m/s (array) RMS, the array's tracked AGL 0.28 m RMS above 2 m."""
+    vz, agl = urban["vz_true_mps"], urban["agl_true_m"]
+    zero = np.sqrt(np.mean(vz**2))
+
+    def rmse(col, sel=None):
+        e = urban[col] - (agl if col.startswith("agl") else vz)
+        ok = np.isfinite(e) & (True if sel is None else sel)
+        return float(np.sqrt(np.mean(e[ok] ** 2))), float(np.mean(ok))
+
+    assert rmse("vz_single_mps")[0] > zero and rmse("vz_array_mps")[0] > zero
+    assert rmse("vz_array_track_mps")[0] < 0.3 and rmse("vz_array_track_mps")[1] == 1.0
+    assert rmse("vz_single_track_mps")[0] < 0.5
+    assert rmse("agl_array_track_m", agl >= 2.0)[0] < 0.4
+    assert urban["array_track_valid"].all() and urban["single_track_valid"].all()
+    assert np.array_equal(urban["vz_array_valid"].astype(bool), np.isfinite(urban["vz_array_mps"]))
