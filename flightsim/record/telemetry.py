@@ -45,6 +45,8 @@ COLUMN_ORDER: tuple[str, ...] = (
     "nearest_in_beam_m", "agl_single_m", "agl_single_valid", "agl_slant_corrected_m", "agl_array_m",
     "agl_array_valid", "vz_true_mps", "vz_single_mps", "vz_array_mps", "snr_db", "n_paths", "n_nlos_paths",
     "n_obstacles", "clearance_m",
+    "vz_single_valid", "vz_array_valid", "agl_single_track_m", "vz_single_track_mps", "single_track_valid",
+    "agl_array_track_m", "vz_array_track_mps", "array_track_valid",
     # written when the scenario asks for them
     "ground_slope_deg", "ground_slope_true_deg", "snr_eq10_db", "radar_mode", "vz_single_triangles_mps",
 )
