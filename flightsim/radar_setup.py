@@ -18,6 +18,7 @@ from flightsim.errors import UserError
 from flightsim.radar_config import RadarConfig, radar_from_config
 from radar.antenna import CosinePowerPattern, two_way_half_angle_rad
 from radar.array import ULA, URA
+from radar.errors import ConfigError
 from radar.frames import NED_TO_ENU, body_to_scene
 from radar.propagation import PropagationSettings, RadarFrontEnd, RadioMaterial
 
@@ -102,7 +103,7 @@ def build_radar_setup(cfg, scene, caster, where: str) -> RadarSetup:
     if array is not None and a.type == "ura":
         try:
             half_beam_rad = max(array.beamwidth_cut_rad(-3.0) / 2, math.radians(4.0))
-        except Exception:  # a beamwidth the cut cannot find keeps 30 deg
+        except ConfigError:  # a beam that does not fall to -3 dB within 90 deg keeps 30 deg
             pass
     front = RadarFrontEnd(carrier, budget.tx_power_w, tx_pat, tuple(patterns), np.array(rx_positions), tx_radar, 0.0)
     p = cfg.processing

@@ -59,11 +59,7 @@ class TrackerSettings:
 
 def settings_of(processing) -> TrackerSettings:
     """The scenario's tracker settings: the defaults, with ``processing.tracker``'s fields where it has them."""
-    given = getattr(processing, "tracker", None)
-    if given is None:
-        return TrackerSettings()
-    values = given.model_dump() if hasattr(given, "model_dump") else dict(given)
-    return TrackerSettings(**{k: v for k, v in values.items() if v is not None})
+    return TrackerSettings(**{k: v for k, v in processing.tracker.model_dump().items() if v is not None})
 
 
 def beat_sigma_m(fmcw, snr_db: float, n_ramps: int, elements: int = 1) -> float:
