@@ -8,7 +8,7 @@ import pkgutil
 import sys
 
 import flightsim.commands
-from flightsim.errors import UserError
+from flightsim.errors import Terminated, UserError
 
 
 def _command_modules():
@@ -61,6 +61,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"flightsim {args.command}: interrupted", file=sys.stderr)
         return 130
+    except Terminated:
+        print(f"flightsim {args.command}: terminated (SIGTERM)", file=sys.stderr)
+        return 143
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -28,6 +28,7 @@ import mmap
 import multiprocessing
 import os
 import pickle
+import signal
 import sys
 import warnings
 import weakref
@@ -94,8 +95,12 @@ def _child(conn, parent_end, stage) -> None:
 
     The fork gave it a copy of the parent's end of the pipe too: closed first, so that the pipe reaches its
     end when the parent's own copy goes (a parent killed or crashed), and the child ends with it instead of
-    waiting for a state forever."""
+    waiting for a state forever. It ignores SIGINT and SIGTERM: the frame loop ends it."""
     parent_end.close()
+    # Ctrl-C and SIGTERM reach the whole process group: the run ends in the parent, which then tells the child
+    # (or dies, and the pipe closes); the child ignores both instead of dying with a traceback mid-frame
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     buffers = _ChildBuffers()
     while True:
         try:

@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass, field
 
 #: Why a run ended (summary.json's ``end_reason``).
-END_REASONS = ("duration", "touchdown", "crash", "diverged", "interrupted", "error")
+END_REASONS = ("duration", "touchdown", "crash", "diverged", "interrupted", "terminated", "error")
 
 
 @dataclass

@@ -15,7 +15,10 @@ turbulence).
 
 from __future__ import annotations
 
+import contextlib
 import math
+import signal
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -23,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from flightsim import sinks as sink_registry
-from flightsim.errors import UserError
+from flightsim.errors import Terminated, UserError
 from flightsim.fdm import EARTH, FDM, MARS, DivergedError, SceneFrame, aircraft_spec
 from flightsim.flying import ContactWatch, Flight
 from flightsim.pipeline import Frame, FramePipeline, Probes, RayStage
@@ -170,9 +173,17 @@ class Simulation:
     def run(self, out_dir, *, overwrite: bool = False, progress: bool = False, spawn: bool = False,
             connect_url: str | None = None, duration_s: float | None = None):
         """Run the scenario into ``out_dir`` through the registered sinks (telemetry.parquet, recording.rrd,
-        summary.json, scenario.resolved.toml). Returns (telemetry table, summary dict). Every sink is closed
-        whatever ends the run: a failure mid-run keeps the frames computed so far and writes a summary with
-        end_reason "error" (or "interrupted" on Ctrl-C) before re-raising."""
+        summary.json, scenario.resolved.toml). Returns (telemetry table, summary dict). The directory is locked
+        for the run (a second run into it is a one-line error) and a previous run's files in it are replaced
+        only now, when this one starts writing. Every sink is closed whatever ends the run: a failure mid-run
+        keeps the frames computed so far and writes a summary with end_reason "error" ("interrupted" on
+        Ctrl-C, "terminated" on SIGTERM) before re-raising."""
+        from flightsim.rundir import RunDirLock, check_out_dir
+
+        with RunDirLock(check_out_dir(out_dir, overwrite)), _sigterm_raises():
+            return self._run(out_dir, overwrite, progress, spawn, connect_url, duration_s)
+
+    def _run(self, out_dir, overwrite, progress, spawn, connect_url, duration_s):
         from flightsim.rundir import prepare_out_dir
         from flightsim.sinks.base import RunContext, RunEnd
 
@@ -199,6 +210,9 @@ class Simulation:
                     sink.write(f)
         except KeyboardInterrupt as err:
             self.state.end("interrupted")
+            error = err
+        except Terminated as err:
+            self.state.end("terminated")
             error = err
         except Exception as err:
             self.state.end("error")
@@ -364,6 +378,25 @@ class _FrameLoop:
             f.events.append(("WARN", f"{f.estimates['n_obstacles']} obstacle(s) in the beam"))
         st.frames += 1
         return f
+
+
+@contextlib.contextmanager
+def _sigterm_raises():
+    """While a run writes, SIGTERM raises :class:`flightsim.errors.Terminated` in the main thread (the run then
+    ends as on Ctrl-C); the previous handler comes back after. Off the main thread signals cannot be caught:
+    nothing changes there."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise Terminated(f"signal {signum} (SIGTERM)")
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _progress(total_s: float):

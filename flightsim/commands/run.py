@@ -47,14 +47,22 @@ def scenario_overrides(args) -> list[str]:
 
 def run(args) -> int:
     from flightsim.errors import UserError
-    from flightsim.rundir import prepare_out_dir
+    from flightsim.rundir import RunDirLock, check_out_dir
     from flightsim.runner import Simulation
     from flightsim.scenario import load_scenario
 
     scenario = load_scenario(args.scenario, scenario_overrides(args))
     if args.seed is not None and args.seed < 0:
         raise UserError(f"--seed {args.seed}: must be >= 0")
-    prepare_out_dir(args.out, args.overwrite)  # fail before building anything
+    # a bad --out fails before anything is built, the directory is the run's from now on, and a previous run
+    # in it is replaced only when this one starts writing (a scenario that fails to build leaves it whole)
+    with RunDirLock(check_out_dir(args.out, args.overwrite)):
+        return _run(args, scenario, Simulation)
+
+
+def _run(args, scenario, Simulation) -> int:
+    from flightsim.errors import UserError
+
     sim = Simulation(scenario)
     connect = args.connect
     if args.serve_web:
