@@ -125,6 +125,8 @@ class Frame:
         The estimators' products for the recording (beat spectrum, range-time row, the array's cube, obstacles,
         terrain map) and the frame's ``antenna`` position and ``r_body`` rotation.
     events : list of (level, text)
+        The estimators' events (their Measurement.events, in registry order); the frame loop puts a radar
+        mode change before them and a touchdown or crash after.
     """
 
     index: int
@@ -230,17 +232,19 @@ class FramePipeline:
                      "yaw_rad": state.yaw_rad, "agl_true_m": truth.agl_true_m,
                      "nearest_in_beam_m": truth.nearest_in_beam_m, "vz_true_mps": truth.vz_true_mps}
         extras: dict = {}
+        events: list = []
         done: dict = {}
         for est in self.estimators:
             m = registry.as_measurement(est.measure(replace(inputs, earlier=MappingProxyType(dict(done)))))
             done[est.name] = m
             row.update(m.row)
             extras.update(m.products)
+            events.extend(m.events)
         clear = self.collision.clearance(airframe, cg, r_body)
         row["clearance_m"] = float(min(clear.airframe_m, np.min(clear.gear_m, initial=np.inf)))
         extras["antenna"] = antenna
         extras["r_body"] = r_body
-        return Frame(k, state, att, paths, x, row, extras)
+        return Frame(k, state, att, paths, x, row, extras, events)
 
     def outputs(self) -> tuple[Output, ...]:
         """Every column of the run: the frame's and the truths', then the estimators'."""

@@ -80,11 +80,13 @@ def count(name: str, description: str = "") -> Output:
 
 @dataclass(frozen=True)
 class Measurement:
-    """An estimator's result for one frame: its telemetry ``row`` (column -> value) and the arrays it hands to
-    later estimators and to the recording (``products``: name -> value)."""
+    """An estimator's result for one frame: its telemetry ``row`` (column -> value), the arrays it hands to
+    later estimators and to the recording (``products``: name -> value) and the ``events`` it reports, (level,
+    text) pairs (level "INFO", "WARN" or "ERROR") the pipeline appends to the frame's events."""
 
     row: Mapping[str, object]
     products: Mapping[str, object] = field(default_factory=dict)
+    events: tuple[tuple[str, str], ...] = ()
 
 
 class Estimator:
