@@ -360,8 +360,6 @@ class _FrameLoop:
             st.set_touchdown(s)
             f.events.append(("INFO", f"touchdown at t = {s.time_s:.2f} s, v_z = {s.velocity_enu_m_s[2]:.2f} m/s"))
             st.end("touchdown")
-        if f.estimates["n_obstacles"]:
-            f.events.append(("WARN", f"{f.estimates['n_obstacles']} obstacle(s) in the beam"))
         st.frames += 1
         return f
 
