@@ -4,16 +4,16 @@ and direction with the uncertainty of that direction, and classed ground or obst
 :func:`discrete_returns` -> :class:`DiscreteReturns`, P returns strongest first:
 
 1. Peaks: the local maxima of the element-averaged range profile (F,) above ``threshold_db`` over the noise
-   floor, each the strongest bin within two kernel widths; the ``max_returns`` strongest and the
-   ``max_returns`` nearest are kept, so a weak return ahead of the ground's (an obstacle below the aircraft)
-   is not crowded out by the ground's strong clutter behind it.
-2. Range: the leading edge of each peak's return, the point-or-edge fit of
-   :func:`radar.imaging.beams.first_return` to its rising side from the valley before it. An extended
-   return (a roof, a facade) peaks metres behind its nearest point; the leading edge is that point.
-3. Direction: one-source 2-D MUSIC or ESPRIT on the snapshots of the leading edge's bin and its two
-   neighbours over all ramps, (M, 3 R); with ``near_field`` polished with the spherical-wave steering of
-   :meth:`radar.array.ArrayGeometry.near_field_steering` at that range, so returns inside the far-field
-   distance 2 D^2 / lambda keep their direction.
+   floor with no stronger one within :data:`PEAK_SEPARATION_KERNELS` range kernels; the ``max_returns``
+   strongest and the ``max_returns`` nearest are kept, so a weak return ahead of the ground's (an obstacle
+   below the aircraft) is not crowded out by the ground's strong clutter behind it.
+2. Range: the leading edge of each peak's return, where its rising skirt is :data:`EDGE_LEVEL_DB` below the
+   peak, moved on by the range kernel's own rise from that level (:func:`_leading_edges`). An extended return
+   (a roof, a facade) peaks metres behind its nearest point; the leading edge is that point.
+3. Direction: one-source 2-D MUSIC or ESPRIT on the snapshots of the bin where the skirt is
+   :data:`DOA_LEVEL_DB` below the peak and its two neighbours, over all ramps, (M, 3 R); with ``near_field``
+   polished with the spherical-wave steering of :meth:`radar.array.ArrayGeometry.near_field_steering` at
+   that range, so returns inside the far-field distance 2 D^2 / lambda keep their direction.
 4. Uncertainty: the deterministic Cramer-Rao bound on (azimuth, elevation) at the return's one-source SNR
    (:func:`direction_crb`).
 5. Ground and class: the plane fitted to the frame's ground returns (:func:`fit_ground`), anchored at the
@@ -46,6 +46,22 @@ RETURN_CLASSES = ("ground", "obstacle")
 #: by more than this many standard deviations of its height (from the direction's Cramer-Rao bound) plus the
 #: range resolution. Three: a ground return whose direction errs as the bound says passes it once in 740.
 OBSTACLE_SIGMAS = 3.0
+
+#: The ground plane's slope before a frame's returns constrain it: 0 +- this (one standard deviation), degrees
+#: (:func:`fit_ground`).
+GROUND_SLOPE_SIGMA_DEG = 10.0
+#: How far the ground departs from its fitted plane: rho tan(this) (one standard deviation) at the horizontal
+#: distance rho from the anchor, degrees (:class:`GroundPlane`): hills curve away from any plane.
+GROUND_DEPARTURE_DEG = 7.5
+
+#: Peaks closer than this many kernel widths (the range resolution) to a stronger one are not returns of their
+#: own.
+PEAK_SEPARATION_KERNELS = 1.5
+
+#: The leading edge's level (:func:`_leading_edges`), dB below the return's peak.
+EDGE_LEVEL_DB = 15.0
+#: The direction's level on the leading edge, dB below the return's peak.
+DOA_LEVEL_DB = 6.0
 
 
 @dataclass(frozen=True)
@@ -147,23 +163,6 @@ def _peaks(p: np.ndarray, min_sep: int, threshold: float, max_peaks: int) -> tup
     return keep[np.argsort(-p[keep], kind="stable")], cand
 
 
-#: The ground plane's slope before a frame's returns constrain it: 0 +- this (one standard deviation), degrees
-#: (:func:`fit_ground`).
-GROUND_SLOPE_SIGMA_DEG = 10.0
-#: How far the ground departs from its fitted plane: rho tan(this) (one standard deviation) at the horizontal
-#: distance rho from the anchor, degrees (:class:`GroundPlane`): hills curve away from any plane.
-GROUND_DEPARTURE_DEG = 5.0
-
-#: Peaks closer than this many kernel widths (the range resolution) to a stronger one are not returns of their
-#: own.
-PEAK_SEPARATION_KERNELS = 1.5
-
-#: The leading edge's level (:func:`_leading_edges`), dB below the return's peak.
-EDGE_LEVEL_DB = 15.0
-#: The direction's level on the leading edge, dB below the return's peak.
-DOA_LEVEL_DB = 6.0
-
-
 def _kernel_lead_m(cube: RangeCube, level_db: np.ndarray) -> np.ndarray:
     """How far ahead of its peak the range kernel falls to ``level_db`` (dB below the peak, (P,)), metres."""
     off, k = (np.asarray(v, dtype=float) for v in cube.kernel)
@@ -232,7 +231,7 @@ def _snapshots(cube: RangeCube, bins: np.ndarray) -> np.ndarray:
     """(P, M, 3 R) complex: each bin and its two neighbours over all ramps (bins kept one from the ends)."""
     b = np.clip(bins, 1, cube.spectra.shape[2] - 2)
     x = cube.spectra[:, :, b[:, None] + np.arange(-1, 2)]  # (M, R, P, 3)
-    return np.moveaxis(x, 2, 0).reshape(b.size, cube.spectra.shape[0], -1)
+    return np.moveaxis(x, 2, 0).reshape(b.size, cube.spectra.shape[0], 3 * cube.spectra.shape[1])
 
 
 def independent_snapshots(cube: RangeCube, n_bins: int = 3) -> float:
@@ -302,15 +301,20 @@ def fit_ground(points_m, range_m, directions, crb_azel_rad2, rotation, anchor_m,
                sigmas: float = OBSTACLE_SIGMAS, iterations: int = 3) -> GroundPlane:
     """The plane fitted to the frame's ground returns, anchored at the array altimeter's point below the array.
 
-    Weighted least squares of z = z_0 + c + a (x - x_0) + b (y - y_0) over the returns the current plane calls
-    ground (``|height| <= kappa sigma + delta_r``, :func:`obstacle_test`'s band on both sides), each weighted
-    by 1 / (sigma_i^2 + delta_r^2 / 12 + rho_i^2 tan^2 psi), sigma_i its height's deviation from the
-    direction's bound (:func:`height_sigma_m`), delta_r^2 / 12 the variance of a range known to within one
-    resolution cell and rho_i tan psi the ground's departure from a plane at the return's horizontal distance
-    rho_i from the anchor (psi = :data:`GROUND_DEPARTURE_DEG`); the anchor ``anchor_m`` (3,) enters as
-    c = 0 +- delta_r / sqrt(12) and the slopes a, b as
+    Weighted least squares of z = z_0 + c + a (x - x_0) + b (y - y_0) over the returns that lie on the current
+    plane within their own noise, ``|height_i| <= kappa s_i + delta_r`` (:func:`obstacle_test`'s band on both
+    sides), each weighted by 1 / s_i^2, where
+
+        s_i^2 = sigma_i^2 + delta_r^2 / 12 + rho_i^2 tan^2 psi:
+
+    sigma_i the height's deviation from the direction's bound (:func:`height_sigma_m`), delta_r^2 / 12 the
+    variance of a range known to within one resolution cell, and rho_i tan psi the ground's departure from a
+    plane at the return's horizontal distance rho_i from the anchor (psi = :data:`GROUND_DEPARTURE_DEG`). The
+    band leaves the plane's own uncertainty out: a far return with a loose direction (a roof 35 m off, 20 m
+    up) could be ground on a steep enough slope, but it must not tilt the plane on its own. The anchor
+    ``anchor_m`` (3,) enters as c = 0 +- delta_r / sqrt(12) and the slopes a, b as
     0 +- tan(:data:`GROUND_SLOPE_SIGMA_DEG`), so a frame whose returns do not constrain the slope keeps a
-    level plane, and the plane's variance says how little it knows away from the anchor. Starts level, and
+    level plane, and the plane's covariance says how little it knows away from the anchor. Starts level and
     repeats ``iterations`` times (a return enters or leaves as the plane tilts).
 
     Parameters
@@ -325,12 +329,13 @@ def fit_ground(points_m, range_m, directions, crb_azel_rad2, rotation, anchor_m,
     prior = np.diag([1.0 / range_var, 1.0 / tau2, 1.0 / tau2])
     departure = float(np.tan(np.radians(GROUND_DEPARTURE_DEG)))
     plane = GroundPlane(np.asarray(anchor_m, dtype=float), np.zeros(3), np.linalg.inv(prior), departure)
+    rho2 = np.sum((pts[:, :2] - plane.anchor_m[:2]) ** 2, axis=1)
     for _ in range(iterations):
-        sig2 = height_sigma_m(range_m, directions, crb_azel_rad2, rotation, plane.up) ** 2
-        band = sigmas * np.sqrt(sig2 + plane.variance_m2(pts)) + range_resolution_m
-        ground = np.abs(plane.height_m(pts)) <= band
+        s2 = height_sigma_m(range_m, directions, crb_azel_rad2, rotation, plane.up) ** 2 + range_var \
+            + departure**2 * rho2
+        ground = np.abs(plane.height_m(pts)) <= sigmas * np.sqrt(s2) + range_resolution_m
         h, dz = plane._rows(pts[ground])
-        w = 1.0 / (sig2[ground] + range_var + departure**2 * (h[:, 1] ** 2 + h[:, 2] ** 2))
+        w = 1.0 / s2[ground]
         cov = np.linalg.inv(prior + np.einsum("p,pi,pj->ij", w, h, h))
         plane = GroundPlane(plane.anchor_m, cov @ (h.T @ (w * dz)), cov, departure)
     return plane
@@ -354,8 +359,9 @@ def obstacle_test(points_m, range_m, directions, crb_azel_rad2, rotation, ground
     :func:`radar.doa.bounds.crb_deterministic_azel`) at the return's one-source SNR (:func:`one_source_snr`)
     and independent snapshot count (:func:`independent_snapshots`), R the array-to-scene rotation, v_i the
     variance of the ground under x_i (the fitted plane's and its departure from a plane,
-    :meth:`GroundPlane.variance_m2`), delta_r the range resolution (a range error moves the point along d_i,
-    its height by at most that much) and kappa = ``sigmas`` (:data:`OBSTACLE_SIGMAS`).
+    :meth:`GroundPlane.variance_m2`), delta_r the range resolution (the range kernel's -3 dB width,
+    RangeCube.kernel_width_m: c / 2B widened by the window; a range error moves the point along d_i, its
+    height by at most that much) and kappa = ``sigmas`` (:data:`OBSTACLE_SIGMAS`).
 
     Returns
     -------
@@ -461,7 +467,7 @@ def discrete_returns(cube: RangeCube, array: ArrayGeometry, rotation=None, altit
             dirs[i] = _nearfield_polish(array, en, dirs[i], float(rng[i]), cube.carrier_hz)
     point_body = array.phase_centre_m + rng[:, None] * dirs
     point_scene = np.asarray(position_m, dtype=float) + point_body @ rot.T
-    snr, crb = direction_crb(cube, array, bins, dirs)
+    snr, crb = direction_crb(cube, array, bins, dirs) if peaks.size else (np.zeros(0), np.zeros((0, 2, 2)))
     res = cube.kernel_width_m
     if ground is None:
         if altitude_m is None:
@@ -478,6 +484,6 @@ def discrete_returns(cube: RangeCube, array: ArrayGeometry, rotation=None, altit
                            10 * np.log10(snr), crb, sigma, thr, position_sigma_m(rng, dirs, crb, res), ground)
 
 
-#: The package's names (radar.imaging re-exports them); the test's parts (fit_ground, obstacle_test, ...) are
-#: imported from this module.
+#: The names radar.imaging re-exports; the obstacle test's parts (fit_ground, obstacle_test, direction_crb, ...)
+#: are imported from this module.
 __all__ = ["RETURN_CLASSES", "DiscreteReturns", "discrete_returns"]
