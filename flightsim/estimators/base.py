@@ -5,7 +5,8 @@ An estimator is one object that measures one quantity of a radar frame. It decla
 the recording) and implements ``measure(inputs) -> row``, where ``inputs`` is the frame's
 :class:`flightsim.pipeline.FrameInputs` and the row maps each of its columns to a value (an invalid estimate
 is NaN with its ``_valid`` column False, never 0). It may also return a :class:`Measurement`, a row with the
-arrays other estimators or the recording use (``products``). Estimators run in registry order; each sees the
+arrays other estimators or the recording use (``products``) and the events it reports (``events``: the frame's
+events, the recording's text log). Estimators run in registry order; each sees the
 earlier ones' measurements in ``inputs.earlier``.
 
 An estimator is built once per run from the run's :class:`flightsim.pipeline.RadarSetup`, so the state it

@@ -44,7 +44,8 @@ COLUMN_ORDER: tuple[str, ...] = (
     "frame", "sim_time_s", "east_m", "north_m", "up_m", "roll_rad", "pitch_rad", "yaw_rad", "agl_true_m",
     "nearest_in_beam_m", "agl_single_m", "agl_single_valid", "agl_slant_corrected_m", "agl_array_m",
     "agl_array_valid", "vz_true_mps", "vz_single_mps", "vz_array_mps", "snr_db", "n_paths", "n_nlos_paths",
-    "n_obstacles", "clearance_m",
+    "n_obstacles", "clearance_m", "obstacle_range_m", "obstacle_azimuth_deg", "obstacle_elevation_deg",
+    "obstacle_height_m", "obstacle_valid",
     # written when the scenario asks for them
     "ground_slope_deg", "ground_slope_true_deg", "snr_eq10_db", "radar_mode", "vz_single_triangles_mps",
 )
