@@ -47,6 +47,7 @@ COLUMN_ORDER: tuple[str, ...] = (
     "n_obstacles", "clearance_m",
     "vz_single_valid", "vz_array_valid", "agl_single_track_m", "vz_single_track_mps", "single_track_valid",
     "agl_array_track_m", "vz_array_track_mps", "array_track_valid",
+    "obstacle_range_m", "obstacle_azimuth_deg", "obstacle_elevation_deg", "obstacle_height_m", "obstacle_valid",
     # written when the scenario asks for them
     "ground_slope_deg", "ground_slope_true_deg", "snr_eq10_db", "radar_mode", "vz_single_triangles_mps",
 )
