@@ -30,9 +30,6 @@ from flightsim.estimators.base import Estimator, Output, flag
 from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.detection import crb_real_tone_hz2
 
-#: The vertical-speed noise assumed for a sawtooth's rate measurement (its ranges carry no Doppler split), m/s.
-SAWTOOTH_RATE_SIGMA_MPS = 1.0
-
 
 @dataclass(frozen=True)
 class TrackerSettings:
@@ -71,6 +68,10 @@ def beat_sigma_m(fmcw, snr_db: float, n_ramps: int, elements: int = 1) -> float:
     if fmcw.sampling == "iq":
         crb *= 0.5
     return math.sqrt(crb / max(n_ramps, 1)) / fmcw.beat_hz_per_m
+
+
+#: The vertical-speed noise assumed for a sawtooth's rate measurement (its ranges carry no Doppler split), m/s.
+SAWTOOTH_RATE_SIGMA_MPS = 1.0
 
 
 def measurement_sigmas(fmcw, snr_db: float, n_ramps: int, elements: int, grid_m: float) -> tuple[float, float]:
