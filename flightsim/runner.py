@@ -10,7 +10,11 @@ and its modes, mount and array (flightsim.radar_setup), the collision world and 
 A frame is measured once the FDM has flown its ramps; the collision world watches every FDM step, and a crash
 ends the run at its time, without the frame in flight. The seed fixes every draw through independent
 ``numpy.random.SeedSequence`` sub-streams (scene generation, attitude-estimate noise, receiver noise,
-turbulence).
+turbulence, the barometer).
+
+A plan segment flying on a radar estimate (``altitude_source``) closes the loop: each processed frame's row is
+handed to the flight (flightsim.flying.Flight.hand_over) before the FDM steps on, so that frame loop is
+serial.
 """
 
 from __future__ import annotations
@@ -67,8 +71,9 @@ class Simulation:
         self.ray_stage_worker: str | None = None
         cfg = self.cfg = scenario.config
         ss = np.random.SeedSequence(cfg.simulation.seed)
-        s_scene, s_nav, s_noise, s_turb = ss.spawn(4)
+        s_scene, s_nav, s_noise, s_turb, s_baro = ss.spawn(5)  # the first four as spawn(4) gives them
         self._nav_seed, self._noise_seed = s_nav, s_noise
+        self.baro_seed = s_baro
         self.turbulence_seed = int(s_turb.generate_state(1)[0] % (2**31 - 1))
         # scene, rays, radar
         self.scene, self.building_names = build_scene(cfg, np.random.default_rng(s_scene), scenario.base_dir)
@@ -94,10 +99,38 @@ class Simulation:
         if cfg.aircraft.trajectory_file is None and cfg.aircraft.initial is None:
             raise UserError(f"{scenario.source}: aircraft.initial: required with a plan")
         self.plan = build_plan(cfg)
+        #: the Flight of the last run (its contact watch's first contact, the segment it ended in)
+        self.flight: Flight | None = None
         self.airframe_box_m = cfg.aircraft.airframe_box_m or (max(spec.chord_m, 0.3), spec.span_m, 0.12)
         self.collision = CollisionWorld(self.scene)
         self.truth_rays = 1024
         self.state = RunState()
+        self._check_sources()
+
+    def _check_sources(self) -> None:
+        """Every radar altitude source of the plan has its columns in this run's telemetry."""
+        from flightsim.flying import RADAR_SOURCES
+
+        if self.cfg.aircraft.trajectory_file is not None:
+            return
+        names = None
+        for i, seg in enumerate(self.plan):
+            if seg.altitude_source not in RADAR_SOURCES:
+                continue
+            names = {o.name for o in self.outputs()} if names is None else names
+            agl, _, vz = RADAR_SOURCES[seg.altitude_source]
+            for col in (agl, vz):
+                if col not in names:
+                    raise UserError(f"{self.scenario.source}: aircraft.plan.{i}.altitude_source = "
+                                    f"{seg.altitude_source!r}: this run writes no {col} column")
+
+    @property
+    def reads_radar(self) -> bool:
+        """Whether a plan segment flies on a radar estimate: the next frame's state depends on this frame's."""
+        from flightsim.flying import RADAR_SOURCES
+
+        return self.cfg.aircraft.trajectory_file is None and any(seg.altitude_source in RADAR_SOURCES
+                                                                 for seg in self.plan)
 
     # --- the radar of the frame being processed (its mode's) -------------------------------------------------
     @property
@@ -161,13 +194,15 @@ class Simulation:
     def _pipelined(self) -> bool:
         """Whether the frame loop runs the next frame's ray stage beside this frame's processing: with two
         cores or more (unless :func:`set_pipeline_default` turned that off, as sweep workers do), never when a
-        radar mode (chosen from the previous frame's estimate) decides the next frame's radar; ``self.pipeline``
-        True or False overrides the cores."""
+        radar mode (chosen from the previous frame's estimate) decides the next frame's radar or the flight
+        control flies on the radar's estimate (:attr:`reads_radar`); ``self.pipeline`` True or False overrides
+        the cores."""
+        serial = self.setup.switching or self.reads_radar
         if self.pipeline is not None:
-            return bool(self.pipeline) and not self.setup.switching
+            return bool(self.pipeline) and not serial
         from radar.numeric import available_cores
 
-        return _PIPELINE_BY_DEFAULT and available_cores() >= 2 and not self.setup.switching
+        return _PIPELINE_BY_DEFAULT and available_cores() >= 2 and not serial
 
     # --- run ------------------------------------------------------------------------------------------------
     def run(self, out_dir, *, overwrite: bool = False, progress: bool = False, spawn: bool = False,
@@ -255,7 +290,7 @@ class _FrameLoop:
         self.ray_stage = sim.ray_stage()
         self.rng_nav = np.random.default_rng(sim._nav_seed)
         self.rng_noise = np.random.default_rng(sim._noise_seed)
-        self.flight = Flight(sim)
+        self.flight = sim.flight = Flight(sim)
         self.watch: ContactWatch | None = None
         self._mode_agl_m = math.nan
 
@@ -337,8 +372,9 @@ class _FrameLoop:
 
     def _started(self) -> None:
         sim, f = self.sim, self.flight
-        self.watch = ContactWatch(sim.collision, sim.airframe_box_m, f.gear_body, sim.spec.kind != "multirotor",
-                                  sim.fdm_dt_s)
+        fixed_wing = sim.spec.kind != "multirotor"
+        self.watch = f.watch = ContactWatch(sim.collision, sim.airframe_box_m, f.gear_body, fixed_wing, sim.fdm_dt_s,
+                                            sim.spec.landing_sink_limit_m_s)
         self.state.gravity_mps2 = f.gravity
         self.state.initial_atmosphere = f.initial_atmosphere
 
@@ -364,6 +400,7 @@ class _FrameLoop:
             f.estimates["radar_mode"] = sim._mode_index
             self._mode_agl_m = f.estimates["agl_slant_corrected_m"]
             f.events[:0] = events
+        self.flight.hand_over(float(s.time_s), f.estimates, f.attitude_estimate_rad)  # the flight control's word
         contact = self.watch.contact(s, f.extras["r_body"])
         if contact.kind == "crash":
             st.crash = {"time_s": float(s.time_s), "object": ", ".join(contact.objects) or "unknown",

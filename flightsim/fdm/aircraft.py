@@ -91,6 +91,14 @@ class AircraftSpec:
         throttle at low rpm diverges in JSBSim 1.3.3 (explicit integration of P / omega).
     max_body_rate_rad_s : float
         Body rates beyond this are taken as a diverged state, rad/s.
+    landing_sink_limit_m_s : float
+        The fastest sink at touchdown the airframe takes, m/s: summary.json's ``landing.hard_landing`` above
+        it, and a fixed wing's or a glider's ground contact above it is a crash. The default is the landing
+        gear's design limit descent velocity of 10 ft/s (FAR 23.473 / 25.473); a small multirotor's skids
+        take about 1.5 m/s.
+    baro_noise_m, baro_rate_hz : float
+        The barometric altimeter (flightsim.fdm.baro): white noise of each reading (1 sigma), m, and its
+        output rate, Hz (a reading is held until the next).
     cl0, cl_alpha_per_rad : float
         Lift at zero angle of attack and lift slope (1/rad) of the aero tables (initial angle of attack
         estimate).
@@ -131,6 +139,10 @@ class AircraftSpec:
     # what the wrapper lets through
     throttle_rate_per_s: float = 0.5
     max_body_rate_rad_s: float = 20.0
+    # landing and the barometer
+    landing_sink_limit_m_s: float = 3.05
+    baro_noise_m: float = 0.1
+    baro_rate_hz: float = 25.0
     # fixed wings (and a multirotor's collective hover throttle)
     cl0: float = 0.0
     cl_alpha_per_rad: float = 0.0

@@ -20,8 +20,17 @@ The control laws are classical cascades, written out where they run:
 - multirotor: desired acceleration from position/velocity loops, tilt = atan(a_h / g), thrust =
   m (g + a_z) / (cos(roll) cos(pitch)), attitude by a PD law on the angular acceleration, I * alpha
   mixed into the four rotor thrusts of an X layout.
-The altitude the fixed-wing holds comes from ``altitude_source(state)`` (scene altitude, the truth, by
-default; an altimeter's estimate later).
+Altitude sources. Each segment names the ``altitude_source`` its vertical channel flies on
+(:data:`ALTITUDE_SOURCES`). ``"truth"`` (the default) is the state: the scene altitude of the CG, from
+``altitude_source(state)`` (:func:`truth_altitude` unless :func:`flightsim.fdm.fly` is given another), its
+height above the terrain and the inertial vertical speed. Any other source is read through the autopilot's
+``reader(segment, state) -> HeightReading`` (flightsim.flying.EstimateBus: the radar's estimates at its frame
+rate, or the barometer, flightsim.fdm.baro): the CG's height above the ground, the scene altitude made of it
+(the landing site's ground height plus that height), and for the radar sources the vertical speed, which then
+replaces the inertial one in the vertical-speed loop. The horizontal channels fly on the state (navigation).
+With ``safe`` set (no good estimate for the coast time) the vertical channel holds its vertical speed at zero
+on the inertial vertical speed (level flight, a hover), unless the wheels were last seen below
+:data:`COMMIT_HEIGHT_M` in a flare: that landing is committed and flies the held height to contact.
 """
 
 from __future__ import annotations
@@ -48,6 +57,41 @@ def truth_agl(state: FlightState) -> float:
 
 AltitudeSource = Callable[[FlightState], float]
 
+ALTITUDE_SOURCES = ("truth", "single", "single_track", "array_track", "baro")
+"""What a segment's vertical channel may fly on: the truth, the single antenna (slant corrected), the tracked
+single antenna or array, or the barometer."""
+
+COMMIT_HEIGHT_M = 1.0
+"""Below this height of the wheels (skids) in a flare, a lost estimate does not make the flight control give
+up the landing: the altimeters' minimum range and installation delay blind them near contact, and a climb
+away from there would not be safer. m."""
+
+
+@dataclass(frozen=True)
+class HeightReading:
+    """What a segment reads from an altitude source other than the truth, at one FDM step.
+
+    Attributes
+    ----------
+    height_m : float
+        The CG's height above the ground (the radar: the ground below; the barometer: the landing site), m;
+        the last good value while the estimate is invalid, NaN before the first.
+    altitude_m : float
+        The scene altitude it stands for: the landing site's ground height plus ``height_m``, m.
+    vz_m_s : float
+        The source's vertical speed, up positive, m/s; NaN: it has none (the inertial one is flown).
+    safe : bool
+        No good estimate for the coast time (or none yet): fly the safe behaviour.
+    """
+
+    height_m: float
+    altitude_m: float
+    vz_m_s: float = math.nan
+    safe: bool = False
+
+
+HeightReader = Callable[[object, FlightState], HeightReading]
+
 
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
@@ -67,8 +111,20 @@ SEGMENT_TIMEOUT_S = 600.0
 unless it says otherwise, s."""
 
 
+@dataclass(frozen=True, kw_only=True)
+class _Vertical:
+    """What every segment says about its vertical channel's altitude source (keywords, after its own fields)."""
+
+    altitude_source: str = "truth"  # one of ALTITUDE_SOURCES
+    baro_bias_m: float = 0.0  # altitude_source "baro": its reference setting's error, reads this much high
+
+    def __post_init__(self):
+        if self.altitude_source not in ALTITUDE_SOURCES:
+            raise UserError(f"plan.altitude_source: one of {', '.join(ALTITUDE_SOURCES)}, got {self.altitude_source!r}")
+
+
 @dataclass(frozen=True)
-class Cruise:
+class Cruise(_Vertical):
     """Hold an altitude, an airspeed and a heading for ``duration_s``."""
 
     duration_s: float
@@ -78,7 +134,7 @@ class Cruise:
 
 
 @dataclass(frozen=True)
-class Climb:
+class Climb(_Vertical):
     """Climb (or descend) at ``vertical_speed_m_s`` until ``altitude_m`` or for ``duration_s``."""
 
     vertical_speed_m_s: float  # up positive; with an altitude, the largest rate towards it
@@ -89,8 +145,8 @@ class Climb:
 
 
 @dataclass(frozen=True)
-class Glide:
-    """Unpowered glide for ``duration_s``: the throttle idles and pitch holds the airspeed."""
+class Glide(_Vertical):
+    """Unpowered glide for ``duration_s``: the throttle idles and pitch holds the airspeed (no altitude is read)."""
 
     duration_s: float
     airspeed_m_s: float  # held with pitch
@@ -98,8 +154,8 @@ class Glide:
 
 
 @dataclass(frozen=True)
-class PitchStep:
-    """Hold a pitch, wings level, for ``duration_s``; the throttle holds the airspeed."""
+class PitchStep(_Vertical):
+    """Hold a pitch, wings level, for ``duration_s``; the throttle holds the airspeed (no altitude is read)."""
 
     duration_s: float
     pitch_rad: float  # nose up positive
@@ -107,7 +163,7 @@ class PitchStep:
 
 
 @dataclass(frozen=True)
-class BankStep:
+class BankStep(_Vertical):
     """Hold a bank for ``duration_s`` while holding an altitude and an airspeed."""
 
     duration_s: float
@@ -117,7 +173,7 @@ class BankStep:
 
 
 @dataclass(frozen=True)
-class Approach:
+class Approach(_Vertical):
     """Fly a glide slope to a touchdown point and flare.
 
     The path passes through ``touchdown_enu_m`` (on the ground) descending at ``slope_rad`` along
@@ -136,7 +192,7 @@ class Approach:
 
 
 @dataclass(frozen=True)
-class Hover:
+class Hover(_Vertical):
     """Multirotor: hold a point and a yaw for ``duration_s``."""
 
     duration_s: float
@@ -145,7 +201,7 @@ class Hover:
 
 
 @dataclass(frozen=True)
-class Translate:
+class Translate(_Vertical):
     """Multirotor: fly to ``target_enu_m`` at up to ``speed_m_s``; ends within ``tolerance_m``."""
 
     target_enu_m: tuple[float, float, float]  # scene frame
@@ -156,12 +212,19 @@ class Translate:
 
 
 @dataclass(frozen=True)
-class VerticalDescent:
-    """Multirotor: descend over the point where the segment starts, until touchdown."""
+class VerticalDescent(_Vertical):
+    """Multirotor: descend over the point where the segment starts, until touchdown.
+
+    At ``rate_m_s`` to contact; with ``flare_height_m``, below it (the skids' height above the ground) the sink
+    rate command becomes min(``rate_m_s``, ``touchdown_rate_m_s`` + h / ``flare_tau_s``) (exponential flare).
+    """
 
     rate_m_s: float  # downwards, > 0
     duration_s: float = SEGMENT_TIMEOUT_S
     yaw_rad: float = 0.0  # from north towards east
+    flare_height_m: float | None = None  # skids' height below which the flare starts; None: no flare
+    flare_tau_s: float = 1.0
+    touchdown_rate_m_s: float = 0.3
 
 
 Segment = Cruise | Climb | Glide | PitchStep | BankStep | Approach | Hover | Translate | VerticalDescent
@@ -169,20 +232,45 @@ FIXED_WING_SEGMENTS = (Cruise, Climb, Glide, PitchStep, BankStep, Approach)
 MULTIROTOR_SEGMENTS = (Hover, Translate, VerticalDescent)
 
 
+class _VerticalChannel:
+    """What both autopilots do with a segment's altitude source: the truth from the state, any other from the
+    reader."""
+
+    reader: HeightReader | None = None
+    _gear_h = 0.0  # the wheels' (skids') depth below the CG, m
+
+    def _vertical(self, seg, s: FlightState, truth_altitude_m: float) -> tuple[float, float, float | None, bool]:
+        """(scene altitude, the CG's height above the ground, the vertical speed to fly (None: the inertial
+        one), safe) of segment ``seg`` at state ``s``."""
+        if seg.altitude_source == "truth":
+            return truth_altitude_m, s.height_agl_m, None, False
+        if self.reader is None:
+            raise UserError(f"plan: altitude_source {seg.altitude_source!r} needs the estimates of a run "
+                            "(flightsim.runner.Simulation); fly() flies the truth")
+        r = self.reader(seg, s)
+        vz = None if r.safe or not math.isfinite(r.vz_m_s) else r.vz_m_s
+        return r.altitude_m, r.height_m, vz, r.safe
+
+    def _committed(self, height_m: float) -> bool:
+        """A flare whose wheels were last seen this low flies its held height to contact (COMMIT_HEIGHT_M)."""
+        return height_m - self._gear_h < COMMIT_HEIGHT_M
+
+
 # ---------------------------------------------------------------------------------------------------------
 # Fixed wing
 # ---------------------------------------------------------------------------------------------------------
 
 
-class FixedWingAutopilot:
+class FixedWingAutopilot(_VerticalChannel):
     """Altitude, vertical-speed, airspeed, heading, attitude and glide-slope control of a fixed wing."""
 
-    def __init__(self, fdm: FDM, altitude_source: AltitudeSource = truth_altitude):
+    def __init__(self, fdm: FDM, altitude_source: AltitudeSource = truth_altitude, reader: HeightReader | None = None):
         if fdm.spec.fixed_wing_gains is None:
             raise UserError(f"aircraft: {fdm.spec.name!r} is not a fixed wing")
         self.fdm = fdm
         self.g = fdm.spec.fixed_wing_gains
         self.altitude_source = altitude_source
+        self.reader = reader
         gear = fdm.gear_points_body()
         self._gear_h = float(gear[:, 2].max()) if len(gear) else 0.0
         self.reset(fdm.state())
@@ -199,7 +287,7 @@ class FixedWingAutopilot:
         self._thr0 = self.fdm.throttle_command
         self._heading_hold = s.yaw_rad
 
-    def start_segment(self, s: FlightState) -> None:
+    def start_segment(self, s: FlightState, seg: Segment | None = None) -> None:
         """A new segment starts: a heading left open is held from here."""
         self._heading_hold = s.yaw_rad
 
@@ -208,9 +296,10 @@ class FixedWingAutopilot:
 
     def control(self, s: FlightState, dt: float, *, pitch_c: float | None = None, vs_c: float | None = None,
                 airspeed_c: float | None = None, throttle_c: float | None = None, bank_c: float | None = None,
-                heading_c: float | None = None) -> None:
+                heading_c: float | None = None, vs_m_s: float | None = None) -> None:
         """One control step: give a pitch or a vertical speed, an airspeed or a throttle, a bank or a
-        heading (radians, m/s). Writes the surfaces and throttle to the FDM."""
+        heading (radians, m/s); ``vs_m_s`` the vertical speed flown on (None: the state's). Writes the surfaces
+        and throttle to the FDM."""
         g = self.g
         sched = self._schedule(s)
         v = max(s.airspeed_m_s, 1.0)
@@ -218,7 +307,7 @@ class FixedWingAutopilot:
         # longitudinal
         if pitch_c is None:
             vs_c = 0.0 if vs_c is None else vs_c
-            err_vs = vs_c - s.vertical_speed_m_s
+            err_vs = vs_c - (s.vertical_speed_m_s if vs_m_s is None else vs_m_s)
             pitch_c = self._pitch_bias + math.asin(_clip(vs_c / v, -0.5, 0.5)) + g.vs_kp * err_vs
             if g.pitch_min_rad < pitch_c < g.pitch_max_rad:
                 self._pitch_bias += g.vs_ki * err_vs * dt
@@ -258,18 +347,20 @@ class FixedWingAutopilot:
     def segment_step(self, seg: Segment, s: FlightState, dt: float, t_seg: float) -> bool:
         """Fly one step of a segment; True when the segment is over."""
         g = self.g
+        if isinstance(seg, Cruise | Climb | BankStep):
+            h, _, vz, safe = self._vertical(seg, s, self.altitude_source(s))
         if isinstance(seg, Cruise):
-            vs_c = self._vs_towards(seg.altitude_m, self.altitude_source(s), g.vs_max_m_s)
-            self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, heading_c=seg.heading_rad)
+            vs_c = 0.0 if safe else self._vs_towards(seg.altitude_m, h, g.vs_max_m_s)
+            self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, heading_c=seg.heading_rad, vs_m_s=vz)
             return t_seg >= seg.duration_s
         if isinstance(seg, Climb):
-            h = self.altitude_source(s)
             vs_c = seg.vertical_speed_m_s
             done = False
             if seg.altitude_m is not None:
                 vs_c = self._vs_towards(seg.altitude_m, h, abs(vs_c))
-                done = abs(seg.altitude_m - h) < 1.0
-            self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, heading_c=seg.heading_rad)
+                done = abs(seg.altitude_m - h) < 1.0 and not safe
+            self.control(s, dt, vs_c=0.0 if safe else vs_c, airspeed_c=seg.airspeed_m_s, heading_c=seg.heading_rad,
+                         vs_m_s=vz)
             return done or t_seg >= seg.duration_s
         if isinstance(seg, Glide):
             # airspeed by pitch: nose up when too fast; the bias integrates to the trim pitch
@@ -286,8 +377,8 @@ class FixedWingAutopilot:
             self.control(s, dt, pitch_c=seg.pitch_rad, airspeed_c=seg.airspeed_m_s, bank_c=0.0)
             return t_seg >= seg.duration_s
         if isinstance(seg, BankStep):
-            vs_c = self._vs_towards(seg.altitude_m, self.altitude_source(s), g.vs_max_m_s)
-            self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, bank_c=seg.bank_rad)
+            vs_c = 0.0 if safe else self._vs_towards(seg.altitude_m, h, g.vs_max_m_s)
+            self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, bank_c=seg.bank_rad, vs_m_s=vz)
             return t_seg >= seg.duration_s
         if isinstance(seg, Approach):
             return self._approach_step(seg, s, dt, t_seg)
@@ -300,17 +391,20 @@ class FixedWingAutopilot:
         rel = s.position_enu_m - td
         along = rel[0] * sh + rel[1] * ch  # metres past the touchdown point along the approach course
         cross = rel[0] * ch - rel[1] * sh  # metres right of the course
-        agl = s.height_agl_m - self._gear_h  # height of the wheels
+        alt, height, vz, safe = self._vertical(seg, s, s.position_enu_m[2])
+        agl = height - self._gear_h  # height of the wheels
         v = max(s.airspeed_m_s, 1.0)
-        if agl > seg.flare_height_m:
+        if safe and not self._committed(height):  # no altimeter: level off on the airspeed loop
+            vs_c, thr = 0.0, None
+        elif agl > seg.flare_height_m:
             h_path = td[2] - along * math.tan(seg.slope_rad)
-            vs_c = -v * math.sin(seg.slope_rad) + g.alt_to_vs * (h_path - s.position_enu_m[2])
+            vs_c = -v * math.sin(seg.slope_rad) + g.alt_to_vs * (h_path - alt)
             thr = None
         else:
             vs_c = -min(v * math.sin(seg.slope_rad), max(agl, 0.0) / seg.flare_tau_s) - 0.1
             thr = 0.0
         heading_c = seg.heading_rad - _clip(0.02 * cross, -0.5, 0.5)
-        self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, throttle_c=thr, heading_c=heading_c)
+        self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, throttle_c=thr, heading_c=heading_c, vs_m_s=vz)
         return s.wow or t_seg >= seg.duration_s
 
 
@@ -319,16 +413,19 @@ class FixedWingAutopilot:
 # ---------------------------------------------------------------------------------------------------------
 
 
-class MultirotorAutopilot:
+class MultirotorAutopilot(_VerticalChannel):
     """Hover, translate and vertical descent of an X-layout multirotor (rotors 1 front-right, 2 aft-left,
     3 front-left, 4 aft-right; 1 and 2 spin counter-clockwise seen from above)."""
 
-    def __init__(self, fdm: FDM, gravity_m_s2: float | None = None):
+    def __init__(self, fdm: FDM, gravity_m_s2: float | None = None, reader: HeightReader | None = None):
         spec = fdm.spec
         if spec.multirotor_gains is None:
             raise UserError(f"aircraft: {spec.name!r} is not a multirotor")
         self.fdm = fdm
         self.g = spec.multirotor_gains
+        self.reader = reader
+        gear = fdm.gear_points_body()
+        self._gear_h = float(gear[:, 2].max()) if len(gear) else 0.0
         self.gravity = gravity_m_s2 if gravity_m_s2 is not None else fdm.gravity_m_s2()
         a = max(spec.rotor_arm_m, 1e-3) / math.sqrt(2.0)
         kq = max(spec.rotor_yaw_torque_per_n_m, 1e-3)
@@ -340,24 +437,29 @@ class MultirotorAutopilot:
         self._unmix = np.linalg.inv(mix)
         self._vi = np.zeros(3)
         self._hold: np.ndarray | None = None
+        self._hold_from_source = False  # the held point's altitude is still to be read from the segment's source
         self._reached_target = False
 
     def reset(self, s: FlightState) -> None:
         self._vi = np.zeros(3)
         self._hold = s.position_enu_m.copy()
 
-    def start_segment(self, s: FlightState) -> None:
+    def start_segment(self, s: FlightState, seg: Segment | None = None) -> None:
         """A new segment starts: hover and descent hold the point where it starts (the target, right after a
-        translation that reached it)."""
+        translation that reached it), at the altitude its source first reads."""
         if self._reached_target:
             self._reached_target = False
         else:
             self._hold = s.position_enu_m.copy()
+            self._hold_from_source = seg is not None and seg.altitude_source != "truth"
 
-    def control(self, s: FlightState, dt: float, vel_c: np.ndarray, yaw_c: float) -> None:
-        """Track a velocity command (3,) ENU m/s and a yaw (rad, from north towards east)."""
+    def control(self, s: FlightState, dt: float, vel_c: np.ndarray, yaw_c: float, vz_m_s: float | None = None) -> None:
+        """Track a velocity command (3,) ENU m/s and a yaw (rad, from north towards east); ``vz_m_s`` the vertical
+        speed flown on (None: the state's)."""
         g, spec = self.g, self.fdm.spec
         err = vel_c - s.velocity_enu_m_s
+        if vz_m_s is not None:
+            err[2] = vel_c[2] - vz_m_s
         self._vi += err * dt
         self._vi = np.clip(self._vi, -2.0, 2.0)
         # horizontal: acceleration command -> tilt (ENU east/north)
@@ -394,20 +496,30 @@ class MultirotorAutopilot:
         g = self.g
         if self._hold is None:
             self._hold = s.position_enu_m.copy()
+        alt, height, vz, safe = self._vertical(seg, s, s.position_enu_m[2])
+        pos = s.position_enu_m
+        if seg.altitude_source != "truth":  # the navigation's position with the source's altitude
+            pos = np.array([pos[0], pos[1], pos[2] if safe else alt])
+            if self._hold_from_source and not safe:
+                self._hold[2], self._hold_from_source = alt, False
         if isinstance(seg, Hover):
             target = self._hold if seg.position_enu_m is None else np.asarray(seg.position_enu_m, float)
-            vel_c = g.pos_kp * (target - s.position_enu_m)
+            vel_c = g.pos_kp * (target - pos)
             vel_c = np.clip(vel_c, -g.speed_max_m_s, g.speed_max_m_s)
-            self.control(s, dt, vel_c, seg.yaw_rad)
+            if safe:
+                vel_c[2] = 0.0
+            self.control(s, dt, vel_c, seg.yaw_rad, vz)
             return t_seg >= seg.duration_s
         if isinstance(seg, Translate):
             target = np.asarray(seg.target_enu_m, float)
-            d = target - s.position_enu_m
+            d = target - pos
             dist = float(np.linalg.norm(d))
             speed = min(seg.speed_m_s, g.pos_kp * dist)
             vel_c = d / max(dist, 1e-9) * speed
-            self.control(s, dt, vel_c, seg.yaw_rad)
-            if dist < seg.tolerance_m:
+            if safe:
+                vel_c[2] = 0.0
+            self.control(s, dt, vel_c, seg.yaw_rad, vz)
+            if dist < seg.tolerance_m and not safe:
                 self._hold = target.copy()
                 self._reached_target = True
                 return True
@@ -417,13 +529,22 @@ class MultirotorAutopilot:
                 raise UserError(f"plan.rate_m_s: vertical descent rate must be > 0, got {seg.rate_m_s}")
             vel_c = g.pos_kp * (self._hold - s.position_enu_m)
             vel_c[2] = -seg.rate_m_s
-            self.control(s, dt, vel_c, seg.yaw_rad)
+            if seg.flare_height_m is not None:
+                skids = height - self._gear_h
+                if safe and not self._committed(height):
+                    vel_c[2] = 0.0
+                elif skids < seg.flare_height_m:
+                    vel_c[2] = -min(seg.rate_m_s, seg.touchdown_rate_m_s + max(skids, 0.0) / seg.flare_tau_s)
+            elif safe:
+                vel_c[2] = 0.0
+            self.control(s, dt, vel_c, seg.yaw_rad, vz)
             return s.wow or t_seg >= seg.duration_s
         raise UserError(f"plan: segment {type(seg).__name__} is not for a multirotor")
 
 
-def make_autopilot(fdm: FDM, altitude_source: AltitudeSource = truth_altitude):
-    """The autopilot for the FDM's aircraft kind."""
+def make_autopilot(fdm: FDM, altitude_source: AltitudeSource = truth_altitude, reader: HeightReader | None = None):
+    """The autopilot for the FDM's aircraft kind; ``reader`` serves the segments whose altitude source is not the
+    truth (HeightReading)."""
     if fdm.spec.kind == "multirotor":
-        return MultirotorAutopilot(fdm)
-    return FixedWingAutopilot(fdm, altitude_source)
+        return MultirotorAutopilot(fdm, reader=reader)
+    return FixedWingAutopilot(fdm, altitude_source, reader)

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import ConfigDict, Field
+from pydantic import ConfigDict, Field, ValidationInfo, field_validator
 
 from flightsim.config import StrictModel
 from flightsim.radar_config import RadarConfig
@@ -59,7 +59,29 @@ class InitialStateConfig(Model):
     trim: bool = True
 
 
-class CruiseSeg(Model):
+AltitudeSourceName = Literal["truth", "single", "single_track", "array_track", "baro"]
+
+
+class _Seg(Model):
+    """What every ``[[aircraft.plan]]`` segment says about the altitude its vertical channel flies on
+    (flightsim.fdm.autopilot, altitude sources)."""
+
+    type: str  # each segment narrows it to its Literal (the Segment union's tag); declared here, it comes first
+    altitude_source: AltitudeSourceName = Field("truth", description="what the vertical channel flies on: the "
+                                                "truth, the single antenna (slant corrected), the tracked single "
+                                                "antenna or array, or the barometer")
+    baro_bias_m: float = Field(0.0, description="altitude_source = 'baro': the error of its reference pressure "
+                               "setting; it reads this much high")
+
+    @field_validator("baro_bias_m")
+    @classmethod
+    def _bias_needs_baro(cls, v: float, info: ValidationInfo) -> float:
+        if v and info.data.get("altitude_source") != "baro":
+            raise ValueError("only with altitude_source = 'baro'")
+        return v
+
+
+class CruiseSeg(_Seg):
     type: Literal["cruise"]
     duration_s: float = Field(..., gt=0)
     altitude_m: float
@@ -67,7 +89,7 @@ class CruiseSeg(Model):
     heading_deg: float | None = None
 
 
-class ClimbSeg(Model):
+class ClimbSeg(_Seg):
     type: Literal["climb"]
     vertical_speed_m_s: float
     airspeed_m_s: float = Field(..., gt=0)
@@ -76,21 +98,21 @@ class ClimbSeg(Model):
     heading_deg: float | None = None
 
 
-class GlideSeg(Model):
+class GlideSeg(_Seg):
     type: Literal["glide"]
     duration_s: float = Field(..., gt=0)
     airspeed_m_s: float = Field(..., gt=0)
     heading_deg: float | None = None
 
 
-class PitchStepSeg(Model):
+class PitchStepSeg(_Seg):
     type: Literal["pitch_step"]
     duration_s: float = Field(..., gt=0)
     pitch_deg: float
     airspeed_m_s: float = Field(..., gt=0)
 
 
-class BankStepSeg(Model):
+class BankStepSeg(_Seg):
     type: Literal["bank_step"]
     duration_s: float = Field(..., gt=0)
     bank_deg: float
@@ -98,7 +120,7 @@ class BankStepSeg(Model):
     airspeed_m_s: float = Field(..., gt=0)
 
 
-class ApproachSeg(Model):
+class ApproachSeg(_Seg):
     type: Literal["approach"]
     touchdown_enu_m: Vec3
     heading_deg: float
@@ -109,14 +131,14 @@ class ApproachSeg(Model):
     duration_s: float = Field(600.0, gt=0)
 
 
-class HoverSeg(Model):
+class HoverSeg(_Seg):
     type: Literal["hover"]
     duration_s: float = Field(..., gt=0)
     position_enu_m: Vec3 | None = None
     yaw_deg: float = 0.0
 
 
-class TranslateSeg(Model):
+class TranslateSeg(_Seg):
     type: Literal["translate"]
     target_enu_m: Vec3
     speed_m_s: float = Field(..., gt=0)
@@ -125,11 +147,15 @@ class TranslateSeg(Model):
     yaw_deg: float = 0.0
 
 
-class VerticalDescentSeg(Model):
+class VerticalDescentSeg(_Seg):
     type: Literal["vertical_descent"]
     rate_m_s: float = Field(..., gt=0)
     duration_s: float = Field(600.0, gt=0)
     yaw_deg: float = 0.0
+    flare_height_m: float | None = Field(None, gt=0, description="skids' height above the ground below which the "
+                                         "sink rate becomes min(rate, touchdown rate + h / tau); None: no flare")
+    flare_tau_s: float = Field(1.0, gt=0)
+    touchdown_rate_m_s: float = Field(0.3, gt=0)
 
 
 Segment = Annotated[

@@ -1,5 +1,5 @@
-"""The summary sink: ``summary.json`` when the run ends (why it ended, each estimator's RMSE against the truth
-it declares, the ``[expect]`` verdict and its baseline's, the false estimates, provenance), and the resolved
+"""The summary sink: ``summary.json`` when the run ends (why it ended, the landing, each estimator's RMSE against
+the truth it declares, the ``[expect]`` verdict and its baseline's, the false estimates, provenance), and the resolved
 scenario ``scenario.resolved.toml`` when it starts. It is the last sink: it reads the telemetry the telemetry
 sink closed."""
 
@@ -51,6 +51,7 @@ def build_summary(ctx: RunContext, end: RunEnd, table) -> dict:
         "end_reason": st.end_reason,
         "touchdown": st.touchdown,
         "crash": st.crash,
+        "landing": landing(sim),
         "gravity_mps2": _finite_or_none(st.gravity_mps2),
         "nearest_in_beam_half_angle_deg": math.degrees(sim.setup.modes[0].half_angle_rad),
         "initial_atmosphere": _atmosphere(st.initial_atmosphere),
@@ -69,6 +70,41 @@ def build_summary(ctx: RunContext, end: RunEnd, table) -> dict:
         summary["radar_modes"] = {"names": [m.name for m in sim.setup.modes], "switches": list(st.mode_switches)}
     summary["realtime_factor"] = summary["sim_time_s"] / summary["wall_time_s"] if summary["wall_time_s"] else None
     return summary
+
+
+def landing(sim) -> dict | None:
+    """The run's first contact with the scene (flightsim.flying.ContactWatch.first_contact), None without one.
+
+    ``contact`` "touchdown" (the gear, or weight on wheels) or "crash" (the airframe, or a fixed wing's gear
+    sinking faster than its limit); its time, the CG's place (ENU) and vertical (up positive) and horizontal
+    speed; the plan's planned landing point (flightsim.flying.planned_landing_point: the initial position for a
+    vertical descent, an approach's touchdown_enu_m) and the horizontal distance from it; ``hard_landing``: the
+    sink faster than the airframe's ``landing_sink_limit_m_s``; ``hit``: the objects touched; the altitude source
+    of the segment flown when the run ended."""
+    from flightsim.flying import planned_landing_point
+
+    flight = sim.flight
+    contact = None if flight is None or flight.watch is None else flight.watch.first_contact
+    if contact is None:
+        return None
+    pos, vel = contact["position_enu_m"], contact["velocity_enu_m_s"]
+    initial = sim.cfg.aircraft.initial
+    planned = planned_landing_point(sim.plan, None if initial is None else initial.position_enu_m)
+    limit = sim.spec.landing_sink_limit_m_s
+    seg = sim.plan[flight.segment] if sim.plan and flight.segment >= 0 else None
+    return {
+        "contact": contact["kind"],
+        "time_s": contact["time_s"],
+        "vertical_speed_mps": float(vel[2]),
+        "horizontal_speed_mps": float(np.hypot(vel[0], vel[1])),
+        "position_enu_m": [float(v) for v in pos],
+        "planned_position_en_m": None if planned is None else [float(v) for v in planned],
+        "distance_from_planned_m": None if planned is None else float(np.hypot(*(pos[:2] - planned))),
+        "hard_landing": bool(vel[2] < -limit),
+        "sink_limit_mps": limit,
+        "hit": ", ".join(contact["objects"]) or "unknown",
+        "altitude_source": None if seg is None else seg.altitude_source,
+    }
 
 
 def _lowest_snr_fmcw(setup, table):
