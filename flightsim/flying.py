@@ -86,8 +86,11 @@ class EstimateBus:
     Radar sources: each frame handed over is one word per source, the CG's height above the ground (the
     antenna's AGL plus the antenna's depth below the CG, turned by the attitude estimate) and the vertical speed,
     readable from ``frame time + latency_s``. An invalid estimate (NaN, or its flag False) leaves the last good
-    word held; ``coast_s`` after the last good word became readable (or before the first) the reading is
-    ``safe``. The barometer: a reading at every FDM step (its own rate and noise), never invalid. Either way the
+    height held; ``coast_s`` after the last good word became readable (or before the first) the reading is
+    ``safe``. The vertical speed is the latest word's only (NaN while that word is invalid, and the autopilot
+    then flies the inertial one): a rate held across a gap winds up the vertical-speed loop's integrator. A quad
+    whose antenna went blind 0.36 m above the ground (the single antenna's 0.3 m minimum range) with a sink
+    rate of 1.3 m/s held climbed back 0.9 m on it. The barometer: a reading at every FDM step (its own rate and noise), never invalid. Either way the
     scene altitude is ``site_ground_m`` plus the height."""
 
     def __init__(self, sources, latency_s: float, coast_s: float, antenna_offset_body_m, site_ground_m: float,
@@ -126,8 +129,7 @@ class EstimateBus:
             t, h, v = pending.popleft()
             if math.isfinite(h):
                 height, t_good = h, t
-                if math.isfinite(v):  # a frame's speed without its height is not trusted either
-                    vz = v
+            vz = v if math.isfinite(h) else math.nan  # a speed is not held: see the class docstring
         self._held[src] = (height, vz, t_good)
         return HeightReading(height, self.site_ground_m + height, vz, s.time_s - t_good > self.coast_s)
 
