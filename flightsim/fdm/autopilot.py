@@ -25,12 +25,15 @@ Altitude sources. Each segment names the ``altitude_source`` its vertical channe
 ``altitude_source(state)`` (:func:`truth_altitude` unless :func:`flightsim.fdm.fly` is given another), its
 height above the terrain and the inertial vertical speed. Any other source is read through the autopilot's
 ``reader(segment, state) -> HeightReading`` (flightsim.flying.EstimateBus: the radar's estimates at its frame
-rate, or the barometer, flightsim.fdm.baro): the CG's height above the ground, the scene altitude made of it
-(the landing site's ground height plus that height), and for the radar sources the vertical speed, which then
-replaces the inertial one in the vertical-speed loop. The horizontal channels fly on the state (navigation).
-With ``safe`` set (no good estimate for the coast time) the vertical channel holds its vertical speed at zero
-on the inertial vertical speed (level flight, a hover), unless the wheels were last seen below
-:data:`COMMIT_HEIGHT_M` in a flare: that landing is committed and flies the held height to contact.
+rate, or the barometer, flightsim.fdm.baro): the CG's height above the ground, and the scene altitude made of it
+(the landing site's ground height plus that height). Every altitude, height and flare law reads it; the
+vertical-speed loops keep the inertial vertical speed (the state's), as do the horizontal channels their
+navigation. (A radar's vertical speed is on the bus too, but flying the inner loop on it fails: over the urban
+street the single antenna's Doppler reads -2.2 m/s while the quad hovers at 96 m, which stalled a 2.5 m/s
+descent there for 16 s, and the tracked array's lag and innovation gate made the descent oscillate at +/-11
+m/s.) With ``safe`` set (no good estimate for the coast time) the vertical channel holds its vertical speed at
+zero (level flight, a hover), unless the wheels were last seen below :data:`COMMIT_HEIGHT_M` in a flare: that
+landing is committed and flies the held height to contact.
 """
 
 from __future__ import annotations
@@ -79,7 +82,8 @@ class HeightReading:
     altitude_m : float
         The scene altitude it stands for: the landing site's ground height plus ``height_m``, m.
     vz_m_s : float
-        The source's vertical speed, up positive, m/s; NaN: it has none (the inertial one is flown).
+        The source's vertical speed, up positive, m/s (the latest word's: NaN while it is invalid, and for the
+        barometer); the control laws do not fly it (the module docstring).
     safe : bool
         No good estimate for the coast time (or none yet): fly the safe behaviour.
     """
@@ -239,17 +243,15 @@ class _VerticalChannel:
     reader: HeightReader | None = None
     _gear_h = 0.0  # the wheels' (skids') depth below the CG, m
 
-    def _vertical(self, seg, s: FlightState, truth_altitude_m: float) -> tuple[float, float, float | None, bool]:
-        """(scene altitude, the CG's height above the ground, the vertical speed to fly (None: the inertial
-        one), safe) of segment ``seg`` at state ``s``."""
+    def _vertical(self, seg, s: FlightState, truth_altitude_m: float) -> tuple[float, float, bool]:
+        """(scene altitude, the CG's height above the ground, safe) of segment ``seg`` at state ``s``."""
         if seg.altitude_source == "truth":
-            return truth_altitude_m, s.height_agl_m, None, False
+            return truth_altitude_m, s.height_agl_m, False
         if self.reader is None:
             raise UserError(f"plan: altitude_source {seg.altitude_source!r} needs the estimates of a run "
                             "(flightsim.runner.Simulation); fly() flies the truth")
         r = self.reader(seg, s)
-        vz = None if r.safe or not math.isfinite(r.vz_m_s) else r.vz_m_s
-        return r.altitude_m, r.height_m, vz, r.safe
+        return r.altitude_m, r.height_m, r.safe
 
     def _committed(self, height_m: float) -> bool:
         """A flare whose wheels were last seen this low flies its held height to contact (COMMIT_HEIGHT_M)."""
@@ -296,10 +298,9 @@ class FixedWingAutopilot(_VerticalChannel):
 
     def control(self, s: FlightState, dt: float, *, pitch_c: float | None = None, vs_c: float | None = None,
                 airspeed_c: float | None = None, throttle_c: float | None = None, bank_c: float | None = None,
-                heading_c: float | None = None, vs_m_s: float | None = None) -> None:
+                heading_c: float | None = None) -> None:
         """One control step: give a pitch or a vertical speed, an airspeed or a throttle, a bank or a
-        heading (radians, m/s); ``vs_m_s`` the vertical speed flown on (None: the state's). Writes the surfaces
-        and throttle to the FDM."""
+        heading (radians, m/s). Writes the surfaces and throttle to the FDM."""
         g = self.g
         sched = self._schedule(s)
         v = max(s.airspeed_m_s, 1.0)
@@ -307,7 +308,7 @@ class FixedWingAutopilot(_VerticalChannel):
         # longitudinal
         if pitch_c is None:
             vs_c = 0.0 if vs_c is None else vs_c
-            err_vs = vs_c - (s.vertical_speed_m_s if vs_m_s is None else vs_m_s)
+            err_vs = vs_c - s.vertical_speed_m_s
             pitch_c = self._pitch_bias + math.asin(_clip(vs_c / v, -0.5, 0.5)) + g.vs_kp * err_vs
             if g.pitch_min_rad < pitch_c < g.pitch_max_rad:
                 self._pitch_bias += g.vs_ki * err_vs * dt
@@ -348,10 +349,10 @@ class FixedWingAutopilot(_VerticalChannel):
         """Fly one step of a segment; True when the segment is over."""
         g = self.g
         if isinstance(seg, Cruise | Climb | BankStep):
-            h, _, vz, safe = self._vertical(seg, s, self.altitude_source(s))
+            h, _, safe = self._vertical(seg, s, self.altitude_source(s))
         if isinstance(seg, Cruise):
             vs_c = 0.0 if safe else self._vs_towards(seg.altitude_m, h, g.vs_max_m_s)
-            self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, heading_c=seg.heading_rad, vs_m_s=vz)
+            self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, heading_c=seg.heading_rad)
             return t_seg >= seg.duration_s
         if isinstance(seg, Climb):
             vs_c = seg.vertical_speed_m_s
@@ -359,8 +360,7 @@ class FixedWingAutopilot(_VerticalChannel):
             if seg.altitude_m is not None:
                 vs_c = self._vs_towards(seg.altitude_m, h, abs(vs_c))
                 done = abs(seg.altitude_m - h) < 1.0 and not safe
-            self.control(s, dt, vs_c=0.0 if safe else vs_c, airspeed_c=seg.airspeed_m_s, heading_c=seg.heading_rad,
-                         vs_m_s=vz)
+            self.control(s, dt, vs_c=0.0 if safe else vs_c, airspeed_c=seg.airspeed_m_s, heading_c=seg.heading_rad)
             return done or t_seg >= seg.duration_s
         if isinstance(seg, Glide):
             # airspeed by pitch: nose up when too fast; the bias integrates to the trim pitch
@@ -378,7 +378,7 @@ class FixedWingAutopilot(_VerticalChannel):
             return t_seg >= seg.duration_s
         if isinstance(seg, BankStep):
             vs_c = 0.0 if safe else self._vs_towards(seg.altitude_m, h, g.vs_max_m_s)
-            self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, bank_c=seg.bank_rad, vs_m_s=vz)
+            self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, bank_c=seg.bank_rad)
             return t_seg >= seg.duration_s
         if isinstance(seg, Approach):
             return self._approach_step(seg, s, dt, t_seg)
@@ -391,7 +391,7 @@ class FixedWingAutopilot(_VerticalChannel):
         rel = s.position_enu_m - td
         along = rel[0] * sh + rel[1] * ch  # metres past the touchdown point along the approach course
         cross = rel[0] * ch - rel[1] * sh  # metres right of the course
-        alt, height, vz, safe = self._vertical(seg, s, s.position_enu_m[2])
+        alt, height, safe = self._vertical(seg, s, s.position_enu_m[2])
         agl = height - self._gear_h  # height of the wheels
         v = max(s.airspeed_m_s, 1.0)
         if safe and not self._committed(height):  # no altimeter: level off on the airspeed loop
@@ -404,7 +404,7 @@ class FixedWingAutopilot(_VerticalChannel):
             vs_c = -min(v * math.sin(seg.slope_rad), max(agl, 0.0) / seg.flare_tau_s) - 0.1
             thr = 0.0
         heading_c = seg.heading_rad - _clip(0.02 * cross, -0.5, 0.5)
-        self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, throttle_c=thr, heading_c=heading_c, vs_m_s=vz)
+        self.control(s, dt, vs_c=vs_c, airspeed_c=seg.airspeed_m_s, throttle_c=thr, heading_c=heading_c)
         return s.wow or t_seg >= seg.duration_s
 
 
@@ -453,13 +453,10 @@ class MultirotorAutopilot(_VerticalChannel):
             self._hold = s.position_enu_m.copy()
             self._hold_from_source = seg is not None and seg.altitude_source != "truth"
 
-    def control(self, s: FlightState, dt: float, vel_c: np.ndarray, yaw_c: float, vz_m_s: float | None = None) -> None:
-        """Track a velocity command (3,) ENU m/s and a yaw (rad, from north towards east); ``vz_m_s`` the vertical
-        speed flown on (None: the state's)."""
+    def control(self, s: FlightState, dt: float, vel_c: np.ndarray, yaw_c: float) -> None:
+        """Track a velocity command (3,) ENU m/s and a yaw (rad, from north towards east)."""
         g, spec = self.g, self.fdm.spec
         err = vel_c - s.velocity_enu_m_s
-        if vz_m_s is not None:
-            err[2] = vel_c[2] - vz_m_s
         self._vi += err * dt
         self._vi = np.clip(self._vi, -2.0, 2.0)
         # horizontal: acceleration command -> tilt (ENU east/north)
@@ -496,7 +493,7 @@ class MultirotorAutopilot(_VerticalChannel):
         g = self.g
         if self._hold is None:
             self._hold = s.position_enu_m.copy()
-        alt, height, vz, safe = self._vertical(seg, s, s.position_enu_m[2])
+        alt, height, safe = self._vertical(seg, s, s.position_enu_m[2])
         pos = s.position_enu_m
         if seg.altitude_source != "truth":  # the navigation's position with the source's altitude
             pos = np.array([pos[0], pos[1], pos[2] if safe else alt])
@@ -508,7 +505,7 @@ class MultirotorAutopilot(_VerticalChannel):
             vel_c = np.clip(vel_c, -g.speed_max_m_s, g.speed_max_m_s)
             if safe:
                 vel_c[2] = 0.0
-            self.control(s, dt, vel_c, seg.yaw_rad, vz)
+            self.control(s, dt, vel_c, seg.yaw_rad)
             return t_seg >= seg.duration_s
         if isinstance(seg, Translate):
             target = np.asarray(seg.target_enu_m, float)
@@ -518,7 +515,7 @@ class MultirotorAutopilot(_VerticalChannel):
             vel_c = d / max(dist, 1e-9) * speed
             if safe:
                 vel_c[2] = 0.0
-            self.control(s, dt, vel_c, seg.yaw_rad, vz)
+            self.control(s, dt, vel_c, seg.yaw_rad)
             if dist < seg.tolerance_m and not safe:
                 self._hold = target.copy()
                 self._reached_target = True
@@ -537,7 +534,7 @@ class MultirotorAutopilot(_VerticalChannel):
                     vel_c[2] = -min(seg.rate_m_s, seg.touchdown_rate_m_s + max(skids, 0.0) / seg.flare_tau_s)
             elif safe:
                 vel_c[2] = 0.0
-            self.control(s, dt, vel_c, seg.yaw_rad, vz)
+            self.control(s, dt, vel_c, seg.yaw_rad)
             return s.wow or t_seg >= seg.duration_s
         raise UserError(f"plan: segment {type(seg).__name__} is not for a multirotor")
 
