@@ -37,23 +37,22 @@ from terrain.collision import Airframe
 #: Distance (m) kept between the aircraft and the scene before the collision world is asked again.
 CRASH_MARGIN_M = 0.5
 
-#: altitude source -> (its AGL column, that column's validity flag, its vertical-speed column). The AGL is the
-#: antenna's; a flag the run does not write is not checked (NaN alone marks the estimate invalid).
+#: altitude source -> (its AGL column, that column's validity flag, its vertical-speed column, that column's flag).
+#: The AGL is the antenna's (the single antenna's slant-corrected, or a track of it or of the array's).
 RADAR_SOURCES = {
-    "single": ("agl_slant_corrected_m", "agl_single_valid", "vz_single_mps"),
-    "single_track": ("agl_single_track_m", "agl_single_track_valid", "vz_single_track_mps"),
-    "array_track": ("agl_array_track_m", "agl_array_track_valid", "vz_array_track_mps"),
+    "single": ("agl_slant_corrected_m", "agl_single_valid", "vz_single_mps", "vz_single_valid"),
+    "single_track": ("agl_single_track_m", "single_track_valid", "vz_single_track_mps", "single_track_valid"),
+    "array_track": ("agl_array_track_m", "array_track_valid", "vz_array_track_mps", "array_track_valid"),
 }
-#: Output bus latency (s) and coast time (s) without ``[processing.tracker]``'s ``latency_s`` and ``coast_s``.
-BUS_LATENCY_S = 0.02
-COAST_S = 1.0
 
 
 def bus_timing(processing) -> tuple[float, float]:
-    """(latency_s, coast_s) of the estimates the flight control reads: ``[processing.tracker]``'s, when the
-    scenario's processing has that table, else :data:`BUS_LATENCY_S` and :data:`COAST_S`."""
-    tracker = getattr(processing, "tracker", None)
-    return (float(getattr(tracker, "latency_s", BUS_LATENCY_S)), float(getattr(tracker, "coast_s", COAST_S)))
+    """(latency_s, coast_s) of the estimates the flight control reads: the trackers' settings
+    (``[processing.tracker]``, flightsim.estimators.track.TrackerSettings), for every radar source."""
+    from flightsim.estimators.track import settings_of
+
+    t = settings_of(processing)
+    return float(t.latency_s), float(t.coast_s)
 
 
 def plan_sources(plan) -> tuple[str, ...]:
@@ -87,11 +86,10 @@ class EstimateBus:
     antenna's AGL plus the antenna's depth below the CG, turned by the attitude estimate) and the vertical speed,
     readable from ``frame time + latency_s``. An invalid estimate (NaN, or its flag False) leaves the last good
     height held; ``coast_s`` after the last good word became readable (or before the first) the reading is
-    ``safe``. The vertical speed is the latest word's only (NaN while that word is invalid, and the autopilot
-    then flies the inertial one): a rate held across a gap winds up the vertical-speed loop's integrator. A quad
-    whose antenna went blind 0.36 m above the ground (the single antenna's 0.3 m minimum range) with a sink
-    rate of 1.3 m/s held climbed back 0.9 m on it. The barometer: a reading at every FDM step (its own rate and noise), never invalid. Either way the
-    scene altitude is ``site_ground_m`` plus the height."""
+    ``safe``. The vertical speed is the latest word's only (NaN while that word is invalid): a rate held across a
+    gap is not a measurement (flown, it wound up a quad's vertical-speed loop and bounced it 0.9 m back up when
+    the single antenna went blind 0.36 m above the ground). The barometer: a reading at every FDM step (its own
+    rate and noise), never invalid. Either way the scene altitude is ``site_ground_m`` plus the height."""
 
     def __init__(self, sources, latency_s: float, coast_s: float, antenna_offset_body_m, site_ground_m: float,
                  barometer: Barometer | None = None):
@@ -112,10 +110,10 @@ class EstimateBus:
         yaw): one word per radar source, readable from ``frame_time_s + latency_s``."""
         depth = -float((body_to_scene(*attitude_estimate_rad) @ self.offset_body_m)[2])  # antenna below the CG
         t = float(frame_time_s) + self.latency_s
-        for src, (agl_col, flag_col, vz_col) in self._radar.items():
+        for src, (agl_col, agl_flag, vz_col, vz_flag) in self._radar.items():
             agl, vz = float(row[agl_col]), float(row[vz_col])
-            good = math.isfinite(agl) and bool(row.get(flag_col, True))
-            self._pending[src].append((t, agl + depth if good else math.nan, vz))
+            good = math.isfinite(agl) and bool(row[agl_flag])
+            self._pending[src].append((t, agl + depth if good else math.nan, vz if row[vz_flag] else math.nan))
 
     def read(self, seg, s) -> HeightReading:
         """The reading of segment ``seg``'s altitude source at state ``s``."""

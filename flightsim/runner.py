@@ -118,8 +118,7 @@ class Simulation:
             if seg.altitude_source not in RADAR_SOURCES:
                 continue
             names = {o.name for o in self.outputs()} if names is None else names
-            agl, _, vz = RADAR_SOURCES[seg.altitude_source]
-            for col in (agl, vz):
+            for col in RADAR_SOURCES[seg.altitude_source]:
                 if col not in names:
                     raise UserError(f"{self.scenario.source}: aircraft.plan.{i}.altitude_source = "
                                     f"{seg.altitude_source!r}: this run writes no {col} column")
