@@ -20,6 +20,7 @@ from flightsim.flying import EstimateBus, planned_landing_point
 from flightsim.runner import Simulation
 from flightsim.scenario import load_scenario, scenario_from_dict
 from flightsim.scenario.schema import AltitudeSourceName
+from flightsim.sinks.summary import landing
 from tests.flightsim.test_golden import ROOT
 from tests.flightsim.test_runner import hover_data
 
@@ -67,8 +68,6 @@ def fly_run(data: dict, out=None):
     if out is not None:
         _, summary = sim.run(out)
         return sim, summary["landing"], None
-    from flightsim.sinks.summary import landing
-
     rows = [f.estimates for f in sim.frames()]
     return sim, landing(sim), rows
 
@@ -98,12 +97,14 @@ def test_bad_altitude_source_is_a_one_line_error_naming_the_field():
         fly(fdm, [VerticalDescent(1.0, altitude_source="single")])
 
 
-def test_a_source_whose_columns_the_run_does_not_write_is_refused_at_build():
-    d = descent_data("array_track")  # no array in this scenario: no tracked array column
+def test_a_source_whose_columns_the_run_does_not_write_is_refused_at_build(monkeypatch):
+    from flightsim import estimators
+
+    monkeypatch.delitem(estimators.ESTIMATORS, "array_track")  # a registry without the array's tracker
     with pytest.raises(UserError) as err:
-        Simulation(scenario_from_dict(d))
+        Simulation(scenario_from_dict(descent_data("array_track")))
     assert "\n" not in str(err.value)
-    assert "aircraft.plan.0.altitude_source = 'array_track': this run writes no agl_array_track_m column" in str(err.value)
+    assert "aircraft.plan.0.altitude_source = 'array_track': this run writes no agl_array_track_m" in str(err.value)
 
 
 def test_the_bus_holds_each_word_from_the_frame_time_plus_latency_and_coasts_to_safe():
@@ -114,7 +115,7 @@ def test_the_bus_holds_each_word_from_the_frame_time_plus_latency_and_coasts_to_
     seg = VerticalDescent(1.0, altitude_source="single")
     bus = EstimateBus(["single"], 0.02, 1.0, (0.0, 0.0, 0.1), site_ground_m=2.0)
     assert bus.read(seg, S(0.0)).safe and math.isnan(bus.read(seg, S(0.0)).height_m)  # nothing yet
-    row = {"agl_slant_corrected_m": 10.0, "agl_single_valid": True, "vz_single_mps": -1.0}
+    row = {"agl_slant_corrected_m": 10.0, "agl_single_valid": True, "vz_single_mps": -1.0, "vz_single_valid": True}
     bus.hand_over(0.0, row, (0.0, 0.0, 0.0))
     assert bus.read(seg, S(0.015)).safe  # not readable before 0.02 s
     r = bus.read(seg, S(0.02))
@@ -126,9 +127,12 @@ def test_the_bus_holds_each_word_from_the_frame_time_plus_latency_and_coasts_to_
     # invalid (the flag, or NaN): the height holds, the vertical speed is not flown, until the coast time
     bus.hand_over(0.2, {**row, "agl_single_valid": False}, (0.0, 0.0, 0.0))
     bus.hand_over(0.3, {**row, "agl_slant_corrected_m": math.nan}, (0.0, 0.0, 0.0))
-    r = bus.read(seg, S(0.5))
+    bus.hand_over(0.4, {**row, "agl_slant_corrected_m": 8.0, "vz_single_valid": False}, (0.0, 0.0, 0.0))
+    r = bus.read(seg, S(0.35))
     assert r.height_m == pytest.approx(9.05) and math.isnan(r.vz_m_s) and not r.safe
-    assert not bus.read(seg, S(1.12)).safe and bus.read(seg, S(1.13)).safe  # 1 s after 0.12 s
+    r = bus.read(seg, S(0.42))  # a height without its vertical speed
+    assert r.height_m == pytest.approx(8.1) and math.isnan(r.vz_m_s)
+    assert not bus.read(seg, S(1.42)).safe and bus.read(seg, S(1.43)).safe  # 1 s after 0.42 s
 
 
 def test_barometer_inverts_the_standard_atmosphere_and_reads_jsbsim_to_the_millimetre():
@@ -189,15 +193,17 @@ def test_a_frame_loop_flying_on_the_radar_is_serial():
 
 
 # ------------------------------------------------------------------------------------- multirotor descent
-def test_multirotor_descends_on_the_single_antenna_and_touches_down_softly(tmp_path):
-    """Flat ground, 2.5 m/s flaring below 4 m: the truth touches down at 0.34 m/s, the single antenna at 0.64 m/s
-    (its estimate held through the last 0.36 m, below its 0.3 m minimum range: 0.3 + 0.36 / 1 s)."""
+@pytest.mark.parametrize("source", ["single", "single_track"])
+def test_multirotor_descends_on_the_single_antenna_and_touches_down_softly(source, tmp_path):
+    """Flat ground, 2.5 m/s flaring below 4 m: the truth touches down at 0.34 m/s, the single antenna at 0.66 m/s
+    and its track at 0.65 m/s (the estimate held through the last 0.36 m, below the single antenna's 0.3 m
+    minimum range: 0.3 + 0.36 / 1 s)."""
     _, truth, _ = fly_run(descent_data("truth"))
-    sim, single, _ = fly_run(descent_data("single"), tmp_path)
+    _, single, _ = fly_run(descent_data(source), tmp_path)
     assert truth["contact"] == single["contact"] == "touchdown"
     assert -0.5 < truth["vertical_speed_mps"] < -0.2
     assert -1.0 < single["vertical_speed_mps"] < -0.3 and not single["hard_landing"]
-    assert single["altitude_source"] == "single" and single["hit"] == "flat_0" and single["sink_limit_mps"] == 1.5
+    assert single["altitude_source"] == source and single["hit"] == "flat_0" and single["sink_limit_mps"] == 1.5
     assert single["distance_from_planned_m"] < 0.05 and single["horizontal_speed_mps"] < 0.05
     on_disk = json.loads((tmp_path / "summary.json").read_text())["landing"]
     assert on_disk["time_s"] == single["time_s"] and on_disk["planned_position_en_m"] == [0.0, 0.0]
@@ -222,27 +228,29 @@ def test_without_an_estimate_the_multirotor_holds_its_height():
     behaviour), no NaN reaches the controls and nothing crashes."""
     d = descent_data("single", duration_s=6.0)
     d["processing"]["single_min_range_m"] = 50.0
-    sim, landing, rows = fly_run(d)
+    sim, block, rows = fly_run(d)
     assert not any(r["agl_single_valid"] for r in rows)
-    assert sim.state.end_reason == "duration" and landing is None
+    assert sim.state.end_reason == "duration" and block is None
     up = np.array([r["up_m"] for r in rows])
     assert np.all(np.abs(up - up[0]) < 0.5) and np.all(np.isfinite(up))
 
 
 # ---------------------------------------------------------------------------------------- fixed-wing approach
-@pytest.mark.parametrize("source", ["truth", "single", "baro"])
+@pytest.mark.parametrize("source", ["truth", "single", "single_track", "baro"])
 def test_fixed_wing_approach_flares_and_touches_down_on_each_source(source):
     """The 4 deg approach flares below 3 m of wheel height on every source: the truth touches down at 1.10 m/s
-    43 m short of the aim point, the barometer alike, the single antenna at 0.77 m/s 58 m past it."""
-    _, landing, _ = fly_run(approach_data(source))
-    assert landing["contact"] == "touchdown" and not landing["hard_landing"]
-    assert -1.5 < landing["vertical_speed_mps"] < -0.3
-    assert 11.0 < landing["horizontal_speed_mps"] < 15.0
-    assert landing["distance_from_planned_m"] < 80.0 and landing["altitude_source"] == source
+    43 m short of the aim point, the barometer alike, the single antenna at 1.15 m/s 46 m short and its track at
+    1.05 m/s 18 m short."""
+    _, block, _ = fly_run(approach_data(source))
+    assert block["contact"] == "touchdown" and not block["hard_landing"]
+    assert -1.5 < block["vertical_speed_mps"] < -0.3
+    assert 11.0 < block["horizontal_speed_mps"] < 15.0
+    assert block["distance_from_planned_m"] < 80.0 and block["altitude_source"] == source
 
 
 # -------------------------------------------------------------------------------------------- the urban street
 def _urban(source: str, overrides: list[str]):
+    """The shipped street without its array, 2048 rays: (the Simulation, its frames' rows)."""
     sc = load_scenario(URBAN, ["output.rerun=false", 'radar.array.type="none"', "processing.n_rays=2048", *overrides])
     sim = Simulation(sc)
     return sim, [f.estimates for f in sim.frames()]
@@ -253,8 +261,9 @@ def test_urban_single_antenna_holds_far_above_the_street_when_it_thinks_it_is_lo
     """Told to stop at 25 m over the street, the single antenna stops where the east roof edge (26 m high, 20 m
     away) is 25 m from it: 26 + sqrt(25^2 - 20^2) = 41 m, 15 m above the target (39.7 m measured: a roof edge
     reads 1-3 m late). The truth stops at 25 m."""
-    plan = ('aircraft.plan=[{type="translate", target_enu_m=[0.0,0.0,25.0], speed_m_s=2.5, altitude_source="%s"},'
-            ' {type="hover", duration_s=30.0, altitude_source="%s"}]' % (source, source))
+    src = f'altitude_source="{source}"'
+    plan = (f'aircraft.plan=[{{type="translate", target_enu_m=[0.0,0.0,25.0], speed_m_s=2.5, {src}}},'
+            f' {{type="hover", duration_s=30.0, {src}}}]')
     _, rows = _urban(source, ["simulation.duration_s=14.0", "aircraft.initial.position_enu_m=[0.0,0.0,45.0]", plan])
     late = [r for r in rows if r["sim_time_s"] >= 11.0]
     up = np.array([r["agl_true_m"] for r in late])
@@ -265,32 +274,47 @@ def test_urban_single_antenna_holds_far_above_the_street_when_it_thinks_it_is_lo
         assert np.all(up > 36.0) and np.nanmean(read) == pytest.approx(25.0, abs=1.5)
 
 
-def test_array_track_lands_in_the_street():
-    """The tracked array follows the street under the quad: a descent from 40 m flaring below 4 m touches down
-    softly in it."""
-    overrides = ["simulation.duration_s=30.0", "aircraft.initial.position_enu_m=[0.0,0.0,40.0]",
-                 'aircraft.plan.0.altitude_source="array_track"', "aircraft.plan.0.flare_height_m=4.0"]
-    try:
-        sc = load_scenario(URBAN, ["output.rerun=false", *overrides])
-        sim = Simulation(sc)
-    except UserError as err:
-        if "writes no agl_array_track_m column" in str(err):
-            pytest.skip("the runs write no agl_array_track_m / vz_array_track_mps yet (the array tracker, "
-                        "flightsim/estimators/track.py): enabled once they do")
-        raise
-    list(sim.frames())
-    from flightsim.sinks.summary import landing
+@pytest.mark.parametrize("source", ["truth", "single", "single_track"])
+def test_urban_descent_on_each_single_antenna_source(source):
+    """2.5 m/s from 45 m over the street, flaring below 4 m. The truth touches down at 0.32 m/s, the raw single
+    antenna at 0.60 m/s: below 22 m the street is the nearest surface in its beam, so the flare reads it. Its
+    track does not land: while the single antenna reads the nearest roof edge (21-25 m from 40 m down to 22 m,
+    the street's Doppler still -2.5 m/s) the track's heights are gated out and it runs on the Doppler from the
+    roof edge's height, 10 m low; it flares at 12.5 m believing 3.4 m, and 22 s in is still 7.5 m above the
+    street, sinking at the 0.3 m/s touchdown rate and reading -2.7 m."""
+    sim, rows = _urban(source, ["simulation.duration_s=22.0", "aircraft.initial.position_enu_m=[0.0,0.0,45.0]",
+                                f'aircraft.plan.0.altitude_source="{source}"', "aircraft.plan.0.flare_height_m=4.0"])
+    block = landing(sim)
+    if source == "single_track":
+        assert block is None and sim.state.end_reason == "duration"
+        last = rows[-1]
+        assert last["agl_true_m"] > 5.0 and last["agl_single_track_m"] < 0.0 and last["vz_true_mps"] > -0.5
+        flare = next(r for r in rows if r["agl_single_track_m"] < 4.0)
+        assert flare["agl_true_m"] > 10.0
+    else:
+        assert block["contact"] == "touchdown" and block["hit"] == "street" and not block["hard_landing"]
+        assert -1.0 < block["vertical_speed_mps"] < -0.2 and 16.0 < block["time_s"] < 20.0
 
+
+def test_array_track_lands_in_the_street():
+    """The tracked array follows the street under the quad (the roof edges, 20 m to either side, outside its
+    nadir beam): a descent from 30 m flaring below 4 m touches down in it softly, as the truth does (0.34 m/s
+    from 100 m in the full run, the scenario file's comments)."""
+    sc = load_scenario(URBAN, ["output.rerun=false", "processing.n_rays=2048", "simulation.duration_s=16.0",
+                               "aircraft.initial.position_enu_m=[0.0,0.0,30.0]",
+                               'aircraft.plan.0.altitude_source="array_track"', "aircraft.plan.0.flare_height_m=4.0"])
+    sim = Simulation(sc)
+    list(sim.frames())
     block = landing(sim)
     assert block["contact"] == "touchdown" and block["hit"] == "street" and not block["hard_landing"]
-    assert block["vertical_speed_mps"] > -1.0
+    assert -1.0 < block["vertical_speed_mps"] < -0.2 and block["distance_from_planned_m"] < 0.5
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", range(1, 9))
 def test_single_antenna_descents_over_flat_ground_touch_down_softly_for_any_seed(seed):
-    _, landing, _ = fly_run(descent_data("single", seed=seed))
-    assert landing["contact"] == "touchdown" and -1.0 < landing["vertical_speed_mps"] < -0.2
+    _, block, _ = fly_run(descent_data("single", seed=seed))
+    assert block["contact"] == "touchdown" and -1.0 < block["vertical_speed_mps"] < -0.2
 
 
 @pytest.mark.slow
