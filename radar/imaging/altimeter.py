@@ -2,7 +2,8 @@
 nadir, and what one antenna of the array measures on its own.
 
 - :func:`array_altitude` -> :class:`AltitudeEstimate`: the first strong return of the beam steered along
-  true nadir (pitch and roll from the attitude given from outside, a (3, 3) body-to-scene rotation), each
+  true nadir (pitch and roll from the attitude given from outside, a (3, 3) body-to-scene rotation), or, over
+  a sloping plane of known normal, along the foot of the perpendicular with the range made vertical, each
   candidate return checked by its direction (one-source 2-D MUSIC on its peak bin) or, in track mode, by a
   gate about the predicted altitude; measured on up and down ramps separately so that Doppler cancels (and
   gives the radial velocity, m/s, > 0 closing). A surface's edge is refined by a maximum-likelihood fit
@@ -18,7 +19,7 @@ Doppler signs: docs/conventions.md.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -32,23 +33,31 @@ from radar.imaging.cube import RangeCube
 
 @dataclass(frozen=True)
 class AltitudeEstimate:
-    """The array altimeter's output: ``altitude_m`` along true nadir (NaN when nothing strong was seen),
-    ``range_m`` the nadir beam's first-return range, ``discrete`` whether that return was point-like,
-    ``nadir_body`` (3,) the steering direction, and from a triangle's up and down ramps
-    ``radial_velocity_m_s`` of that return (> 0 closing; NaN with ramps of one direction only)."""
+    """The array altimeter's output: ``altitude_m`` the vertical distance to the ground below (NaN when
+    nothing strong was seen), ``range_m`` the steered beam's first-return range, ``discrete`` whether that
+    return was point-like, ``nadir_body`` (3,) the steering direction (true nadir, or the foot of the
+    perpendicular onto ``ground_normal``), and from a triangle's up and down ramps ``radial_velocity_m_s`` of
+    that return along the steering direction (> 0 closing; NaN with ramps of one direction only).
+    ``direction_body`` (3,) is the accepted return's one-source direction (NaN where it was not estimated:
+    a ULA, or no return); ``ground_normal`` the scene's upward unit normal the range was made vertical with
+    (None along nadir, where ``altitude_m`` is ``range_m``)."""
 
     altitude_m: float
     range_m: float
     discrete: bool
     nadir_body: np.ndarray
     radial_velocity_m_s: float = float("nan")
+    direction_body: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
+    ground_normal: np.ndarray | None = None
 
 
 def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: str | None = "hann",
                    threshold_db: float = 20.0, min_rho: float = 0.3, nadir_tolerance_rad: float | None = None,
                    max_candidates: int = 10, edge_fit: str = "flat", track_m: float | None = None,
-                   track_gate_m: float | None = None, track_tolerance_rad: float | None = None) -> AltitudeEstimate:
-    """Leading edge of the first strong return along true nadir (beam steered for pitch and roll).
+                   track_gate_m: float | None = None, track_tolerance_rad: float | None = None,
+                   ground_normal=None) -> AltitudeEstimate:
+    """Leading edge of the first strong return along true nadir (beam steered for pitch and roll), or along the
+    foot of the perpendicular onto a sloping ground plane, made vertical.
 
     The range along the vertical is the altitude above the first surface directly below (the truth
     ``agl_true_m`` of docs/conventions.md). A small array's beam is wide (a 3 x 3 URA's main lobe reaches
@@ -81,6 +90,29 @@ def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: 
     ``track_tolerance_rad`` (default twice the nadir tolerance) is then accepted: the search of an
     altimeter in track mode. Without a track (the first frame, or after a lost one) only the nadir
     tolerance decides.
+
+    Sloping ground (``ground_normal``, the scene's upward normal n of the plane below, e.g. carried from
+    :func:`radar.imaging.fit_plane_model`): the first return of a plane comes from the foot of the
+    perpendicular from the antenna a, p = a - D n, at range D, wherever the beam points as long as the foot
+    is inside it; along true nadir the range is the point straight below, at D / |n_z|. The vertical distance
+    from a to the plane through p with normal n is n . (a - p) / |n_z| = D / |n_z|, so over a plane of slope
+    theta (|n_z| = cos theta) the nadir beam's leading edge follows h cos theta while the truth is h. With
+    ``ground_normal`` the beam is steered at the foot, f = -n in the body frame, the candidates are checked
+    against f as they are against nadir otherwise, ``range_m`` is D and ``altitude_m`` is D / |n_z|;
+    ``track_m`` is still an altitude (the gate compares the range with track_m |n_z|), the radial velocity
+    is along f, and the flat-surface edge fit, whose plane is perpendicular to the beam's axis, fits the
+    sloping plane itself. Why steer at the foot rather than divide the nadir beam's range: over a 30 deg plane the foot
+    lies at the edge of a 3 x 3 URA's nadir beam, where speckle makes that beam's leading edge start late in
+    some frames (tilted_ground at 30 deg, the true normal given: the nadir range over cos theta errs +1.8 %
+    on average, median -0.4 %, 9 % RMS; steered at the foot +0.4 %, 2.8 % RMS). Nor the return's own
+    direction, h = R / cos alpha with alpha its one-source direction off nadir: the leading-edge bin holds a
+    disc of directions about the foot (angular radius sqrt(2 w / R) for a kernel width w, 15 deg at 35 m),
+    weighted towards boresight by the element pattern: over a 30 deg plane alpha scatters by 10 deg about a
+    mean 4-5 deg short of the foot's, so h = R / cos alpha errs 11 % RMS per frame on the leading-edge bin
+    (mean -0.3 % on that run, by the cancelling of large errors) and -7 % on average on the peak bin.
+    Only n's inclination enters the conversion: d(1/cos theta)/d theta = tan theta / cos theta, 0.67 per
+    radian at 30 deg, so a 1 deg error in the slope there is a 1.2 % error in the altitude. Without it the
+    altitude is the nadir range, bit for bit.
     """
     from radar.doa import music_2d
 
@@ -88,7 +120,17 @@ def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: 
         raise ConfigError(f"edge_fit: must be 'flat' or 'step', got {edge_fit!r}")
 
     rot = body_to_scene() if rotation is None else np.asarray(rotation, dtype=float)
-    nadir = true_nadir_body(rot)
+    normal = None
+    if ground_normal is None:
+        nadir = true_nadir_body(rot)
+    else:
+        normal = np.asarray(ground_normal, dtype=float)
+        normal = normal / np.linalg.norm(normal) * (1.0 if normal[2] >= 0 else -1.0)
+        if normal[2] < 1e-3:
+            raise ConfigError(f"ground_normal: a ground plane's normal must point up, got {ground_normal!r}")
+        nadir = rot.T @ -normal  # the foot of the perpendicular, body frame: the beam's axis from here on
+        if track_m is not None:
+            track_m = track_m * normal[2]  # the foot's range where the track predicts the altitude
     power, rho = beam_profiles(cube, array, nadir[None], taper)
     floor = noise_floor(power)
     check_doa = not isinstance(array, ULA) and array.n_elements >= 3
@@ -110,16 +152,20 @@ def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: 
         if peak[0] < 0:
             break
         accept = True
+        d = np.full(3, np.nan)
         if check_doa:
             d = music_2d(cube.snapshots(int(peak[0])), array, 1, return_directions=True)[0]
             off = float(np.arccos(np.clip(d @ nadir, -1, 1)))
             accept = off <= nadir_tolerance_rad or (tracking and abs(rng[0] - track_m) <= gate and off <= track_tol)
         if accept:
-            return _doppler_split(cube, array, nadir, taper, threshold_db, min_rho, floor, rng[0], disc[0],
-                                  int(peak[0]), p[0] > 0, edge_fit == "flat")
+            est = _doppler_split(cube, array, nadir, taper, threshold_db, min_rho, floor, rng[0], disc[0],
+                                 int(peak[0]), p[0] > 0, edge_fit == "flat")
+            if normal is None:
+                return replace(est, direction_body=d)
+            return replace(est, altitude_m=est.range_m / normal[2], direction_body=d, ground_normal=normal)
         lo, hi = max(0, peak[0] - half), peak[0] + half + 1
         p[0, lo:hi] = 0.0
-    return AltitudeEstimate(float("nan"), float("nan"), False, nadir)
+    return AltitudeEstimate(float("nan"), float("nan"), False, nadir, ground_normal=normal)
 
 
 def _doppler_split(cube, array, nadir, taper, threshold_db, min_rho, floor, rng, disc, peak,

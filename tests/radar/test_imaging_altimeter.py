@@ -148,3 +148,60 @@ def test_track_gate_accepts_an_off_nadir_return_only_where_the_track_predicts_it
     assert tracked == pytest.approx(20.0, abs=0.1)
     assert np.isnan(im.array_altitude(cube, ura, nadir_tolerance_rad=tol, track_m=25.0).altitude_m)
     assert np.isnan(im.array_altitude(cube_at(25.0), ura, nadir_tolerance_rad=tol, track_m=20.0).altitude_m)
+
+
+def _sloping_frame(seed, altitude_m, slope_deg, aspect_deg, pitch_deg, n_ramps=20, speed_m_s=10.0):
+    """One frame (20 ramps flying North at 10 m/s) over a uniform diffuse plane of slope ``slope_deg``
+    (constant sigma0, fully developed speckle, 20 dB per-sample SNR), ``altitude_m`` straight below the
+    array: its foot lies ``slope_deg`` off nadir at altitude_m cos(slope)."""
+    from radar.synthesis import beat_signal
+
+    pat = CosinePowerPattern(4.0)
+    ura = URA(3, 3, element_pattern=pat)
+    rot = body_to_scene(0.0, np.radians(pitch_deg), 0.0)
+    t, a = np.radians(slope_deg), np.radians(aspect_deg)
+    normal = np.array([np.sin(t) * np.sin(a), np.sin(t) * np.cos(a), np.cos(t)])
+    rng = np.random.default_rng(300 + seed)
+    paths = scenes.plane_scatterer_paths(ura, rot, altitude_m, 20000, rng, max_off_nadir_rad=np.radians(60.0),
+                                         element_pattern=pat, normal_scene=normal,
+                                         velocity_scene=(0.0, speed_m_s, 0.0))
+    noise = np.sum(np.abs(paths.amplitude[paths.element == 0]) ** 2) / 100
+    x = beat_signal(FAR, paths, n_ramps=n_ramps)
+    x = x + (rng.standard_normal(x.shape) + 1j * rng.standard_normal(x.shape)) * np.sqrt(noise / 2)
+    return ura, rot, normal, im.range_cube(x, FAR)
+
+
+@pytest.mark.parametrize("seed, altitude_m, pitch_deg", [(0, 20.0, 0.0), (1, 40.0, 0.0), (2, 40.0, 10.0)])
+def test_sloping_plane_30_deg_vertical_altitude_against_the_closed_form(seed, altitude_m, pitch_deg):
+    """Over a plane of slope 30 deg the nadir beam's leading edge is the foot of the perpendicular, at
+    h cos 30 deg (2.7 m short at 20 m, 5.4 m at 40 m); steered at the foot and divided by |n_z| it is the
+    vertical h. 1 % of h (0.2-0.4 m) is under a fifth of the correction h (1 - cos 30 deg): a correction off
+    by a factor of two (h cos 30 deg + 2 (h - h cos 30 deg), or half of it) misses it by 1.3-2.7 m. Measured
+    over 6 seeds each: the vertical within 0.4 % of h at 20 m, 0.3 % at 40 m (level or pitched 10 deg);
+    along nadir 11-13 % short, or off elsewhere when the foot's return fails the nadir tolerance."""
+    ura, rot, normal, cube = _sloping_frame(seed, altitude_m, 30.0, 250.0, pitch_deg)
+    along_nadir = im.array_altitude(cube, ura, rot)
+    est = im.array_altitude(cube, ura, rot, ground_normal=normal)
+    cos_t = np.cos(np.radians(30.0))
+    correction = altitude_m * (1 - cos_t)
+    assert along_nadir.altitude_m < altitude_m - 0.75 * correction  # the foot's range, about h cos 30 deg
+    assert along_nadir.ground_normal is None and along_nadir.altitude_m == along_nadir.range_m
+    # the conversion is the closed form D / |n_z|: the vertical distance n . (a - p) / |n_z| to the plane
+    # through the foot p = a - D n
+    assert est.range_m == pytest.approx(altitude_m * cos_t, abs=0.01 * altitude_m)
+    assert est.altitude_m == pytest.approx(est.range_m / cos_t, rel=1e-12)
+    assert abs(est.altitude_m - altitude_m) < 0.01 * altitude_m < 0.2 * correction
+    np.testing.assert_allclose(rot @ est.nadir_body, -normal, atol=1e-12)  # steered at the foot
+    np.testing.assert_allclose(est.ground_normal, normal, atol=1e-12)
+
+
+def test_ground_normal_straight_up_is_the_nadir_estimate_bit_for_bit():
+    ura, rot, _, cube = _sloping_frame(3, 30.0, 0.0, 0.0, 10.0)
+    nadir = im.array_altitude(cube, ura, rot, track_m=30.0)
+    level = im.array_altitude(cube, ura, rot, track_m=30.0, ground_normal=(0.0, 0.0, 2.0))
+    assert level.altitude_m == nadir.altitude_m and level.range_m == nadir.range_m
+    assert level.radial_velocity_m_s == nadir.radial_velocity_m_s
+    np.testing.assert_array_equal(level.direction_body, nadir.direction_body)
+    assert np.all(np.isfinite(nadir.direction_body))
+    with pytest.raises(ConfigError, match=r"^ground_normal"):
+        im.array_altitude(cube, ura, rot, ground_normal=(1.0, 0.0, 0.0))

@@ -54,6 +54,22 @@ def test_plane_tilted_10_deg_inclination_within_half_a_degree(seed, altitude_m, 
     assert im.array_altitude(cube, ura, rot).altitude_m == pytest.approx(altitude_m * np.cos(tilt), abs=0.1)
 
 
+@pytest.mark.parametrize("seed, altitude_m, pitch_deg", [(1, 20.0, 0.0), (2, 50.0, 15.0)])
+def test_plane_tilted_30_deg_fitted_normal_makes_the_array_altitude_vertical(seed, altitude_m, pitch_deg):
+    # the fitted plane's normal turns the foot's range D = h cos 30 deg into the vertical D / cos 30 deg: the
+    # closed form h within 1 % (0.2 m at 20 m, a fifth of the 2.7 m correction; measured 0.02 % and 0.01 %,
+    # and under 0.1 % at 30 and 40 m); the nadir beam alone reads 1-9 % short on these frames
+    tilt, aspect = np.radians(30.0), np.radians(250.0)
+    ura, rot, cube = _tilted_plane_cube(seed, tilt, aspect, altitude_m, np.radians(pitch_deg), max_off_deg=60.0)
+    fit = im.ground_inclination(cube, ura, rot)
+    assert np.degrees(abs(fit.slope_rad - tilt)) < 0.5
+    est = im.array_altitude(cube, ura, rot, ground_normal=fit.normal)
+    assert est.range_m == pytest.approx(altitude_m * np.cos(tilt), rel=0.01)
+    assert est.altitude_m == pytest.approx(est.range_m / fit.normal[2], rel=1e-12)
+    assert est.altitude_m == pytest.approx(altitude_m, rel=0.01)
+    assert im.array_altitude(cube, ura, rot).altitude_m < altitude_m * (1 - 0.01)
+
+
 def _tilted_normal(tilt_rad, aspect_rad):
     return np.array([np.sin(tilt_rad) * np.sin(aspect_rad), np.sin(tilt_rad) * np.cos(aspect_rad), np.cos(tilt_rad)])
 
