@@ -1,6 +1,8 @@
 """The array altimeter: the leading edge of the first strong return along true nadir, the beam steered by
 the attitude estimate (radar.imaging.array_altitude), and its vertical speed from the nadir return's
-Doppler; optionally carried by a track of its own recent estimates (``processing.array_track``)."""
+Doppler; optionally carried by a track of its own recent estimates (``processing.array_track``). Over sloping
+ground the range is made vertical with the plane the estimator carries (flightsim.estimators.inclination
+.GroundPlane): the beam steered at the plane's foot, the range divided by the cosine of its slope."""
 
 from __future__ import annotations
 
@@ -11,6 +13,7 @@ import math
 import numpy as np
 
 from flightsim.estimators.base import Estimator, Measurement, Output, flag
+from flightsim.estimators.inclination import GroundPlane, fit_ground_plane
 from flightsim.estimators.single import vertical_speed
 from radar.frames import true_nadir_body
 from radar.imaging import array_altitude, beam_profiles, noise_floor
@@ -46,12 +49,23 @@ class ArrayTrack:
 
 class ArrayAltimeter(Estimator):
     """``agl_array_m`` (against agl_true_m), its ``agl_array_valid`` flag and ``vz_array_mps``; NaN without a
-    receive array. Its products (the array's cube, the estimate) feed the obstacle and inclination
-    estimators and the recording's range-time and DOA views."""
+    receive array. Its products feed the obstacle and inclination estimators and the recording's range-time and
+    DOA views: the array's cube, ``array_estimate`` the nadir beam's estimate (its altitude the nadir range,
+    the level ground the obstacle classes are measured from, and its range-time row), ``array_vertical`` the
+    estimate the row reports, and ``ground_plane_fit`` on the frames that fit the plane.
+
+    Sloping ground: the nadir beam's first return over a plane of slope theta is the foot of the
+    perpendicular, at h cos theta (13 % short at 30 deg). When the carried :class:`GroundPlane` has a normal
+    here, the estimate is re-measured along the foot and made vertical (radar.imaging.array_altitude with
+    ``ground_normal``), and taken when it agrees with the nadir beam's (whose first return lies between the
+    foot's range D and the vertical D / cos theta, within two range kernels: a closer return along the foot is
+    something else than the plane); its vertical speed then comes from the radial velocity along the foot.
+    Over level ground no plane is carried and the estimate is the nadir beam's, bit for bit."""
 
     name = "array"
     outputs = (
-        Output("agl_array_m", "m", "array altimeter along true nadir (NaN when invalid)", truth="agl_true_m",
+        Output("agl_array_m", "m", "array altimeter: vertical distance to the ground below (NaN when invalid)",
+               truth="agl_true_m",
                quantity="agl", plot="plots/agl/array"),
         flag("agl_array_valid", description="array estimate valid"),
         Output("vz_array_mps", "m/s", truth="vz_true_mps", quantity="vz", plot="plots/vz/array"),
@@ -61,6 +75,8 @@ class ArrayAltimeter(Estimator):
     def __init__(self, setup):
         super().__init__(setup)
         self.track = ArrayTrack(setup.frame_dt_s)
+        # a fit every frame when the inclination estimator makes one anyway (it takes this one)
+        self.plane = GroundPlane(setup.frame_dt_s, 1 if setup.processing.inclination else GroundPlane.EVERY)
 
     def measure(self, inputs):
         s, p = self.setup, self.setup.processing
@@ -86,18 +102,34 @@ class ArrayAltimeter(Estimator):
                                 s.half_beam_rad))
         t = float(inputs.state.time_s)
         track = self.track.predict_m(t) if p.array_track else None
-        est = array_altitude(cube, s.array, rotation=r_est, threshold_db=threshold, min_rho=p.min_rho,
-                             nadir_tolerance_rad=tol, max_candidates=p.max_candidates, edge_fit=p.array_edge_fit,
-                             track_m=track)
-        ok = bool(np.isfinite(est.altitude_m))
-        agl = float(est.altitude_m) if ok else math.nan
-        v_r = est.radial_velocity_m_s if abs(est.radial_velocity_m_s) <= p.max_radial_speed_m_s else math.nan
-        vz = vertical_speed(v_r, _NADIR_SCENE, inputs.velocity_m_s) if ok else math.nan
+        xy = inputs.antenna_m[:2]
+        kw = dict(rotation=r_est, threshold_db=threshold, min_rho=p.min_rho, nadir_tolerance_rad=tol,
+                  max_candidates=p.max_candidates, edge_fit=p.array_edge_fit, track_m=track)
+        est = array_altitude(cube, s.array, **kw)
+        self.plane.note_direction(r_est @ est.direction_body)
+        products = {}
+        gate = 2.0 * cube.kernel_width_m
+        if self.plane.wants_fit(inputs.index, xy):
+            fit = products["ground_plane_fit"] = fit_ground_plane(cube, s.array, inputs)
+            self.plane.add(inputs.index, xy, fit, est.range_m, gate)
+        vertical = est
+        carried = self.plane.normal(xy)
+        if carried is not None:
+            foot = array_altitude(cube, s.array, **kw, ground_normal=carried)
+            if np.isfinite(foot.altitude_m) and (not np.isfinite(est.range_m)
+                                                 or foot.range_m - gate <= est.range_m <= foot.altitude_m + gate):
+                vertical = foot
+        ok = bool(np.isfinite(vertical.altitude_m))
+        agl = float(vertical.altitude_m) if ok else math.nan
+        v_r = vertical.radial_velocity_m_s
+        v_r = v_r if abs(v_r) <= p.max_radial_speed_m_s else math.nan
+        look = _NADIR_SCENE if vertical.ground_normal is None else -vertical.ground_normal
+        vz = vertical_speed(v_r, look, inputs.velocity_m_s) if ok else math.nan
         if ok:
             self.track.add(t, agl, vz)
         power, _ = beam_profiles(cube, s.array, est.nadir_body[None])
         return Measurement({"agl_array_m": agl, "agl_array_valid": ok, "vz_array_mps": vz,
                             "vz_array_valid": bool(math.isfinite(vz))},
-                           {"array_cube": cube, "array_estimate": est,
+                           {"array_cube": cube, "array_estimate": est, "array_vertical": vertical,
                             "range_time_row": 10 * np.log10(np.maximum(power[0], 1e-30)),
-                            "range_axis_m": cube.range_m})
+                            "range_axis_m": cube.range_m, **products})
