@@ -21,6 +21,9 @@ From the beat signals of every receive element over a frame's ramps, (elements, 
    direction, and measured on up and down ramps separately so that Doppler cancels (and gives the radial
    velocity). A surface's edge is refined by a maximum-likelihood fit (exponential speckle statistics) of the
    profile a level plane gives in that beam (:func:`flat_surface_profile`), which holds on a single look.
+   Given a ground plane's normal (``ground_normal``, fitted by :func:`ground_inclination`), the beam is
+   steered at the plane's foot instead and the range divided by the normal's vertical component: the
+   vertical height on a slope.
 5. :func:`discrete_returns` (:mod:`radar.imaging.obstacles`): the strong peaks of the element-averaged range
    profile, each located in direction by 2-D MUSIC or ESPRIT on its range bin's snapshots, then classified
    ground or obstacle by its height above the ground the array altimeter measured.
