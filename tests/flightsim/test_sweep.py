@@ -442,3 +442,33 @@ def test_a_bad_scheduler_address_is_a_one_line_error(tmp_path, capsys):
     assert main(["sweep", str(GRID), "--out", str(tmp_path / "o"), "--scheduler", "no-such-scheduler.json"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--scheduler no-such-scheduler.json: cannot connect" in err
+
+
+def _listening_hosts(port: int) -> set[str]:
+    """The local addresses of the TCP sockets listening on ``port`` (from /proc/net/tcp and tcp6)."""
+    hosts = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        try:
+            lines = open(table).read().splitlines()[1:]
+        except OSError:
+            continue
+        for line in lines:
+            local, state = line.split()[1], line.split()[3]
+            addr, hexport = local.split(":")
+            if state == "0A" and int(hexport, 16) == port:  # LISTEN
+                hosts.add("127.0.0.1" if addr == "0100007F" else "::1" if addr.endswith("01000000") else addr)
+    return hosts
+
+
+def test_a_local_cluster_listens_on_the_loopback_interface_only():
+    from urllib.parse import urlparse
+
+    from flightsim.sweep import dask_client
+
+    if not os.path.exists("/proc/net/tcp"):
+        pytest.skip("no /proc/net/tcp to read the listening sockets from")
+    with dask_client(1) as client:
+        ports = [urlparse(client.scheduler.address).port, urlparse(client.dashboard_link).port]
+        ports += [urlparse(w).port for w in client.scheduler_info()["workers"]]
+        for port in ports:
+            assert _listening_hosts(port) == {"127.0.0.1"}, port
