@@ -36,9 +36,9 @@ def test_multirotor_descends_from_100_m_and_touches_down_at_the_commanded_rate(a
     assert log.end_reason == "touchdown"
     first = int(np.argmax(log["wow"] > 0))
     assert log["up_m"][0] == pytest.approx(100.0)
-    assert -log["v_up_m_s"][first] == pytest.approx(rate, rel=0.10)
+    assert -log["v_up_m_s"][first] == pytest.approx(rate, rel=0.10, abs=0)
     # hover throttle: 1.5 kg on 4 x 9 N, m g / (4 T_max) = 0.41; the F450 example also hovers at 0.41
-    assert log["throttle"][100] == pytest.approx(0.41, rel=0.02)
+    assert log["throttle"][100] == pytest.approx(0.41, rel=0.02, abs=0)
 
 
 def test_multirotor_translates_and_holds():
@@ -94,7 +94,7 @@ def test_on_a_10_degree_slope_fcl_decides_which_gear_touches_first():
     uphill = gear[:, 1] < 0.0  # body y is east at yaw 0; the ground rises towards west
     assert t[uphill].max() < t[~uphill].min()
     gap = t[~uphill].min() - t[uphill].max()
-    assert gap == pytest.approx(2 * 0.12 * math.tan(slope) / rate, rel=0.2)
+    assert gap == pytest.approx(2 * 0.12 * math.tan(slope) / rate, rel=0.2, abs=0)
 
 
 def test_pitch_and_bank_steps_for_doppler_studies():
@@ -118,7 +118,7 @@ def test_climb_at_the_commanded_rate_to_an_altitude():
               record_every=6)
     climb = log["segment"] == 1
     mid = climb & (log["up_m"] > 3040.0) & (log["up_m"] < 3110.0)
-    assert np.mean(log["v_up_m_s"][mid]) == pytest.approx(2.0, rel=0.1)
+    assert np.mean(log["v_up_m_s"][mid]) == pytest.approx(2.0, rel=0.1, abs=0)
     assert log["up_m"][-1] == pytest.approx(3150.0, abs=3.0)
 
 

@@ -30,7 +30,7 @@ def test_budget_json_keys_and_numbers(capsys):
 
 def test_budget_landing_and_bench(capsys):
     doc = _json(capsys, "--radar", "landing_paper")
-    assert doc["beat_hz_per_m"] == pytest.approx(800.0, rel=1e-3)
+    assert doc["beat_hz_per_m"] == pytest.approx(800.0, rel=1e-3, abs=0)
     assert max(r["altitude_m"] for r in doc["snr"]) == pytest.approx(doc["max_unambiguous_range_m"])
     doc = _json(capsys, "--radar", "mars_bench")
     assert doc["fft_bin_range_m"] == pytest.approx(0.146, abs=0.001)
@@ -60,7 +60,7 @@ def test_budget_from_toml_with_overrides(tmp_path, capsys):
                  'installation_delay_m = 1.5\n')
     radar = load_radar_file(g)
     assert radar.budget.rx_gain_dbi == 10.0
-    assert radar.fmcw.installation_delay_s == pytest.approx(1e-8, rel=1e-3)
+    assert radar.fmcw.installation_delay_s == pytest.approx(1e-8, rel=1e-3, abs=0)
 
 
 @pytest.mark.parametrize(

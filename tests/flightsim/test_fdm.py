@@ -56,7 +56,7 @@ def test_raycast_agl_equals_jsbsim_agl_far_from_the_origin(d_m):
     tilt = dist / 3390e3
     assert np.allclose(h0 - terr, 3000.0 * tilt**2 / 2, atol=0.05)
     r = 3390e3  # local radius of curvature near 18 N, within 0.3 %
-    assert terr == pytest.approx(dist**2 / (2 * r), rel=0.01)
+    assert terr == pytest.approx(dist**2 / (2 * r), rel=0.01, abs=0)
 
 
 def test_enu_matches_jsbsim_from_start_neu_after_120_s():
@@ -78,10 +78,10 @@ def test_attitude_goes_to_the_scene_frame_through_ecef():
     s = fdm.initialize(InitialState((0.0, 50e3, 3000.0), heading_rad=0.0, airspeed_m_s=58.0))
     local_pitch = fdm["attitude/theta-rad"]
     tilt = 50e3 / 3390e3
-    assert s.pitch_rad - local_pitch == pytest.approx(-tilt, rel=0.02)
+    assert s.pitch_rad - local_pitch == pytest.approx(-tilt, rel=0.02, abs=0)
     # the initial velocity is horizontal in the scene, so it climbs by d/R in JSBSim's local frame
     assert abs(s.velocity_enu_m_s[2]) < 1e-6
-    assert fdm["flight-path/gamma-rad"] == pytest.approx(tilt, rel=0.02)
+    assert fdm["flight-path/gamma-rad"] == pytest.approx(tilt, rel=0.02, abs=0)
 
 
 def test_divergence_raises_a_dedicated_error():
@@ -152,7 +152,7 @@ def test_fly_50_km_over_a_flat_scene_on_mars():
     # the scene's ground is 50 km out 368 m above the ellipsoid: the aircraft holding scene altitude climbs
     d = math.hypot(log["east_m"][-1], log["north_m"][-1])
     climb = log["altitude_geodetic_m"][-1] - log["up_m"][-1]
-    assert climb == pytest.approx(d**2 / (2 * 3390e3), rel=0.01)
+    assert climb == pytest.approx(d**2 / (2 * 3390e3), rel=0.01, abs=0)
 
 
 def test_an_aircraft_file_that_asks_for_a_jsbsim_log_leaves_none_behind(tmp_path, monkeypatch):

@@ -23,9 +23,9 @@ def test_all_registered_and_no_failing_claim(results, tmp_path):
 def test_fig5_crossings(results):
     cols = results["mars_fig5"][1].columns
     i = np.argmin(abs(cols["modulation_hz"] - 68.75))
-    assert cols["max_beat_3km_hz"][i] == pytest.approx(200e3, rel=0.01)
+    assert cols["max_beat_3km_hz"][i] == pytest.approx(200e3, rel=0.01, abs=0)
     i = np.argmin(abs(cols["modulation_hz"] - 20.0))
-    assert cols["max_beat_10km_hz"][i] == pytest.approx(193.7e3, rel=1e-3)
+    assert cols["max_beat_10km_hz"][i] == pytest.approx(193.7e3, rel=1e-3, abs=0)
 
 
 def test_fig6_resolution(results):

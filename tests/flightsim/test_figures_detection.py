@@ -78,7 +78,7 @@ def test_mars_bench_coupling_wins_without_highpass_and_highpass_restores_10_m():
     rng = np.random.default_rng(16)
     p = fd.bench_params()
     spur_hz = p.slope_hz_per_s * 2 * fd.BENCH_COUPLING_M / fd.C
-    assert spur_hz == pytest.approx(4000, rel=0.01)  # the paper's ~4 kHz spur
+    assert spur_hz == pytest.approx(4000, rel=0.01, abs=0)  # the paper's ~4 kHz spur
     no_hp = fd.bench_ranges([10.0], rng, highpass=False, frames=3)
     with_hp = fd.bench_ranges([10.0, 5.0, 24.0], rng, highpass=True, frames=3)
     spur_range = p.range_from_beat_m(spur_hz)

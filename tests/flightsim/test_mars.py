@@ -35,7 +35,7 @@ def test_mars_gravity_matches_j2_formula(lat_deg):
     assert 3.70 <= g_eff <= 3.74
     assert centrifugal_m_s2(MARS, math.radians(lat_deg), 0.0) == pytest.approx(
         7.0882181e-5**2 * 3396.2e3 * math.cos(math.radians(lat_deg)), rel=5e-3
-    )
+    , abs=0)
 
 
 def test_mars_gravity_value_at_reference_latitude():
@@ -82,11 +82,11 @@ def test_mars_airplane_holds_3_km_for_120_s():
     lift_n = abs(fdm["forces/fwz-aero-lbs"]) * LBF_N  # wind-axis z force: the lift
     cl = lift_n / (s.qbar_pa * 1.0)
     assert 0.6 < cl <= 1.2
-    assert cl == pytest.approx(4.2 * 3.71 / s.qbar_pa, rel=0.05)
+    assert cl == pytest.approx(4.2 * 3.71 / s.qbar_pa, rel=0.05, abs=0)
     # Mach with the Mars speed of sound (JSBSim's atmosphere/a-fps stays at Earth's 340 m/s)
     a_mars = float(speed_of_sound_m_s(MARS, s.temperature_k))
     assert 235.0 < a_mars < 245.0
-    assert s.mach == pytest.approx(s.airspeed_m_s / a_mars, rel=1e-9)
+    assert s.mach == pytest.approx(s.airspeed_m_s / a_mars, rel=1e-9, abs=0)
     assert s.mach < 0.7
     assert fdm["velocities/mach"] < 0.8 * s.mach
     # Reynolds number on the 0.417 m chord: about 2.3e4
@@ -100,14 +100,14 @@ def test_mars_glider_glides_at_its_polar_sink_rate():
     log = fly(fdm, [Glide(60.0, 56.0, 0.0)], record_every=12)
     late = log["time_s"] > 40.0
     v = np.mean(log["airspeed_m_s"][late])
-    assert v == pytest.approx(56.0, rel=0.02)
+    assert v == pytest.approx(56.0, rel=0.02, abs=0)
     sink = -np.mean(log["v_up_m_s"][late])
     # polar CD = 0.035 + 0.069 CL^2 at the glide's CL (about 0.75): L/D about 10, sink = V / (L/D)
     qbar = np.mean(log["qbar_pa"][late])
     cl = 4.0 * 3.71 / qbar
     ld = cl / (0.035 + 0.069 * cl**2)
     assert 8.0 < ld < 12.0
-    assert sink == pytest.approx(v / ld, rel=0.08)
+    assert sink == pytest.approx(v / ld, rel=0.08, abs=0)
 
 
 @pytest.mark.parametrize(("h_m", "v_m_s"), [(200.0, 50.0), (10000.0, 78.0)])

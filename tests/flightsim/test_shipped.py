@@ -107,8 +107,8 @@ def test_gust_frame_vertical_speed_is_the_mean_of_its_triangles(tmp_path):
     frame = float(np.sqrt(np.mean((vs - vz) ** 2)))
     got = summary["rmse"]["vz_single_triangles_mps"]
     assert got["truth"] == "vz_true_mps" and got["items"] == tri.size and got["frames"] == len(vz)
-    assert got["rmse"] == pytest.approx(per_tri, rel=1e-12)
-    assert summary["rmse"]["vz_single_mps"]["rmse"] == pytest.approx(frame, rel=1e-12)
+    assert got["rmse"] == pytest.approx(per_tri, rel=1e-12, abs=0)
+    assert summary["rmse"]["vz_single_mps"]["rmse"] == pytest.approx(frame, rel=1e-12, abs=0)
     assert 1.0 < per_tri < 2.0
     assert frame < 0.5 * per_tri
 
@@ -135,7 +135,7 @@ def test_sawtooth_gust_range_bias_is_vr_fc_over_s(tmp_path):
     -1, a factor of two 2 or 0.5. (A leading edge instead of the peak follows the beam's most-closing rim,
     not its boresight: slope 0.79.)"""
     a, fm = _sawtooth_frames(SAWTOOTH + ["simulation.duration_s=30.0"])
-    assert fm.shape == "sawtooth" and fm.carrier_hz / fm.slope_hz_per_s == pytest.approx(4.987, rel=1e-3)
+    assert fm.shape == "sawtooth" and fm.carrier_hz / fm.slope_hz_per_s == pytest.approx(4.987, rel=1e-3, abs=0)
     t, err, v_r = a.T
     assert np.all(np.isfinite(err)) and len(t) == 61
     pred = sawtooth_range_bias_m(v_r, fm)  # -v_r f_c / S

@@ -148,8 +148,8 @@ def test_grid_sweep_measures_the_requested_snr(grid_run):
         assert r["estimator"] in ("fft_parabolic_log_hann", "radar.detection.estimate_beat")
     # per-sample SNR 10 dB (N = 1024): sqrt(CRB) 0.033 m; -10 dB: 10 times that
     by_snr = {r["snr_db"]: r["range_crb_m"] for r in rows}
-    assert by_snr[10.0] == pytest.approx(0.0329, rel=0.02)
-    assert by_snr[-10.0] / by_snr[10.0] == pytest.approx(10.0, rel=1e-9)
+    assert by_snr[10.0] == pytest.approx(0.0329, rel=0.02, abs=0)
+    assert by_snr[-10.0] / by_snr[10.0] == pytest.approx(10.0, rel=1e-9, abs=0)
 
 
 def test_same_numbers_with_one_two_and_no_workers(grid_run, tmp_path):

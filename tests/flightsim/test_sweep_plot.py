@@ -75,7 +75,7 @@ def test_sweep_plot_prints_the_mean_and_t_interval_of_every_point(sweep_dir, cap
         want_n, want_mean, want_half = _expected(results, metric, shape, float(pitch))
         assert int(n) == want_n == 3
         assert float(mean) == pytest.approx(want_mean, rel=1e-5, abs=1e-12)
-        assert float(half) == pytest.approx(want_half, rel=1e-5)
+        assert float(half) == pytest.approx(want_half, rel=1e-5, abs=0)
         assert float(low) == pytest.approx(want_mean - want_half, rel=1e-5, abs=1e-5 * want_half)
         assert float(high) == pytest.approx(want_mean + want_half, rel=1e-5, abs=1e-5 * want_half)
     assert float(rows[2][4]) == pytest.approx(-25.2, abs=0.2)  # the sawtooth at +5 deg: -v_r f_c / S
@@ -94,9 +94,9 @@ def test_a_second_y_is_overlaid_and_a_metric_without_values_has_no_point(sweep_d
     # a sawtooth has no down ramp: its measured Doppler is NaN in every run, so the point has no run
     assert by_key[("sawtooth", 5.0, "doppler_hz")] == ["0", "nan", "-", "-", "-"]
     measured, closed = by_key[("triangle", 5.0, "doppler_hz")], by_key[("triangle", 5.0, "doppler_closed_form_hz")]
-    assert int(measured[0]) == 3 and float(measured[1]) == pytest.approx(float(closed[1]), rel=0.01)
+    assert int(measured[0]) == 3 and float(measured[1]) == pytest.approx(float(closed[1]), rel=0.01, abs=0)
     assert float(closed[1]) == pytest.approx(2 * 58.0 * math.sin(math.radians(5.0)) * 24.15e9 / 299_792_458.0,
-                                             rel=1e-5)
+                                             rel=1e-5, abs=0)
     assert _png_size(out) == (840, 540) and out.stat().st_size > 15_000
 
 
@@ -121,11 +121,11 @@ def test_only_ok_runs_count_and_a_point_of_one_run_has_no_interval(sweep_dir, tm
     edited = table.to_pylist()
     n, mean, _ = _expected(edited, "range_error_m", "triangle", 5.0)
     assert n == 1 and by_key[("triangle", 5.0)][0] == "1" and by_key[("triangle", 5.0)][2:] == ["-", "-", "-"]
-    assert float(by_key[("triangle", 5.0)][1]) == pytest.approx(mean, rel=1e-5)
+    assert float(by_key[("triangle", 5.0)][1]) == pytest.approx(mean, rel=1e-5, abs=0)
     n, mean, half = _expected(edited, "range_error_m", "sawtooth", 0.0)
     assert n == 2 and by_key[("sawtooth", 0.0)][0] == "2"
     assert float(by_key[("sawtooth", 0.0)][1]) == pytest.approx(mean, rel=1e-5, abs=1e-12)
-    assert float(by_key[("sawtooth", 0.0)][2]) == pytest.approx(half, rel=1e-5)  # t_{0.975, 1} = 12.7
+    assert float(by_key[("sawtooth", 0.0)][2]) == pytest.approx(half, rel=1e-5, abs=0)  # t_{0.975, 1} = 12.7
 
 
 def test_a_string_parameter_on_x_is_a_categorical_axis(sweep_dir, tmp_path, capsys):

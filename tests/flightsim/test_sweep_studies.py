@@ -34,7 +34,7 @@ def test_beat_snr_takes_an_explicit_received_power():
                        samples_per_ramp=1024)
     noise = noise_variance_w(radar, ReceiverParams(noise_figure_db=6.0, antenna_temperature_k=210.0))
     # T_sys = 210 + 290 (10^0.6 - 1) = 1073.4 K over 200 kHz: 2.96e-15 W
-    assert noise == pytest.approx(1.380649e-23 * (210 + 290 * (10**0.6 - 1)) * 200e3, rel=1e-12)
+    assert noise == pytest.approx(1.380649e-23 * (210 + 290 * (10**0.6 - 1)) * 200e3, rel=1e-12, abs=0)
     row = beat_snr({"power_w": 20 * noise, "trials": 8}, 2)
     assert row["snr_db_requested"] == pytest.approx(10 * math.log10(20), abs=1e-9)
     assert row["snr_db_measured"] == pytest.approx(row["snr_db_requested"], abs=0.25)
@@ -42,8 +42,8 @@ def test_beat_snr_takes_an_explicit_received_power():
 
 def test_beat_crb_is_the_closed_form():
     # 12 f_s^2 / ((2 pi)^2 SNR N (N^2 - 1)) for a real tone, half of it for a complex one
-    assert beat_crb_hz2(400e3, 10.0, 1024, "real") == pytest.approx(4.5296, rel=1e-4)
-    assert beat_crb_hz2(400e3, 10.0, 1024, "iq") == pytest.approx(4.5296 / 2, rel=1e-4)
+    assert beat_crb_hz2(400e3, 10.0, 1024, "real") == pytest.approx(4.5296, rel=1e-4, abs=0)
+    assert beat_crb_hz2(400e3, 10.0, 1024, "iq") == pytest.approx(4.5296 / 2, rel=1e-4, abs=0)
 
 
 def test_beat_snr_refuses_what_the_radar_cannot_measure():
@@ -118,8 +118,8 @@ def test_pitch_doppler_signs_hold_with_iq_samples_and_a_descent():
     # I/Q: the down ramp's beat is negative, the estimate its magnitude; descending at 3 m/s adds 3 cos(psi) closing
     row = pitch_doppler({"sampling": "iq", "pitch_deg": 5.0, "vertical_speed_m_s": -3.0, "trials": 8}, 4)
     v_r = V_H * math.sin(math.radians(5.0)) + 3.0 * math.cos(math.radians(5.0))
-    assert row["radial_velocity_closed_form_mps"] == pytest.approx(v_r, rel=1e-12)
-    assert row["doppler_hz"] == pytest.approx(2 * v_r * F_C / C, rel=0.005)
+    assert row["radial_velocity_closed_form_mps"] == pytest.approx(v_r, rel=1e-12, abs=0)
+    assert row["doppler_hz"] == pytest.approx(2 * v_r * F_C / C, rel=0.005, abs=0)
     assert abs(row["vz_error_mps"]) < 0.05
 
 

@@ -62,7 +62,7 @@ def test_the_measurement_noise_is_the_radars_predicted_accuracy():
     assert 0.4 < sigma_v < 0.7 and 0.2 < sigma_h < 0.25  # 0.53 m/s and 0.22 m at 30 dB
     # more SNR cannot beat the surface's floor; an array's coherent gain lowers only the CRB part
     assert measurement_sigmas(fm, 90.0, 2, 9, grid)[0] == pytest.approx(fm.range_resolution_m / math.sqrt(12),
-                                                                        rel=1e-6)
+                                                                        rel=1e-6, abs=0)
 
 
 def test_processing_tracker_overrides_the_defaults():

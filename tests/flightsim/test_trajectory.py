@@ -72,7 +72,7 @@ def test_geodetic_trajectory_file(tmp_path):
     traj = read_trajectory_csv(path, FRAME)
     assert np.allclose(traj.position_enu_m, enu, atol=1e-3)
     # level against the local vertical 20 km north: pitched by -d/R against the scene's axes
-    assert traj.euler_rad[0, 1] == pytest.approx(-20e3 / 3390e3, rel=0.02)
+    assert traj.euler_rad[0, 1] == pytest.approx(-20e3 / 3390e3, rel=0.02, abs=0)
 
 
 def test_bad_trajectory_files(tmp_path):

@@ -20,13 +20,13 @@ from radar.errors import ConfigError
 def test_gaussian_beam_half_power_and_two_way_angles():
     beam = GaussianBeam(32.0, math.radians(5.1))
     assert beam.peak_gain == pytest.approx(10**3.2)
-    assert beam.gain(math.radians(2.55)) == pytest.approx(beam.peak_gain / 2, rel=1e-12)
-    assert half_power_beamwidth_rad(beam) == pytest.approx(math.radians(5.1), rel=1e-9)
+    assert beam.gain(math.radians(2.55)) == pytest.approx(beam.peak_gain / 2, rel=1e-12, abs=0)
+    assert half_power_beamwidth_rad(beam) == pytest.approx(math.radians(5.1), rel=1e-9, abs=0)
     # two-way: G^2 halves where G is -1.5 dB, at Phi / (2 sqrt 2)
     psi2 = two_way_half_angle_rad(beam)
-    assert psi2 == pytest.approx(math.radians(5.1) / (2 * math.sqrt(2)), rel=1e-9)
-    assert beam.two_way_half_angle_rad == pytest.approx(psi2, rel=1e-9)
-    assert (beam.gain(psi2) / beam.peak_gain) ** 2 == pytest.approx(0.5, rel=1e-9)
+    assert psi2 == pytest.approx(math.radians(5.1) / (2 * math.sqrt(2)), rel=1e-9, abs=0)
+    assert beam.two_way_half_angle_rad == pytest.approx(psi2, rel=1e-9, abs=0)
+    assert (beam.gain(psi2) / beam.peak_gain) ** 2 == pytest.approx(0.5, rel=1e-9, abs=0)
     assert beam.gain(2.0) == 0.0  # nothing behind the antenna
 
 
@@ -36,7 +36,7 @@ def test_gaussian_gain_from_beamwidth_matches_integrated_directivity():
     # directivity = 4 pi / integral of the normalized pattern over the sphere
     psi = np.linspace(0, math.pi / 2, 200001)
     omega = np.trapezoid(beam.gain(psi) / beam.peak_gain * 2 * math.pi * np.sin(psi), psi)
-    assert 4 * math.pi / omega == pytest.approx(beam.peak_gain, rel=2e-3)
+    assert 4 * math.pi / omega == pytest.approx(beam.peak_gain, rel=2e-3, abs=0)
     # Table II: 5.1 deg is 32.0 dBi by Kraus, 31.5 dBi as a Gaussian beam; the paper prints 32 dBi
     assert 10 * math.log10(kraus_gain_from_beamwidth(phi)) == pytest.approx(32.0, abs=0.05)
     assert 10 * math.log10(gaussian_gain_from_beamwidth(phi)) == pytest.approx(31.46, abs=0.05)
@@ -48,11 +48,11 @@ def test_cos_n_pattern():
     assert pat.peak_gain == pytest.approx(10.0)  # 2 (n + 1): radiates into the front hemisphere
     psi = np.linspace(0, math.pi / 2, 100001)
     total = np.trapezoid(pat.gain(psi) * 2 * math.pi * np.sin(psi), psi)
-    assert total == pytest.approx(4 * math.pi, rel=1e-6)
+    assert total == pytest.approx(4 * math.pi, rel=1e-6, abs=0)
     hp = math.acos(2 ** (-1 / 4))
     assert pat.half_power_beamwidth_rad == pytest.approx(2 * hp)
-    assert half_power_beamwidth_rad(pat) == pytest.approx(2 * hp, rel=1e-9)
-    assert two_way_half_angle_rad(pat) == pytest.approx(pat.two_way_half_angle_rad, rel=1e-9)
+    assert half_power_beamwidth_rad(pat) == pytest.approx(2 * hp, rel=1e-9, abs=0)
+    assert two_way_half_angle_rad(pat) == pytest.approx(pat.two_way_half_angle_rad, rel=1e-9, abs=0)
     p2 = CosinePowerPattern.from_beamwidth(math.radians(40.0))
     assert p2.half_power_beamwidth_rad == pytest.approx(math.radians(40.0))
 
@@ -88,8 +88,8 @@ def test_two_way_cone_at_any_level_matches_the_gaussian_closed_form():
     beam = GaussianBeam(10.0, phi)
     for level in (3.0, 10.0, 24.0):
         psi = two_way_half_angle_rad(beam, beam, level_db=level)
-        assert psi == pytest.approx(phi * math.sqrt(level * math.log(10) / (80 * math.log(2))), rel=1e-9)
-        assert two_way_half_angle_rad(beam, level_db=level) == pytest.approx(psi, rel=1e-9)
+        assert psi == pytest.approx(phi * math.sqrt(level * math.log(10) / (80 * math.log(2))), rel=1e-9, abs=0)
+        assert two_way_half_angle_rad(beam, level_db=level) == pytest.approx(psi, rel=1e-9, abs=0)
     assert math.degrees(two_way_half_angle_rad(beam, beam, 24.0)) == pytest.approx(60.2, abs=0.1)
     with pytest.raises(ConfigError, match="level_db"):
         two_way_half_angle_rad(beam, level_db=-3.0)

@@ -23,7 +23,7 @@ def test_ula_positions_are_centred_at_half_wavelength_along_y():
     assert np.allclose(ula.positions_m[:, [0, 2]], 0)
     assert np.allclose(ula.phase_centre_m, 0)
     # 2 D^2 / lambda of 8 elements at lambda/2 and 4.3 GHz: 2 (3.5 lambda)^2 / lambda = 24.5 lambda
-    assert ula.far_field_distance_m == pytest.approx(24.5 * LAM, rel=1e-12)
+    assert ula.far_field_distance_m == pytest.approx(24.5 * LAM, rel=1e-12, abs=0)
     assert ula.far_field_distance_m == pytest.approx(1.708, abs=0.005)
 
 
@@ -109,7 +109,7 @@ def test_beamwidth_equals_brute_force_array_factor_for_2_to_32_elements(level_db
         edge = tt[i - 1] + (level_db - p_db[i - 1]) / (p_db[i] - p_db[i - 1]) * step
         assert ula.beamwidth_rad(level_db) == pytest.approx(2 * edge, abs=1e-7)
     # the large-M limit 0.886 lambda / (M Delta) for -3 dB
-    assert ULA(32).beamwidth_rad(-3.0) == pytest.approx(0.8859 * 2 / 32, rel=0.01)
+    assert ULA(32).beamwidth_rad(-3.0) == pytest.approx(0.8859 * 2 / 32, rel=0.01, abs=0)
 
 
 def test_steered_beamwidth_and_the_generic_cut_agree():
@@ -118,11 +118,11 @@ def test_steered_beamwidth_and_the_generic_cut_agree():
         for th0 in (0.0, np.radians(30.0)):
             d0 = ula.direction_from_theta(th0)
             cut = ula.beamwidth_cut_rad(-4.0, steer_direction=d0, cut_axis=[1, 0, 0])
-            assert cut == pytest.approx(ula.beamwidth_rad(-4.0, th0), rel=1e-9)
+            assert cut == pytest.approx(ula.beamwidth_rad(-4.0, th0), rel=1e-9, abs=0)
     # steered off broadside the beam widens roughly as 1 / cos(theta0)
     ula = ULA(16)
     ratio = ula.beamwidth_rad(-3, np.radians(45)) / ula.beamwidth_rad(-3)
-    assert ratio == pytest.approx(1 / np.cos(np.radians(45)), rel=0.02)
+    assert ratio == pytest.approx(1 / np.cos(np.radians(45)), rel=0.02, abs=0)
 
 
 def test_array_factor_is_one_at_the_steering_direction_and_zero_at_the_first_null():

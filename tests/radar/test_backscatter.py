@@ -35,7 +35,7 @@ def test_closed_forms():
     assert h.sigma0(0.0) == pytest.approx(0.07 * 100 / 2)  # rho0 C / 2 at nadir: 5.4 dB
     # the drop at twice the rms slope follows the (cos^4 + C sin^2)^(-3/2) law
     assert h.sigma0_db(0.0) - h.sigma0_db(2 * math.atan(0.1)) == pytest.approx(10 * 1.5 * math.log10(
-        math.cos(2 * math.atan(0.1)) ** 4 + 100 * math.sin(2 * math.atan(0.1)) ** 2), rel=1e-9)
+        math.cos(2 * math.atan(0.1)) ** 4 + 100 * math.sin(2 * math.atan(0.1)) ** 2), rel=1e-9, abs=0)
     assert mu.includes_quasi_specular and h.includes_quasi_specular
     assert not ConstantGamma(-10).includes_quasi_specular
 

@@ -92,10 +92,10 @@ def test_footprint_integral_vs_eq10_is_about_1db():
 def test_isotropic_and_cos_pattern_integrals():
     # isotropic antennas over a constant sigma0: J = 2 pi sigma0 int sin cos = pi sigma0
     iso = IsotropicElement()
-    assert footprint_integral(iso, iso, 0.5) == pytest.approx(math.pi * 0.5, rel=1e-9)
+    assert footprint_integral(iso, iso, 0.5) == pytest.approx(math.pi * 0.5, rel=1e-9, abs=0)
     # cos^n x cos^n, constant sigma0: J = 2 pi G0^2 sigma0 / (2n + 2)
     pat = CosinePowerPattern(3.0)
-    assert footprint_integral(pat, pat, 1.0) == pytest.approx(2 * math.pi * 64.0 / 8.0, rel=1e-9)
+    assert footprint_integral(pat, pat, 1.0) == pytest.approx(2 * math.pi * 64.0 / 8.0, rel=1e-9, abs=0)
 
 
 def test_slant_footprint_and_nadir_consistency():
@@ -104,7 +104,7 @@ def test_slant_footprint_and_nadir_consistency():
     j0 = footprint_integral(beam, beam, m, 0.0)
     jm = footprint_integral(beam, beam, m, -math.radians(30))
     j30 = footprint_integral(beam, beam, m, math.radians(30))
-    assert j30 == pytest.approx(jm, rel=1e-12)
+    assert j30 == pytest.approx(jm, rel=1e-12, abs=0)
     # narrow beam, slowly varying sigma0: J(theta) ~ J_const sigma0(theta) cos(theta) (area grows as sec^3,
     # R^-4 falls as cos^4)
     jc = footprint_integral(beam, beam, 1.0, 0.0)
@@ -124,7 +124,7 @@ def test_point_target_and_attenuation():
         100 * 0.0049 * 2 / ((4 * math.pi) ** 3 * 1e8 * 10**0.3))
     np.testing.assert_allclose(relative_attenuation_db([1, 10, 100]), [0, 40, 80])
     np.testing.assert_allclose(relative_attenuation_db([1, 10], target="extended"), [0, 20])
-    assert round_trip_delay_s(150.0) == pytest.approx(1.000692e-6, rel=1e-6)
+    assert round_trip_delay_s(150.0) == pytest.approx(1.000692e-6, rel=1e-6, abs=0)
     assert illuminated_area_eq10_m2(1.0, math.radians(90.0)) == pytest.approx(math.pi / 1.33**2)
 
 
@@ -162,9 +162,9 @@ def test_peaked_sigma0_under_a_wide_pattern_matches_quad():
     iso = IsotropicElement()
     ref = 2 * math.pi * quad(lambda t: float(h.sigma0(t)) * math.sin(t) * math.cos(t), 0, math.pi / 2,
                              points=[0.01, 0.03, 0.1], limit=200)[0]
-    assert footprint_integral(iso, iso, h) == pytest.approx(ref, rel=1e-4)
+    assert footprint_integral(iso, iso, h) == pytest.approx(ref, rel=1e-4, abs=0)
     # a cos^n pattern slanted by 20 deg: symmetric in the sign of the slant, below the nadir value
     pat = CosinePowerPattern.from_beamwidth(math.radians(40.0))
     j0 = footprint_integral(pat, pat, h, 0.0)
     jp, jn = footprint_integral(pat, pat, h, 0.35), footprint_integral(pat, pat, h, -0.35)
-    assert jp == pytest.approx(jn, rel=1e-12) and jp < j0
+    assert jp == pytest.approx(jn, rel=1e-12, abs=0) and jp < j0

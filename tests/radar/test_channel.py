@@ -39,14 +39,14 @@ def test_noise_variance_is_k_tsys_bn(sampling):
     t_sys = 210.0 + 290.0 * (10**0.6 - 1)
     b_n = 0.5e6 if sampling == "real" else 1e6
     expected = BOLTZMANN_J_K * t_sys * b_n
-    assert noise_variance_w(params, rx) == pytest.approx(expected, rel=1e-12)
+    assert noise_variance_w(params, rx) == pytest.approx(expected, rel=1e-12, abs=0)
     y = receive(params, no_paths(4), rx, np.random.default_rng(11), n_ramps=4)
     assert y.shape == (4, 4, params.n_samples)
     n = y.size  # 26 592 samples: the variance estimate's standard error is 0.9% (real), 0.6% (I/Q)
-    assert np.mean(np.abs(y) ** 2) == pytest.approx(expected, rel=0.03)
+    assert np.mean(np.abs(y) ** 2) == pytest.approx(expected, rel=0.03, abs=0)
     if sampling == "iq":
         assert y.dtype == np.complex128
-        assert np.var(y.real) == pytest.approx(expected / 2, rel=0.04)
+        assert np.var(y.real) == pytest.approx(expected / 2, rel=0.04, abs=0)
         assert abs(np.mean(y * y)) < 4 * expected / math.sqrt(n)  # circular: E n^2 = 0
     else:
         assert y.dtype == np.float64
@@ -96,7 +96,7 @@ def test_highpass_shapes_the_noise():
     f = np.linspace(0, 200e3, 200001)[1:]
     kept = np.mean(1 / (1 + (15e3 / f) ** 8))
     assert kept == pytest.approx(1 - 15 / 200 * 0.9, abs=0.02)  # loses ~ the band below f_hp
-    assert np.var(y) / noise_variance_w(params, rx) == pytest.approx(kept, rel=0.03)
+    assert np.var(y) / noise_variance_w(params, rx) == pytest.approx(kept, rel=0.03, abs=0)
     # and the noise spectrum is high-passed: the bins below 5 kHz hold almost nothing
     spec = np.mean(np.abs(np.fft.rfft(y, axis=-1)) ** 2, axis=(0, 1))
     freqs = np.fft.rfftfreq(y.shape[-1], 1 / params.sample_rate_hz)
@@ -127,15 +127,15 @@ def test_coupling_spur_beats_at_its_equivalent_range():
     x = beat_signal(params, cp)
     phase = np.unwrap(np.angle(x[1, 0]))
     f = np.polyfit(np.arange(phase.size) / params.sample_rate_hz, phase, 1)[0] / (2 * np.pi)
-    assert f == pytest.approx(params.slope_hz_per_s * 2 * 1.5 / C, rel=1e-9)
-    assert f == pytest.approx(4.0e3, rel=0.01)
+    assert f == pytest.approx(params.slope_hz_per_s * 2 * 1.5 / C, rel=1e-9, abs=0)
+    assert f == pytest.approx(4.0e3, rel=0.01, abs=0)
     # without cables the same spur sits at the radar's beat of 1.5 m
     bare = FMCWParams(sampling="iq", **{**BENCH, "installation_delay_s": 0.0})
     xb = beat_signal(bare, cp)[0, 0]
     phase = np.unwrap(np.angle(xb))
     fb = np.polyfit(np.arange(phase.size) / bare.sample_rate_hz, phase, 1)[0] / (2 * np.pi)
-    assert fb == pytest.approx(bare.beat_hz(1.5), rel=1e-9)
-    assert np.mean(np.abs(x) ** 2) == pytest.approx(1e-6, rel=1e-12)
+    assert fb == pytest.approx(bare.beat_hz(1.5), rel=1e-9, abs=0)
+    assert np.mean(np.abs(x) ** 2) == pytest.approx(1e-6, rel=1e-8, abs=0)  # the fast synthesis: 1e-9 in amplitude
     assert coupling_paths(ReceiverParams(), 3).n_paths == 0
 
 
@@ -144,7 +144,7 @@ def test_bench_coupling_wins_without_highpass_and_the_wall_wins_with_it():
     params = FMCWParams(sampling="real", **BENCH)
     wall = PathSet.single_element(2 * 10.0 / C, 1e-5)
     wall_hz = params.beat_hz(10.0)
-    assert wall_hz == pytest.approx(32.7e3, rel=0.01)
+    assert wall_hz == pytest.approx(32.7e3, rel=0.01, abs=0)
     rng = np.random.default_rng(9)
     base = dict(coupling_range_m=1.5, coupling_power_w=1e-8)
     y0 = receive(params, wall, ReceiverParams(**base), rng)[0, 0]
@@ -158,7 +158,7 @@ def test_loss_scales_the_scene_paths_only():
     paths = PathSet.single_element(2 * 100.0 / C, 1e-3)
     quiet = dict(antenna_temperature_k=0.0, noise_figure_db=0.0)
     y = receive(params, paths, ReceiverParams(loss_db=3.0, **quiet), np.random.default_rng(0))
-    assert np.mean(np.abs(y) ** 2) == pytest.approx(1e-6 * 10**-0.3, rel=1e-9)
+    assert np.mean(np.abs(y) ** 2) == pytest.approx(1e-6 * 10**-0.3, rel=1e-9, abs=0)
 
 
 def test_quantizer_error_and_clipping():
@@ -166,7 +166,7 @@ def test_quantizer_error_and_clipping():
     x = rng.uniform(-1, 1, 200000)
     q = quantize(x, 8, 1.0)
     step = 2 / 256
-    assert np.var(q - x) == pytest.approx(step**2 / 12, rel=0.02)
+    assert np.var(q - x) == pytest.approx(step**2 / 12, rel=0.02, abs=0)
     assert len(np.unique(q)) == 256
     assert np.all(quantize(np.array([5.0, -5.0]), 8, 1.0) == [1 - step / 2, -1 + step / 2])
     z = quantize(x + 1j * x[::-1], 4, 1.0)

@@ -152,8 +152,8 @@ def test_triangle_range_and_velocity_signs():
     r, v = 20.0, 3.0  # closing
     fb, fd = p.beat_hz(r), p.doppler_hz(v)
     rng_m, vel = triangle_range_velocity(fb - fd, fb + fd, p)  # f_b1 = f_b - f_d on the up ramp
-    assert rng_m == pytest.approx(r, rel=1e-12)
-    assert vel == pytest.approx(v, rel=1e-12)
+    assert rng_m == pytest.approx(r, rel=1e-12, abs=0)
+    assert vel == pytest.approx(v, rel=1e-12, abs=0)
     with pytest.raises(ConfigError, match=r"^shape:"):
         triangle_range_velocity(1.0, 1.0, FMCWParams(**LANDING, shape="sawtooth", max_range_m=100))
 
@@ -163,15 +163,15 @@ def test_sawtooth_range_doppler_coupling():
     r, v = 20.0, 3.0
     up_beat = p.beat_hz(r) - p.doppler_hz(v)
     bias = sawtooth_range_bias_m(v, p)
-    assert bias == pytest.approx(-v * p.carrier_hz / p.slope_hz_per_s, rel=1e-12)
+    assert bias == pytest.approx(-v * p.carrier_hz / p.slope_hz_per_s, rel=1e-12, abs=0)
     assert bias == pytest.approx(-0.215, abs=1e-3)  # 3 m/s * 4.3 GHz / 6e10 Hz/s
-    assert sawtooth_range_m(up_beat, p) == pytest.approx(r + bias, rel=1e-12)
+    assert sawtooth_range_m(up_beat, p) == pytest.approx(r + bias, rel=1e-12, abs=0)
 
 
 def test_slant_range_correction():
     tilt = boresight_tilt_rad(np.deg2rad(10.0), np.deg2rad(20.0))
-    assert np.cos(tilt) == pytest.approx(np.cos(np.deg2rad(10)) * np.cos(np.deg2rad(20)), rel=1e-12)
-    assert vertical_range_m(10_000 / np.cos(0.5), 0.5) == pytest.approx(10_000, rel=1e-12)
+    assert np.cos(tilt) == pytest.approx(np.cos(np.deg2rad(10)) * np.cos(np.deg2rad(20)), rel=1e-12, abs=0)
+    assert vertical_range_m(10_000 / np.cos(0.5), 0.5) == pytest.approx(10_000, rel=1e-12, abs=0)
     with pytest.raises(ConfigError, match=r"^tilt_rad:"):
         vertical_range_m(1.0, np.pi / 2)
 

@@ -110,7 +110,7 @@ def test_beamformers_find_one_source():
     d = ula.direction_from_theta(np.radians([0.0, 30.0]))
     p = doa.bartlett_spectrum(ula_snapshots(ula, np.radians([30.0]), 4096, 10.0, rng), ula, d)
     # a matched beam gathers M times the source power plus the unit noise
-    assert p[1] == pytest.approx(M * 10 + 1, rel=0.1)
+    assert p[1] == pytest.approx(M * 10 + 1, rel=0.1, abs=0)
 
 
 def _ura_snapshots(rng, ura, dirs, n, snr_db):

@@ -123,7 +123,7 @@ def test_descending_doppler_cancels_between_up_and_down_ramps():
     shift = f_d / NEAR.beat_hz_per_m  # 0.18 m: what one ramp direction alone is off by
     assert shift > 0.15
     assert alt.altitude_m == pytest.approx(10.0, abs=0.03)
-    assert alt.radial_velocity_m_s == pytest.approx(v, rel=0.1)
+    assert alt.radial_velocity_m_s == pytest.approx(v, rel=0.1, abs=0)
     up_only = im.range_cube(x[:, ::2], NEAR)
     assert im.array_altitude(up_only, ura).altitude_m == pytest.approx(10.0 - shift, abs=0.03)
 
@@ -189,7 +189,7 @@ def test_sloping_plane_30_deg_vertical_altitude_against_the_closed_form(seed, al
     # the conversion is the closed form D / |n_z|: the vertical distance n . (a - p) / |n_z| to the plane
     # through the foot p = a - D n
     assert est.range_m == pytest.approx(altitude_m * cos_t, abs=0.01 * altitude_m)
-    assert est.altitude_m == pytest.approx(est.range_m / cos_t, rel=1e-12)
+    assert est.altitude_m == pytest.approx(est.range_m / cos_t, rel=1e-12, abs=0)
     assert abs(est.altitude_m - altitude_m) < 0.01 * altitude_m < 0.2 * correction
     np.testing.assert_allclose(rot @ est.nadir_body, -normal, atol=1e-12)  # steered at the foot
     np.testing.assert_allclose(est.ground_normal, normal, atol=1e-12)

@@ -64,9 +64,9 @@ def test_plane_tilted_30_deg_fitted_normal_makes_the_array_altitude_vertical(see
     fit = im.ground_inclination(cube, ura, rot)
     assert np.degrees(abs(fit.slope_rad - tilt)) < 0.5
     est = im.array_altitude(cube, ura, rot, ground_normal=fit.normal)
-    assert est.range_m == pytest.approx(altitude_m * np.cos(tilt), rel=0.01)
-    assert est.altitude_m == pytest.approx(est.range_m / fit.normal[2], rel=1e-12)
-    assert est.altitude_m == pytest.approx(altitude_m, rel=0.01)
+    assert est.range_m == pytest.approx(altitude_m * np.cos(tilt), rel=0.01, abs=0)
+    assert est.altitude_m == pytest.approx(est.range_m / fit.normal[2], rel=1e-12, abs=0)
+    assert est.altitude_m == pytest.approx(altitude_m, rel=0.01, abs=0)
     assert im.array_altitude(cube, ura, rot).altitude_m < altitude_m * (1 - 0.01)
 
 

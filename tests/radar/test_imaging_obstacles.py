@@ -112,13 +112,13 @@ def test_height_sigma_is_the_bound_along_the_ground_normal():
     d = direction_from_azel(az, el)[None]
     crb = np.diag([np.radians(2.0) ** 2, np.radians(1.0) ** 2])[None]
     level = obstacles.height_sigma_m([r], d, crb, rot, np.array([0.0, 0.0, 1.0]))
-    assert level[0] == pytest.approx(r * np.cos(el) * np.radians(1.0), rel=1e-9)
+    assert level[0] == pytest.approx(r * np.cos(el) * np.radians(1.0), rel=1e-9, abs=0)
     a, b = 0.2, -0.1
     tilted = obstacles.height_sigma_m([r], d, crb, rot, np.array([-a, -b, 1.0]))
     # array y is East (scene x), array x North (scene y): d/daz of the scene point is r cos(el) (cos az, -sin az)
     g_az = r * np.cos(el) * (b * np.sin(az) - a * np.cos(az))
     g_el = r * (-(-np.sin(el) * np.sin(az)) * a - (-np.sin(el) * np.cos(az)) * b - np.cos(el))
-    assert tilted[0] == pytest.approx(np.hypot(g_az * np.radians(2.0), g_el * np.radians(1.0)), rel=1e-9)
+    assert tilted[0] == pytest.approx(np.hypot(g_az * np.radians(2.0), g_el * np.radians(1.0)), rel=1e-9, abs=0)
 
 
 def test_obstacle_test_is_three_sigma_plus_the_range_resolution():
@@ -165,4 +165,4 @@ def test_ground_plane_follows_a_slope_and_leaves_the_obstacle_out():
                                  np.zeros(3), 1.0)
     assert np.all(empty.coefficients == 0.0)
     tan2 = np.tan(np.radians(10.0)) ** 2 + np.tan(np.radians(7.5)) ** 2
-    assert empty.variance_m2(np.array([30.0, 40.0, 0.0])) == pytest.approx(1.0 / 12 + 2500.0 * tan2, rel=1e-9)
+    assert empty.variance_m2(np.array([30.0, 40.0, 0.0])) == pytest.approx(1.0 / 12 + 2500.0 * tan2, rel=1e-9, abs=0)

@@ -18,7 +18,7 @@ def test_landing_paper_800_hz_per_metre():
     p = presets.get("landing_paper")
     assert p.fmcw.sweep_bandwidth_hz == 200e6 and p.fmcw.modulation_hz == 300.0
     # eq. (14): 8 (100 MHz) (300 Hz) / c = 800 Hz per metre (c = 3e8 in the paper)
-    assert p.fmcw.beat_hz_per_m == pytest.approx(800.0, rel=1e-3)
+    assert p.fmcw.beat_hz_per_m == pytest.approx(800.0, rel=1e-3, abs=0)
     assert 10.0 <= p.budget.tx_power_dbm <= 27.0 and p.budget.tx_gain_dbi == 10.0
 
 
@@ -37,7 +37,7 @@ def test_mars_20hz_reaches_10km():
     p = presets.get("mars_20hz")
     assert p.max_range_m == 10_000.0
     assert p.fmcw.beat_hz(10_000.0) <= 200e3  # Fig. 5: f_m <= 20.0 Hz for 10 km
-    assert p.fmcw.fft_bin_range_m == pytest.approx(6.046 * 66.7 / 20.0, rel=1e-3)
+    assert p.fmcw.fft_bin_range_m == pytest.approx(6.046 * 66.7 / 20.0, rel=1e-3, abs=0)
 
 
 def test_mars_bench():
@@ -49,8 +49,8 @@ def test_mars_bench():
     assert p.installation_delay_s * SPEED_OF_LIGHT_M_S / 2 == pytest.approx(2.25)
     assert p.highpass_hz == 15e3
     # the paper: 64 kHz expected at 24 m, about 70 kHz measured with the cable delay
-    assert 2 * 24.0 / SPEED_OF_LIGHT_M_S * p.fmcw.slope_hz_per_s == pytest.approx(64e3, rel=0.002)
-    assert p.fmcw.beat_hz(24.0) == pytest.approx(70e3, rel=0.02)
+    assert 2 * 24.0 / SPEED_OF_LIGHT_M_S * p.fmcw.slope_hz_per_s == pytest.approx(64e3, rel=0.002, abs=0)
+    assert p.fmcw.beat_hz(24.0) == pytest.approx(70e3, rel=0.02, abs=0)
     assert (p.budget.tx_power_dbm, p.budget.tx_gain_dbi) == (19.0, 21.0)
 
 
@@ -72,4 +72,5 @@ def test_preset_receiver_carries_the_link_budget_noise_and_filter():
     table2 = get("mars_table2").receiver()
     assert table2.loss_db == 1.0 and table2.highpass_hz is None
     # T_sys of Table II: 210 K + 290 K (10^0.6 - 1) = 1074.5 K, the same as the link budget's
-    assert table2.system_temperature_k == pytest.approx(get("mars_table2").budget.system_temperature_k, rel=1e-12)
+    assert table2.system_temperature_k == pytest.approx(get("mars_table2").budget.system_temperature_k, rel=1e-12,
+                                                        abs=0)

@@ -161,8 +161,8 @@ def test_doppler_of_a_descent():
     v = 3.0
     paths = propagate(_flat(30.0), {0: GROUND}, front, Pose([0, 0, 30.0], velocity_m_s=[0, 0, -v]), 1)
     k = np.argmin(paths.delay_s)
-    assert paths.delay_rate[k] == pytest.approx(-2 * v / C, rel=1e-12)
-    assert -pre.fmcw.carrier_hz * paths.delay_rate[k] == pytest.approx(2 * v * 4.3e9 / C, rel=1e-12)
+    assert paths.delay_rate[k] == pytest.approx(-2 * v / C, rel=1e-12, abs=0)
+    assert -pre.fmcw.carrier_hz * paths.delay_rate[k] == pytest.approx(2 * v * 4.3e9 / C, rel=1e-12, abs=0)
     # every path closes no faster than the vertical speed allows
     assert np.all(paths.delay_rate >= -2 * v / C * (1 + 1e-12))
 
@@ -241,7 +241,7 @@ def test_wall_double_bounce_delays_equal_image_method():
     assert np.all(np.bincount(which, minlength=4) > 20)
     delay = paths.delay_s[two]
     # the shortest double bounce is close to the dihedral corner path 2 sqrt(d^2 + h^2)
-    assert delay.min() * C == pytest.approx(2 * math.hypot(d_wall, h), rel=0.02)
+    assert delay.min() * C == pytest.approx(2 * math.hypot(d_wall, h), rel=0.02, abs=0)
     assert set(np.unique(paths.target_class[two])) == {TARGET_CLASSES.index("ground"),
                                                        TARGET_CLASSES.index("building")}
     assert np.isfinite(paths.delay_rate[two]).all()
@@ -314,7 +314,7 @@ def test_specular_near_nadir_path_power_and_no_double_count():
     lam = front.wavelength_m
     expected = front.tx_power_w * g0 * g0 * lam**2 * abs(gamma) ** 2 / ((4 * math.pi) ** 2 * (2 * h) ** 2)
     powers = np.abs(paths.amplitude[spec]) ** 2
-    assert powers.max() == pytest.approx(expected, rel=1e-9)
+    assert powers.max() == pytest.approx(expected, rel=1e-9, abs=0)
     # a quasi-specular sigma0 carries the near-nadir return itself: no specular path is added
     rough = RadioMaterial(Hagfors(), eps)
     p2 = propagate(_flat(h), {0: rough}, front, Pose([0.0, 0.0, h]), 1)
@@ -356,7 +356,7 @@ def test_protocol_scene_without_a_mesh_library():
 def test_beam_rays_integrate_the_solid_angle():
     iso = IsotropicElement()
     rays = beam_rays(iso, iso, 4096)
-    assert rays.solid_angle_sr.sum() == pytest.approx(2 * math.pi, rel=1e-3)
+    assert rays.solid_angle_sr.sum() == pytest.approx(2 * math.pi, rel=1e-3, abs=0)
     assert np.allclose(np.linalg.norm(rays.directions, axis=1), 1.0)
     assert np.all(rays.directions[:, 2] >= 0)  # front hemisphere of the nadir antenna (body +z)
 
@@ -395,7 +395,7 @@ def test_dihedral_double_specular_equals_image_path():
     gw = fresnel_coefficients(np.array([cos_w]), eps_w)[0][0]
     gain = front.tx_pattern.gain(math.atan2(d_wall, h))
     friis = front.tx_power_w * gain**2 * front.wavelength_m**2 * abs(gg * gw) ** 2 / ((4 * math.pi) ** 2 * expected**2)
-    assert np.abs(paths.amplitude[corner]) ** 2 == pytest.approx([friis, friis], rel=1e-9)
+    assert np.abs(paths.amplitude[corner]) ** 2 == pytest.approx([friis, friis], rel=1e-9, abs=0)
 
 
 def test_stage_benchmark_helper_counts_rays(city):

@@ -37,7 +37,7 @@ def test_gated_noise_keeps_one_minus_d_of_its_power():
     w = rng.standard_normal(t.size)
     lp = lambda x: x.reshape(-1, n_per_adc).mean(axis=1)  # noqa: E731  (ideal low-pass + decimation)
     ratio = np.var(lp(w * g.receive_on(t))) / np.var(lp(w))
-    assert ratio == pytest.approx(g.noise_power_factor, rel=0.15)
+    assert ratio == pytest.approx(g.noise_power_factor, rel=0.15, abs=0)
 
 
 def test_snr_cost_min_range_and_blind_ranges():

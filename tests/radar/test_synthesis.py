@@ -96,13 +96,14 @@ def test_static_beat_and_power(method):
     a = 3e-4 * np.exp(0.7j)
     paths = PathSet.single_element(2 * 100.0 / C, a)
     x = beat_signal(params, paths, n_ramps=1, method=method)[0, 0]
-    assert phase_slope_hz(x, params.sample_rate_hz) == pytest.approx(params.beat_hz(100.0), rel=1e-9)
-    assert params.beat_hz(100.0) == pytest.approx(800.5 * 100 + 1.2e11 * 10e-9, rel=1e-3)
-    assert np.mean(np.abs(x) ** 2) == pytest.approx(abs(a) ** 2, rel=1e-12)
+    assert phase_slope_hz(x, params.sample_rate_hz) == pytest.approx(params.beat_hz(100.0), rel=1e-9, abs=0)
+    assert params.beat_hz(100.0) == pytest.approx(800.5 * 100 + 1.2e11 * 10e-9, rel=1e-3, abs=0)
+    # the exact sum to the rounding, the fast one to its own accuracy (1e-9 in amplitude)
+    assert np.mean(np.abs(x) ** 2) == pytest.approx(abs(a) ** 2, rel=1e-12 if method == "exact" else 1e-8, abs=0)
 
     real = FMCWParams(sampling="real", installation_delay_s=10e-9, **LANDING)
     y = beat_signal(real, paths, method=method)[0, 0]
-    assert np.var(y) == pytest.approx(abs(a) ** 2, rel=2e-3)  # sqrt(2) Re: variance |a|^2
+    assert np.var(y) == pytest.approx(abs(a) ** 2, rel=2e-3, abs=0)  # sqrt(2) Re: variance |a|^2
     nfft = 1 << 18
     spec = np.abs(np.fft.rfft(y, nfft))
     peak_hz = np.argmax(spec) * real.sample_rate_hz / nfft
@@ -128,12 +129,12 @@ def test_doppler_signs_on_a_triangle(method):
         # the Doppler term is -tau_dot times the transmitted frequency at the window's centre
         tau_mid = paths.delay_s[0] + paths.delay_rate[0] * (r * tr + t_mid)
         f_tx = params.ramp_start_hz(r) + params.ramp_slope_hz_per_s(r) * (t_mid - tau_mid)
-        assert shift == pytest.approx(sign * paths.delay_rate[0] * f_tx, rel=1e-4)
-        assert shift == pytest.approx(-sign * f_d, rel=0.01)
+        assert shift == pytest.approx(sign * paths.delay_rate[0] * f_tx, rel=1e-4, abs=0)
+        assert shift == pytest.approx(-sign * f_d, rel=0.01, abs=0)
     f_b1, f_b2 = phase_slope_hz(x[0], fs), -phase_slope_hz(x[1], fs)
     # the down ramp comes T_r later, when the static beat has dropped by S |tau_dot| T_r (2.7 Hz)
     assert (f_b2 - f_b1) / 2 == pytest.approx(f_d + params.slope_hz_per_s * paths.delay_rate[0] * tr / 2,
-                                              rel=1e-4)
+                                              rel=1e-4, abs=0)
 
 
 def test_sawtooth_ramps_all_beat_below_for_a_closing_target():
@@ -146,7 +147,7 @@ def test_sawtooth_ramps_all_beat_below_for_a_closing_target():
         static_hz = params.slope_hz_per_s * (paths.delay_s[0] + paths.delay_rate[0] * (
             r * params.ramp_duration_s + t_mid))
         shift = phase_slope_hz(x[r], params.sample_rate_hz) - static_hz
-        assert shift == pytest.approx(-params.doppler_hz(v), rel=0.03)
+        assert shift == pytest.approx(-params.doppler_hz(v), rel=0.03, abs=0)
 
 
 def test_elements_get_their_own_paths():
@@ -157,14 +158,14 @@ def test_elements_get_their_own_paths():
     assert np.all(x[1] == 0)
     only0 = beat_signal(params, PathSet.single_element(80.0 * 2 / C, 2.0))
     np.testing.assert_allclose(x[0], only0[0], atol=1e-9)
-    assert np.mean(np.abs(x[2]) ** 2) == pytest.approx(1 + 9, rel=0.01)
+    assert np.mean(np.abs(x[2]) ** 2) == pytest.approx(1 + 9, rel=0.01, abs=0)
 
 
 def test_coupling_paths_get_no_installation_delay():
     params = FMCWParams(sampling="iq", installation_delay_s=15e-9, **LANDING)
     coupling = PathSet.single_element(10e-9, 1.0, target_class=np.array([6]))  # "coupling"
     x = beat_signal(params, coupling)[0, 0]
-    assert phase_slope_hz(x, params.sample_rate_hz) == pytest.approx(params.slope_hz_per_s * 10e-9, rel=1e-6)
+    assert phase_slope_hz(x, params.sample_rate_hz) == pytest.approx(params.slope_hz_per_s * 10e-9, rel=1e-6, abs=0)
 
 
 def test_if_response_agrees_between_methods():

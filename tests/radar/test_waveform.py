@@ -15,8 +15,8 @@ def landing(**kw):
 def test_landing_paper_800_hz_per_metre():
     # eq. (14): 8 Δf f_m / c with Δf = 100 MHz, f_m = 300 Hz (the paper rounds c to 3e8)
     p = landing()
-    assert p.beat_hz_per_m == pytest.approx(8 * 100e6 * 300 / C, rel=1e-12)
-    assert p.beat_hz_per_m == pytest.approx(800.0, rel=0.002)
+    assert p.beat_hz_per_m == pytest.approx(8 * 100e6 * 300 / C, rel=1e-12, abs=0)
+    assert p.beat_hz_per_m == pytest.approx(800.0, rel=0.002, abs=0)
 
 
 def test_mars_eq8_bin_range():
@@ -31,7 +31,7 @@ def test_mars_eq8_bin_range():
 
 def test_mars_table2_maximum_range_is_nyquist_limited():
     p = FMCWParams(carrier_hz=24.15e9, sweep_bandwidth_hz=72.6e6, modulation_hz=66.7, sample_rate_hz=400e3)
-    assert p.max_unambiguous_range_m == pytest.approx(3.1e3, rel=0.01)
+    assert p.max_unambiguous_range_m == pytest.approx(3.1e3, rel=0.01, abs=0)
     # Fig. 5: 3 km needs f_m below 68.8 Hz at a 200 kHz beat
     assert 200e3 * C / (4 * 72.6e6 * 3000) == pytest.approx(68.8, abs=0.05)
 
@@ -48,7 +48,7 @@ def test_triangle_and_sawtooth_slopes():
 
 def test_installation_delay_shifts_beat_and_is_removed_by_range_from_beat():
     p = landing(installation_delay_s=20e-9)
-    assert p.range_from_beat_m(p.beat_hz(12.0)) == pytest.approx(12.0, rel=1e-12)
+    assert p.range_from_beat_m(p.beat_hz(12.0)) == pytest.approx(12.0, rel=1e-12, abs=0)
     assert p.beat_hz(0.0) == pytest.approx(p.slope_hz_per_s * 20e-9)
 
 
@@ -73,7 +73,7 @@ def test_bad_parameters_name_the_field(kw, field):
 def test_delay_limit_refuses_range_beyond_c_t_over_8():
     # a huge sample rate moves Nyquist away, so the T/4 delay limit (c T / 8) is the binding one
     p = landing(sample_rate_hz=1e9, samples_per_ramp=1024)
-    assert p.max_unambiguous_range_m == pytest.approx(C / 300 / 8, rel=1e-9)
+    assert p.max_unambiguous_range_m == pytest.approx(C / 300 / 8, rel=1e-9, abs=0)
     with pytest.raises(ConfigError, match="T/4"):
         landing(sample_rate_hz=1e9, samples_per_ramp=1024, max_range_m=C / 300 / 8 * 1.01)
 

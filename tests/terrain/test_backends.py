@@ -98,8 +98,8 @@ def test_a_scene_with_fcl_answers_its_truth_through_its_fcl_caster(scenes, monke
     agl_e = e.agl_true_m(p)
     assert np.all(np.isfinite(agl))
     assert np.max(np.abs(agl / agl_e - 1)) < 1e-12
-    assert nearest == pytest.approx([e.nearest_in_beam_m(*b, n_rays=1024) for b in beams], rel=1e-12)
-    assert below == pytest.approx(e.height_below_point(3.0, 4.0, 100.0), rel=1e-12)
+    assert nearest == pytest.approx([e.nearest_in_beam_m(*b, n_rays=1024) for b in beams], rel=1e-12, abs=0)
+    assert below == pytest.approx(e.height_below_point(3.0, 4.0, 100.0), rel=1e-12, abs=0)
 
 
 def test_ray_caster_hands_back_the_scenes_own_caster():

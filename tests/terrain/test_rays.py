@@ -79,7 +79,7 @@ def test_cast_skips_the_start_surface_with_tmin():
     rc = RayCaster(box)
     o = np.array([[0.0, 0.0, 1.0]])  # on the top face, looking down through the box
     hits = rc.cast(o, [[0.0, 0.0, -1.0]], tmin=1e-6)
-    assert hits.distance[0] == pytest.approx(2.0, rel=1e-12)
+    assert hits.distance[0] == pytest.approx(2.0, rel=1e-12, abs=0)
 
 
 def test_bad_input():
@@ -121,6 +121,6 @@ def test_distance_down_is_the_one_ray_cast(city, backend):
     assert np.max(np.abs(got[fin] - expected[fin])) <= 1e-9 * np.max(expected[fin])
     flat = RayCaster(g.flat_ground(100.0, height_m=2.0), backend)
     assert flat.distance_down(3.0, -4.0, 2.0) == pytest.approx(0.0, abs=1e-9)
-    assert flat.distance_down(3.0, -4.0, 12.5) == pytest.approx(10.5, rel=1e-12)
+    assert flat.distance_down(3.0, -4.0, 12.5) == pytest.approx(10.5, rel=1e-12, abs=0)
     with pytest.raises(TerrainError, match="origin"):
         rc.distance_down(0.0, float("nan"), 10.0)

@@ -18,7 +18,7 @@ def test_itu_concrete_values_at_10_ghz():
     assert m.conductivity_s_m(10e9) == pytest.approx(0.0462 * 10**0.7822)
     eps = m.complex_permittivity(10e9)
     # eps'' = 17.98 sigma / f_GHz (P.2040 eq. 31)
-    assert -eps.imag == pytest.approx(17.98 * m.conductivity_s_m(10e9) / 10, rel=1e-3)
+    assert -eps.imag == pytest.approx(17.98 * m.conductivity_s_m(10e9) / 10, rel=1e-3, abs=0)
     assert MATERIALS["medium_dry_ground"].relative_permittivity(4.3e9) == pytest.approx(15 * 4.3**-0.1)
 
 
@@ -81,7 +81,7 @@ def test_crater_depth_to_diameter_and_power_law():
     depth = one.z.max() - one.z.min()
     # rim crest to floor: (0.2 + 0.04) D ... measured crest-to-floor over D (Pike 1977: d/D about 0.2)
     assert depth / 80.0 == pytest.approx(0.2, abs=0.02)
-    assert one.z.max() == pytest.approx(0.04 * 80.0, rel=0.05)
+    assert one.z.max() == pytest.approx(0.04 * 80.0, rel=0.05, abs=0)
 
 
 def test_rocks_and_city_meshes():
@@ -93,7 +93,7 @@ def test_rocks_and_city_meshes():
     boxes = city.split(only_watertight=False)
     assert all(b.is_watertight and b.volume > 0 for b in boxes[:10])
     heights = city.vertices[:, 2].reshape(-1, 8).max(axis=1)
-    assert np.median(heights) == pytest.approx(20.1, rel=0.2)
+    assert np.median(heights) == pytest.approx(20.1, rel=0.2, abs=0)
 
 
 def test_heightfield_mesh_and_sampling():
@@ -166,13 +166,13 @@ def test_truth_queries_over_a_roof():
     s.add("house", g.boxes(np.array([[0.0, 0.0]]), np.array([[20.0, 20.0]]), np.array([2.0]), np.array([10.0])),
           "concrete")
     pts = np.array([[0.0, 0.0, 50.0], [50.0, 0.0, 50.0]])
-    assert s.agl_true_m(pts) == pytest.approx([38.0, 48.0], rel=1e-12)
-    assert s.height_below(pts) == pytest.approx([12.0, 2.0], rel=1e-12)
+    assert s.agl_true_m(pts) == pytest.approx([38.0, 48.0], rel=1e-12, abs=0)
+    assert s.height_below(pts) == pytest.approx([12.0, 2.0], rel=1e-12, abs=0)
     assert s.terrain_height([[50.0, 50.0]])[0] == pytest.approx(2.0, abs=1e-9)
     # beside the house looking down with a 30 deg cone: the roof corner region is nearer than the ground
     p = np.array([20.0, 0.0, 30.0])
     near = s.nearest_in_beam_m(p, [0, 0, -1], np.radians(30))
     # roof edge at x = 10, z = 12: in the cone (angle atan(10/18) = 29.05 deg); range sqrt(10^2 + 18^2)
-    assert near == pytest.approx(np.hypot(10.0, 18.0), rel=1e-6)
+    assert near == pytest.approx(np.hypot(10.0, 18.0), rel=1e-6, abs=0)
     # a narrow cone sees only the ground: 28 m straight down
-    assert s.nearest_in_beam_m(p, [0, 0, -1], np.radians(5)) == pytest.approx(28.0, rel=1e-9)
+    assert s.nearest_in_beam_m(p, [0, 0, -1], np.radians(5)) == pytest.approx(28.0, rel=1e-9, abs=0)
