@@ -16,6 +16,7 @@ import numpy as np
 
 from flightsim.errors import UserError
 from flightsim.radar_config import RadarConfig, radar_from_config
+from flightsim.run_state import finite_or_none
 from radar.antenna import CosinePowerPattern, two_way_half_angle_rad
 from radar.array import ULA, URA
 from radar.errors import ConfigError
@@ -205,7 +206,7 @@ class ModeSelector:
             new = self.band_for(agl_m if np.isfinite(agl_m) else math.inf, None)
             events.append(("INFO", f"radar mode {self.modes[new].name} at frame 0 (true AGL {agl_m:.0f} m)"))
             self.switches.append({"frame": k, "time_s": float(time_s), "from": None, "to": self.modes[new].name,
-                                  "agl_m": _finite_or_none(agl_m), "agl_source": "agl_true_m"})
+                                  "agl_m": finite_or_none(agl_m), "agl_source": "agl_true_m"})
         else:
             if np.isfinite(agl_m):
                 self.lost = 0
@@ -219,11 +220,6 @@ class ModeSelector:
                        else f"no AGL estimate for {self.lost} frames")
                 events.append(("INFO", f"radar mode {old} -> {self.modes[new].name} at t = {time_s:.2f} s ({why})"))
                 self.switches.append({"frame": k, "time_s": float(time_s), "from": old, "to": self.modes[new].name,
-                                      "agl_m": _finite_or_none(agl_m), "agl_source": "agl_slant_corrected_m"})
+                                      "agl_m": finite_or_none(agl_m), "agl_source": "agl_slant_corrected_m"})
         self.current = new
         return new, events
-
-
-def _finite_or_none(v):
-    v = float(v)
-    return v if math.isfinite(v) else None

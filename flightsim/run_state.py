@@ -6,6 +6,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+
+def finite_or_none(v):
+    """``v`` as a float, or None where it is not finite: how the run's values go to JSON (null, never NaN)."""
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
 #: Why a run ended (summary.json's ``end_reason``).
 END_REASONS = ("duration", "touchdown", "crash", "diverged", "interrupted", "terminated", "error")
 

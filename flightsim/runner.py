@@ -178,7 +178,7 @@ class Simulation:
         # stage is under way beside it. The FDM flies no differently (nothing the frames compute feeds back
         # into it), and every end is decided in the serial order: a frame flown before an end is processed
         # before it.
-        pool = raystage.start(self.ray_stage()) if pipelined else None
+        pool = raystage.start(run.ray_stage) if pipelined else None
         self.ray_stage_worker = pool.kind if pool is not None else None
         threads_before = set_threads(1) if pipelined else None  # the second core runs the ray stage
         try:

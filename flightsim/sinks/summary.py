@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from flightsim.expect import estimator_rmse, evaluate_expect, false_estimates
+from flightsim.run_state import finite_or_none
 from flightsim.scenario.schema import SCHEMA_VERSION
 from flightsim.sinks.base import RunContext, RunEnd, Sink
 
@@ -52,7 +53,7 @@ def build_summary(ctx: RunContext, end: RunEnd, table) -> dict:
         "touchdown": st.touchdown,
         "crash": st.crash,
         "landing": landing(sim),
-        "gravity_mps2": _finite_or_none(st.gravity_mps2),
+        "gravity_mps2": finite_or_none(st.gravity_mps2),
         "nearest_in_beam_half_angle_deg": math.degrees(sim.setup.modes[0].half_angle_rad),
         "initial_atmosphere": _atmosphere(st.initial_atmosphere),
         "rmse": estimator_rmse(table, ctx.outputs),
@@ -119,15 +120,10 @@ def _lowest_snr_fmcw(setup, table):
     return setup.modes[mode].fmcw
 
 
-def _finite_or_none(v):
-    v = float(v)
-    return v if math.isfinite(v) else None
-
-
 def _atmosphere(t_p_rho) -> dict:
     t, p, rho = t_p_rho
-    return {"density_kg_m3": _finite_or_none(rho), "pressure_pa": _finite_or_none(p),
-            "temperature_k": _finite_or_none(t)}
+    return {"density_kg_m3": finite_or_none(rho), "pressure_pa": finite_or_none(p),
+            "temperature_k": finite_or_none(t)}
 
 
 def _json_default(o):
