@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import pkgutil
 import sys
 
@@ -53,7 +54,15 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args._run(args) or 0)
+        rc = int(args._run(args) or 0)
+        sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's last flush
+        return rc
+    except BrokenPipeError:
+        # the reader went away (``flightsim schema | head``): stop quietly, and point stdout at nothing so that
+        # the interpreter's own flush at exit does not report it again
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141  # 128 + SIGPIPE, as a command killed by the signal
     except _user_error_types() as err:
         message = " ".join(str(err).split())
         print(f"flightsim {args.command}: error: {message}", file=sys.stderr)

@@ -190,25 +190,27 @@ def evaluate_expect(expect, table: pa.Table, state=None, outputs=()) -> dict:
 
 
 def estimator_rmse(table: pa.Table, outputs) -> dict:
-    """Each estimate's RMSE against the truth its column declares (finite frames), keyed by the column; and
-    against each truth of ``also_against`` (what it misses), keyed ``COLUMN_vs_TRUTH``. ``outputs`` are the run's
-    columns (flightsim.estimators.Output)."""
+    """Each estimate's RMSE and mean absolute error against the truth its column declares (finite frames), keyed
+    by the column; and against each truth of ``also_against`` (what it misses), keyed ``COLUMN_vs_TRUTH``.
+    ``outputs`` are the run's columns (flightsim.estimators.Output)."""
     out = {}
     pairs = [(o.name, o.truth, o.name) for o in outputs if o.truth is not None]
     pairs += [(o.name, t, f"{o.name}_vs_{t}") for o in outputs for t in o.also_against]
     for est, truth, key in pairs:
         if table.num_rows == 0:
-            out[key] = {"truth": truth, "rmse": None, "frames": 0}
+            out[key] = {"truth": truth, "rmse": None, "mean_abs_error": None, "frames": 0}
             continue
         e2, t = _col(table, est), _col(table, truth)
         e, t = _items(e2, t)
         ok = np.isfinite(e) & np.isfinite(t)
         rmse = float(np.sqrt(np.mean((e[ok] - t[ok]) ** 2))) if ok.any() else math.nan
+        mae = float(np.mean(np.abs(e[ok] - t[ok]))) if ok.any() else math.nan
         if e2.ndim == 2:  # per triangle: every item against its frame's truth
             frames = int(np.sum(np.any(np.isfinite(e2), axis=1) & np.isfinite(_col(table, truth))))
-            out[key] = {"truth": truth, "rmse": _finite(rmse), "frames": frames, "items": int(ok.sum())}
+            out[key] = {"truth": truth, "rmse": _finite(rmse), "mean_abs_error": _finite(mae), "frames": frames,
+                        "items": int(ok.sum())}
         else:
-            out[key] = {"truth": truth, "rmse": _finite(rmse), "frames": int(ok.sum())}
+            out[key] = {"truth": truth, "rmse": _finite(rmse), "mean_abs_error": _finite(mae), "frames": int(ok.sum())}
     return out
 
 

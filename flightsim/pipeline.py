@@ -33,12 +33,12 @@ _Z = np.array([0.0, 0.0, 1.0])
 FRAME_OUTPUTS: tuple[Output, ...] = (
     count("frame", "radar frame index"),
     Output("sim_time_s", "s", "simulation time of the frame"),
-    Output("east_m", "m", "antenna position, scene frame (ENU)"),
-    Output("north_m", "m"),
-    Output("up_m", "m"),
-    Output("roll_rad", "rad", "attitude, true"),
-    Output("pitch_rad", "rad"),
-    Output("yaw_rad", "rad"),
+    Output("east_m", "m", "antenna position, scene frame (ENU): east"),
+    Output("north_m", "m", "antenna position, scene frame (ENU): north"),
+    Output("up_m", "m", "antenna position, scene frame (ENU): up, above the scenario's origin"),
+    Output("roll_rad", "rad", "attitude, true: roll, right wing down positive"),
+    Output("pitch_rad", "rad", "attitude, true: pitch, nose up positive"),
+    Output("yaw_rad", "rad", "attitude, true: yaw, from North towards East"),
     Output("agl_true_m", "m", "vertical distance from the antenna to the first surface below", plot="plots/agl/true"),
     Output("nearest_in_beam_m", "m", "shortest range to a surface inside the beam: the -3 dB two-way cone, or the "
            "cone processing.nearest_in_beam_level_db states (summary: nearest_in_beam_half_angle_deg)",

@@ -64,10 +64,11 @@ class ArrayAltimeter(Estimator):
 
     name = "array"
     outputs = (
-        Output("agl_array_m", "m", "array altimeter: vertical distance to the ground below (NaN when invalid)",
+        Output("agl_array_m", "m", "array altimeter: vertical distance to the ground below (null when invalid)",
                truth="agl_true_m", quantity="agl", plot="plots/agl/array"),
         flag("agl_array_valid", description="array estimate valid"),
-        Output("vz_array_mps", "m/s", truth="vz_true_mps", quantity="vz", plot="plots/vz/array"),
+        Output("vz_array_mps", "m/s", "array vertical speed from the return's Doppler, up positive (null when "
+               "invalid)", truth="vz_true_mps", quantity="vz", plot="plots/vz/array"),
         flag("vz_array_valid", description="array vertical speed valid"),
     )
 

@@ -92,7 +92,7 @@ class Obstacles(Estimator):
     name = "obstacles"
     outputs = (
         count("n_obstacles", "obstacles the array reports"),
-        Output("obstacle_range_m", "m", "range from the array to the nearest obstacle, its leading edge (NaN when "
+        Output("obstacle_range_m", "m", "range from the array to the nearest obstacle, its leading edge (null when "
                "none)"),
         Output("obstacle_azimuth_deg", "deg", "the nearest obstacle's azimuth, body frame, from +x towards +y"),
         Output("obstacle_elevation_deg", "deg", "the nearest obstacle's elevation, body frame, towards +z (+90 deg "

@@ -91,12 +91,13 @@ class SingleAntenna(Estimator):
 
     name = "single"
     outputs = (
-        Output("agl_single_m", "m", "single-antenna altimeter, raw (NaN when invalid)", truth="nearest_in_beam_m",
+        Output("agl_single_m", "m", "single-antenna altimeter, raw (null when invalid)", truth="nearest_in_beam_m",
                also_against=("agl_true_m",), quantity="agl", plot="plots/agl/single"),
         flag("agl_single_valid", description="single-antenna estimate valid"),
         Output("agl_slant_corrected_m", "m", "single antenna with the slant correction from the attitude estimate",
                truth="agl_true_m", quantity="agl", plot="plots/agl/slant_corrected"),
-        Output("vz_single_mps", "m/s", truth="vz_true_mps", quantity="vz", plot="plots/vz/single"),
+        Output("vz_single_mps", "m/s", "single-antenna vertical speed from the frame's Doppler, up positive (null "
+               "when invalid)", truth="vz_true_mps", quantity="vz", plot="plots/vz/single"),
         flag("vz_single_valid", description="single-antenna vertical speed valid"),
     )
 

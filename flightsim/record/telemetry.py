@@ -5,7 +5,9 @@ so a run that is killed keeps every frame it finished; :meth:`TelemetryWriter.cl
 :func:`compact`, for a stream a killed run left behind) rewrites the stream as ``telemetry.parquet`` and
 removes it. Each column carries its unit in the Arrow field metadata (key ``unit``; an integer code
 column such as ``radar_mode`` also the names of its values, key ``labels``), and an invalid estimate is
-NaN, never 0.
+null, never 0 and never NaN (a float that is not finite is written as null, also inside a list column), so
+SQL aggregates such as ``avg`` leave it out; the raw estimates carry their ``*_valid`` flags beside them.
+Read back with ``to_numpy`` a null float is NaN again.
 """
 
 from __future__ import annotations
@@ -76,6 +78,11 @@ def schema_for(columns: Sequence[Column]) -> pa.Schema:
     return pa.schema([pa.field(c.name, c.type, nullable=True, metadata=_metadata(c)) for c in columns])
 
 
+def _finite_or_null(v):
+    """A float cell's value: None (null) unless it is a finite number."""
+    return None if v is None or not math.isfinite(v) else v
+
+
 class TelemetryWriter:
     """Append telemetry rows to ``out_dir/telemetry.arrows``; ``close()`` compacts to Parquet.
 
@@ -93,21 +100,26 @@ class TelemetryWriter:
         self.schema = schema_for(self.columns)
         self._names = [c.name for c in self.columns]
         self._float = {c.name for c in self.columns if pa.types.is_floating(c.type)}
+        self._float_list = {c.name for c in self.columns
+                            if pa.types.is_list(c.type) and pa.types.is_floating(c.type.value_type)}
         self._sink = pa.OSFile(str(self.out_dir / STREAM_NAME), "wb")
         self._writer = ipc.new_stream(self._sink, self.schema)
         self.rows = 0
         self._closed = False
 
     def write(self, row: Mapping[str, object]) -> None:
-        """Write one frame's row. Missing float columns are NaN; unknown keys are an error."""
+        """Write one frame's row. Missing float columns and floats that are not finite are null; unknown keys are
+        an error."""
         unknown = set(row) - set(self._names)
         if unknown:
             raise KeyError(f"telemetry: unknown columns {sorted(unknown)}")
         arrays = []
         for c in self.columns:
             v = row.get(c.name)
-            if v is None and c.name in self._float:
-                v = math.nan
+            if c.name in self._float:
+                v = _finite_or_null(v)
+            elif c.name in self._float_list and v is not None:
+                v = [_finite_or_null(x) for x in v]
             arrays.append(pa.array([v], type=c.type))
         self._writer.write_batch(pa.RecordBatch.from_arrays(arrays, schema=self.schema))
         self._sink.flush()

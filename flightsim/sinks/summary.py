@@ -152,3 +152,63 @@ def provenance(sim) -> dict:
         rev = None
     return {"versions": versions, "git_revision": rev, "ray_backend": sim.ray_backend,
             "scenario_hash": sim.scenario.hash}
+
+
+def _num(v, unit: str = "") -> str:
+    return "n/a" if v is None else f"{v:.4g}{' ' + unit if unit else ''}"
+
+
+def format_summary(summary: dict, units: dict[str, str] | None = None) -> str:
+    """The summary as the ``run`` command prints it: how the run ended, each estimate's error against the truth
+    it is scored against (``agl_single_m vs nearest_in_beam_m``: RMSE, mean absolute error, frames), the false
+    estimates and the ``[expect]`` verdict with its baseline's. ``units``: column -> unit."""
+    units = units or {}
+    end = summary["end_reason"]
+    rtf = summary.get("realtime_factor")
+    lines = [f"{summary['scenario']}: {summary['frames']} frames, {summary['sim_time_s']:.3f} s simulated, ended by "
+             f"{end}" + ("" if rtf is None else f", {rtf:.3g}x real time")]
+    for key in ("touchdown", "crash"):
+        if summary.get(key):
+            lines.append(f"  {key}: {summary[key]}")
+    rows = [(f"{key.split('_vs_')[0]} vs {v['truth']}", v) for key, v in summary["rmse"].items()]
+    if rows:
+        width = max(len(name) for name, _ in rows)
+        lines.append(f"  {'error against its truth':<{width}}  {'RMSE':>11}  {'mean |error|':>12}  frames")
+        for (name, v), key in zip(rows, summary["rmse"]):
+            unit = units.get(key.split("_vs_")[0], "")
+            lines.append(f"  {name:<{width}}  {_num(v['rmse'], unit):>11}  {_num(v.get('mean_abs_error'), unit):>12}"
+                         f"  {v['frames']:>6}")
+    fe = summary.get("false_estimates")
+    if fe is not None:
+        lines.append(f"  false estimates (agl_single_m vs nearest_in_beam_m beyond {fe['tolerance_m']} m): "
+                     f"{fe['count']} of {fe['frames']} frames, rate {_num(fe['rate'])}, closed form "
+                     f"{_num(fe['closed_form_probability'])}")
+    expect = summary["expect"]
+    checks = expect["bounds"] + expect["events"]
+    if checks:
+        lines.append(f"  expect: {'PASS' if expect['pass'] else 'FAIL'}")
+        lines += [f"    {'PASS' if b['pass'] else 'FAIL'}  {b['bound']}  (value {b['value']})" for b in checks]
+    base = expect.get("baseline")
+    if base is not None:
+        verdict = "fails, as it must" if base["fails"] else "PASSES: the bounds prove nothing"
+        lines.append(f"  baseline {base['name']}: {verdict}")
+        lines += [f"    {'pass' if b['pass'] else 'fail'}  {b['bound']}  (value {b['value']})" for b in base["bounds"]]
+    return "\n".join(lines)
+
+
+def format_files(out_dir: Path) -> str:
+    """The run directory and the files in it with their sizes, as the ``run`` command ends."""
+    out_dir = Path(out_dir)
+    lines = [f"run directory: {out_dir}"]
+    for p in sorted(out_dir.iterdir()):
+        if p.is_file() and not p.name.startswith("."):
+            lines.append(f"  {p.name:<24} {_size(p.stat().st_size):>9}")
+    return "\n".join(lines)
+
+
+def _size(n: int) -> str:
+    for unit in ("B", "kB", "MB", "GB"):
+        if n < 1000 or unit == "GB":
+            return f"{n} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1000
+    return f"{n} B"  # pragma: no cover

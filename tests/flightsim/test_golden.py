@@ -7,7 +7,7 @@ numpy's transcendental functions differently in the last digits, and the single 
 difference of two large beat frequencies) carries a last-digit change of the geometry to about 1.5e-9 (the
 body-to-scene rotation computed in closed form since the values were recorded). ``FLIGHTSIM_GOLDEN_EXACT=1``
 asks for the values bit for bit, as on the machine that recorded them. The summary's RMSE block is compared
-alike.
+alike. An invalid value compares equal as null or NaN (the telemetry writes null; older recordings hold NaN).
 
 Regenerate (only for a change that means to alter the physics, said so in its commit):
 ``python -m tests.flightsim.test_golden``. To check a refactoring bit for bit on one's own machine, record
@@ -56,8 +56,15 @@ def _fly(name: str, out: Path) -> dict:
             "rmse": summary["rmse"], "end_reason": summary["end_reason"]}
 
 
+def _invalid(v) -> bool:
+    """An invalid value: null (the telemetry's form) or NaN (the form values were once recorded in)."""
+    return v is None or (isinstance(v, float) and math.isnan(v))
+
+
 def _same(a, b, exact: bool, where: str) -> None:
-    if isinstance(a, dict):
+    if _invalid(a) or _invalid(b):
+        assert _invalid(a) and _invalid(b), f"{where}: {b!r} != {a!r}"
+    elif isinstance(a, dict):
         assert isinstance(b, dict) and sorted(a) == sorted(b), f"{where}: keys {sorted(b)} != {sorted(a)}"
         for k in a:
             _same(a[k], b[k], exact, f"{where}.{k}")
@@ -66,9 +73,7 @@ def _same(a, b, exact: bool, where: str) -> None:
         for i, (x, y) in enumerate(zip(a, b)):
             _same(x, y, exact, f"{where}[{i}]")
     elif isinstance(a, float) and not isinstance(b, bool) and isinstance(b, int | float):
-        if math.isnan(a) or math.isnan(b):
-            assert math.isnan(a) and math.isnan(b), f"{where}: {b!r} != {a!r}"
-        elif exact:
+        if exact:
             assert a == b, f"{where}: {b!r} != {a!r} (bit for bit)"
         else:
             assert b == pytest.approx(a, rel=1e-8, abs=1e-12), f"{where}: {b!r} != {a!r}"

@@ -55,6 +55,7 @@ def test_a_registered_estimator_is_written_scored_and_plotted(toy_estimator, tmp
     np.testing.assert_allclose(toy - truth, TOY_OFFSET_M, rtol=1e-12)
     written = json.loads((tmp_path / "summary.json").read_text())
     assert written["rmse"]["agl_toy_m"] == {"truth": "agl_true_m", "rmse": pytest.approx(TOY_OFFSET_M, rel=1e-9, abs=0),
+                                            "mean_abs_error": pytest.approx(TOY_OFFSET_M, rel=1e-9, abs=0),
                                             "frames": table.num_rows}
     # an AGL estimate: the constant-altitude baseline replaces it like the built-in ones
     rrd = read_rrd(tmp_path / "recording.rrd")

@@ -1,4 +1,3 @@
-import math
 import os
 import subprocess
 import sys
@@ -29,7 +28,8 @@ def test_rows_compact_to_parquet_with_units_and_nan_for_missing(tmp_path):
     assert table.num_rows == 5
     assert table.column_names == [c.name for c in TELEMETRY_COLUMNS]
     assert table["agl_true_m"].to_pylist() == [10.0, 9.0, 8.0, 7.0, 6.0]
-    assert all(math.isnan(v) for v in table["agl_array_m"].to_pylist())  # invalid is NaN, never 0
+    assert table["agl_array_m"].to_pylist() == [None] * 5  # invalid is null, never 0 nor NaN
+    assert table["agl_array_m"].null_count == 5
     u = units(table)
     assert u["sim_time_s"] == "s" and u["vz_true_mps"] == "m/s" and u["snr_db"] == "dB"
 
