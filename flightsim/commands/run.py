@@ -3,7 +3,6 @@ recording."""
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
@@ -26,7 +25,10 @@ def add_arguments(p) -> None:
     viewer.add_argument("--spawn", action="store_true", help="also stream to a newly started Rerun viewer")
     viewer.add_argument("--connect", nargs="?", const="", default=None, metavar="URL",
                         help="also stream to a running Rerun viewer (default URL when none is given)")
-    viewer.add_argument("--serve-web", action="store_true", help="also serve the recording to a web viewer")
+    viewer.add_argument("--serve-web", action="store_true", help="also serve the recording to a web viewer (until "
+                        "Ctrl-C after the run)")
+    p.add_argument("--bind", default=None, metavar="ADDR", help="--serve-web: the address to listen on (default "
+                   "127.0.0.1, this machine only; 0.0.0.0 for every interface)")
     p.add_argument("--web-port", type=int, default=9090, metavar="N", help="--serve-web: the web viewer's HTTP "
                    "port (default 9090)")
     p.add_argument("--grpc-port", type=int, default=9876, metavar="N", help="--serve-web: the gRPC server's port "
@@ -63,51 +65,31 @@ def run(args) -> int:
 def _run(args, scenario, Simulation) -> int:
     from flightsim.errors import UserError
 
+    if args.bind is not None and not args.serve_web:
+        raise UserError("--bind: only with --serve-web")
     sim = Simulation(scenario)
-    connect = args.connect
-    if args.serve_web:
-        import rerun as rr
+    if not args.serve_web:
+        return _fly(args, sim, args.connect)
+    from flightsim.record.web_viewer import DEFAULT_BIND, serve
 
-        # a stream of its own holds the gRPC server (the global stream is disabled until rr.init); the
-        # run's recording streams to it like to any viewer, and the web viewer reads from it
-        for flag, port in (("--web-port", args.web_port), ("--grpc-port", args.grpc_port)):
-            if not 0 < port < 65536:
-                raise UserError(f"{flag} {port}: must be a TCP port, 1-65535")
-        server = rr.RecordingStream("flightsim-server")
-        connect = server.serve_grpc(grpc_port=args.grpc_port)
-        rr.serve_web_viewer(web_port=args.web_port, connect_to=connect, open_browser=False)
-    _, summary = sim.run(args.out, overwrite=True, progress=not args.quiet, spawn=args.spawn,
-                         connect_url=connect)
-    expect = summary["expect"]
-    short = {"frames": summary["frames"], "sim_time_s": round(summary["sim_time_s"], 3),
-             "end_reason": summary["end_reason"], "realtime_factor": summary.get("realtime_factor"),
-             "rmse": {k: v["rmse"] for k, v in summary["rmse"].items()}, "expect_pass": expect["pass"]}
-    fe = summary.get("false_estimates")
-    if fe is not None:
-        short["false_estimates"] = {k: fe[k] for k in ("count", "frames", "rate", "tolerance_m",
-                                                       "closed_form_probability")}
-    print(json.dumps(short, indent=2))
-    for b in expect["bounds"] + expect["events"]:
-        print(f"  {'PASS' if b['pass'] else 'FAIL'}  {b['bound']}  (value {b['value']})")
-    if expect["baseline"] is not None:
-        base = expect["baseline"]
-        verdict = "fails, as it must" if base["fails"] else "PASSES: the bounds prove nothing"
-        print(f"  baseline {base['name']}: {verdict}")
-        for b in base["bounds"]:
-            print(f"    {'pass' if b['pass'] else 'fail'}  {b['bound']}  (value {b['value']})")
-    if args.serve_web:
-        import time
-        from urllib.parse import quote
+    # a Rerun server process of its own, bound to one address, relays the run's recording to the web page
+    with serve(None, args.bind or DEFAULT_BIND, args.web_port, args.grpc_port) as server:
+        print(f"flightsim run: {server.describe()}", flush=True)
+        rc = _fly(args, sim, server.grpc_url)
+        print(f"flightsim run: still serving at {server.page_url}; Ctrl-C stops it", flush=True)
+        server.wait()
+    return rc
 
-        page = f"http://127.0.0.1:{args.web_port}/?url={quote(connect, safe='')}"
-        print(f"flightsim run: the web viewer is served at {page} (the recording at {connect}); Ctrl-C stops it",
-              file=sys.stderr)
-        try:
-            while True:
-                time.sleep(1.0)
-        except KeyboardInterrupt:
-            pass
-    if args.check and not expect["pass"]:
+
+def _fly(args, sim, connect) -> int:
+    from flightsim.record.telemetry import units
+    from flightsim.sinks.summary import format_files, format_summary
+
+    table, summary = sim.run(args.out, overwrite=True, progress=not args.quiet, spawn=args.spawn,
+                             connect_url=connect)
+    print(format_summary(summary, units(table)))
+    print(format_files(args.out))
+    if args.check and not summary["expect"]["pass"]:
         print(f"flightsim run: check failed for {args.scenario}", file=sys.stderr)
         return 1
     return 0
