@@ -32,3 +32,58 @@ def test_the_installed_command_flies_a_shipped_scenario_from_an_empty_folder(tmp
     assert set(summary["rmse"]) >= {"agl_array_m", "agl_single_m", "vz_array_mps"}
     # nothing written outside the run directory (no JSBSim logs in the working folder)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run", "scenario.toml"]
+
+
+# --------------------------------------------------------------------------- a non-editable install of this tree
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory):
+    """This source tree built and installed (not editable) into a folder of its own with pip, dependencies
+    taken from this environment: (the folder, an environment whose imports find flightsim there first)."""
+    base = tmp_path_factory.mktemp("installed")
+    src, target = base / "src", base / "site"
+    keep = shutil.ignore_patterns("__pycache__", "*.pyc", "build", "*.egg-info")
+    for name in ("flightsim", "radar", "terrain", "scenarios"):
+        shutil.copytree(ROOT / name, src / name, ignore=keep)
+    for name in ("pyproject.toml", "setup.py", "README.md"):
+        shutil.copy(ROOT / name, src / name)
+    pip = subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "--quiet", "--target", str(target),
+                          str(src)], capture_output=True, text=True, timeout=600)
+    if pip.returncode != 0:
+        offline = any(s in pip.stdout + pip.stderr for s in ("No matching distribution", "Could not find a version",
+                                                               "NewConnectionError", "Network is unreachable"))
+        if offline:
+            pytest.skip("pip cannot fetch the build requirements (setuptools, wheel) here")
+        raise AssertionError(pip.stderr[-3000:])
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    env["PYTHONPATH"] = str(target)
+    return target, env
+
+
+def test_an_installed_package_finds_its_shipped_scenarios(installed, tmp_path):
+    target, env = installed
+    code = ("import flightsim, flightsim.shipped as s; print(flightsim.__file__); print(s.scenarios_dir()); "
+            "print(s.scenario('earth_landing_urban.toml'))")
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    module, where, urban = out.stdout.split()
+    assert Path(module).is_relative_to(target) and Path(where) == target / "flightsim" / "data" / "scenarios"
+    shipped = sorted(p.relative_to(ROOT / "scenarios") for p in (ROOT / "scenarios").rglob("*.toml"))
+    assert sorted(p.relative_to(where) for p in Path(where).rglob("*.toml")) == shipped
+    assert Path(urban).read_text() == (ROOT / "scenarios" / "earth_landing_urban.toml").read_text()
+
+
+@pytest.mark.slow
+def test_installed_bench_quick_measures_every_goal_from_outside_the_checkout(installed, tmp_path):
+    target, env = installed
+    run = subprocess.run([str(target / "bin" / "flightsim"), "bench", "--quick", "--json"], cwd=tmp_path, env=env,
+                         capture_output=True, text=True, timeout=900)
+    assert run.returncode == 0, run.stderr[-3000:]
+    result = json.loads(run.stdout)
+    failed = {k: v for k, v in result["stages"].items() if v["status"] != "ok"}
+    assert not failed, failed
+    # every goal measured (the peer's only with the optional sionna-rt installed)
+    unmeasured = [g["key"] for g in result["goals"] if g["value"] is None
+                  and not (g["key"] == "sionna_ratio" and result.get("sionna") == "not installed")]
+    assert not unmeasured, unmeasured
+    assert sorted(p.name for p in tmp_path.iterdir()) == []  # nothing written in the working folder

@@ -7,7 +7,6 @@ import contextlib
 import math
 import os
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -47,10 +46,9 @@ def frame(quick: bool) -> dict:
     from flightsim.pipeline import Probes
     from flightsim.runner import Simulation
     from flightsim.scenario import load_scenario
+    from flightsim.shipped import scenario
 
-    path = Path(__file__).resolve().parents[2] / "scenarios" / "earth_landing_urban.toml"
-    if not path.exists():
-        raise FileNotFoundError(f"{path.name}: the shipped scenario is not next to the package")
+    path = scenario("earth_landing_urban.toml")
     # the propagation's rays (timed always, in whichever process runs the ray stage), the truth's and the IF
     # synthesis's transforms (finufft's setpts and execute: the paths' points and Taylor terms at the library's
     # cost per point and term, which hardly depends on the tolerance, docs/performance.md) while a frame is
