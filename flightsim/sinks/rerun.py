@@ -1,6 +1,8 @@
-"""The recording sink: the run as a Rerun ``recording.rrd`` (and, on request, a live viewer): the scene once,
-then each frame's pose, rays, hits, obstacles, beam footprint, beat spectrum, DOA image and range-time row,
-and every declared plot (flightsim.record.rerun_log has the entity paths)."""
+"""The recording sink: the run as a Rerun ``recording.rrd`` (and, on request, a live viewer): the scene and the
+aircraft's body once, then each frame's pose, rays, hits, obstacles, terrain map, beam footprint, beat spectrum
+(with the estimates marked), DOA spectrum (with the estimated directions marked) and range-time row, every
+declared plot, and the run's events: its start, each radar mode switch, each new obstacle track, the touchdown or
+crash, its end (flightsim.record.rerun_log has the entity paths)."""
 
 from __future__ import annotations
 
@@ -8,12 +10,17 @@ import math
 
 import numpy as np
 
+from flightsim.record.aircraft_mesh import body_mesh
 from flightsim.record.rerun_log import FrameLog, RerunRecorder
 from flightsim.sinks.base import RunContext, RunEnd, Sink
-from radar.array import direction_from_azel
+from radar.array import ULA, azel_from_direction, direction_from_azel
 from radar.imaging import beam_profiles
 
 RRD_NAME = "recording.rrd"
+
+#: The estimates marked on the beat spectrum (element 0's, in range): telemetry column -> quantity.
+BEAT_MARKS = {"agl_true_m": "true", "nearest_in_beam_m": "nearest_in_beam", "agl_single_m": "single",
+              "agl_array_m": "array"}
 
 
 def scalar_series(outputs) -> dict[str, str]:
@@ -33,11 +40,20 @@ class RerunSink(Sink):
         super().__init__(ctx)
         sim = ctx.sim
         cfg = sim.cfg
+        objs = sim.scene.objects
+        bounds = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]])
+        if objs:
+            b = np.stack([np.asarray(o.mesh.bounds, float) for o in objs])
+            bounds = np.array([b[:, 0].min(axis=0), b[:, 1].max(axis=0)])
+        has_array = sim.setup.array is not None
         self.rec = RerunRecorder(ctx.out_dir / RRD_NAME, recording_id=f"{cfg.simulation.name}-"
                                  f"{cfg.simulation.seed}-{sim.scenario.hash[:12]}",
                                  spawn=ctx.options.get("spawn", False), connect_url=ctx.options.get("connect_url"),
-                                 series=scalar_series(ctx.outputs))
+                                 series=scalar_series(ctx.outputs), scene_bounds_m=bounds, doa=has_array,
+                                 range_time=has_array)
         self.frames = 0
+        self._last = (0, 0.0)  # the last frame's index and time
+        self._logged: list[str] = []  # the events' texts
         self._log_static()
 
     def _log_static(self) -> None:
@@ -55,15 +71,36 @@ class RerunSink(Sink):
                 off += len(o.mesh.vertices)
             color = (140, 120, 100) if kind == "terrain" else (170, 170, 190)
             self.rec.log_mesh(kind, np.concatenate(verts), np.concatenate(faces), color)
+        self.rec.log_mesh("aircraft_body", *body_mesh(sim.spec.kind, sim.airframe_box_m), color=(210, 210, 220))
         self.rec.log_array(sim.setup.modes[0].front.rx_positions_m @ sim.setup.r_mount.T)
 
+    def _event(self, frame: int, t: float, level: str, text: str) -> None:
+        self.rec.log_event(frame, t, level, text)
+        self._logged.append(text)
+
     def write(self, frame) -> None:
-        self.rec.log_frame(self.frame_log(frame))
+        log = self.frame_log(frame)
+        if self.frames == 0:
+            cfg = self.ctx.sim.cfg
+            self._event(log.frame, log.sim_time_s, "INFO", f"start: {cfg.simulation.name} on {cfg.simulation.planet}, "
+                        f"seed {cfg.simulation.seed}")
+        self.rec.log_frame(log)
+        self._logged += [text for _, text in log.events]
+        self._last = (log.frame, log.sim_time_s)
         self.frames += 1
 
     def close(self, end: RunEnd) -> None:
-        for t, level, text in end.state.end_events:
-            self.rec.log_event(max(self.frames - 1, 0), t, level, text)  # on the last frame: no frame was measured
+        st = end.state
+        frame, t_last = self._last  # on the last frame: no frame was measured after it
+        for t, level, text in st.end_events:
+            self._event(frame, t, level, text)
+        if st.touchdown and not any(text.startswith("touchdown") for text in self._logged):
+            td = st.touchdown  # the flight ended on the ground between frames
+            self._event(frame, td["time_s"], "INFO", f"touchdown at t = {td['time_s']:.2f} s, "
+                        f"v_z = {td['vertical_speed_mps']:.2f} m/s")
+        level = "ERROR" if st.end_reason in ("crash", "diverged", "error") else "INFO"
+        self._event(frame, max(t_last, float(end.last_time_s)), level, f"end: {st.end_reason} after {self.frames} "
+                    f"frames")
         self.rec.close()
 
     def frame_log(self, f) -> FrameLog:
@@ -73,17 +110,7 @@ class RerunSink(Sink):
         e = f.extras
         kw: dict = {}
         if heavy:
-            paths = f.paths
-            sel0 = np.flatnonzero(paths.element == 0)
-            if sel0.size and out.max_rays:
-                pick = sel0[np.linspace(0, sel0.size - 1, min(out.max_rays, sel0.size)).astype(int)]
-                ant = e["antenna"]
-                pts = paths.point[pick]
-                seg = np.stack([np.broadcast_to(ant, pts.shape), pts], axis=1)
-                los = paths.is_los[pick]
-                kw["rays_los"] = seg[los]
-                kw["rays_nlos"] = seg[~los]
-                kw["hits"] = pts
+            kw.update(self._rays(f.paths, e["antenna"], out.max_rays))
             for key in ("obstacles", "terrain_map"):
                 if key in e:
                     kw[key] = e[key]
@@ -98,20 +125,41 @@ class RerunSink(Sink):
             step = max(1, len(e["beat_spectrum_db"]) // 512)
             kw["beat_spectrum_db"] = e["beat_spectrum_db"][::step]
             kw["beat_range_axis_m"] = e["beat_range_axis_m"][::step]
+            kw["beat_marks"] = [(q, float(f.estimates[c])) for c, q in BEAT_MARKS.items()
+                                if c in f.estimates and np.isfinite(f.estimates[c])]
             if "range_time_row" in e:
                 kw["range_time_row"] = e["range_time_row"][:: max(1, len(e["range_time_row"]) // 512)]
-                kw["doa_spectrum"] = self.doa_image(e["array_cube"], f)
+                kw.update(self.doa(e, f))
         return FrameLog(frame=f.index, sim_time_s=f.estimates["sim_time_s"], position_m=e["antenna"],
                         rotation_body_to_scene=e["r_body"], scalars=f.estimates, events=f.events, **kw)
 
-    def doa_image(self, cube, f) -> np.ndarray:
-        """Beam power (dB) over an (el, az) grid at the array's return bin: the DOA view of the frame."""
+    @staticmethod
+    def _rays(paths, antenna, max_rays: int) -> dict:
+        """Element 0's rays, at most ``max_rays``: the LOS ones first (every one, up to half the budget), the NLOS
+        ones evenly through the rest (the recorder thins them further against the LOS count)."""
+        sel0 = np.flatnonzero(paths.element == 0)
+        if not sel0.size or not max_rays:
+            return {}
+        los0 = sel0[paths.is_los[sel0]]
+        nlos0 = sel0[~paths.is_los[sel0]]
+        los = los0[np.linspace(0, los0.size - 1, min(los0.size, max(1, max_rays // 2))).astype(int)] if los0.size \
+            else los0
+        room = max_rays - los.size
+        nlos = nlos0[np.linspace(0, nlos0.size - 1, min(nlos0.size, room)).astype(int)] if nlos0.size and room \
+            else nlos0[:0]
+        pick = np.concatenate([los, nlos])
+        pts = paths.point[pick]
+        seg = np.stack([np.broadcast_to(antenna, pts.shape), pts], axis=1)
+        is_los = paths.is_los[pick]
+        return {"rays_los": seg[is_los], "rays_nlos": seg[~is_los], "hits": pts, "hit_is_los": is_los}
+
+    def doa(self, e, f) -> dict:
+        """The DOA view of the frame: beam power (dB) at the array's return bin over an (el, az) grid for a URA
+        (elevation 30 to 90 deg, nadir), or over the angle from broadside for a ULA; the estimated directions
+        (the array's accepted return, its steering direction, each obstacle) as marks."""
         sim = self.ctx.sim
+        array, cube = sim.setup.array, e["array_cube"]
         n = sim.cfg.processing.doa_grid
-        az = np.linspace(-np.pi, np.pi, 2 * n, endpoint=False)
-        el = np.linspace(np.radians(30.0), np.radians(90.0), n)
-        aa, ee = np.meshgrid(az, el)
-        d = direction_from_azel(aa.ravel(), ee.ravel())
         r = f.estimates["agl_array_m"]
         if np.isfinite(r):
             b = int(np.argmin(np.abs(cube.range_m - r)))
@@ -119,5 +167,23 @@ class RerunSink(Sink):
             b = int(np.argmax(np.abs(cube.spectra).sum((0, 1))))
         sub = type(cube)(cube.spectra[:, :, b:b + 1], cube.range_m[b:b + 1], cube.carrier_hz, cube.kernel_width_m,
                          cube.bin_m)
-        power, _ = beam_profiles(sub, sim.setup.array, d)
-        return (10 * np.log10(np.maximum(power[:, 0], 1e-30))).reshape(n, 2 * n)
+        est = e.get("array_estimate")
+        looks = [] if est is None else [("array", est.direction_body), ("nadir", est.nadir_body)]
+        obstacles = np.asarray(e.get("obstacles", np.zeros((0, 3))), float).reshape(-1, 3)
+        if obstacles.size:
+            r_radar = np.asarray(e["r_body"]) @ sim.setup.r_mount  # radar (array) frame -> scene
+            looks += [("obstacle", d) for d in (obstacles - e["antenna"]) @ r_radar]
+        looks = [(q, np.asarray(d, float)) for q, d in looks if np.all(np.isfinite(d)) and np.linalg.norm(d) > 0]
+        if isinstance(array, ULA):
+            theta = np.linspace(-np.pi / 2, np.pi / 2, 4 * n + 1)
+            power, _ = beam_profiles(sub, array, array.direction_from_theta(theta))
+            marks = [(q, float(array.theta_from_direction(d)), math.nan) for q, d in looks]
+            return {"doa_spectrum": 10 * np.log10(np.maximum(power[:, 0], 1e-30)), "doa_axes": (theta,),
+                    "doa_marks": marks}
+        az = np.linspace(-np.pi, np.pi, 2 * n, endpoint=False)
+        el = np.linspace(np.radians(30.0), np.radians(90.0), n)
+        aa, ee = np.meshgrid(az, el)
+        power, _ = beam_profiles(sub, array, direction_from_azel(aa.ravel(), ee.ravel()))
+        marks = [(q, *(float(v) for v in azel_from_direction(d))) for q, d in looks]
+        return {"doa_spectrum": (10 * np.log10(np.maximum(power[:, 0], 1e-30))).reshape(n, 2 * n),
+                "doa_axes": (az, el), "doa_marks": marks}

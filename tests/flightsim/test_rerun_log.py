@@ -1,6 +1,9 @@
 """A real .rrd written by the recorder and read back with rerun.chunk.RrdReader."""
 
+from pathlib import Path
+
 import numpy as np
+import pytest
 
 from flightsim.record.rerun_log import ENTITY_PATHS, FrameLog, RerunRecorder, read_rrd
 
@@ -41,3 +44,159 @@ def test_recording_reads_back_with_contract_paths_and_frame_count(tmp_path):
         assert s.rows[path] == n, path
     assert s.rows["world/aircraft"] == n
     assert s.rows["world/terrain"] == 1
+
+
+# ------------------------------------------------------------------------------------ what each view can show
+#: The archetypes each kind of view of the blueprint shows (Rerun 0.41's view classes).
+VIEW_ARCHETYPES = {
+    "3D": {"Mesh3D", "Points3D", "LineStrips3D", "Transform3D", "ViewCoordinates", "Boxes3D", "Arrows3D", "Asset3D"},
+    "2D": {"Image", "Points2D", "LineStrips2D", "Boxes2D", "Arrows2D", "DepthImage", "SegmentationImage"},
+    "TimeSeries": {"Scalars", "SeriesLines", "SeriesPoints"},
+    "TextLog": {"TextLog"},
+    "BarChart": {"BarChart"},
+    "Tensor": {"Tensor"},
+}
+STYLE_ONLY = {"SeriesLines", "SeriesPoints", "ViewCoordinates", "Transform3D"}  # no data of their own
+
+
+def _under(entity: str, origin: str) -> bool:
+    return entity == origin or entity.startswith(origin.rstrip("/") + "/")
+
+
+def view_problems(s) -> list[str]:
+    """What is wrong between a read-back recording's entities and its default blueprint: an entity whose
+    archetype its view cannot show, a view without data at the last frame, data no view shows."""
+    problems, last = [], s.frames - 1
+    assert s.views, "the recording has no blueprint"
+    for v in s.views:
+        shown = [e for e in s.archetypes if _under(e, v.origin)]
+        for e in shown:
+            bad = set(s.archetypes[e]) - VIEW_ARCHETYPES[v.kind]
+            if bad:
+                problems.append(f"{v.name!r} ({v.kind}) holds {e} as {sorted(bad)}")
+        data = [e for e in shown if set(s.archetypes[e]) - STYLE_ONLY
+                and (s.last_frame[e] is None or s.last_frame[e] <= last)]
+        if not data:
+            problems.append(f"{v.name!r} ({v.kind}, {v.origin}) has no data at frame {last}")
+    for e, arch in s.archetypes.items():
+        if set(arch) - STYLE_ONLY and not any(_under(e, v.origin) for v in s.views):
+            problems.append(f"{e} ({sorted(arch)}) is in no view")
+    return problems
+
+
+def test_every_quantity_has_its_own_colour_and_name():
+    from flightsim.record.rerun_log import QUANTITY_COLOURS, QUANTITY_NAMES, series_style
+
+    agl = ["true", "nearest_in_beam", "single", "slant_corrected", "array", "single_track", "array_track"]
+    styles = [series_style(f"plots/agl/{q}") for q in agl]
+    assert len({c for c, _ in styles}) == len(agl)  # no two series of the AGL plot alike
+    assert len(set(QUANTITY_COLOURS.values())) == len(QUANTITY_COLOURS)
+    assert [n for _, n in styles] == [QUANTITY_NAMES[q] for q in agl]
+    assert series_style("plots/vz/array") == series_style("plots/agl/array")  # the same colour in every panel
+    # a series of another estimator takes a spare colour, not one of a quantity
+    assert series_style("plots/slope/ground_slope")[0] not in QUANTITY_COLOURS.values()
+
+
+def test_line_plot_draws_louder_higher_with_axes_ticks_and_marks():
+    from flightsim.record.plots2d import heat_image, line_plot
+
+    r = np.linspace(0.0, 200.0, 101)
+    db = -170.0 + 80.0 * np.exp(-((r - 50.0) / 5.0) ** 2)  # a return at 50 m, 80 dB over the floor
+    plot = line_plot(r, db, "m", [("array 50 m", 50.0, (0, 0, 255)), ("outside", 500.0, (1, 1, 1))])
+    assert plot.top_db == -90.0 and np.allclose(plot.curve[:, 0], r)
+    peak = int(np.argmax(db))
+    assert plot.curve[peak, 1] == 0.0 and np.all(plot.curve[:, 1] >= 0.0)  # screen y down: the peak on top
+    assert plot.curve[0, 1] == pytest.approx(80.0 * plot.scale, rel=1e-9, abs=0)  # the floor 80 dB below
+    width, height = 200.0, 80.0 * plot.scale
+    assert width / height == pytest.approx(2.5, rel=1e-9, abs=0)
+    assert "0 m" in plot.tick_labels and "200 m" in plot.tick_labels and "-90 dB" in plot.tick_labels
+    assert plot.mark_labels == ["array 50 m"] and plot.marks[0, :, 0].tolist() == [50.0, 50.0]
+    img = heat_image(np.array([[0.0, -10.0], [-30.0, np.nan]]), 30.0)
+    assert img.shape == (2, 2, 3) and img.dtype == np.uint8
+    assert img[0, 0].tolist() == [253, 231, 37] and img[1, 0].tolist() == img[1, 1].tolist() == [68, 1, 84]
+
+
+def test_a_synthetic_recording_places_each_archetype_in_a_view_that_shows_it(tmp_path):
+    rrd = tmp_path / "recording.rrd"
+    series = {"plots/agl/true": "agl_true_m", "plots/agl/array": "agl_array_m", "plots/snr_db": "snr_db"}
+    n_el, n_az = 8, 16
+    with RerunRecorder(rrd, recording_id="views", series=series, scene_bounds_m=[[-100, -100, 0], [100, 100, 30]]) \
+            as rec:
+        rec.log_mesh("terrain", np.array([[0, 0, 0], [10, 0, 0], [0, 10, 0]], float), np.array([[0, 1, 2]]))
+        rec.log_mesh("aircraft_body", *_body())
+        rec.log_array(np.zeros((4, 3)))
+        for i in range(5):
+            rec.log_frame(FrameLog(
+                frame=i, sim_time_s=0.1 * i, position_m=np.array([0.0, 0.0, 50.0]), rotation_body_to_scene=np.eye(3),
+                scalars={"agl_true_m": 50.0, "agl_array_m": 50.1, "snr_db": 20.0},
+                rays_los=np.zeros((2, 2, 3)), rays_nlos=np.zeros((300, 2, 3)), hits=np.zeros((4, 3)),
+                hit_is_los=np.array([True, False, False, True]), obstacles=np.zeros((1, 3)),
+                terrain_map=np.zeros((5, 3)), beam_footprint=np.zeros((33, 3)),
+                beat_spectrum_db=np.linspace(-170, -90, 64), beat_range_axis_m=np.linspace(0, 100, 64),
+                beat_marks=[("true", 50.0), ("array", 50.1)],
+                doa_spectrum=np.zeros((n_el, n_az)), doa_axes=(np.linspace(-np.pi, np.pi, n_az, endpoint=False),
+                                                               np.linspace(np.pi / 6, np.pi / 2, n_el)),
+                doa_marks=[("array", 0.0, np.pi / 2)], range_time_row=np.zeros(64),
+                events=[("INFO", "start")] if i == 0 else ()))
+    s = read_rrd(rrd)
+    assert view_problems(s) == []
+    assert {v.kind for v in s.views} == {"3D", "2D", "TimeSeries", "TextLog"}
+    assert s.archetypes["radar/doa_spectrum"] == ("Image",) and s.archetypes["radar/beat_spectrum"] == ("LineStrips2D",)
+    assert s.archetypes["world/aircraft/body"] == ("Mesh3D",)
+
+
+def _body():
+    from flightsim.record.aircraft_mesh import body_mesh
+
+    verts, faces = body_mesh("multirotor", (0.5, 0.5, 0.2))
+    assert verts.shape == (56, 3) and faces.shape == (84, 3) and faces.max() == 55
+    assert np.ptp(verts[:, 0]) == pytest.approx(0.5 + 2 * 0.07, rel=0.2, abs=0)  # arms to the corners, rotors
+    return verts, faces
+
+
+# --------------------------------------------------------------------------------------------- real runs
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_a_landing_recording_fills_every_view_and_logs_the_touchdown_once(tmp_path):
+    """The urban landing from 4 m (touchdown in about 1.5 s, at 4 Hz): read back from the .rrd, every view of
+    the default blueprint shows an archetype it can draw and has data at the last frame, and the events hold
+    the start, the touchdown once and the end."""
+    from flightsim import Simulation, load_scenario
+    from flightsim.record.telemetry import read_telemetry
+
+    sim = Simulation(load_scenario(ROOT / "scenarios" / "earth_landing_urban.toml", [
+        "aircraft.initial.position_enu_m=[0.0,0.0,4.0]", "simulation.duration_s=5.0", "radar.frame_rate_hz=4.0",
+        "processing.n_rays=2048"]))
+    _, summary = sim.run(tmp_path)
+    assert summary["end_reason"] == "touchdown"
+    s = read_rrd(tmp_path / "recording.rrd")
+    assert s.frames == read_telemetry(tmp_path).num_rows >= 4
+    assert view_problems(s) == []
+    kinds = sorted(v.kind for v in s.views)
+    assert kinds == ["2D", "2D", "2D", "3D", "TextLog", "TimeSeries", "TimeSeries", "TimeSeries"]
+    events = s.texts["events"]
+    assert sum(t.startswith("touchdown") for t in events) == 1
+    assert events[0].startswith("start: earth_landing_urban")
+    assert events[-1] == f"end: touchdown after {s.frames} frames"
+    assert s.archetypes["world/aircraft/body"] == ("Mesh3D",)
+    assert "Points2D" in s.archetypes["radar/doa_spectrum/estimates"]
+
+
+def test_an_obstacle_held_over_twenty_frames_is_one_event(tmp_path):
+    """Hovering at 20 m beside a 2 m square post 10 m tall, its face 4 m east: the array reports it on every
+    frame (26 of 26), and the recording's events name it once, on its track's first frame."""
+    from flightsim import Simulation
+    from flightsim.scenario import scenario_from_dict
+    from tests.flightsim.test_runner import hover_data
+
+    d = hover_data(duration_s=2.5)
+    d["terrain"]["layers"].append({"type": "boxes", "name": "post", "material": "ground",
+                                   "boxes": [{"center_m": [5.0, 0.0], "size_m": [2.0, 2.0], "height_m": 10.0}]})
+    d["terrain"]["include_buildings"] = True
+    d["processing"]["obstacles"] = True
+    table, _ = Simulation(scenario_from_dict(d)).run(tmp_path)
+    assert sum(table.column("obstacle_valid").to_pylist()) >= 20
+    events = read_rrd(tmp_path / "recording.rrd").texts["events"]
+    obstacle = [t for t in events if t.startswith("obstacle at")]
+    assert len(obstacle) == 1, obstacle
