@@ -60,7 +60,8 @@ class LinePlot:
 def line_plot(x: np.ndarray, db: np.ndarray, x_unit: str, marks=(), span_db: float = 80.0,
               aspect: float = 2.5) -> LinePlot:
     """``db`` over ``x`` (in ``x_unit``), the top ``span_db`` shown, drawn ``aspect`` times wider than high;
-    ``marks`` (label, x, colour) become vertical lines over the plot's height (those inside its x range)."""
+    ``marks`` (label, x, colour) become vertical lines up from the x axis (those inside its x range), the first
+    to the top and each next one 8 % of the height shorter, so that labels of close marks do not overlap."""
     x = np.asarray(x, float)
     db = np.asarray(db, float)
     finite = np.isfinite(db)
@@ -80,8 +81,8 @@ def line_plot(x: np.ndarray, db: np.ndarray, x_unit: str, marks=(), span_db: flo
     labels = [f"{v:g} {x_unit}" for v in tx] + [f"{v:g} dB" for v in ty]
     marks = [(label, float(v), c) for label, v, c in marks if np.isfinite(v) and x0 <= v <= x1]
     at = np.array([v for _, v, _ in marks], float)
-    strips = np.stack([np.column_stack([at, np.full(at.size, bottom)]), np.column_stack([at, np.zeros(at.size)])],
-                      axis=1)
+    tops = 0.08 * bottom * np.arange(at.size)  # each mark's line a little shorter: their labels apart
+    strips = np.stack([np.column_stack([at, np.full(at.size, bottom)]), np.column_stack([at, tops])], axis=1)
     return LinePlot(np.column_stack([x, y]), [np.array([[x0, bottom], [x1, bottom]]), np.array([[x0, bottom],
                                                                                               [x0, 0.0]])],
                     ticks, labels, strips, [m[0] for m in marks], [m[2] for m in marks], top, scale)

@@ -200,3 +200,19 @@ def test_an_obstacle_held_over_twenty_frames_is_one_event(tmp_path):
     events = read_rrd(tmp_path / "recording.rrd").texts["events"]
     obstacle = [t for t in events if t.startswith("obstacle at")]
     assert len(obstacle) == 1, obstacle
+
+
+def test_a_ula_recording_draws_its_doa_spectrum_as_a_line_with_marks(tmp_path):
+    """A 4-element ULA over flat ground (hovering, 3 frames): the DOA spectrum is a line over the angle from
+    broadside with its marks, and every view shows what it holds."""
+    from flightsim import Simulation
+    from flightsim.scenario import scenario_from_dict
+    from tests.flightsim.test_runner import hover_data
+
+    d = hover_data(duration_s=0.25)
+    d["radar"]["array"] = {"type": "ula", "nx": 4}
+    Simulation(scenario_from_dict(d)).run(tmp_path)
+    s = read_rrd(tmp_path / "recording.rrd")
+    assert view_problems(s) == []
+    assert s.archetypes["radar/doa_spectrum"] == ("LineStrips2D",)
+    assert "LineStrips2D" in s.archetypes["radar/doa_spectrum/estimates"]
