@@ -53,6 +53,14 @@ def run(args) -> int:
     from flightsim.runner import Simulation
     from flightsim.scenario import load_scenario
 
+    if args.bind is not None and not args.serve_web:
+        raise UserError("--bind: only with --serve-web")
+    if args.serve_web:  # a bad address or port fails before anything is built
+        from flightsim.record.web_viewer import check_bind, check_port
+
+        check_bind(args.bind or "127.0.0.1")
+        check_port("--web-port", args.web_port)
+        check_port("--grpc-port", args.grpc_port)
     scenario = load_scenario(args.scenario, scenario_overrides(args))
     if args.seed is not None and args.seed < 0:
         raise UserError(f"--seed {args.seed}: must be >= 0")
@@ -63,17 +71,14 @@ def run(args) -> int:
 
 
 def _run(args, scenario, Simulation) -> int:
-    from flightsim.errors import UserError
 
-    if args.bind is not None and not args.serve_web:
-        raise UserError("--bind: only with --serve-web")
     sim = Simulation(scenario)
     if not args.serve_web:
         return _fly(args, sim, args.connect)
     from flightsim.record.web_viewer import DEFAULT_BIND, serve
 
     # a Rerun server process of its own, bound to one address, relays the run's recording to the web page
-    with serve(None, args.bind or DEFAULT_BIND, args.web_port, args.grpc_port) as server:
+    with serve(None, args.bind or DEFAULT_BIND, args.web_port, args.grpc_port, web_flag="--web-port") as server:
         print(f"flightsim run: {server.describe()}", flush=True)
         rc = _fly(args, sim, server.grpc_url)
         print(f"flightsim run: still serving at {server.page_url}; Ctrl-C stops it", flush=True)

@@ -6,6 +6,7 @@ no file, relays what a run streams to it (``flightsim run --serve-web``)."""
 from __future__ import annotations
 
 import ipaddress
+import os
 import socket
 import subprocess
 import sys
@@ -91,7 +92,6 @@ class WebViewer:
 
     def stop(self) -> None:
         """End the server: its process group (``python -m rerun`` runs the viewer binary as a child)."""
-        import os
         import signal
 
         for sig in (signal.SIGTERM, signal.SIGKILL):
@@ -115,14 +115,17 @@ class WebViewer:
 
 
 def serve(rrd: Path | None, bind: str = DEFAULT_BIND, web_port: int = DEFAULT_WEB_PORT,
-          grpc_port: int = DEFAULT_GRPC_PORT, timeout_s: float = 60.0) -> WebViewer:
+          grpc_port: int = DEFAULT_GRPC_PORT, timeout_s: float = 60.0, web_flag: str = "--port") -> WebViewer:
     """Start the server (``rrd`` None: an empty one that a recording streams to) and return once both ports
-    accept connections; a server that exits first (a port in use) is a UserError with its last message."""
+    accept connections; a server that exits first (a port in use) is a UserError with its last message.
+    ``web_flag`` names the command's option of the HTTP port in errors."""
     bind = check_bind(bind)
-    web_port, grpc_port = check_port("--port", web_port), check_port("--grpc-port", grpc_port)
+    web_port, grpc_port = check_port(web_flag, web_port), check_port("--grpc-port", grpc_port)
     if web_port == grpc_port:
-        raise UserError(f"--port {web_port}: the web viewer and the gRPC server need two ports")
-    log = Path(tempfile.mkstemp(prefix="flightsim-web-", suffix=".log")[1])
+        raise UserError(f"{web_flag} {web_port}: the web viewer and the gRPC server need two ports")
+    fd, name = tempfile.mkstemp(prefix="flightsim-web-", suffix=".log")  # the server's output, for its errors
+    os.close(fd)
+    log = Path(name)
     cmd = [sys.executable, "-m", "rerun", "--serve-web", "--bind", bind, "--port", str(grpc_port),
            "--web-viewer-port", str(web_port)]
     if rrd is not None:

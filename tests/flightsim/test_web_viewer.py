@@ -57,7 +57,8 @@ def _start(args: list[str], until: str, timeout_s: float = 180.0) -> tuple[subpr
 
 
 def _stop(proc: subprocess.Popen) -> int:
-    proc.send_signal(signal.SIGINT)  # Ctrl-C: the command stops its server and exits
+    """SIGTERM (Ctrl-C may be ignored in a background job): the command stops its server and exits 143."""
+    proc.send_signal(signal.SIGTERM)
     return proc.wait(timeout=30)
 
 
@@ -76,7 +77,7 @@ def test_view_web_binds_the_loopback_unless_told(bind, tmp_path):
         page = _http_get(f"http://127.0.0.1:{web}/")
         assert "<html" in page.lower()
     finally:
-        assert _stop(proc) == 0
+        assert _stop(proc) == 143
     assert rrd.exists()
     deadline = time.monotonic() + 10
     while (_listening_hosts(web) or _listening_hosts(grpc)) and time.monotonic() < deadline:
@@ -93,7 +94,7 @@ def test_run_serve_web_binds_the_loopback(tmp_path):
         assert any("bound to 127.0.0.1" in ln for ln in lines)
         assert _listening_hosts(web) == {"127.0.0.1"} and _listening_hosts(grpc) == {"127.0.0.1"}
     finally:
-        assert _stop(proc) == 0
+        assert _stop(proc) == 143
     assert (tmp_path / "run" / "recording.rrd").exists()
 
 
