@@ -16,6 +16,7 @@ from flightsim.pipeline import contract_outputs
 from flightsim.record.rerun_log import ENTITY_PATHS, read_rrd
 from flightsim.record.telemetry import read_telemetry
 from radar.detection import sawtooth_range_bias_m
+from tests.flightsim.test_rerun_log import view_problems
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -58,6 +59,9 @@ def test_shipped_scenario_passes_check_and_baseline_fails(name, tmp_path, capsys
     if any(table.column("agl_array_valid").to_pylist()):
         must |= {ENTITY_PATHS[k] for k in ("rx_array", "doa_spectrum", "range_time")}
     assert must <= set(rrd.entity_paths), f"{name}: missing {sorted(must - set(rrd.entity_paths))}"
+    assert view_problems(rrd) == [], name  # every view shows what it holds, and has data at the last frame
+    if summary["touchdown"]:
+        assert sum(t.startswith("touchdown") for t in rrd.texts["events"]) == 1, name
     for path in [o.plot for o in contract_outputs() if o.plot]:
         assert rrd.rows[path] == table.num_rows, f"{name}: {path}"
 
