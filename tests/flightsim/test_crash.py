@@ -11,7 +11,7 @@ import json
 import numpy as np
 import pytest
 
-from flightsim.record.rerun_log import ENTITY_PATHS, read_rrd
+from flightsim.record.rerun_log import read_rrd
 from flightsim.record.telemetry import read_telemetry
 from flightsim.runner import Simulation
 from flightsim.scenario import scenario_from_dict
@@ -60,7 +60,8 @@ def test_mars_glider_into_the_ground_is_a_crash(tmp_path):
     assert json.loads((tmp_path / "summary.json").read_text())["crash"] == crash
     rrd = read_rrd(tmp_path / "recording.rrd")
     assert rrd.frames == on_disk.num_rows
-    assert rrd.rows[ENTITY_PATHS["events"]] == 1
+    events = [t for t in rrd.texts["events"] if not t.startswith(("start:", "end:"))]  # beside the run's own
+    assert len(events) == 1 and events[0].startswith("crash at") and rrd.texts["events"][-1].startswith("end: crash")
 
 
 def test_a_frame_in_flight_at_the_crash_would_see_echoes_from_inside_the_ground():

@@ -14,7 +14,7 @@ import pytest
 
 from flightsim.errors import UserError
 from flightsim.radar_setup import ModeSelector
-from flightsim.record.rerun_log import ENTITY_PATHS, read_rrd
+from flightsim.record.rerun_log import read_rrd
 from flightsim.record.telemetry import labels, units
 from flightsim.runner import Simulation
 from flightsim.scenario import load_scenario
@@ -103,7 +103,8 @@ def test_switch_is_recorded_in_telemetry_summary_and_events(tmp_path):
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     assert on_disk["radar_modes"]["names"] == ["mars_20hz", "mars_table2"]
     rrd = read_rrd(tmp_path / "recording.rrd")
-    assert rrd.rows[ENTITY_PATHS["events"]] == 2  # the start mode and the switch
+    modes = [t for t in rrd.texts["events"] if not t.startswith(("start:", "end:"))]  # beside the run's own
+    assert len(modes) == 2, modes  # the start mode and the switch
     assert rrd.frames == table.num_rows
 
 
