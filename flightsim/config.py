@@ -12,10 +12,10 @@ import math
 import re
 import tomllib
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Annotated, Any, TypeVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import BaseModel, BeforeValidator, ConfigDict, ValidationError
 
 from flightsim.errors import UserError
 
@@ -23,9 +23,22 @@ M = TypeVar("M", bound=BaseModel)
 
 
 class StrictModel(BaseModel):
-    """Base of every configuration table: unknown keys are errors (a typo is an error), values frozen."""
+    """Base of every configuration table: unknown keys are errors (a typo is an error), values frozen, types
+    strict (``"yes"`` is no boolean, ``true`` no integer, ``"1024"`` no number; an integer is a float), and no
+    infinity or NaN."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
+
+
+def _array_as_tuple(value: Any) -> Any:
+    """A TOML array given for a fixed-length vector (strict validation takes only tuples)."""
+    return tuple(value) if isinstance(value, list) else value
+
+
+def vector(*items: Any) -> Any:
+    """A fixed-length vector field read from a TOML array, e.g. ``vector(float, float, float)``; its items keep
+    the strict types."""
+    return Annotated[tuple[items], BeforeValidator(_array_as_tuple)]
 
 
 def load_toml(path: Path) -> dict[str, Any]:
@@ -70,36 +83,71 @@ def apply_overrides(data: dict[str, Any], overrides: list[str] | None) -> dict[s
         node: Any = out
         for i, part in enumerate(path[:-1]):
             nxt = path[i + 1]
+            if not isinstance(node, dict | list):
+                where = ".".join(map(str, path[:i])) or "(top level)"
+                raise UserError(f"--set {text}: {where} is {_shown(node)}, not a table")
             if isinstance(node, list):
                 if not isinstance(part, int) or part >= len(node):
                     raise UserError(f"--set {text}: {'.'.join(map(str, path[: i + 1]))} is not an item of the list")
                 node = node[part]
                 continue
-            if part not in node or not isinstance(node[part], dict | list):
+            if part not in node:
                 node[part] = [] if isinstance(nxt, int) else {}
+            elif not isinstance(node[part], dict | list):
+                where = ".".join(map(str, path[: i + 1]))
+                raise UserError(f"--set {text}: {where} is {_shown(node[part])}, not a table")
             node = node[part]
         last = path[-1]
         if isinstance(node, list):
             if not isinstance(last, int) or last >= len(node):
                 raise UserError(f"--set {text}: index {last} is outside the list")
             node[last] = value
+        elif not isinstance(node, dict):  # pragma: no cover - descending refuses scalars
+            raise UserError(f"--set {text}: {'.'.join(map(str, path[:-1]))} is not a table")
         else:
             node[last] = value
     return out
 
 
-def format_validation_error(err: ValidationError, source: str) -> str:
+def _shown(value: Any) -> str:
+    try:
+        return toml_literal(value)
+    except UserError:
+        return repr(value)
+
+
+def _data_path(loc: tuple, data: Any) -> str:
+    """The field path of an error's ``loc`` in the data: the keys and indices it has (and a missing key at
+    its end), without the names pydantic adds for a union's member (``flat``, ``constrained-float``)."""
+    parts, node = [], data
+    for i, part in enumerate(loc):
+        if isinstance(node, dict) and part in node:
+            node = node[part]
+        elif isinstance(node, list | tuple) and isinstance(part, int) and 0 <= part < len(node):
+            node = node[part]
+        elif isinstance(node, dict) and i == len(loc) - 1:
+            node = None  # a missing key
+        else:
+            continue
+        parts.append(str(part))
+    return ".".join(parts)
+
+
+def format_validation_error(err: ValidationError, source: str, data: Any = None) -> str:
     """The first error as ``source: field.path = value: reason`` (+ how many more)."""
     errors = err.errors(include_url=False)
     first = errors[0]
-    loc = ".".join(str(p) for p in first["loc"]) or "(top level)"
+    loc = (_data_path(first["loc"], data) if data is not None else "") or ".".join(str(p) for p in first["loc"])
+    loc = loc or "(top level)"
     msg = first["msg"]
     if first["type"] == "extra_forbidden":
         msg = "unknown field (a typo?)"
     elif first["type"] == "missing":
         msg = "required field is missing"
+    elif first["type"] == "value_error":
+        msg = msg.removeprefix("Value error, ")
     value = first.get("input")
-    shown = "" if first["type"] in ("missing",) or isinstance(value, dict) else f" = {value!r}"
+    shown = "" if first["type"] in ("missing",) or isinstance(value, dict) else f" = {_shown(value)}"
     more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
     return f"{source}: {loc}{shown}: {msg}{more}"
 
@@ -109,7 +157,7 @@ def validate(model: type[M], data: dict[str, Any], source: str) -> M:
     try:
         return model.model_validate(data)
     except ValidationError as err:
-        raise UserError(format_validation_error(err, source)) from None
+        raise UserError(format_validation_error(err, source, data)) from None
 
 
 # --- writing TOML (the standard library reads it only) ---------------------------------------------------

@@ -50,35 +50,36 @@ SCENARIO_ONLY_KEYS = ("array", "mount", "frame_rate_hz", "ramps_per_frame", "cou
 class RadarConfig(BaseModel):
     """The ``[radar]`` table. Every field is optional; see the module docstring for what is required."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
-    preset: str | None = Field(None, description="start from this preset of radar.presets")
-    # waveform (radar.waveform.FMCWParams)
-    carrier_hz: float | None = Field(None, gt=0)
-    sweep_bandwidth_hz: float | None = Field(None, gt=0, description="peak-to-peak sweep B")
-    modulation_hz: float | None = Field(None, gt=0, description="f_m; T = 1/f_m")
-    sample_rate_hz: float | None = Field(None, gt=0)
+    preset: str | None = Field(None, min_length=1, description="start from this preset of radar.presets")
+    # waveform (radar.waveform.FMCWParams); the bounds are what a real radar altimeter could have (they keep the
+    # physics finite): carriers from 1 MHz to 300 GHz, powers of at most a megawatt (90 dBm)
+    carrier_hz: float | None = Field(None, ge=1e6, le=3e11)
+    sweep_bandwidth_hz: float | None = Field(None, gt=0, le=1e11, description="peak-to-peak sweep B")
+    modulation_hz: float | None = Field(None, gt=0, le=1e8, description="f_m; T = 1/f_m")
+    sample_rate_hz: float | None = Field(None, gt=0, le=1e11)
     shape: Literal["triangle", "sawtooth"] | None = None
     sampling: Literal["real", "iq"] | None = None
-    samples_per_ramp: int | None = Field(None, ge=2)
-    time_window: float | None = Field(None, gt=0, description="fraction of T")
-    max_range_m: float | None = Field(None, gt=0)
-    noise_bandwidth_hz: float | None = Field(None, gt=0)
+    samples_per_ramp: int | None = Field(None, ge=2, le=2**22)
+    time_window: float | None = Field(None, gt=0, le=1, description="fraction of T")
+    max_range_m: float | None = Field(None, gt=0, le=1e6)
+    noise_bandwidth_hz: float | None = Field(None, gt=0, le=1e11)
     adc_bits: int | None = Field(None, ge=1, le=32)
-    installation_delay_s: float | None = Field(None, ge=0)
-    installation_delay_m: float | None = Field(None, ge=0, description="one-way equivalent length: 2 L / c")
+    installation_delay_s: float | None = Field(None, ge=0, le=1e-3)
+    installation_delay_m: float | None = Field(None, ge=0, le=1e5, description="one-way equivalent length: 2 L / c")
     # link budget (radar.budget.LinkBudget)
-    tx_power_dbm: float | None = None
-    tx_gain_dbi: float | None = None
-    rx_gain_dbi: float | None = Field(None, description="default: tx_gain_dbi")
+    tx_power_dbm: float | None = Field(None, ge=-100, le=90)
+    tx_gain_dbi: float | None = Field(None, ge=-30, le=60)
+    rx_gain_dbi: float | None = Field(None, ge=-30, le=60, description="default: tx_gain_dbi")
     beamwidth_deg: float | None = Field(None, gt=0, lt=180)
-    feeder_loss_db: float | None = Field(None, ge=0)
-    noise_figure_db: float | None = Field(None, ge=0)
-    temperature_k: float | None = Field(None, ge=0, description="T of the Mars paper's eq. (9)")
-    antenna_temperature_k: float | None = Field(None, ge=0, description="T_ant of T_sys")
-    eq9_bandwidth_hz: float | None = Field(None, gt=0, description="B of eq. (9) as printed")
-    highpass_hz: float | None = Field(None, gt=0)
-    fft_points: int | None = Field(None, ge=2, description="N of eq. (8)")
+    feeder_loss_db: float | None = Field(None, ge=0, le=100)
+    noise_figure_db: float | None = Field(None, ge=0, le=50)
+    temperature_k: float | None = Field(None, ge=0, le=1e4, description="T of the Mars paper's eq. (9)")
+    antenna_temperature_k: float | None = Field(None, ge=0, le=1e4, description="T_ant of T_sys")
+    eq9_bandwidth_hz: float | None = Field(None, gt=0, le=1e11, description="B of eq. (9) as printed")
+    highpass_hz: float | None = Field(None, gt=0, le=1e11)
+    fft_points: int | None = Field(None, ge=2, le=2**24, description="N of eq. (8)")
     pattern: Literal["gaussian", "cos_n"] | None = None
 
 

@@ -76,6 +76,8 @@ def read_trajectory_csv(path: str | Path, frame: SceneFrame) -> Trajectory:
             rows = list(csv.reader(fh))
     except OSError as e:
         raise UserError(f"{path}: cannot read trajectory ({e.strerror})") from None
+    except UnicodeDecodeError:
+        raise UserError(f"{path}: not a text (CSV) file") from None
     if not rows:
         raise UserError(f"{path}: empty trajectory file")
     header = tuple(c.strip() for c in rows[0])

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from flightsim.config import apply_overrides, dump_toml, load_toml, validate
+from flightsim.errors import UserError
 from flightsim.scenario.schema import ScenarioConfig
 
 
@@ -43,12 +44,20 @@ class Scenario:
     def to_toml(self) -> str:
         return dumps_toml(self.resolved)
 
-    def with_overrides(self, overrides: list[str]) -> Scenario:
+    def with_overrides(self, overrides: list[str], *, allow_outside_paths: bool = True) -> Scenario:
         data = apply_overrides(self.resolved, overrides)
-        return Scenario(validate(ScenarioConfig, data, self.source), self.source, self.base_dir)
+        return _checked(Scenario(validate(ScenarioConfig, data, self.source), self.source, self.base_dir),
+                        allow_outside_paths)
 
 
-def load_scenario(path, overrides: list[str] | None = None) -> Scenario:
+def _checked(scenario: Scenario, allow_outside_paths: bool) -> Scenario:
+    from flightsim.scenario.checks import check_scenario
+
+    check_scenario(scenario, allow_outside_paths=allow_outside_paths)
+    return scenario
+
+
+def load_scenario(path, overrides: list[str] | None = None, *, allow_outside_paths: bool = True) -> Scenario:
     """Read, override and validate a scenario file.
 
     Parameters
@@ -57,6 +66,12 @@ def load_scenario(path, overrides: list[str] | None = None) -> Scenario:
         The TOML file.
     overrides : list of str, optional
         ``field.path=value`` items applied in order before validation (``--set``).
+    allow_outside_paths : bool
+        Whether the files the scenario names may lie outside its folder (absolute paths, ``..``); the command
+        line passes its ``--allow-outside-paths``, false by default.
+
+    Besides the schema, every name is resolved and every referenced file opened, the radar built and the run's
+    memory estimated (flightsim.scenario.checks): what a run would refuse is refused here.
 
     Raises
     ------
@@ -65,14 +80,17 @@ def load_scenario(path, overrides: list[str] | None = None) -> Scenario:
     """
     path = Path(path)
     data = apply_overrides(load_toml(path), overrides)
-    return Scenario(validate(ScenarioConfig, data, str(path)), str(path), path.parent)
+    return _checked(Scenario(validate(ScenarioConfig, data, str(path)), str(path), path.parent), allow_outside_paths)
 
 
-def scenario_from_dict(data: dict[str, Any], overrides: list[str] | None = None, base_dir: Path | None = None
-                       ) -> Scenario:
-    """A scenario from plain data (tests, sweeps)."""
+def scenario_from_dict(data: dict[str, Any], overrides: list[str] | None = None, base_dir: Path | None = None,
+                       *, allow_outside_paths: bool = True) -> Scenario:
+    """A scenario from plain data (tests, sweeps), checked as :func:`load_scenario` checks a file."""
+    if not isinstance(data, dict):
+        raise UserError(f"<dict>: a scenario is a table, got {type(data).__name__}")
     data = apply_overrides(data, overrides)
-    return Scenario(validate(ScenarioConfig, data, "<dict>"), "<dict>", Path(base_dir or "."))
+    return _checked(Scenario(validate(ScenarioConfig, data, "<dict>"), "<dict>", Path(base_dir or ".")),
+                    allow_outside_paths)
 
 
 # ------------------------------------------------------------------------------------------------ TOML

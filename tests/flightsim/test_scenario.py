@@ -69,7 +69,7 @@ def test_unknown_segment_type_and_planet(tmp_path):
     p = _write(tmp_path, MINIMAL.replace('type = "hover"', 'type = "loop"'))
     with pytest.raises(UserError, match="aircraft.plan.0"):
         load_scenario(p)
-    with pytest.raises(UserError, match="simulation.planet = 'venus'"):
+    with pytest.raises(UserError, match='simulation.planet = "venus"'):
         load_scenario(_write(tmp_path, MINIMAL), ["simulation.planet=venus"])
 
 

@@ -1,0 +1,286 @@
+"""What a scenario needs beyond its schema, checked when it is loaded (``flightsim validate`` and ``flightsim run``
+alike), before anything is built: every name resolves (the aircraft, the radar presets, the materials and their
+backscatter models), every referenced file opens (the trajectory is read; mesh and height-field files are
+opened, and loaded only when the scene is built), the radar is built as a run builds it (its modes, ramps and
+frame), the radar can see the ground somewhere on the flight, every ``[expect]`` column is one the run writes,
+and the memory the run needs fits the machine (:mod:`flightsim.scenario.resources`).
+
+Every problem is one :class:`UserError` line: ``FILE: field.path = value: reason``.
+
+Paths in a scenario (``aircraft.trajectory_file``, a layer's ``path``) are relative to the scenario file. With
+``allow_outside_paths`` false (the command line's default) an absolute path, or one whose ``..`` leaves the
+scenario's folder, is refused: a scenario file from elsewhere then reads nothing outside its own folder.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from pathlib import Path
+
+from flightsim.config import toml_literal
+from flightsim.errors import UserError
+from radar.errors import ConfigError
+from terrain.errors import TerrainError
+
+#: a backscatter level in dB beyond these is no surface (10^(dB/10) must stay a finite number)
+BACKSCATTER_DB_RANGE = (-100.0, 50.0)
+
+OUTSIDE_PATHS_HINT = "pass --allow-outside-paths to read it"
+
+
+def _q(value) -> str:
+    try:
+        return toml_literal(value)
+    except UserError:
+        return repr(value)
+
+
+def check_scenario(scenario, *, allow_outside_paths: bool = True) -> None:
+    """Raise :class:`UserError` for the first thing a run of ``scenario`` (flightsim.scenario.Scenario) would
+    refuse, short of building the scene and flying."""
+    cfg, src = scenario.config, scenario.source
+    _check_aircraft(cfg, src)
+    _check_materials(cfg, src)
+    _check_files(scenario, allow_outside_paths)
+    setup = radar_setup_without_scene(cfg, src)
+    _check_range(scenario, setup)
+    _check_columns(cfg, setup, src)
+    from flightsim.scenario.resources import check_memory
+
+    check_memory(cfg, setup, src, scenario.base_dir)
+
+
+# --------------------------------------------------------------------------------------------- names
+def _check_aircraft(cfg, src: str) -> None:
+    from flightsim.fdm.aircraft import AIRCRAFT
+
+    model = cfg.aircraft.model
+    spec = AIRCRAFT.get(model)
+    if spec is None:
+        raise UserError(f"{src}: aircraft.model = {_q(model)}: unknown aircraft; known: {', '.join(AIRCRAFT)}")
+    if spec.planet != cfg.simulation.planet:
+        raise UserError(f"{src}: aircraft.model = {_q(model)}: flies on {spec.planet}, the scenario is on "
+                        f"{cfg.simulation.planet} (simulation.planet)")
+
+
+def _check_materials(cfg, src: str) -> None:
+    from radar.backscatter import sigma0_model
+    from terrain.materials import MATERIALS
+
+    lo, hi = BACKSCATTER_DB_RANGE
+    for name, m in cfg.terrain.materials.items():
+        where = f"{src}: terrain.materials.{name}"
+        if m.base not in MATERIALS:
+            raise UserError(f"{where}.base = {_q(m.base)}: unknown library material; known: {', '.join(MATERIALS)}")
+        if m.backscatter is None:
+            continue
+        params = dict(m.backscatter)
+        model = params.pop("model", None)
+        if not isinstance(model, str):
+            raise UserError(f"{where}.backscatter: needs model = a sigma0 model's name")
+        for key, value in params.items():
+            if isinstance(value, str):
+                raise UserError(f"{where}.backscatter.{key} = {_q(value)}: must be a number")
+            if key.endswith("_db") and not lo <= value <= hi:
+                raise UserError(f"{where}.backscatter.{key} = {_q(value)}: must be within {lo:g} to {hi:g} dB")
+        try:
+            sigma0_model(model, **params)
+        except ConfigError as err:
+            raise UserError(f"{where}.backscatter: {err}") from None
+    for i, layer in enumerate(cfg.terrain.layers):
+        if layer.material is not None and layer.material not in cfg.terrain.materials \
+                and layer.material not in MATERIALS:
+            known = sorted(set(MATERIALS) | set(cfg.terrain.materials))
+            raise UserError(f"{src}: terrain.layers.{i}.material = {_q(layer.material)}: unknown material (neither "
+                            f"[terrain.materials] nor the library); known: {', '.join(known)}")
+
+
+# --------------------------------------------------------------------------------------------- files
+def scenario_file(scenario, field: str, value: str, allow_outside_paths: bool) -> Path:
+    """The file a scenario field names (relative to the scenario file), checked: inside the scenario's folder
+    unless ``allow_outside_paths``, present, a regular file, readable. The error names the field and the path as
+    given, never the machine's absolute path."""
+    src = scenario.source
+    given = Path(value)
+    base = Path(scenario.base_dir)
+    path = base / given
+    if not allow_outside_paths:
+        inside = base.resolve()
+        if given.is_absolute():
+            raise UserError(f"{src}: {field} = {_q(value)}: an absolute path; give it relative to the scenario "
+                            f"file, or {OUTSIDE_PATHS_HINT}")
+        if not path.resolve().is_relative_to(inside):
+            raise UserError(f"{src}: {field} = {_q(value)}: leaves the scenario's folder; {OUTSIDE_PATHS_HINT}")
+    if not path.exists():
+        raise UserError(f"{src}: {field} = {_q(value)}: no such file (relative to the scenario file)")
+    if not path.is_file():
+        raise UserError(f"{src}: {field} = {_q(value)}: not a regular file")
+    try:
+        with open(path, "rb") as fh:
+            fh.read(1)
+    except OSError as err:
+        raise UserError(f"{src}: {field} = {_q(value)}: cannot be read ({err.strerror})") from None
+    return path
+
+
+def _check_files(scenario, allow_outside_paths: bool) -> None:
+    from terrain.loaders import MESH_SUFFIXES, RASTER_SUFFIXES
+
+    cfg, src = scenario.config, scenario.source
+    for i, layer in enumerate(cfg.terrain.layers):
+        if layer.type not in ("mesh_file", "heightfield_file"):
+            continue
+        field = f"terrain.layers.{i}.path"
+        path = scenario_file(scenario, field, layer.path, allow_outside_paths)
+        suffixes = MESH_SUFFIXES if layer.type == "mesh_file" else RASTER_SUFFIXES
+        if path.suffix.lower() not in suffixes:
+            raise UserError(f"{src}: {field} = {_q(layer.path)}: unknown format {path.suffix!r}; expected one of "
+                            f"{', '.join(suffixes)}")
+    traj = cfg.aircraft.trajectory_file
+    if traj is not None:
+        path = scenario_file(scenario, "aircraft.trajectory_file", traj, allow_outside_paths)
+        from flightsim.fdm.trajectory import read_trajectory_csv
+
+        try:
+            read_trajectory_csv(path, scene_frame(cfg))
+        except UserError as err:
+            reason = str(err).removeprefix(f"{path}: ")
+            raise UserError(f"{src}: aircraft.trajectory_file = {_q(traj)}: {reason}") from None
+
+
+def scene_frame(cfg):
+    from flightsim.fdm.planet import EARTH, MARS, SceneFrame
+
+    s = cfg.simulation
+    return SceneFrame(MARS if s.planet == "mars" else EARTH, math.radians(s.origin_lat_deg),
+                      math.radians(s.origin_lon_deg), s.origin_alt_m)
+
+
+# --------------------------------------------------------------------------------------------- radar
+class _NoScene:
+    """Stands for the scene while the radar is built for a check: no materials (they are the scene's)."""
+
+    @staticmethod
+    def material_specs() -> dict:
+        return {}
+
+
+def radar_setup_without_scene(cfg, src: str):
+    """The run's radar (flightsim.radar_setup.build_radar_setup, the same code a run builds it with), without
+    the scene's radio materials."""
+    from flightsim.radar_setup import build_radar_setup
+
+    try:
+        return build_radar_setup(cfg, _NoScene(), None, f"{src}: radar")
+    except (ConfigError, TerrainError) as err:
+        raise UserError(f"{src}: radar: {err}") from None
+
+
+def _ground_height_m(cfg) -> float | None:
+    """The height of the first ground layer where it is given (flat, tilted, fractal: ``height_m``; craters: 0),
+    None for a loaded one."""
+    from flightsim.scenario.schema import BUILDING_LAYERS
+
+    for layer in cfg.terrain.layers:
+        if layer.type in BUILDING_LAYERS:
+            continue
+        if layer.type in ("flat", "tilted", "fractal"):
+            return layer.height_m
+        if layer.type == "craters":
+            return 0.0
+        return None
+    return None
+
+
+def _lowest_height_m(cfg) -> float | None:
+    """The lowest scene height the flight is flown to: its start and every height its plan commands (a
+    descent, glide or pitch step to the ground); None for a trajectory (it is read only when built)."""
+    a = cfg.aircraft
+    if a.initial is None:
+        return None
+    lows = [a.initial.position_enu_m[2]]
+    for seg in a.plan:
+        if seg.type in ("vertical_descent", "glide", "pitch_step", "approach"):
+            return -math.inf
+        if seg.type == "climb" and seg.vertical_speed_m_s < 0:
+            lows.append(seg.altitude_m if seg.altitude_m is not None else -math.inf)
+        for key in ("altitude_m",):
+            v = getattr(seg, key, None)
+            if v is not None:
+                lows.append(v)
+        for key in ("position_enu_m", "target_enu_m"):
+            v = getattr(seg, key, None)
+            if v is not None:
+                lows.append(v[2])
+    return min(lows)
+
+
+def _check_range(scenario, setup) -> None:
+    """The radar must be able to measure the ground somewhere on the flight: its design range (the largest of
+    its modes') beyond its minimum-range gate and beyond the lowest height the plan flies at."""
+    cfg, src = scenario.config, scenario.source
+    reach = max(m.radar.max_range_m for m in setup.modes)
+    gate = cfg.processing.single_min_range_m
+    if reach <= gate:
+        raise UserError(f"{src}: radar.max_range_m = {reach:g}: not beyond processing.single_min_range_m = "
+                        f"{gate:g} (every estimate would be invalid)")
+    ground, low = _ground_height_m(cfg), _lowest_height_m(cfg)
+    if ground is None or low is None or not math.isfinite(low):
+        return
+    agl = low - ground - setup.antenna_offset_body_m[2]  # the antenna sits below the CG by the mount's z (FRD)
+    if agl > reach:
+        raise UserError(f"{src}: radar.max_range_m = {reach:g}: the flight stays at least {agl:.0f} m above the "
+                        "ground, beyond the radar's design range (every estimate would be invalid)")
+
+
+# ------------------------------------------------------------------------------------------- columns
+def run_outputs(cfg, setup) -> tuple:
+    """The telemetry columns a run of ``cfg`` writes (flightsim.estimators.Output), as the run declares them."""
+    from flightsim import estimators as registry
+    from flightsim.pipeline import FRAME_OUTPUTS, mode_output
+
+    outs = tuple(o for cls in registry.ESTIMATORS.values() if cls.enabled(setup) for o in cls.outputs_for(setup))
+    extra = (mode_output(m.name for m in setup.modes),) if setup.switching else ()
+    return FRAME_OUTPUTS + outs + extra
+
+
+def _unknown_column(src: str, field: str, name: str, names: set[str], cfg, setup) -> UserError:
+    from flightsim import estimators as registry
+
+    for cls in registry.ESTIMATORS.values():
+        if cls.flag and name in {o.name for o in cls.outputs}:
+            return UserError(f"{src}: {field} = {_q(name)}: written only with processing.{cls.flag} = true")
+    close = difflib.get_close_matches(name, sorted(names), n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    return UserError(f"{src}: {field} = {_q(name)}: not a telemetry column of this run{hint}")
+
+
+def _check_columns(cfg, setup, src: str) -> set[str]:
+    """Every column ``[expect]`` and the plan's altitude sources read is one the run writes; a baseline
+    replaces at least one bound's estimate."""
+    from flightsim.flying import RADAR_SOURCES
+
+    outputs = run_outputs(cfg, setup)
+    names = {o.name for o in outputs}
+    quantity = {o.name: o.quantity for o in outputs}
+    e = cfg.expect
+    for i, b in enumerate(e.bounds):
+        for key in ("estimate", "truth", "where_column"):
+            name = getattr(b, key)
+            if name is not None and name not in names:
+                raise _unknown_column(src, f"expect.bounds.{i}.{key}", name, names, cfg, setup)
+    if e.baseline is not None:
+        replaced = {"constant_initial_altitude": "agl", "uncorrected_single": "agl", "zero_vertical_speed": "vz"}
+        want = replaced[e.baseline]
+        if not any(quantity.get(b.estimate) == want for b in e.bounds):
+            what = "an altitude (AGL)" if want == "agl" else "a vertical-speed"
+            raise UserError(f"{src}: expect.baseline = {_q(e.baseline)}: replaces {what} estimate, and no "
+                            "[[expect.bounds]] scores one (the baseline could never fail)")
+    if cfg.aircraft.trajectory_file is None:
+        for i, seg in enumerate(cfg.aircraft.plan):
+            for col in RADAR_SOURCES.get(seg.altitude_source, ()):
+                if col not in names:
+                    raise UserError(f"{src}: aircraft.plan.{i}.altitude_source = {_q(seg.altitude_source)}: this "
+                                    f"run writes no {col} column")
+    return names
