@@ -76,7 +76,8 @@ class Simulation:
         self.baro_seed = s_baro
         self.turbulence_seed = int(s_turb.generate_state(1)[0] % (2**31 - 1))
         # scene, rays, radar
-        self.scene, self.building_names = build_scene(cfg, np.random.default_rng(s_scene), scenario.base_dir)
+        self.scene, self.building_names = build_scene(cfg, np.random.default_rng(s_scene), scenario.base_dir,
+                                                    scenario.source)
         self.ray_backend = cfg.terrain.ray_backend
         self.caster = self.probes.wrap(self.probes.ray_caster, self.scene.caster)
         self.setup = build_radar_setup(cfg, self.scene, self.caster, f"{scenario.source}: radar")

@@ -16,8 +16,10 @@ import numpy as np
 
 from flightsim.errors import UserError
 from flightsim.scenario.schema import BUILDING_LAYERS, ScenarioConfig
+from radar.errors import ConfigError
 from terrain import generators as gen
 from terrain import loaders
+from terrain.errors import TerrainError
 from terrain.materials import material
 from terrain.scene import Scene
 
@@ -94,15 +96,19 @@ LAYER_BUILDERS = {
 }
 
 
-def build_scene(cfg: ScenarioConfig, rng: np.random.Generator, base_dir: Path):
-    """The terrain Scene of ``[terrain]`` and the names of its building objects."""
+def build_scene(cfg: ScenarioConfig, rng: np.random.Generator, base_dir: Path, source: str = "<scenario>"):
+    """The terrain Scene of ``[terrain]`` and the names of its building objects. An error of a generator, loader
+    or material is a UserError naming ``source`` (the scenario file) and the layer's or material's field path."""
     t = cfg.terrain
     scene = Scene(seed=cfg.simulation.seed, ray_backend=t.ray_backend)
     mats = {}
     for name, m in t.materials.items():
         changes = {k: v for k, v in (("backscatter", m.backscatter), ("near_nadir", m.near_nadir),
                                      ("target_class", m.target_class)) if v is not None}
-        mats[name] = material(m.base).with_(name=name, **changes)
+        try:
+            mats[name] = material(m.base).with_(name=name, **changes)
+        except (TerrainError, ConfigError) as err:
+            raise UserError(f"{source}: terrain.materials.{name}: {err}") from None
     ctx = LayerContext(rng, base_dir)
     buildings = []
     for i, layer in enumerate(t.layers):
@@ -115,7 +121,10 @@ def build_scene(cfg: ScenarioConfig, rng: np.random.Generator, base_dir: Path):
         build = LAYER_BUILDERS.get(layer.type)
         if build is None:  # pragma: no cover - the schema lists every type
             raise UserError(f"terrain.layers.{i}.type: unknown layer {layer.type!r}")
-        scene.add(name, build(layer, ctx), mats.get(mat_name, mat_name))
+        try:
+            scene.add(name, build(layer, ctx), mats.get(mat_name, mat_name))
+        except (TerrainError, ConfigError) as err:
+            raise UserError(f"{source}: terrain.layers.{i}: {' '.join(str(err).split())}") from None
         if layer.type in BUILDING_LAYERS or (layer.type == "mesh_file" and layer.building):
             buildings.append(name)
     return scene, tuple(buildings)

@@ -16,12 +16,29 @@ def add_set_argument(p) -> None:
                    help="override a scenario field (repeatable), e.g. --set simulation.seed=3")
 
 
-def add_arguments(p) -> None:
-    p.add_argument("scenario", type=Path, help="scenario TOML file")
-    p.add_argument("--out", type=Path, required=True, help="run directory (must be empty unless --overwrite)")
+def add_scenario_arguments(p) -> None:
+    """What ``run`` and ``validate`` both read a scenario with: the same overrides, the same checks."""
     p.add_argument("--seed", type=int, help="override simulation.seed")
     p.add_argument("--duration", type=float, metavar="S", help="override simulation.duration_s")
     add_set_argument(p)
+    p.add_argument("--allow-outside-paths", action="store_true",
+                   help="let the scenario read files outside its folder (absolute paths, or .. out of it)")
+
+
+def load_from_args(path, args):
+    """The scenario ``path`` with the command line's overrides, checked (flightsim.scenario.load_scenario)."""
+    from flightsim.errors import UserError
+    from flightsim.scenario import load_scenario
+
+    if args.seed is not None and args.seed < 0:
+        raise UserError(f"--seed {args.seed}: must be >= 0")
+    return load_scenario(path, scenario_overrides(args), allow_outside_paths=args.allow_outside_paths)
+
+
+def add_arguments(p) -> None:
+    p.add_argument("scenario", type=Path, help="scenario TOML file")
+    p.add_argument("--out", type=Path, required=True, help="run directory (must be empty unless --overwrite)")
+    add_scenario_arguments(p)
     viewer = p.add_mutually_exclusive_group()
     viewer.add_argument("--spawn", action="store_true", help="also stream to a newly started Rerun viewer")
     viewer.add_argument("--connect", nargs="?", const="", default=None, metavar="URL",
@@ -46,14 +63,10 @@ def scenario_overrides(args) -> list[str]:
 
 
 def run(args) -> int:
-    from flightsim.errors import UserError
     from flightsim.rundir import RunDirLock, check_out_dir
     from flightsim.runner import Simulation
-    from flightsim.scenario import load_scenario
 
-    scenario = load_scenario(args.scenario, scenario_overrides(args))
-    if args.seed is not None and args.seed < 0:
-        raise UserError(f"--seed {args.seed}: must be >= 0")
+    scenario = load_from_args(args.scenario, args)
     # a bad --out fails before anything is built, the directory is the run's from now on, and a previous run
     # in it is replaced only when this one starts writing (a scenario that fails to build leaves it whole)
     with RunDirLock(check_out_dir(args.out, args.overwrite)):

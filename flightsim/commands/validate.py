@@ -1,4 +1,6 @@
-"""``flightsim validate FILE``: check a scenario file (schema, values, and what building it needs)."""
+"""``flightsim validate FILE``: check a scenario file as ``flightsim run`` reads it (the same overrides and checks:
+schema, values, every name and referenced file, the radar, the ``[expect]`` columns, the memory), without
+building the scene unless ``--build``."""
 
 from __future__ import annotations
 
@@ -9,18 +11,18 @@ HELP = "check a scenario file: one line naming the file, field, value and reason
 
 
 def add_arguments(p) -> None:
-    from flightsim.commands.run import add_set_argument
+    from flightsim.commands.run import add_scenario_arguments
 
     p.add_argument("scenario", type=Path, nargs="+", help="scenario TOML file(s)")
-    add_set_argument(p)
+    add_scenario_arguments(p)
     p.add_argument("--build", action="store_true", help="also build the scene and the radar (slower)")
 
 
 def run(args) -> int:
-    from flightsim.scenario import load_scenario
+    from flightsim.commands.run import load_from_args
 
     for path in args.scenario:
-        sc = load_scenario(path, args.overrides)
+        sc = load_from_args(path, args)
         if args.build:
             from flightsim.runner import Simulation
 

@@ -154,7 +154,7 @@ def test_lost_ground_holds_the_mode_then_returns_to_mode_0():
 
 
 def test_no_modes_no_column():
-    sim = Simulation(start_at(3000.0, 1.0, "radar.modes=[]"))
+    sim = Simulation(start_at(3000.0, 1.0, "radar.modes=[]", 'expect.bounds.1.where_column="agl_true_m"'))
     assert sim.modes == ()
     f = next(iter(sim.frames()))
     assert "radar_mode" not in f.estimates
@@ -172,10 +172,9 @@ def test_bad_modes_are_one_line_errors(override, match):
 
 
 def test_modes_must_go_from_the_highest_band_down():
-    sc = start_at(3000.0, 1.0, 'radar.modes=[{preset="mars_table2", below_agl_m=1000.0}, '
-                               '{preset="mars_table2", name="low2", below_agl_m=2000.0}]')
     with pytest.raises(UserError, match=r"radar\.modes\.1\.below_agl_m: list the modes from the highest band down"):
-        Simulation(sc)
+        start_at(3000.0, 1.0, 'radar.modes=[{preset="mars_table2", below_agl_m=1000.0}, '
+                              '{preset="mars_table2", name="low2", below_agl_m=2000.0}]')  # refused when loaded
 
 
 # ------------------------------------------------------------------------------- the full descent
