@@ -25,12 +25,19 @@ def add_arguments(p) -> None:
                    help="discard the parts and results DIR holds and start again")
     p.add_argument("--retry-errors", action="store_true", help="run again the runs that ended in an error")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--allow-task-modules", action="store_true",
+                   help="let task = \"package.module:function\" import a module outside flightsim.studies (a sweep "
+                        "file is code: this runs it)")
+    p.add_argument("--allow-outside-paths", action="store_true",
+                   help="let the base scenario lie outside the sweep's folder and the one above it, and read files "
+                        "outside its own folder")
 
 
 def run(args) -> int:
     from flightsim.sweep import load_sweep, run_sweep
 
-    sweep = load_sweep(args.sweep_file, args.overrides)
+    sweep = load_sweep(args.sweep_file, args.overrides, allow_task_modules=args.allow_task_modules,
+                       allow_outside_paths=args.allow_outside_paths)
     report = run_sweep(sweep, args.out, workers=args.workers, scheduler=args.scheduler,
                        overwrite=args.overwrite, retry_errors=args.retry_errors,
                        progress=not args.no_progress and sys.stderr.isatty())

@@ -91,7 +91,7 @@ def _iter_cluster(client: Any, sweep: Sweep, runs: list[Run], out_dir: str) -> I
         try:
             row = fut.result()
         except Exception as err:  # the worker died or the result was lost: this run failed, not the sweep
-            row = error_row(run, err)
+            row = error_row(run, err, out_dir=out_dir)
         fut.release()
         nxt = next(todo, None)
         if nxt is not None:

@@ -21,6 +21,13 @@ A sweep file (TOML, validated at load time; unknown keys are errors)::
     distribution = { kind = "uniform", low = 0.0, high = 10.0 }   # or normal (mean, std), choice (values)
 
 The runs a sweep expands to are :mod:`flightsim.sweep.plan`'s, the tasks :mod:`flightsim.sweep.tasks`'.
+
+A sweep file is code: ``task = "package.module:function"`` imports that module and runs the function. A module
+outside :data:`flightsim.sweep.tasks.TASK_MODULES` (``flightsim.studies``) is refused, before it is imported,
+unless ``allow_task_modules`` (``flightsim sweep --allow-task-modules``). Task "scenario"'s ``base`` is relative
+to the sweep file and must stay inside the sweep file's folder or the folder above it (a ``sweeps/`` folder
+beside its scenarios, as ``scenarios/`` ships them) unless ``allow_outside_paths``
+(``--allow-outside-paths``), which the scenario's own files are then read with too.
 """
 
 from __future__ import annotations
@@ -28,6 +35,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,7 +47,7 @@ from flightsim.config import StrictModel, apply_overrides, load_toml, toml_liter
 from flightsim.errors import UserError
 from flightsim.sweep.plan import Run, _kind, expand_runs
 from flightsim.sweep.store import RESERVED_COLUMNS
-from flightsim.sweep.tasks import one_line, resolve_task, run_params
+from flightsim.sweep.tasks import TASK_MODULES, one_line, resolve_task, run_params, task_module
 
 _MAX_RUNS = 10_000_000
 _FIELD_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*(\.([A-Za-z_][A-Za-z0-9_]*|[0-9]+))*$"
@@ -143,6 +151,7 @@ class Sweep:
     source: str
     base: str | dict[str, Any]
     base_sha256: str | None = None
+    allow_outside_paths: bool = True
 
     @property
     def name(self) -> str:
@@ -152,21 +161,28 @@ class Sweep:
     def task(self) -> str:
         return self.spec.task
 
-    def resolved(self) -> dict[str, Any]:
-        """The sweep as a TOML-ready table (defaults filled in, ``--set`` applied, base path absolute)."""
+    def resolved(self, relative_to: Path | str | None = None) -> dict[str, Any]:
+        """The sweep as a TOML-ready table (defaults filled in, ``--set`` applied); a scenario base's path
+        relative to the folder ``relative_to`` (where the table is written), absolute without it."""
         data = self.spec.model_dump(exclude_none=True)
         data["base"] = self.base
+        if isinstance(self.base, str) and relative_to is not None:
+            data["base"] = os.path.relpath(self.base, Path(relative_to).resolve())
         return {"sweep": data}
 
     @property
     def spec_hash(self) -> str:
-        """SHA-256 (16 hex digits) of the resolved sweep, with the scenario file's content for "scenario"."""
-        payload = {"resolved": self.resolved(), "base_sha256": self.base_sha256}
+        """SHA-256 (16 hex digits) of the resolved sweep, with the scenario file's content and name (not its
+        folder) for "scenario", so a sweep read back from its resolved file elsewhere has the same hash."""
+        resolved = self.resolved()
+        if isinstance(self.base, str):
+            resolved["sweep"]["base"] = Path(self.base).name
+        payload = {"resolved": resolved, "base_sha256": self.base_sha256}
         text = json.dumps(payload, sort_keys=True, default=repr)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def _check_task(task: str, source: str) -> None:
+def _check_task(task: str, source: str, allow_task_modules: bool = False) -> None:
     from flightsim.studies import STUDIES
 
     if task == "scenario" or task in STUDIES:
@@ -176,6 +192,12 @@ def _check_task(task: str, source: str) -> None:
             f"{source}: sweep.task = {task!r}: unknown task; use scenario, a built-in study "
             f"({', '.join(sorted(STUDIES))}) or an import path package.module:function"
         )
+    module = task_module(task)
+    if not allow_task_modules and module not in TASK_MODULES:
+        raise UserError(
+            f"{source}: sweep.task = {task!r}: would import and run module {module!r}, which is not in the "
+            f"allow-list ({', '.join(TASK_MODULES)}); a sweep file is code: pass --allow-task-modules to run it"
+        )
     try:
         fn = resolve_task(task)
     except Exception as err:
@@ -184,30 +206,41 @@ def _check_task(task: str, source: str) -> None:
         raise UserError(f"{source}: sweep.task = {task!r}: is not a function")
 
 
-def load_sweep(path: Path | str, overrides: list[str] | None = None) -> Sweep:
+def load_sweep(path: Path | str, overrides: list[str] | None = None, *, allow_task_modules: bool = False,
+               allow_outside_paths: bool = True) -> Sweep:
     """Read, override (``--set``) and validate a sweep file; every problem is a one-line :class:`UserError`.
 
     For a built-in study every run's parameters are validated here too, so a bad base or grid value is
-    reported before anything runs.
+    reported before anything runs. ``allow_task_modules``: a task may import a module outside
+    :data:`~flightsim.sweep.tasks.TASK_MODULES`; ``allow_outside_paths``: the base scenario may lie outside the
+    sweep's folder and the one above it, and read files outside its own (the module docstring).
     """
     path = Path(path)
     data = apply_overrides(load_toml(path), overrides)
     spec = validate(SweepFile, data, str(path)).sweep
-    _check_task(spec.task, str(path))
+    _check_task(spec.task, str(path), allow_task_modules)
     base_sha = None
     if spec.task == "scenario":
         if not isinstance(spec.base, str):
             raise UserError(f"{path}: sweep.base: task scenario needs the scenario file's path")
         scenario = (path.parent / spec.base).resolve()
+        if not allow_outside_paths:
+            root = path.parent.resolve().parent
+            if Path(spec.base).is_absolute() or not scenario.is_relative_to(root):
+                raise UserError(f"{path}: sweep.base = {spec.base!r}: outside the sweep file's folder and the one "
+                                "above it (an absolute path, or .. out of them); pass --allow-outside-paths to "
+                                "read it")
         if not scenario.is_file():
-            raise UserError(f"{path}: sweep.base = {spec.base!r}: no such scenario file ({scenario})")
+            raise UserError(f"{path}: sweep.base = {spec.base!r}: no such scenario file (relative to the sweep "
+                            "file)")
         base: str | dict[str, Any] = str(scenario)
         base_sha = hashlib.sha256(scenario.read_bytes()).hexdigest()
     else:
         if isinstance(spec.base, str):
             raise UserError(f"{path}: sweep.base = {spec.base!r}: task {spec.task} takes a table of parameters")
         base = dict(spec.base or {})
-    sweep = Sweep(spec=spec, source=str(path), base=base, base_sha256=base_sha)
+    sweep = Sweep(spec=spec, source=str(path), base=base, base_sha256=base_sha,
+                  allow_outside_paths=allow_outside_paths)
     _validate_study_runs(sweep)
     return sweep
 
@@ -230,10 +263,11 @@ def _validate_scenario_runs(sweep: Sweep, runs: list[Run]) -> None:
     for point in points:
         sets = [f"{k}={toml_literal(v)}" for k, v in point.items()]
         try:
-            load(sweep.base, sets)
+            load(sweep.base, sets, allow_outside_paths=sweep.allow_outside_paths)
         except UserError as err:
             where = f" with {_describe(point)}" if point else ""
-            raise UserError(f"{sweep.source}: sweep.base {Path(sweep.base).name}{where}: {err}") from None
+            reason = str(err).replace(sweep.base, os.path.relpath(sweep.base, Path(sweep.source).resolve().parent))
+            raise UserError(f"{sweep.source}: sweep.base {Path(sweep.base).name}{where}: {reason}") from None
 
 
 def _validate_study_runs(sweep: Sweep) -> None:

@@ -136,7 +136,7 @@ def _prepare_out_dir(out_dir: Path, sweep: Any, runs: list[Run], overwrite: bool
 
     (out_dir / RESOLVED_NAME).write_text(
         f"# {sweep.name}: resolved from {Path(sweep.source).name} (spec {sweep.spec_hash})\n"
-        + dump_toml(sweep.resolved()))
+        + dump_toml(sweep.resolved(relative_to=out_dir)))
     payload = {
         "schema_version": SCHEMA_VERSION,
         "name": sweep.name,

@@ -30,6 +30,10 @@ from flightsim.sweep.store import LEADING_COLUMNS, RESERVED_COLUMNS, RUNS_DIR
 if TYPE_CHECKING:
     from flightsim.sweep.plan import Run
 
+#: The modules a sweep file's ``task = "package.module:function"`` may name without ``--allow-task-modules``: a
+#: task is imported and run, so a sweep file naming any other module is code from its author, run as you.
+TASK_MODULES = ("flightsim.studies",)
+
 _TASK_CACHE: dict[str, Callable] = {}
 _THREADS_LIMITED = False
 
@@ -56,6 +60,24 @@ def resolve_task(task: str) -> Callable:
             fn = getattr(importlib.import_module(module), name)
         _TASK_CACHE[task] = fn
     return fn
+
+
+def task_module(task: str) -> str | None:
+    """The module a ``package.module:function`` task imports (None for "scenario" or a built-in study)."""
+    return task.partition(":")[0] if ":" in task else None
+
+
+def relative_paths(message: str, start: str | Path | None, *paths) -> str:
+    """``message`` with each of ``paths`` (and ``start``) written relative to ``start``, the sweep's directory, so
+    that an error kept in results.parquet carries no absolute path of the machine."""
+    import os
+
+    if start is None:
+        return message
+    for path in sorted({str(Path(p).resolve()) for p in (*paths, start) if p}, key=len, reverse=True):
+        if path in message:
+            message = message.replace(path, os.path.relpath(path, Path(start).resolve()))
+    return message
 
 
 def run_params(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
@@ -171,16 +193,19 @@ def execute_run(task: str, base: str | dict[str, Any], run: dict[str, Any], out_
         metrics = _clean_metrics(metrics, set(RESERVED_COLUMNS) | set(overrides))
         status, error = "ok", None
     except Exception as err:
-        metrics, status, error = {}, "error", one_line(err)
+        base_file = base if isinstance(base, str) else None
+        metrics, status, error = {}, "error", relative_paths(one_line(err), out_dir, base_file)
     row.update(status=status, error=error, wall_time_s=time.perf_counter() - t0,
                cpu_time_s=time.process_time() - c0)
     row.update(metrics)
     return row
 
 
-def error_row(run: Run, err: BaseException, wall_time_s: float = math.nan) -> dict[str, Any]:
+def error_row(run: Run, err: BaseException, wall_time_s: float = math.nan, out_dir: str | None = None
+              ) -> dict[str, Any]:
     """The row of a run whose execution failed outside the task (a worker died, a result was lost)."""
     row: dict[str, Any] = {k: getattr(run, k) for k in LEADING_COLUMNS}
     row.update(run.overrides)
-    row.update(status="error", error=one_line(err), wall_time_s=wall_time_s, cpu_time_s=math.nan)
+    row.update(status="error", error=relative_paths(one_line(err), out_dir), wall_time_s=wall_time_s,
+               cpu_time_s=math.nan)
     return row
