@@ -7,6 +7,7 @@ Configuration is validated once, here at the boundary; library functions take ex
 from __future__ import annotations
 
 import copy
+import datetime as dt
 import json
 import math
 import re
@@ -177,6 +178,8 @@ def toml_literal(value: Any) -> str:
         return text if any(c in text for c in ".en") else text + ".0"
     if isinstance(value, str):
         return json.dumps(value, ensure_ascii=False)
+    if isinstance(value, dt.date | dt.time):  # TOML's dates and times (datetime is a date)
+        return value.isoformat()
     if isinstance(value, list | tuple):
         return "[" + ", ".join(toml_literal(v) for v in value) + "]"
     if isinstance(value, dict):

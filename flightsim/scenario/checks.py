@@ -102,16 +102,9 @@ def scenario_file(scenario, field: str, value: str, allow_outside_paths: bool) -
     unless ``allow_outside_paths``, present, a regular file, readable. The error names the field and the path as
     given, never the machine's absolute path."""
     src = scenario.source
-    given = Path(value)
-    base = Path(scenario.base_dir)
-    path = base / given
+    path = Path(scenario.base_dir) / value
     if not allow_outside_paths:
-        inside = base.resolve()
-        if given.is_absolute():
-            raise UserError(f"{src}: {field} = {_q(value)}: an absolute path; give it relative to the scenario "
-                            f"file, or {OUTSIDE_PATHS_HINT}")
-        if not path.resolve().is_relative_to(inside):
-            raise UserError(f"{src}: {field} = {_q(value)}: leaves the scenario's folder; {OUTSIDE_PATHS_HINT}")
+        _inside(src, field, value, scenario.base_dir)
     if not path.exists():
         raise UserError(f"{src}: {field} = {_q(value)}: no such file (relative to the scenario file)")
     if not path.is_file():
@@ -122,6 +115,40 @@ def scenario_file(scenario, field: str, value: str, allow_outside_paths: bool) -
     except OSError as err:
         raise UserError(f"{src}: {field} = {_q(value)}: cannot be read ({err.strerror})") from None
     return path
+
+
+def _inside(src: str, field: str, value: str, base_dir) -> None:
+    """Refuse a path that is absolute or whose ``..`` leaves ``base_dir``."""
+    base = Path(base_dir)
+    if Path(value).is_absolute():
+        raise UserError(f"{src}: {field} = {_q(value)}: an absolute path; give it relative to the scenario file, or "
+                        f"{OUTSIDE_PATHS_HINT}")
+    if not (base / value).resolve().is_relative_to(base.resolve()):
+        raise UserError(f"{src}: {field} = {_q(value)}: leaves the scenario's folder; {OUTSIDE_PATHS_HINT}")
+
+
+def path_fields(data) -> list[tuple[str, str]]:
+    """The (field path, value) of every file a scenario's data names (before validation: what is not a path
+    string is left to the schema)."""
+    out = []
+    if not isinstance(data, dict):
+        return out
+    aircraft = data.get("aircraft")
+    if isinstance(aircraft, dict) and isinstance(aircraft.get("trajectory_file"), str):
+        out.append(("aircraft.trajectory_file", aircraft["trajectory_file"]))
+    terrain = data.get("terrain")
+    layers = terrain.get("layers") if isinstance(terrain, dict) else None
+    for i, layer in enumerate(layers if isinstance(layers, list) else ()):
+        if isinstance(layer, dict) and isinstance(layer.get("path"), str):
+            out.append((f"terrain.layers.{i}.path", layer["path"]))
+    return out
+
+
+def check_paths_inside(data, base_dir, src: str) -> None:
+    """Refuse the scenario data (a dict, ``--set`` applied) when a file it names is outside ``base_dir``, the
+    scenario's folder (what ``allow_outside_paths`` false refuses, without validating the rest)."""
+    for field, value in path_fields(data):
+        _inside(src, field, value, base_dir)
 
 
 def _check_files(scenario, allow_outside_paths: bool) -> None:

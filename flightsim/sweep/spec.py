@@ -263,7 +263,12 @@ def _validate_scenario_runs(sweep: Sweep, runs: list[Run]) -> None:
     for point in points:
         sets = [f"{k}={toml_literal(v)}" for k, v in point.items()]
         try:
-            load(sweep.base, sets, allow_outside_paths=sweep.allow_outside_paths)
+            if not sweep.allow_outside_paths:
+                from flightsim.scenario.checks import check_paths_inside
+
+                check_paths_inside(apply_overrides(load_toml(Path(sweep.base)), sets), Path(sweep.base).parent,
+                                   sweep.base)
+            load(sweep.base, sets)
         except UserError as err:
             where = f" with {_describe(point)}" if point else ""
             reason = str(err).replace(sweep.base, os.path.relpath(sweep.base, Path(sweep.source).resolve().parent))

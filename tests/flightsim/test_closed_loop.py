@@ -83,10 +83,10 @@ def test_bad_altitude_source_is_a_one_line_error_naming_the_field():
     with pytest.raises(UserError) as err:
         scenario_from_dict(d)
     assert "\n" not in str(err.value)
-    assert str(err.value).startswith("<dict>: aircraft.plan.1.vertical_descent.altitude_source = 'radar':")
+    assert str(err.value).startswith('<dict>: aircraft.plan.1.altitude_source = "radar":')
     d = descent_data("single")
     d["aircraft"]["plan"][1]["baro_bias_m"] = 2.0
-    with pytest.raises(UserError, match=r"aircraft\.plan\.1\.vertical_descent\.baro_bias_m = 2\.0: .*'baro'$"):
+    with pytest.raises(UserError, match=r"aircraft\.plan\.1\.baro_bias_m = 2\.0: .*'baro'$"):
         scenario_from_dict(d)
     with pytest.raises(UserError, match=r"^plan\.altitude_source: one of truth, .*got 'sonar'$"):
         Hover(1.0, altitude_source="sonar")
@@ -104,7 +104,7 @@ def test_a_source_whose_columns_the_run_does_not_write_is_refused_at_build(monke
     with pytest.raises(UserError) as err:
         Simulation(scenario_from_dict(descent_data("array_track")))
     assert "\n" not in str(err.value)
-    assert "aircraft.plan.0.altitude_source = 'array_track': this run writes no agl_array_track_m" in str(err.value)
+    assert 'aircraft.plan.0.altitude_source = "array_track": this run writes no agl_array_track_m' in str(err.value)
 
 
 def test_the_bus_holds_each_word_from_the_frame_time_plus_latency_and_coasts_to_safe():

@@ -72,7 +72,9 @@ def test_descent_over_a_sloping_plane_reads_the_vertical_within_1_percent(slope_
 def test_descent_over_level_ground_is_the_nadir_estimate_as_before():
     """Level ground: no plane is carried (every frame's estimate is the nadir beam's) and the bias is the
     figure the code read before the vertical was made, +0.388 % (the golden test holds it bit for bit)."""
-    d = _descent(0.0, ["processing.inclination=false"])
+    # without the inclination, the slope's [expect] bound scores the array instead (its column is not written)
+    d = _descent(0.0, ["processing.inclination=false", 'expect.bounds.1.estimate="agl_array_m"',
+                       'expect.bounds.1.truth="agl_true_m"'])
     assert d["frames"] == 57 and all(n is None for n in d["normals"])
     assert np.all(np.isfinite(d["agl"]))
     np.testing.assert_array_equal(d["agl"], d["range"])
