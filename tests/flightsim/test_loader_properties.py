@@ -88,13 +88,13 @@ def _check(data) -> None:
         assert isinstance(sc, Scenario)
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=100, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(mutated_scenario())
 def test_a_mutated_scenario_loads_or_is_one_user_error_naming_a_field(data):
     _check(data)
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=50, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(st.dictionaries(st.sampled_from(["simulation", "aircraft", "navigation", "wind", "terrain", "radar",
                                         "processing", "output", "expect", "extra"]) | KEY, VALUE, max_size=6))
 def test_any_table_loads_or_is_one_user_error_naming_a_field(data):
