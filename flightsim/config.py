@@ -45,6 +45,8 @@ def vector(*items: Any) -> Any:
 def load_toml(path: Path) -> dict[str, Any]:
     """Read a TOML file; a missing file or a syntax error is a one-line :class:`UserError`."""
     path = Path(path)
+    if path.exists() and not path.is_file():  # a directory, a device (/dev/urandom), a pipe
+        raise UserError(f"{path}: not a regular file")
     try:
         text = path.read_text()
     except FileNotFoundError:

@@ -81,7 +81,7 @@ def _metric(bound, est: np.ndarray, truth: np.ndarray | None) -> tuple[float, in
         e = est[np.isfinite(est)]
         return (float(np.std(e)) if e.size > 1 else math.nan), int(e.size), n_bad
     if bound.metric == "false_rate":
-        return float(np.mean(_false(est, truth, bound.tolerance_m or 1.0))), n, n_bad
+        return float(np.mean(_false(est, truth, bound.tolerance_m))), n, n_bad  # the schema requires it
     if n_bad > (1.0 - bound.min_valid_fraction) * n:
         return math.nan, n, n_bad
     ok = ~bad

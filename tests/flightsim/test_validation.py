@@ -376,3 +376,8 @@ def test_a_sweep_refuses_a_base_scenario_reading_outside_its_folder(tmp_path):
     with pytest.raises(UserError, match=r"terrain\.layers\.1\.path = \"\.\./box\.obj\": leaves the scenario's folder"):
         load_sweep(sweep_file, allow_outside_paths=False)
     assert load_sweep(sweep_file).name == "x"
+
+
+def test_a_scenario_that_is_no_regular_file(capsys):
+    assert "/dev/nul: no such file" in _cli_error(capsys, ["validate", "/dev/nul"])
+    assert "/dev/urandom: not a regular file" in _cli_error(capsys, ["validate", "/dev/urandom"])
