@@ -220,45 +220,25 @@ def _ground_height_m(cfg) -> float | None:
     return None
 
 
-def _lowest_height_m(cfg) -> float | None:
-    """The lowest scene height the flight is flown to: its start and every height its plan commands (a
-    descent, glide or pitch step to the ground); None for a trajectory (it is read only when built)."""
-    a = cfg.aircraft
-    if a.initial is None:
-        return None
-    lows = [a.initial.position_enu_m[2]]
-    for seg in a.plan:
-        if seg.type in ("vertical_descent", "glide", "pitch_step", "approach"):
-            return -math.inf
-        if seg.type == "climb" and seg.vertical_speed_m_s < 0:
-            lows.append(seg.altitude_m if seg.altitude_m is not None else -math.inf)
-        for key in ("altitude_m",):
-            v = getattr(seg, key, None)
-            if v is not None:
-                lows.append(v)
-        for key in ("position_enu_m", "target_enu_m"):
-            v = getattr(seg, key, None)
-            if v is not None:
-                lows.append(v[2])
-    return min(lows)
-
-
 def _check_range(scenario, setup) -> None:
-    """The radar must be able to measure the ground somewhere on the flight: its design range (the largest of
-    its modes') beyond its minimum-range gate and beyond the lowest height the plan flies at."""
+    """The radar must be able to measure the ground: its design range (the largest of its modes') beyond its
+    minimum-range gate, and beyond the antenna's height above the ground where the flight starts (a radar that
+    is switched on beyond its design range would report nothing, and a descent that flies into it is a radar
+    designed for a lower height: raise ``max_range_m``)."""
     cfg, src = scenario.config, scenario.source
     reach = max(m.radar.max_range_m for m in setup.modes)
     gate = cfg.processing.single_min_range_m
     if reach <= gate:
         raise UserError(f"{src}: radar.max_range_m = {reach:g}: not beyond processing.single_min_range_m = "
                         f"{gate:g} (every estimate would be invalid)")
-    ground, low = _ground_height_m(cfg), _lowest_height_m(cfg)
-    if ground is None or low is None or not math.isfinite(low):
+    ground = _ground_height_m(cfg)
+    if ground is None or cfg.aircraft.initial is None:
         return
-    agl = low - ground - setup.antenna_offset_body_m[2]  # the antenna sits below the CG by the mount's z (FRD)
+    # the antenna sits below the CG by the mount's z (body FRD; level at the start)
+    agl = cfg.aircraft.initial.position_enu_m[2] - ground - setup.antenna_offset_body_m[2]
     if agl > reach:
-        raise UserError(f"{src}: radar.max_range_m = {reach:g}: the flight stays at least {agl:.0f} m above the "
-                        "ground, beyond the radar's design range (every estimate would be invalid)")
+        raise UserError(f"{src}: radar.max_range_m = {reach:g}: the flight starts {agl:.0f} m above the ground, "
+                        "beyond the radar's design range (its estimates would be invalid)")
 
 
 # ------------------------------------------------------------------------------------------- columns

@@ -218,10 +218,10 @@ def test_impossible_buildings(tmp_path, layer, expected):
 def test_a_radar_that_cannot_see_the_ground_is_refused(tmp_path):
     p = _scenario(tmp_path)
     msg = _error(p, ["radar.max_range_m=1.0"])
-    assert "radar.max_range_m = 1: the flight stays at least 20 m above the ground, beyond the radar's design" in msg
+    assert "radar.max_range_m = 1: the flight starts 20 m above the ground, beyond the radar's design range" in msg
+    assert "the flight starts 100 m above" in _error(URBAN, ["radar.max_range_m=1.0"])  # a descent too
     assert "not beyond processing.single_min_range_m" in _error(p, ["radar.max_range_m=0.2"])
-    # a descent reaches the ground: a range of 10 m is enough for its last metres
-    load_scenario(p, ["radar.max_range_m=10.0", 'aircraft.plan.0={type="vertical_descent", rate_m_s=1.0}'])
+    assert load_scenario(p, ["radar.max_range_m=25.0"]).config.radar.max_range_m == 25.0
 
 
 def test_wall_and_crater_contradictions(tmp_path):
