@@ -26,6 +26,9 @@ from terrain.errors import TerrainError
 #: a backscatter level in dB beyond these is no surface (10^(dB/10) must stay a finite number)
 BACKSCATTER_DB_RANGE = (-100.0, 50.0)
 
+#: a backscatter model's other parameters (Muhleman's k and c, Hagfors's reflectivity and 1 / slope^2)
+BACKSCATTER_PARAMETER_MAX = 1e6
+
 OUTSIDE_PATHS_HINT = "pass --allow-outside-paths to read it"
 
 
@@ -84,6 +87,9 @@ def _check_materials(cfg, src: str) -> None:
                 raise UserError(f"{where}.backscatter.{key} = {_q(value)}: must be a number")
             if key.endswith("_db") and not lo <= value <= hi:
                 raise UserError(f"{where}.backscatter.{key} = {_q(value)}: must be within {lo:g} to {hi:g} dB")
+            if not abs(value) <= BACKSCATTER_PARAMETER_MAX:
+                raise UserError(f"{where}.backscatter.{key} = {_q(value)}: must be within "
+                                f"+-{BACKSCATTER_PARAMETER_MAX:g}")
         try:
             sigma0_model(model, **params)
         except ConfigError as err:

@@ -88,6 +88,8 @@ def test_absurd_backscatter_level_names_the_material(tmp_path):
     assert "terrain.materials.facade.backscatter.gamma_db = 1000000.0: must be within -100 to 50 dB" in msg
     text = MINIMAL + '[terrain.materials.x]\nbase = "concrete"\nbackscatter = { model = "constant", gama_db = 1.0 }\n'
     assert "terrain.materials.x.backscatter: gama_db: not a parameter" in _error(_scenario(tmp_path, text))
+    text = MINIMAL + '[terrain.materials.x]\nbase = "concrete"\nbackscatter = { model = "muhleman", k = 1e300 }\n'
+    assert "terrain.materials.x.backscatter.k = 1e+300: must be within +-1e+06" in _error(_scenario(tmp_path, text))
 
 
 def test_a_bound_admits_the_papers_values(tmp_path):
