@@ -89,6 +89,9 @@ class FrameInputs:
     truth : Truth
     earlier : mapping
         The measurements of the estimators that ran before, by estimator name.
+    delta_v_up_m_s : float
+        Navigation's vertical velocity change since the previous frame, m/s: the accelerometer's integral, with its
+        noise and bias (``[navigation]``); NaN on a run's first frame.
     """
 
     index: int
@@ -105,6 +108,7 @@ class FrameInputs:
     cube: object
     truth: Truth
     earlier: Mapping = field(default_factory=lambda: MappingProxyType({}))
+    delta_v_up_m_s: float = math.nan
 
 
 @dataclass
@@ -199,6 +203,21 @@ class FramePipeline:
         self.mode_of = mode_of
         self.truth_rays = truth_rays
         self.estimators = registry.build(setup)
+        # the accelerometer's noise has its own stream: drawing it does not move the attitude noise's
+        self._rng_accel = np.random.default_rng((int(scene.seed), 0xACCE1))
+        self._last_v_up: tuple[float, float] | None = None  # (time, true vertical velocity) of the last frame
+
+    def delta_v_up(self, state) -> float:
+        """Navigation's vertical velocity change since the last frame, m/s: what the vertical accelerometer,
+        gravity removed, integrates over the interval (the truth's change plus the bias times the interval and
+        white noise of density ``accel_noise_density_mps2``, sqrt(dt) of it); NaN on the first frame."""
+        t, v = float(state.time_s), float(state.velocity_enu_m_s[2])
+        last, self._last_v_up = self._last_v_up, (t, v)
+        noise = float(self._rng_accel.standard_normal())
+        if last is None or t <= last[0]:
+            return math.nan
+        dt = t - last[0]
+        return v - last[1] + self.nav.accel_bias_mps2 * dt + self.nav.accel_noise_density_mps2 * math.sqrt(dt) * noise
 
     def attitude_estimate(self, state, rng: np.random.Generator) -> np.ndarray:
         """Roll, pitch, yaw of navigation's estimate: the truth, biased and noisy in roll and pitch."""
@@ -226,7 +245,7 @@ class FramePipeline:
         truth = self.truth(antenna, r_radar @ _Z, vel, mode.half_angle_rad)
         cube = range_cube(x, mode.fmcw, p.window, p.sidelobe_db, p.oversample)  # one FFT pass for every element
         inputs = FrameInputs(k, state, mode, att, r_body, r_radar, body_to_scene(*att) @ s.r_mount, antenna, vel,
-                             paths, x, cube, truth)
+                             paths, x, cube, truth, delta_v_up_m_s=self.delta_v_up(state))
         row: dict = {"frame": k, "sim_time_s": float(state.time_s), "east_m": antenna[0], "north_m": antenna[1],
                      "up_m": antenna[2], "roll_rad": state.roll_rad, "pitch_rad": state.pitch_rad,
                      "yaw_rad": state.yaw_rad, "agl_true_m": truth.agl_true_m,

@@ -1,9 +1,15 @@
 """Tracked altitude and sink rate: a Kalman filter per altimeter on [AGL, vertical rate], the outputs a flight
 control can fly on.
 
-Each frame the filter predicts with a constant-rate model driven by white vertical acceleration (spectral
-density ``accel_noise_mps2**2``, the airframe's manoeuvring, not the radar's), then takes the altimeter's AGL
-and vertical-speed measurements of the frame, each through an innovation gate: a measurement further than
+Each frame the filter predicts, then takes the altimeter's AGL
+and vertical-speed measurements of the frame, each through an innovation gate. The prediction is inertially
+aided (``inertial``, the default): navigation's vertical velocity change since the last frame (the vertical
+accelerometer's integral, flightsim.pipeline.FramePipeline.delta_v_up) carries the rate, and the filter allows
+white acceleration of density ``inertial_accel_noise_mps2`` for what the accelerometer gets wrong (its bias and
+noise, the tilt of its axis). Without it, or on the first frame, a constant-rate model driven by white vertical
+acceleration of density ``accel_noise_mps2`` (the airframe's manoeuvring) predicts: a track that lags a sink
+rate's change by about a second, where the aided one follows it within the frame.
+The gate: a measurement further than
 ``gate_sigma`` standard deviations of its innovation from the prediction is an outlier (a sidelobe's return, a
 wrong beat peak) and is left out. A track that has taken no measurement for ``coast_s`` is lost: its outputs are
 NaN with the ``_valid`` flag False, the avionics' "no computed data" (NCD); the next measurement starts it
@@ -46,12 +52,28 @@ class TrackerSettings:
         Seconds without an accepted measurement after which the track is "no computed data".
     latency_s : float
         The output bus's transport delay, s: what a flight control reading the output sees is this old.
+    inertial : bool
+        Predict with navigation's vertical velocity change (inertial aiding) rather than a constant rate.
+    acquire_s : float
+        A new track's outputs are flagged "no computed data" for its first ``acquire_s`` (the altimeter's
+        acquisition: one frame's rate is one measurement's error, up to a metre per second).
+    terrain_slope : float
+        The RMS slope of the ground the track expects (rise over run): times the horizontal speed, the rate at which
+        the ground under a moving aircraft changes height, which the height above it follows and the aircraft's
+        vertical rate does not.
+    inertial_accel_noise_mps2 : float
+        Standard deviation of the white vertical acceleration the aided prediction allows, m/s^2 per root
+        second: the accelerometer's uncompensated bias (a few milli-g) and noise.
     """
 
     accel_noise_mps2: float = 0.3
     gate_sigma: float = 3.0
     coast_s: float = 1.0
     latency_s: float = 0.02
+    inertial: bool = True
+    inertial_accel_noise_mps2: float = 0.05
+    acquire_s: float = 0.3
+    terrain_slope: float = 0.1
 
 
 def settings_of(processing) -> TrackerSettings:
@@ -90,30 +112,46 @@ def measurement_sigmas(fmcw, snr_db: float, n_ramps: int, elements: int, grid_m:
 class KalmanTrack:
     """The [AGL, vertical rate] filter of one altimeter over one run (state in metres and m/s, up positive)."""
 
+    #: a new track's rate uncertainty, m/s: its gate (3 sigma) admits any sink rate a landing flies
+    START_RATE_SIGMA_MPS = 1.5
+
     def __init__(self, settings: TrackerSettings):
         self.s = settings
         self.x: np.ndarray | None = None
         self.p: np.ndarray | None = None
         self.t = math.nan
+        self.t_start = math.nan
         self.last_accept = -math.inf
 
-    def step(self, t_s: float, agl_m: float, sigma_agl_m: float, vz_mps: float, sigma_vz_mps: float) -> tuple:
-        """Predict to ``t_s`` and take the frame's measurements (NaN: none); returns (agl, vz, valid)."""
-        have_h, have_v = math.isfinite(agl_m), math.isfinite(vz_mps)
+    def step(self, t_s: float, agl_m: float, sigma_agl_m: float, vz_mps: float, sigma_vz_mps: float,
+             delta_v_up_m_s: float = math.nan, speed_h_m_s: float = 0.0) -> tuple:
+        """Predict to ``t_s`` (with navigation's vertical velocity change since the last step when it is finite
+        and ``inertial`` is set) and take the frame's measurements (NaN: none); ``speed_h_m_s`` the horizontal
+        ground speed, which moves the ground under the track (``terrain_slope``). Returns (agl, vz, valid)."""
+        measurements = ((0, agl_m, sigma_agl_m), (1, vz_mps, sigma_vz_mps))
+        accepted = False
         if self.x is None or t_s - self.last_accept > self.s.coast_s:
-            if not have_h:  # lost, and nothing to start from
+            if not math.isfinite(agl_m):  # lost, and nothing to start from
                 self.x = None
                 return math.nan, math.nan, False
-            self.x = np.array([agl_m, vz_mps if have_v else 0.0])
-            self.p = np.diag([sigma_agl_m**2, sigma_vz_mps**2 if have_v else 4.0])
-            self.t = self.last_accept = t_s
-            return float(self.x[0]), float(self.x[1]), True
-        dt = t_s - self.t
-        f = np.array([[1.0, dt], [0.0, 1.0]])
-        q = self.s.accel_noise_mps2**2 * np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]])
-        x, p = f @ self.x, f @ self.p @ f.T + q
-        accepted = False
-        for i, z, sigma in ((0, agl_m, sigma_agl_m), (1, vz_mps, sigma_vz_mps)):
+            # a new track: at the measured height, its rate unknown within a landing's (one outlying rate, a
+            # sidelobe's Doppler, cannot start it off by tens of m/s); the frame's rate goes through the gate
+            x = np.array([agl_m, 0.0])
+            p = np.diag([sigma_agl_m**2, self.START_RATE_SIGMA_MPS**2])
+            self.t_start, measurements, accepted = t_s, measurements[1:], True  # it has taken its height
+        else:
+            dt = t_s - self.t
+            f = np.array([[1.0, dt], [0.0, 1.0]])
+            aided = self.s.inertial and math.isfinite(delta_v_up_m_s)
+            sigma_a = self.s.inertial_accel_noise_mps2 if aided else self.s.accel_noise_mps2
+            q = sigma_a**2 * np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]])
+            # the ground below changes height as the aircraft moves over it: white, of the terrain's slope times
+            # the ground speed, on the height above it only (the aircraft's own rate does not see it)
+            q[0, 0] += (self.s.terrain_slope * speed_h_m_s) ** 2 * dt
+            x, p = f @ self.x, f @ self.p @ f.T + q
+            if aided:  # a constant acceleration over the interval: the rate changes by dv, the height by dv dt / 2
+                x = x + delta_v_up_m_s * np.array([0.5 * dt, 1.0])
+        for i, z, sigma in measurements:
             if not math.isfinite(z):
                 continue
             s = p[i, i] + sigma**2
@@ -127,7 +165,7 @@ class KalmanTrack:
         self.x, self.p, self.t = x, p, t_s
         if accepted:
             self.last_accept = t_s
-        return float(x[0]), float(x[1]), True
+        return float(x[0]), float(x[1]), t_s - self.t_start >= self.s.acquire_s - 1e-9
 
 
 class _Tracker(Estimator):
@@ -146,11 +184,20 @@ class _Tracker(Estimator):
     def elements(self) -> int:
         return 1
 
+    def direction_sigma_rad(self) -> float:
+        """How far the return's direction may lie from the one its radial speed is converted along, rad (1
+        sigma): a single antenna cannot tell where in its beam the first return is, uniform over the -3 dB
+        half angle; times the horizontal speed it is an error of the vertical speed (docs/conventions.md)."""
+        return self.setup.beam_half_angle_rad / math.sqrt(3.0)
+
     def measure(self, inputs) -> dict:
         row = inputs.earlier[self.source].row
         sigma_h, sigma_v = measurement_sigmas(inputs.mode.fmcw, inputs.earlier["link"].row["snr_db"],
                                               self.setup.ramps, self.elements(), inputs.cube.bin_m)
-        agl, vz, ok = self.track.step(float(inputs.state.time_s), row[self.agl], sigma_h, row[self.vz], sigma_v)
+        speed_h = float(np.hypot(*inputs.velocity_m_s[:2]))
+        sigma_v = math.hypot(sigma_v, speed_h * self.direction_sigma_rad())
+        agl, vz, ok = self.track.step(float(inputs.state.time_s), row[self.agl], sigma_h, row[self.vz], sigma_v,
+                                      inputs.delta_v_up_m_s, speed_h)
         names = [o.name for o in self.outputs]
         return {names[0]: agl if ok else math.nan, names[1]: vz if ok else math.nan, names[2]: ok}
 
@@ -184,3 +231,7 @@ class ArrayTracker(_Tracker):
 
     def elements(self) -> int:
         return self.setup.array.n_elements if self.setup.array is not None else 1
+
+    def direction_sigma_rad(self) -> float:
+        """The array measures its return's direction (its one-source DOA) and converts along it: no term."""
+        return 0.0

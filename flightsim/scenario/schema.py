@@ -177,6 +177,11 @@ class AircraftConfig(Model):
 class NavigationConfig(Model):
     attitude_noise_deg: float = Field(0.5, ge=0, description="white noise per frame on roll and pitch (1 sigma)")
     attitude_bias_deg: float = Field(0.5, description="fixed error added to roll and pitch")
+    accel_noise_density_mps2: float = Field(
+        0.001, ge=0, le=1.0, description="vertical accelerometer's white noise, m/s^2 per root Hz (0.001: about "
+        "100 micro-g per root Hz, a MEMS IMU)")
+    accel_bias_mps2: float = Field(0.02, ge=-1.0, le=1.0, description="vertical accelerometer's uncompensated bias, "
+                                   "m/s^2 (0.02: 2 milli-g)")
 
 
 # ----------------------------------------------------------------------------------------------- wind
@@ -369,6 +374,12 @@ class TrackerConfig(StrictModel):
     coast_s: float | None = Field(None, gt=0, description="seconds without an accepted measurement before the "
                                   "output is no computed data (default 1)")
     latency_s: float | None = Field(None, ge=0, description="the output bus's transport delay (default 0.02 s)")
+    inertial: bool | None = Field(None, description="predict with navigation's vertical velocity change (the "
+                                  "accelerometer) instead of a constant rate (default true)")
+    inertial_accel_noise_mps2: float | None = Field(None, gt=0, description="white vertical acceleration the "
+                                                    "inertially aided prediction allows, m/s^2 (default 0.05)")
+    acquire_s: float | None = Field(None, ge=0, description="a new track is no computed data for this long "
+                                    "(default 0.3 s)")
 
 
 class ProcessingConfig(Model):

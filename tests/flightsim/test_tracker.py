@@ -28,7 +28,7 @@ def test_a_constant_sink_rate_is_tracked_below_the_measurement_noise():
     tr = KalmanTrack(TrackerSettings())
     out = np.array([tr.step(ti, hi + sh * rng.standard_normal(), sh, vi + sv * rng.standard_normal(), sv)
                     for ti, hi, vi in zip(t, h, v)])
-    assert out[:, 2].all()
+    assert out[3:, 2].all()
     # after the first second the filter averages many frames: its errors are well below one measurement's
     assert np.sqrt(np.mean((out[10:, 1] - v[10:]) ** 2)) < 0.3 * sv
     assert np.sqrt(np.mean((out[10:, 0] - h[10:]) ** 2)) < 0.6 * sh
@@ -46,7 +46,34 @@ def test_an_outlier_is_gated_out_and_a_lost_track_is_no_computed_data():
         agl, vz, ok = tr.step(ti, math.nan, 0.1, math.nan, 0.3)
     assert not ok and math.isnan(agl) and math.isnan(vz)
     agl, vz, ok = tr.step(t[40], h[40], 0.1, v[40], 0.3)
-    assert ok and agl == h[40]
+    assert not ok and agl == h[40]  # a new track, acquiring
+    for ti, hi, vi in zip(t[41:44], h[41:44], v[41:44]):
+        agl, vz, ok = tr.step(ti, hi, 0.1, vi, 0.3)
+    assert ok and agl == pytest.approx(h[43], abs=0.05)
+
+
+def test_the_inertially_aided_track_follows_a_start_of_descent_the_constant_rate_one_lags():
+    """From hover to a 2.5 m/s sink in 0.5 s (5 m/s^2, the quad's start of descent): the constant-rate model
+    (0.3 m/s^2 of manoeuvre) lags by more than 1 m/s; fed with the accelerometer's velocity change (2 milli-g of
+    bias, MEMS noise) the track stays within a few tenths of the truth."""
+    rng = np.random.default_rng(5)
+    dt, n = 0.1, 60
+    t = np.arange(n) * dt
+    v = -np.minimum(5.0 * t, 2.5)
+    h = 100.0 + np.cumsum(np.r_[0.0, 0.5 * (v[1:] + v[:-1]) * dt])
+    dv = np.r_[np.nan, np.diff(v)] + 0.02 * dt + 0.001 * math.sqrt(dt) * rng.standard_normal(n)
+    sh, sv = 0.25, 0.5
+    zh, zv = h + sh * rng.standard_normal(n), v + sv * rng.standard_normal(n)
+
+    def worst(settings, aid):
+        tr = KalmanTrack(settings)
+        out = np.array([tr.step(t[i], zh[i], sh, zv[i], sv, dv[i] if aid else math.nan) for i in range(n)])
+        assert not out[:3, 2].any() and out[3:, 2].all()  # acquiring for 0.3 s, then valid
+        return float(np.max(np.abs(out[3:, 1] - v[3:])))
+
+    assert worst(TrackerSettings(), aid=False) > 1.0
+    assert worst(TrackerSettings(), aid=True) < 0.5
+    assert worst(TrackerSettings(inertial=False), aid=True) > 1.0  # the switch turns the aiding off
 
 
 def test_the_measurement_noise_is_the_radars_predicted_accuracy():
@@ -80,8 +107,9 @@ def urban():
 
 def test_urban_descent_tracked_sink_rate_and_altitude(urban):
     """The shipped urban descent (2.5 m/s into a street, 100 m to touchdown): the raw vertical speeds are worse
-    than guessing zero (2.7 and 4.1 m/s RMS against 2.5, spikes to 25 m/s); the tracked ones are 0.41 m/s
-    (single) and 0.29 m/s (array) RMS, the array's tracked AGL 0.28 m RMS above 2 m."""
+    than guessing zero (2.7 and 4.1 m/s RMS against 2.5, spikes to 25 m/s); the tracked ones are 0.40 m/s
+    (single: its heights jump between roof edges) and 0.11 m/s (array) RMS, no tracked frame off by more than
+    0.9 m/s (the start of the descent, 5 m/s^2, included), the array's tracked AGL 0.24 m RMS above 2 m."""
     vz, agl = urban["vz_true_mps"], urban["agl_true_m"]
     zero = np.sqrt(np.mean(vz**2))
 
@@ -91,8 +119,11 @@ def test_urban_descent_tracked_sink_rate_and_altitude(urban):
         return float(np.sqrt(np.mean(e[ok] ** 2))), float(np.mean(ok))
 
     assert rmse("vz_single_mps")[0] > zero and rmse("vz_array_mps")[0] > zero
-    assert rmse("vz_array_track_mps")[0] < 0.3 and rmse("vz_array_track_mps")[1] == 1.0
+    assert rmse("vz_array_track_mps")[0] < 0.3
     assert rmse("vz_single_track_mps")[0] < 0.5
     assert rmse("agl_array_track_m", agl >= 2.0)[0] < 0.4
-    assert urban["array_track_valid"].all() and urban["single_track_valid"].all()
+    for name in ("array", "single"):
+        valid = urban[f"{name}_track_valid"].astype(bool)
+        assert not valid[:3].any() and valid[3:].all()  # acquiring for 0.3 s, then tracking to touchdown
+        assert np.max(np.abs(urban[f"vz_{name}_track_mps"][valid] - vz[valid])) < 1.5
     assert np.array_equal(urban["vz_array_valid"].astype(bool), np.isfinite(urban["vz_array_mps"]))
