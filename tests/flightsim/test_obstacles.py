@@ -73,6 +73,22 @@ def _tower_truth(f, setup):
     return float(np.linalg.norm(v)), d, math.acos(float(d[2]))
 
 
+def _tower_cell_directions(f, setup, resolution_m: float) -> np.ndarray:
+    """(K, 3) unit directions, array frame, from the array's phase centre to the points of the tower's roof and
+    west face that lie within ``resolution_m`` of its nearest point: the part of the tower one range cell holds,
+    where a return's direction can point (a 4 m roof 70 m away is 0.6 m deep in range, inside one cell)."""
+    r_radar = f.extras["r_body"] @ setup.r_mount
+    centre = np.asarray(f.state.position_enu_m, float) + r_radar @ setup.array.phase_centre_m
+    g = np.linspace(0.0, 1.0, 41)
+    across = -TOWER_HALF_WIDTH_M + 2 * TOWER_HALF_WIDTH_M * g
+    roof = np.stack(np.meshgrid(TOWER_X_M + 2 * TOWER_HALF_WIDTH_M * g, across), -1).reshape(-1, 2)
+    face = np.stack(np.meshgrid(across, TOWER_HEIGHT_M * g), -1).reshape(-1, 2)
+    pts = np.r_[np.c_[roof, np.full(len(roof), TOWER_HEIGHT_M)], np.c_[np.full(len(face), TOWER_X_M), face]] - centre
+    dist = np.linalg.norm(pts, axis=1)
+    near = dist <= dist.min() + resolution_m
+    return (pts[near] / dist[near, None]) @ r_radar
+
+
 def _body_direction(e, setup) -> np.ndarray:
     az, el = math.radians(e["obstacle_azimuth_deg"]), math.radians(e["obstacle_elevation_deg"])
     return setup.r_mount.T @ np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
@@ -84,15 +100,19 @@ def test_a_tower_beside_the_descent_is_reported_where_it_stands():
     half-beamwidth, 45 deg: from 100 m down to 40 m, 48 frames) the nearest obstacle of the frame is the tower
     in 90 % of them or more (measured 100 %), its range within 1 m of the true nearest point's in 90 % or
     more (measured 98 %, median +0.36 m: the leading edge of the roof's return), its direction within 3 deg of
-    it in the median (measured 2.3 deg; 67 % of the frames within 3 deg, 90 % within 5.1 deg: one coherent
-    look at a 4 m roof edge glints across it, and the roof behind the edge pulls outwards) and its height
-    30 m within 3 m. Its warnings are a handful (measured 7 over the 80 frames: the roof and the face lower
-    down are tracks of their own), the first on the first frame with the tower's numbers."""
+    the tower in 90 % or more (measured 96 %, median 0.06 deg): of the part of the tower the first range cell
+    holds, the roof and face within one range resolution (0.75 m) of the nearest point -- the whole 4 m roof
+    from 40 m up, which no range cell can split, so the direction lies on the roof, not on its edge: from the
+    nearest point itself it is 2.3 deg in the median, 67 % within 3 deg (the roof pulls it outwards, one
+    coherent look glints across it) -- and its height 30 m within 3 m. Its warnings are a handful (measured 7
+    over the 80 frames: the roof and the face lower down are tracks of their own), the first on the first frame
+    with the tower's numbers."""
     sim = Simulation(load_scenario(URBAN, [o for o in SHORT if "n_rays" not in o] + ["processing.n_rays=4096",
                                                                                    TOWER]))
     setup = sim.setup
     half_fov = math.radians(sim.cfg.radar.array.element_beamwidth_deg / 2)
-    seen, range_err, dir_err, height, warnings = [], [], [], [], []
+    resolution = setup.modes[0].fmcw.range_resolution_m
+    seen, range_err, dir_err, cell_err, height, warnings = [], [], [], [], [], []
     for f in sim.frames():
         warnings += [(f.index, _tower_truth(f, setup), w) for w in _warnings(f)]
         r_true, d_true, off = _tower_truth(f, setup)
@@ -102,13 +122,17 @@ def test_a_tower_beside_the_descent_is_reported_where_it_stands():
         seen.append(bool(e["obstacle_valid"]))
         if e["obstacle_valid"]:
             range_err.append(e["obstacle_range_m"] - r_true)
-            dir_err.append(math.degrees(math.acos(min(1.0, float(_body_direction(e, setup) @ d_true)))))
+            d = _body_direction(e, setup)
+            dir_err.append(math.degrees(math.acos(min(1.0, float(d @ d_true)))))
+            cos_cell = float(np.max(_tower_cell_directions(f, setup, resolution) @ d))
+            cell_err.append(math.degrees(math.acos(min(1.0, cos_cell))))
             height.append(e["obstacle_height_m"])
-    range_err, dir_err = np.array(range_err), np.array(dir_err)
+    range_err, dir_err, cell_err = np.array(range_err), np.array(dir_err), np.array(cell_err)
     assert len(seen) >= 40
     assert np.mean(seen) >= 0.9
     assert np.mean(np.abs(range_err) < 1.0) >= 0.9 and abs(np.median(range_err)) < 0.75, range_err
     assert np.median(dir_err) < 3.0 and np.percentile(dir_err, 90) < 6.0, dir_err
+    assert np.mean(cell_err < 3.0) >= 0.9, cell_err
     assert np.median(height) == pytest.approx(TOWER_HEIGHT_M, abs=3.0)
     assert 1 <= len(warnings) <= 12, warnings
     k, (r_true, d_true, _), text = warnings[0]
