@@ -11,7 +11,7 @@ acceleration of density ``accel_noise_mps2`` (the airframe's manoeuvring) predic
 rate's change by about a second, where the aided one follows it within the frame.
 The gate: a measurement further than
 ``gate_sigma`` standard deviations of its innovation from the prediction is an outlier (a sidelobe's return, a
-wrong beat peak) and is left out. A track that has taken no measurement for ``coast_s`` is lost: its outputs are
+wrong beat peak) and is left out. A track that has taken no height for ``coast_s`` is lost: its outputs are
 NaN with the ``_valid`` flag False, the avionics' "no computed data" (NCD); the next measurement starts it
 again.
 
@@ -49,7 +49,9 @@ class TrackerSettings:
     gate_sigma : float
         A measurement whose innovation exceeds this many of its standard deviations is rejected.
     coast_s : float
-        Seconds without an accepted measurement after which the track is "no computed data".
+        Seconds without an accepted height after which the track is lost (a rate alone does not hold it: a
+        track whose heights have all been gated out for that long follows a surface that is no longer the
+        nearest, and starts again at the height measured now).
     latency_s : float
         The output bus's transport delay, s: what a flight control reading the output sees is this old.
     inertial : bool
@@ -121,7 +123,8 @@ class KalmanTrack:
         self.p: np.ndarray | None = None
         self.t = math.nan
         self.t_start = math.nan
-        self.last_accept = -math.inf
+        self.last_height = -math.inf  # when the track last took a height
+        self.last_rate = -math.inf  # ... and a rate
 
     def step(self, t_s: float, agl_m: float, sigma_agl_m: float, vz_mps: float, sigma_vz_mps: float,
              delta_v_up_m_s: float = math.nan, speed_h_m_s: float = 0.0) -> tuple:
@@ -129,16 +132,25 @@ class KalmanTrack:
         and ``inertial`` is set) and take the frame's measurements (NaN: none); ``speed_h_m_s`` the horizontal
         ground speed, which moves the ground under the track (``terrain_slope``). Returns (agl, vz, valid)."""
         measurements = ((0, agl_m, sigma_agl_m), (1, vz_mps, sigma_vz_mps))
-        accepted = False
-        if self.x is None or t_s - self.last_accept > self.s.coast_s:
+        took_height = False
+        if self.x is None or t_s - self.last_height > self.s.coast_s:
             if not math.isfinite(agl_m):  # lost, and nothing to start from
                 self.x = None
                 return math.nan, math.nan, False
-            # a new track: at the measured height, its rate unknown within a landing's (one outlying rate, a
-            # sidelobe's Doppler, cannot start it off by tens of m/s); the frame's rate goes through the gate
-            x = np.array([agl_m, 0.0])
-            p = np.diag([sigma_agl_m**2, self.START_RATE_SIGMA_MPS**2])
-            self.t_start, measurements, accepted = t_s, measurements[1:], True  # it has taken its height
+            # a new track at the measured height. Its rate: when only the heights were lost (the surface below
+            # jumped: a roof edge, then the street) and rates were still taken, the aircraft's rate carries over
+            # with its uncertainty; otherwise unknown within a landing's (one outlying rate, a sidelobe's
+            # Doppler, cannot start it off by tens of m/s), and the frame's rate goes through the gate
+            if self.x is not None and t_s - self.last_rate <= self.s.coast_s:
+                dt = t_s - self.t
+                sigma_a = self.s.inertial_accel_noise_mps2 if self.s.inertial else self.s.accel_noise_mps2
+                vz0 = self.x[1] + (delta_v_up_m_s if self.s.inertial and math.isfinite(delta_v_up_m_s) else 0.0)
+                var0 = self.p[1, 1] + sigma_a**2 * dt
+            else:
+                vz0, var0 = 0.0, self.START_RATE_SIGMA_MPS**2
+            x = np.array([agl_m, vz0])
+            p = np.diag([sigma_agl_m**2, var0])
+            self.t_start, measurements, took_height = t_s, measurements[1:], True
         else:
             dt = t_s - self.t
             f = np.array([[1.0, dt], [0.0, 1.0]])
@@ -161,10 +173,12 @@ class KalmanTrack:
             k = p[:, i] / s
             x = x + k * nu
             p = p - np.outer(k, p[i, :])
-            accepted = True
+            took_height = took_height or i == 0
+            if i == 1:
+                self.last_rate = t_s
         self.x, self.p, self.t = x, p, t_s
-        if accepted:
-            self.last_accept = t_s
+        if took_height:
+            self.last_height = t_s
         return float(x[0]), float(x[1]), t_s - self.t_start >= self.s.acquire_s - 1e-9
 
 

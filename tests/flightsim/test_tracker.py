@@ -76,6 +76,24 @@ def test_the_inertially_aided_track_follows_a_start_of_descent_the_constant_rate
     assert worst(TrackerSettings(inertial=False), aid=True) > 1.0  # the switch turns the aiding off
 
 
+def test_a_surface_jump_restarts_the_height_and_keeps_the_rate():
+    """The nearest surface jumps 10 m (a roof edge gives way to the street): the heights are gated out while the
+    rates still agree; a rate alone does not hold the track, so after the coast time it starts again at the
+    height measured then, in acquisition for 0.3 s, with the aircraft's rate carried over (not 0)."""
+    t, h, v = _descent(80)
+    tr = KalmanTrack(TrackerSettings(coast_s=1.0))
+    for i in range(30):
+        tr.step(t[i], h[i], 0.2, v[i], 0.3, 0.0)
+    outs = [tr.step(t[i], h[i] + 10.0, 0.2, v[i], 0.3, 0.0) for i in range(30, 60)]
+    held = [o for o, ti in zip(outs, t[30:60]) if ti - t[29] <= 1.0 + 1e-9]
+    assert all(o[2] and abs(o[0] - hi) < 0.3 for o, hi in zip(held, h[30:])), held  # gated, coasting
+    restart = next(k for k, o in enumerate(outs) if not o[2])
+    assert t[30 + restart] - t[29] == pytest.approx(1.1, abs=1e-9)
+    assert outs[restart][0] == h[30 + restart] + 10.0 and outs[restart][1] == pytest.approx(-2.5, abs=0.1)
+    agl, vz, ok = outs[restart + 3]
+    assert ok and agl == pytest.approx(h[33 + restart] + 10.0, abs=0.2) and vz == pytest.approx(-2.5, abs=0.1)
+
+
 def test_the_measurement_noise_is_the_radars_predicted_accuracy():
     fm = presets.get("landing_paper").fmcw  # triangle, B = 200 MHz: range resolution 0.75 m
     grid = fm.range_resolution_m / 8
