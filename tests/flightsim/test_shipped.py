@@ -48,6 +48,8 @@ def test_shipped_scenario_passes_check_and_baseline_fails(name, tmp_path, capsys
     assert rc == 0 and expect["pass"], f"{name}: {failed or expect['baseline']}"
     assert expect["baseline"]["fails"], f"{name}: the naive baseline passes the bounds"
     assert summary["frames"] > 10
+    table = read_telemetry(tmp_path)
+    rrd = read_rrd(tmp_path / "recording.rrd")
     # a scenario that moves vertically: each tracked vertical speed beats guessing zero
     vz_true = np.array(table.column("vz_true_mps").to_pylist(), float)
     zero = float(np.sqrt(np.mean(vz_true**2)))
@@ -57,8 +59,6 @@ def test_shipped_scenario_passes_check_and_baseline_fails(name, tmp_path, capsys
             if np.isfinite(err).any():
                 assert np.sqrt(np.nanmean(err**2)) < zero, f"{name}: {col} worse than zero"
     # the replay: the contract's entity paths, as many frames as the telemetry, every scalar series whole
-    table = read_telemetry(tmp_path)
-    rrd = read_rrd(tmp_path / "recording.rrd")
     assert rrd.frames == table.num_rows == summary["frames"]
     must = {ENTITY_PATHS[k] for k in ("terrain", "aircraft", "trail", "rays_los", "beat_spectrum", "beam_footprint")}
     if summary["touchdown"] or summary["crash"]:
