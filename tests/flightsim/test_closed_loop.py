@@ -256,18 +256,19 @@ def _urban(source: str, overrides: list[str]):
     return sim, [f.estimates for f in sim.frames()]
 
 
-@pytest.mark.parametrize("source", ["truth", "single"])
+@pytest.mark.parametrize("source", ["truth", "single", "single_track"])
 def test_urban_single_antenna_holds_far_above_the_street_when_it_thinks_it_is_low(source):
-    """Told to stop at 25 m over the street, the single antenna stops where the east roof edge (26 m high, 20 m
-    away) is 25 m from it: 26 + sqrt(25^2 - 20^2) = 41 m, 15 m above the target (39.7 m measured: a roof edge
-    reads 1-3 m late). The truth stops at 25 m."""
+    """Told to stop at 25 m over the street, the single antenna, raw or tracked, stops where the east roof edge
+    (26 m high, 20 m away) is 25 m from it: 26 + sqrt(25^2 - 20^2) = 41 m, 15 m above the target (39.7 m
+    measured: a roof edge reads 1-3 m late). The truth stops at 25 m."""
     src = f'altitude_source="{source}"'
     plan = (f'aircraft.plan=[{{type="translate", target_enu_m=[0.0,0.0,25.0], speed_m_s=2.5, {src}}},'
             f' {{type="hover", duration_s=30.0, {src}}}]')
     _, rows = _urban(source, ["simulation.duration_s=14.0", "aircraft.initial.position_enu_m=[0.0,0.0,45.0]", plan])
     late = [r for r in rows if r["sim_time_s"] >= 11.0]
     up = np.array([r["agl_true_m"] for r in late])
-    read = np.array([r["agl_slant_corrected_m"] for r in late])
+    column = "agl_single_track_m" if source == "single_track" else "agl_slant_corrected_m"
+    read = np.array([r[column] for r in late])
     if source == "truth":
         assert np.all(np.abs(up - 24.9) < 0.6)
     else:
@@ -276,24 +277,19 @@ def test_urban_single_antenna_holds_far_above_the_street_when_it_thinks_it_is_lo
 
 @pytest.mark.parametrize("source", ["truth", "single", "single_track"])
 def test_urban_descent_on_each_single_antenna_source(source):
-    """2.5 m/s from 45 m over the street, flaring below 4 m. The truth touches down at 0.32 m/s, the raw single
-    antenna at 0.60 m/s: below 22 m the street is the nearest surface in its beam, so the flare reads it. Its
-    track does not land: while the single antenna reads the nearest roof edge (21-25 m from 40 m down to 22 m,
-    the street's Doppler still -2.5 m/s) the track's heights are gated out and it runs on the Doppler from the
-    roof edge's height, 10 m low; it flares at 12.5 m believing 3.4 m, and 22 s in is still 7.5 m above the
-    street, sinking at the 0.3 m/s touchdown rate and reading -2.7 m."""
+    """2.5 m/s from 45 m over the street, flaring below 4 m: below 22 m the street is the nearest surface in the
+    single antenna's beam, so the flare reads it; the truth, the raw single antenna and its track touch down
+    softly in the street (measured 0.32, 0.60 and 0.66 m/s). The track follows the nearest roof edge from 40 m
+    down to 22 m (21-25 m away, the heights it takes) and, when the street comes nearest and its heights are all
+    gated out for the coast time, starts again on the street carrying the aircraft's rate."""
     sim, rows = _urban(source, ["simulation.duration_s=22.0", "aircraft.initial.position_enu_m=[0.0,0.0,45.0]",
                                 f'aircraft.plan.0.altitude_source="{source}"', "aircraft.plan.0.flare_height_m=4.0"])
     block = landing(sim)
+    assert block["contact"] == "touchdown" and block["hit"] == "street" and not block["hard_landing"]
+    assert -1.0 < block["vertical_speed_mps"] < -0.2 and 16.0 < block["time_s"] < 20.0
     if source == "single_track":
-        assert block is None and sim.state.end_reason == "duration"
-        last = rows[-1]
-        assert last["agl_true_m"] > 5.0 and last["agl_single_track_m"] < 0.0 and last["vz_true_mps"] > -0.5
-        flare = next(r for r in rows if r["agl_single_track_m"] < 4.0)
-        assert flare["agl_true_m"] > 10.0
-    else:
-        assert block["contact"] == "touchdown" and block["hit"] == "street" and not block["hard_landing"]
-        assert -1.0 < block["vertical_speed_mps"] < -0.2 and 16.0 < block["time_s"] < 20.0
+        roof = [r for r in rows if 25.0 < r["agl_true_m"] < 38.0]  # the roof edge nearest, 21-25 m away
+        assert roof and all(r["agl_single_track_m"] < r["agl_true_m"] - 8.0 for r in roof if r["single_track_valid"])
 
 
 def test_array_track_lands_in_the_street():
@@ -323,3 +319,33 @@ def test_a_noisy_unbiased_barometer_lands_as_the_truth_for_any_seed(seed):
     _, truth, _ = fly_run(descent_data("truth", seed=seed))
     _, baro, _ = fly_run(descent_data("baro", seed=seed))
     assert baro["vertical_speed_mps"] == pytest.approx(truth["vertical_speed_mps"], abs=0.25)
+
+
+# ------------------------------------------------------------------------ the urban street, over 20 seeds
+#: the street's descent from 45 m (the roof edges are the single antenna's nearest surface from 40 m down to 22 m)
+URBAN_DESCENT = ["simulation.duration_s=22.0", "aircraft.initial.position_enu_m=[0.0,0.0,45.0]",
+                 "aircraft.plan.0.flare_height_m=4.0"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", range(1, 21))
+def test_urban_street_over_20_seeds(seed):
+    """Each seed (the receiver's noise, the scatterers, navigation's errors): the array's track touches down in
+    the street below 1.0 m/s; the single antenna told to stop at 25 m holds over 36 m up (the roof edge's
+    range, the failure the geometry implies); the truth touches down as it does for the shipped seed."""
+    sc = load_scenario(URBAN, ["output.rerun=false", "processing.n_rays=2048", f"simulation.seed={seed}",
+                               *URBAN_DESCENT, 'aircraft.plan.0.altitude_source="array_track"'])
+    sim = Simulation(sc)
+    list(sim.frames())
+    block = landing(sim)
+    assert block["contact"] == "touchdown" and block["hit"] == "street", block
+    assert -1.0 < block["vertical_speed_mps"] < 0.0, block
+    src = 'altitude_source="single"'
+    plan = (f'aircraft.plan=[{{type="translate", target_enu_m=[0.0,0.0,25.0], speed_m_s=2.5, {src}}},'
+            f' {{type="hover", duration_s=30.0, {src}}}]')
+    _, rows = _urban("single", ["simulation.duration_s=14.0", "aircraft.initial.position_enu_m=[0.0,0.0,45.0]", plan,
+                                f"simulation.seed={seed}"])
+    assert all(r["agl_true_m"] > 36.0 for r in rows if r["sim_time_s"] >= 11.0)
+    truth, _ = _urban("truth", [*URBAN_DESCENT, f"simulation.seed={seed}"])
+    shipped, _ = _urban("truth", URBAN_DESCENT)
+    assert landing(truth)["vertical_speed_mps"] == pytest.approx(landing(shipped)["vertical_speed_mps"], abs=0.02)

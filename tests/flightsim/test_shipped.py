@@ -48,6 +48,11 @@ def test_shipped_scenario_passes_check_and_baseline_fails(name, tmp_path, capsys
     assert rc == 0 and expect["pass"], f"{name}: {failed or expect['baseline']}"
     assert expect["baseline"]["fails"], f"{name}: the naive baseline passes the bounds"
     assert summary["frames"] > 10
+    if name == "earth_landing_urban.toml":  # flown on the truth, without a flare: the touchdown its comments state
+        block = summary["landing"]
+        assert block["altitude_source"] == "truth" and block["hit"] == "street" and block["hard_landing"]
+        assert block["vertical_speed_mps"] == pytest.approx(-2.50, abs=0.03)
+        assert block["time_s"] == pytest.approx(40.0, abs=0.2)
     table = read_telemetry(tmp_path)
     rrd = read_rrd(tmp_path / "recording.rrd")
     # a scenario that moves vertically: each tracked vertical speed beats guessing zero
