@@ -304,6 +304,9 @@ class FDM:
             f["ic/p-rad_sec"] = 0.0
             f["ic/q-rad_sec"] = 0.0
             f["ic/r-rad_sec"] = 0.0
+            # with no airspeed JSBSim takes the attitude from the (null) velocity's direction when gamma and
+            # alpha are set, so the heading becomes 0: set it again once the rest is in place
+            f["ic/psi-true-rad"] = math.atan2(d_local[1], d_local[0])
             with _jsbsim_notices_to_stderr():
                 ic_ok = f.run_ic()
             if not ic_ok:
