@@ -20,6 +20,7 @@ from collections import deque
 
 import numpy as np
 
+from flightsim.errors import UserError
 from flightsim.fdm import InitialState, WindModel
 from flightsim.fdm.autopilot import (
     Approach,
@@ -133,12 +134,12 @@ class EstimateBus:
 
 
 def terrain_height_fn(scene):
-    """(east_m, north_m) -> the scene's height under the point (0 where there is no surface): the FDM's ground."""
+    """(east_m, north_m) -> the scene's height under the point, NaN where there is no surface: the FDM's ground
+    (which then has none, flightsim.fdm.jsbsim_fdm.NO_GROUND_BELOW_M)."""
     top = float(scene.mesh.bounds[1, 2]) + 1.0
 
     def height(east_m: float, north_m: float) -> float:
-        h = scene.height_below_point(east_m, north_m, top)
-        return h if math.isfinite(h) else 0.0
+        return float(scene.height_below_point(east_m, north_m, top))
 
     return height
 
@@ -212,6 +213,9 @@ class Flight:
         site = planned_landing_point(sim.plan, s0.position_enu_m)
         site = np.asarray(s0.position_enu_m, float)[:2] if site is None else site
         ground = terrain_height_fn(sim.scene)(float(site[0]), float(site[1]))
+        if not math.isfinite(ground):
+            raise UserError(f"{sim.scenario.source}: aircraft.plan: the landing site ({site[0]:.1f}, {site[1]:.1f}) m "
+                            "has no terrain under it")
         baro = None
         if "baro" in sources:
             spec = sim.spec

@@ -14,7 +14,10 @@ def finite_or_none(v):
 
 
 #: Why a run ended (summary.json's ``end_reason``).
-END_REASONS = ("duration", "touchdown", "crash", "diverged", "interrupted", "terminated", "error")
+END_REASONS = ("duration", "touchdown", "crash", "diverged", "left_terrain", "interrupted", "terminated", "error")
+
+#: Seconds of frames whose beam and vertical both find no terrain after which a run ends as "left_terrain".
+LEFT_TERRAIN_S = 1.0
 
 
 @dataclass
@@ -29,6 +32,9 @@ class RunState:
         The touchdown (time, vertical speed, position) or the crash (time, the objects hit, vertical speed).
     diverged : str or None
         JSBSim's divergence message.
+    left_terrain : dict or None
+        When the aircraft left the scene: the time its beam and its vertical last found no terrain for
+        :data:`LEFT_TERRAIN_S` (``time_s``), the time they first found none (``since_s``), and the position.
     end_events : list of (time_s, level, text)
         What ended the run between two frames (the recording logs it on the last frame).
     mode_switches : list of dict
@@ -43,6 +49,7 @@ class RunState:
     touchdown: dict | None = None
     crash: dict | None = None
     diverged: str | None = None
+    left_terrain: dict | None = None
     end_events: list = field(default_factory=list)
     mode_switches: list = field(default_factory=list)
     gravity_mps2: float = math.nan
@@ -57,6 +64,11 @@ class RunState:
     @property
     def ended_by_contact(self) -> bool:
         return self.end_reason in ("crash", "touchdown")
+
+    @property
+    def stopped(self) -> bool:
+        """Whether something seen in the frames ended the run: contact, or the aircraft off the terrain."""
+        return self.ended_by_contact or self.end_reason == "left_terrain"
 
     def set_touchdown(self, s) -> None:
         self.touchdown = {"time_s": float(s.time_s), "vertical_speed_mps": float(s.velocity_enu_m_s[2]),

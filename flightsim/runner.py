@@ -35,7 +35,7 @@ from flightsim.fdm import EARTH, FDM, MARS, DivergedError, SceneFrame, aircraft_
 from flightsim.flying import ContactWatch, Flight
 from flightsim.pipeline import Frame, FramePipeline, Probes, RayStage
 from flightsim.radar_setup import ModeSelector, build_radar_setup
-from flightsim.run_state import RunState
+from flightsim.run_state import LEFT_TERRAIN_S, RunState
 from flightsim.scenario.loader import Scenario
 from flightsim.scene_builder import build_plan, build_scene
 from radar.frames import body_to_scene
@@ -292,6 +292,7 @@ class _FrameLoop:
         self.flight = sim.flight = Flight(sim)
         self.watch: ContactWatch | None = None
         self._mode_agl_m = math.nan
+        self._no_terrain_since: float | None = None  # the first of the frames finding no terrain, s
 
     def frames(self, duration: float, pool) -> Iterator[Frame]:
         sim, st = self.sim, self.state
@@ -313,7 +314,7 @@ class _FrameLoop:
                     s = next(states)
                 except StopIteration as stop:
                     yield from flush()
-                    if st.ended_by_contact:
+                    if st.stopped:
                         break
                     if pending is not None:
                         yield self.measure(k, pending, pending_fut)
@@ -325,7 +326,7 @@ class _FrameLoop:
                     self._started()
                 if s.time_s > duration + 1e-9:
                     yield from flush()
-                    if st.ended_by_contact:
+                    if st.stopped:
                         break
                     if pending is not None:
                         yield self.measure(k, pending, pending_fut)
@@ -342,11 +343,11 @@ class _FrameLoop:
                         yield self.measure(k, pending, None)
                     k += 1
                     pending = pending_fut = None
-                    if st.ended_by_contact:
+                    if st.stopped:
                         break
                 if crash is not None:
                     yield from flush()  # the frame flown before the crash comes first
-                    if st.ended_by_contact:
+                    if st.stopped:
                         break
                     st.crash = crash
                     st.end("crash")
@@ -361,11 +362,11 @@ class _FrameLoop:
                 pending_fut = pool.submit(s) if pool is not None else None
                 next_t += sim.setup.frame_dt_s
                 yield from flush()  # processed while the new frame's ray stage runs
-                if st.ended_by_contact:
+                if st.stopped:
                     break
         except DivergedError as err:
             yield from flush()
-            if not st.ended_by_contact:
+            if not st.stopped:
                 st.end("diverged")
                 st.diverged = str(err)
 
@@ -410,8 +411,27 @@ class _FrameLoop:
             st.set_touchdown(s)
             f.events.append(("INFO", f"touchdown at t = {s.time_s:.2f} s, v_z = {s.velocity_enu_m_s[2]:.2f} m/s"))
             st.end("touchdown")
+        elif self._off_terrain(f, s):
+            t0 = st.left_terrain["since_s"]
+            f.events.append(("WARN", f"left the terrain: no surface below or in the beam since t = {t0:.2f} s"))
+            st.end("left_terrain")
         st.frames += 1
         return f
+
+    def _off_terrain(self, f: Frame, s) -> bool:
+        """Whether the frame ends the run off the terrain: its vertical and its beam have found no surface for
+        LEFT_TERRAIN_S (run_state)."""
+        e = f.estimates
+        if math.isfinite(e["agl_true_m"]) or math.isfinite(e["nearest_in_beam_m"]):
+            self._no_terrain_since = None
+            return False
+        if self._no_terrain_since is None:
+            self._no_terrain_since = float(s.time_s)
+        if float(s.time_s) - self._no_terrain_since < LEFT_TERRAIN_S - 1e-9:
+            return False
+        self.state.left_terrain = {"time_s": float(s.time_s), "since_s": self._no_terrain_since,
+                                   "position_enu_m": [float(v) for v in s.position_enu_m]}
+        return True
 
 
 @contextlib.contextmanager

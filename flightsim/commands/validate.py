@@ -5,7 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 NAME = "validate"
-HELP = "check a scenario file: one line naming the file, field, value and reason on an error"
+HELP = ("check a scenario file: one line naming the file, field, value and reason on an error, and a warning "
+        "when the planned track leaves a finite scene")
 
 
 def add_arguments(p) -> None:
@@ -17,13 +18,22 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
+    import sys
+
+    from flightsim.planned_track import track_leaves_terrain
     from flightsim.scenario import load_scenario
 
     for path in args.scenario:
         sc = load_scenario(path, args.overrides)
+        scene = None
         if args.build:
             from flightsim.runner import Simulation
 
-            Simulation(sc)
+            scene = Simulation(sc).scene
+        off = track_leaves_terrain(sc.config, scene)
+        if off is not None:
+            t, e, n = off
+            print(f"{path}: warning: the planned track leaves the terrain at t = {t:.0f} s, ({e:.0f}, {n:.0f}) m "
+                  "(a run ends there with end_reason left_terrain)", file=sys.stderr)
         print(f"{path}: ok ({sc.config.simulation.name}, hash {sc.hash[:12]})")
     return 0

@@ -245,8 +245,8 @@ class _VerticalChannel:
 
     def _vertical(self, seg, s: FlightState, truth_altitude_m: float) -> tuple[float, float, bool]:
         """(scene altitude, the CG's height above the ground, safe) of segment ``seg`` at state ``s``."""
-        if seg.altitude_source == "truth":
-            return truth_altitude_m, s.height_agl_m, False
+        if seg.altitude_source == "truth":  # no ground under the aircraft (NaN): the safe behaviour
+            return truth_altitude_m, s.height_agl_m, not math.isfinite(s.height_agl_m)
         if self.reader is None:
             raise UserError(f"plan: altitude_source {seg.altitude_source!r} needs the estimates of a run "
                             "(flightsim.runner.Simulation); fly() flies the truth")

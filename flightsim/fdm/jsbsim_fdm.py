@@ -87,6 +87,11 @@ def data_root() -> Path:
     return Path(str(resources.files("flightsim") / "data"))
 
 
+#: Where the scene has no surface under the aircraft, JSBSim's ground is put this far below it, m: no contact,
+#: and no height invented under it.
+NO_GROUND_BELOW_M = 100e3
+
+
 def flat_terrain(east_m: float, north_m: float) -> float:
     """Scene height of a flat scene: 0 m everywhere."""
     return 0.0
@@ -136,11 +141,13 @@ class FlightState:
         True airspeed and Mach number (Mars: from the Mars temperature).
     alpha_rad, beta_rad : float
     height_agl_m : float
-        JSBSim's height of the CG above the terrain under it (equal to the scene's by construction).
+        JSBSim's height of the CG above the terrain under it (equal to the scene's by construction); NaN where
+        the scene has no surface under the aircraft.
     altitude_geodetic_m : float
         Height above the planet's ellipsoid.
     terrain_elevation_m : float
-        Geodetic height of the scene surface under the aircraft written to JSBSim (scene height + drop).
+        Geodetic height of the scene surface under the aircraft written to JSBSim (scene height + drop); NaN
+        where there is none.
     lat_rad, lon_rad : float
         Geodetic latitude and longitude.
     density_kg_m3, pressure_pa, temperature_k : float
@@ -239,6 +246,7 @@ class FDM:
         self._throttle = 0.0
         self._throttle_cmd = 0.0
         self._initialized = False
+        self._no_ground = False  # no scene surface under the aircraft (see _terrain_elevation_for)
         self._gear = _gear_points_body(aircraft_root / "aircraft" / self.spec.name / f"{self.spec.name}.xml")
 
     # ----------------------------------------------------------------------------------------------------
@@ -442,8 +450,14 @@ class FDM:
         return (self._ecef_now() - self._origin) @ self._r_enu_ecef
 
     def _terrain_elevation_for(self, enu: np.ndarray, h_geod: float) -> float:
-        """Geodetic height of the scene surface under a point: h_geod - (u - h_scene(e, n))."""
-        return h_geod - (float(enu[2]) - float(self.terrain(float(enu[0]), float(enu[1]))))
+        """Geodetic height of the scene surface under a point: h_geod - (u - h_scene(e, n)). Where the scene has
+        no surface under the point (the terrain callable gives NaN) JSBSim's ground goes NO_GROUND_BELOW_M below
+        the point, out of reach of the gear, and the state reports no height above the ground (NaN)."""
+        up = float(self.terrain(float(enu[0]), float(enu[1])))
+        self._no_ground = not math.isfinite(up)
+        if self._no_ground:
+            return h_geod - NO_GROUND_BELOW_M
+        return h_geod - (float(enu[2]) - up)
 
     def _write_terrain(self) -> None:
         f = self._fdm
@@ -527,9 +541,9 @@ class FDM:
             mach=mach,
             alpha_rad=f["aero/alpha-rad"],
             beta_rad=f["aero/beta-rad"],
-            height_agl_m=f["position/h-agl-ft"] * FT_M,
+            height_agl_m=math.nan if self._no_ground else f["position/h-agl-ft"] * FT_M,
             altitude_geodetic_m=f["position/geod-alt-ft"] * FT_M,
-            terrain_elevation_m=f["position/terrain-elevation-asl-ft"] * FT_M,
+            terrain_elevation_m=math.nan if self._no_ground else f["position/terrain-elevation-asl-ft"] * FT_M,
             lat_rad=lat,
             lon_rad=lon,
             density_kg_m3=rho,

@@ -67,6 +67,8 @@ def build_summary(ctx: RunContext, end: RunEnd, table) -> dict:
         summary["error"] = f"{type(end.error).__name__}: {end.error}"
     if st.diverged:
         summary["diverged"] = st.diverged
+    if st.left_terrain:
+        summary["left_terrain"] = st.left_terrain
     if sim.setup.switching:
         summary["radar_modes"] = {"names": [m.name for m in sim.setup.modes], "switches": list(st.mode_switches)}
     summary["realtime_factor"] = summary["sim_time_s"] / summary["wall_time_s"] if summary["wall_time_s"] else None

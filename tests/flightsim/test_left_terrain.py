@@ -1,0 +1,70 @@
+"""Off the mesh: no height is invented under the aircraft, and a run whose vertical and beam find no terrain for
+a second ends with end_reason "left_terrain", never a touchdown."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from flightsim.flying import terrain_height_fn
+from flightsim.run_state import END_REASONS, LEFT_TERRAIN_S
+from flightsim.runner import Simulation
+from flightsim.scenario import scenario_from_dict
+
+from .test_runner import hover_data
+
+
+def _descent_off_the_mesh(**simulation):
+    data = hover_data(duration_s=4.0, **simulation)
+    data["aircraft"]["initial"]["position_enu_m"] = [500.0, 0.0, 3.0]  # the flat layer is 200 m wide
+    data["aircraft"]["plan"] = [{"type": "vertical_descent", "rate_m_s": 1.0}]
+    return data
+
+
+def test_the_terrain_probe_gives_nan_where_there_is_no_surface():
+    sim = Simulation(scenario_from_dict(_descent_off_the_mesh()))
+    h = terrain_height_fn(sim.scene)
+    assert h(0.0, 0.0) == 0.0
+    assert math.isnan(h(500.0, 0.0))
+
+
+def test_a_descent_off_the_mesh_ends_left_terrain_without_a_touchdown(tmp_path):
+    assert "left_terrain" in END_REASONS
+    sim = Simulation(scenario_from_dict(_descent_off_the_mesh()))
+    table, summary = sim.run(tmp_path / "run")
+    assert summary["end_reason"] == "left_terrain"
+    assert summary["touchdown"] is None and summary["landing"] is None
+    t = table.column("sim_time_s").to_numpy()
+    assert np.all(np.isnan(table.column("agl_true_m").to_numpy(zero_copy_only=False)))
+    assert summary["left_terrain"]["since_s"] == 0.0
+    # the run stops at the first frame a second after the terrain was lost (10 frames per second)
+    assert t[-1] == pytest.approx(LEFT_TERRAIN_S, abs=1e-6)
+    assert summary["left_terrain"]["time_s"] == pytest.approx(LEFT_TERRAIN_S, abs=1e-6)
+    # the flight saw no ground: it fell freely-ish below z = 0 instead of landing on an invented plane
+    assert summary["left_terrain"]["position_enu_m"][2] < 3.0
+
+
+def test_validate_warns_when_the_planned_track_leaves_the_scene(capsys):
+    from flightsim.cli import main
+
+    # mars_cruise's crater field is 8 km wide: 120 s at 58 m/s from x = -3600 m stays on it, 300 s does not
+    assert main(["validate", "scenarios/mars_cruise.toml"]) == 0
+    assert "warning" not in capsys.readouterr().err
+    assert main(["validate", "scenarios/mars_cruise.toml", "--set", "simulation.duration_s=300"]) == 0
+    err = capsys.readouterr().err
+    assert "leaves the terrain at t = 132 s, (4056, 0) m" in err and "left_terrain" in err
+
+
+def test_the_planned_track_of_a_translation_and_a_hover():
+    from flightsim.planned_track import planned_track
+
+    data = hover_data(duration_s=30.0)
+    data["aircraft"]["plan"] = [{"type": "translate", "target_enu_m": [100.0, 0.0, 20.0], "speed_m_s": 10.0},
+                                {"type": "hover", "duration_s": 5.0, "position_enu_m": [100.0, 50.0, 20.0]}]
+    track = planned_track(scenario_from_dict(data).config)
+    assert track[5].tolist() == pytest.approx([5.0, 50.0, 0.0], abs=1e-9)
+    assert track[10].tolist() == pytest.approx([10.0, 100.0, 0.0], abs=1e-9)
+    assert track[12].tolist() == pytest.approx([12.0, 100.0, 50.0], abs=1e-9)
+    assert track[30].tolist() == pytest.approx([30.0, 100.0, 50.0], abs=1e-9)
