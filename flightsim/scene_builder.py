@@ -18,6 +18,7 @@ from flightsim.errors import UserError
 from flightsim.scenario.schema import BUILDING_LAYERS, ScenarioConfig
 from terrain import generators as gen
 from terrain import loaders
+from terrain.errors import TerrainError
 from terrain.materials import material
 from terrain.scene import Scene
 
@@ -30,6 +31,9 @@ class LayerContext:
     rng: np.random.Generator
     base_dir: Path
     ground_hf: object = None
+    cfg: ScenarioConfig | None = None  # the scenario (the georeferenced layers read its origin and plan)
+    index: int = 0  # the layer's place in terrain.layers
+    dems: dict = None  # layer name -> terrain.dem.DemPatch of the dem layers built so far
 
 
 def _ground(ctx: LayerContext, hf):
@@ -86,11 +90,51 @@ def _wall(layer, ctx):
     return gen.vertical_wall(layer.start_m, layer.end_m, layer.height_m, layer.base_m, layer.thickness_m)
 
 
+def scene_frame_of(cfg: ScenarioConfig):
+    """The scenario's ENU patch on its planet (flightsim.fdm.SceneFrame)."""
+    from flightsim.fdm import EARTH, MARS, SceneFrame
+
+    s = cfg.simulation
+    return SceneFrame(MARS if s.planet == "mars" else EARTH, math.radians(s.origin_lat_deg),
+                      math.radians(s.origin_lon_deg), s.origin_alt_m)
+
+
+def dem_window(layer, cfg: ScenarioConfig) -> tuple[float, float, float, float]:
+    """The scene rectangle (x0, x1, y0, y1) a dem layer reads: ``window_m`` about ``center_m``, or the planned
+    track's extent (flightsim.planned_track) plus ``margin_m``."""
+    from flightsim.planned_track import planned_track
+
+    if layer.window_m is not None:
+        sx, sy = np.broadcast_to(np.asarray(layer.window_m, float), (2,))
+        cx, cy = layer.center_m
+        return cx - sx / 2, cx + sx / 2, cy - sy / 2, cy + sy / 2
+    track = planned_track(cfg)
+    xy = track[:, 1:] if len(track) else np.zeros((1, 2))
+    m = layer.margin_m
+    return (float(xy[:, 0].min() - m), float(xy[:, 0].max() + m), float(xy[:, 1].min() - m),
+            float(xy[:, 1].max() + m))
+
+
+def _dem(layer, ctx):
+    from terrain.dem import load_dem
+
+    cfg = ctx.cfg
+    frame = scene_frame_of(cfg)
+    try:
+        patch = load_dem(ctx.base_dir / layer.path, cfg.simulation.planet, frame.ecef_to_enu, frame.enu_to_ecef,
+                         dem_window(layer, cfg), layer.vertical_datum, layer.datum_height_m, layer.z_scale,
+                         layer.band)
+    except TerrainError as err:
+        raise UserError(f"terrain.layers.{ctx.index} ({layer.name or 'dem'}): {err}") from None
+    ctx.dems[layer.name or f"dem_{ctx.index}"] = patch
+    return patch.mesh
+
+
 #: layer type -> builder ``(layer, LayerContext) -> trimesh.Trimesh``
 LAYER_BUILDERS = {
     "flat": _flat, "tilted": _tilted, "fractal": _fractal, "craters": _craters,
     "heightfield_file": _heightfield_file, "mesh_file": _mesh_file, "city_blocks": _city_blocks,
-    "boxes": _boxes, "wall": _wall,
+    "boxes": _boxes, "wall": _wall, "dem": _dem,
 }
 
 
@@ -103,9 +147,10 @@ def build_scene(cfg: ScenarioConfig, rng: np.random.Generator, base_dir: Path):
         changes = {k: v for k, v in (("backscatter", m.backscatter), ("near_nadir", m.near_nadir),
                                      ("target_class", m.target_class)) if v is not None}
         mats[name] = material(m.base).with_(name=name, **changes)
-    ctx = LayerContext(rng, base_dir)
+    ctx = LayerContext(rng, base_dir, cfg=cfg, dems={})
     buildings = []
     for i, layer in enumerate(t.layers):
+        ctx.index = i
         if layer.type in BUILDING_LAYERS and not t.include_buildings:
             continue
         name = layer.name or f"{layer.type}_{i}"
@@ -118,7 +163,27 @@ def build_scene(cfg: ScenarioConfig, rng: np.random.Generator, base_dir: Path):
         scene.add(name, build(layer, ctx), mats.get(mat_name, mat_name))
         if layer.type in BUILDING_LAYERS or (layer.type == "mesh_file" and layer.building):
             buildings.append(name)
+    _check_landing_over_data(cfg, ctx.dems)
     return scene, tuple(buildings)
+
+
+def _check_landing_over_data(cfg: ScenarioConfig, dems: dict) -> None:
+    """A plan that ends over a dem layer's no-data hole is refused before the run, naming the layer."""
+    if not dems or cfg.aircraft.initial is None:
+        return
+    from flightsim.flying import planned_landing_point
+
+    point = planned_landing_point(build_plan(cfg), cfg.aircraft.initial.position_enu_m)
+    if point is None:
+        return
+    for i, layer in enumerate(cfg.terrain.layers):
+        patch = dems.get(layer.name or f"dem_{i}")
+        if patch is None:
+            continue
+        xy = np.asarray(point, float)[None]
+        if patch.covers(xy)[0] and not patch.has_data(xy)[0]:
+            raise UserError(f"terrain.layers.{i} ({layer.name or 'dem'}): the plan descends to ({point[0]:.1f}, "
+                            f"{point[1]:.1f}) m over a no-data hole of {layer.path}")
 
 
 _SEGMENTS = {

@@ -298,9 +298,26 @@ class WallLayer(_Layer):
     thickness_m: float = Field(0.0, ge=0)
 
 
+# georeferenced terrain: elevation models and building footprints (flightsim.scene_builder, terrain.dem)
+class DemLayer(_Layer):
+    type: Literal["dem"]
+    path: str = Field(..., description="a raster GDAL reads (GeoTIFF, ...) with a CRS on the scenario's planet")
+    vertical_datum: Literal["ellipsoid", "geoid", "areoid"] = Field(
+        ..., description="what the heights are above: the CRS's ellipsoid (or sphere), a geoid (Earth) or an "
+        "areoid (Mars) datum_height_m above it over the scene")
+    datum_height_m: float = Field(0.0, description="the geoid's or areoid's height above the CRS's ellipsoid "
+                                  "over the scene (its undulation N)")
+    z_scale: float = Field(1.0, gt=0, description="height = raw value * z_scale")
+    band: int = Field(1, ge=1)
+    window_m: float | Vec2 | None = Field(None, description="side (or x, y) of the scene rectangle read, centred "
+                                          "on center_m; None: the planned track's extent plus margin_m")
+    center_m: Vec2 = (0.0, 0.0)
+    margin_m: float = Field(1000.0, ge=0, description="read around the planned track (window_m None)")
+
+
 Layer = Annotated[
     FlatLayer | TiltedLayer | FractalLayer | CratersLayer | HeightfieldFileLayer | MeshFileLayer | CityBlocksLayer
-    | BoxesLayer | WallLayer,
+    | BoxesLayer | WallLayer | DemLayer,
     Field(discriminator="type"),
 ]
 BUILDING_LAYERS = ("city_blocks", "boxes", "wall")
