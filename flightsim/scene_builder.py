@@ -34,6 +34,7 @@ class LayerContext:
     cfg: ScenarioConfig | None = None  # the scenario (the georeferenced layers read its origin and plan)
     index: int = 0  # the layer's place in terrain.layers
     dems: dict = None  # layer name -> terrain.dem.DemPatch of the dem layers built so far
+    ground: list = None  # the meshes of the ground layers built so far (footprints stand on them)
 
 
 def _ground(ctx: LayerContext, hf):
@@ -130,11 +131,34 @@ def _dem(layer, ctx):
     return patch.mesh
 
 
+def _footprints(layer, ctx):
+    from terrain.footprints import extrude, project_rings, read_geojson
+
+    cfg = ctx.cfg
+    planet = cfg.simulation.planet
+    where = f"terrain.layers.{ctx.index} ({layer.name or 'footprints'})"
+    if layer.crs is None and planet != "earth":
+        raise UserError(f"{where}: crs: required on {planet} (a GeoJSON file without one is WGS84 longitude and "
+                        "latitude)")
+    if not ctx.ground:
+        raise UserError(f"{where}: footprints stand on a ground layer listed before them")
+    ground = Scene(seed=0)
+    for k, mesh in enumerate(ctx.ground):
+        ground.add(f"ground_{k}", mesh, "medium_dry_ground")
+    path = ctx.base_dir / layer.path
+    try:
+        rings, heights = read_geojson(path, layer.height_property, layer.default_height_m)
+        xy = project_rings(rings, layer.crs or "EPSG:4326", planet, scene_frame_of(cfg).ecef_to_enu, path)
+        return extrude(xy, heights, ground.terrain_height, layer.sink_m, path)
+    except TerrainError as err:
+        raise UserError(f"{where}: {err}") from None
+
+
 #: layer type -> builder ``(layer, LayerContext) -> trimesh.Trimesh``
 LAYER_BUILDERS = {
     "flat": _flat, "tilted": _tilted, "fractal": _fractal, "craters": _craters,
     "heightfield_file": _heightfield_file, "mesh_file": _mesh_file, "city_blocks": _city_blocks,
-    "boxes": _boxes, "wall": _wall, "dem": _dem,
+    "boxes": _boxes, "wall": _wall, "dem": _dem, "footprints": _footprints,
 }
 
 
@@ -147,7 +171,7 @@ def build_scene(cfg: ScenarioConfig, rng: np.random.Generator, base_dir: Path):
         changes = {k: v for k, v in (("backscatter", m.backscatter), ("near_nadir", m.near_nadir),
                                      ("target_class", m.target_class)) if v is not None}
         mats[name] = material(m.base).with_(name=name, **changes)
-    ctx = LayerContext(rng, base_dir, cfg=cfg, dems={})
+    ctx = LayerContext(rng, base_dir, cfg=cfg, dems={}, ground=[])
     buildings = []
     for i, layer in enumerate(t.layers):
         ctx.index = i
@@ -160,7 +184,10 @@ def build_scene(cfg: ScenarioConfig, rng: np.random.Generator, base_dir: Path):
         build = LAYER_BUILDERS.get(layer.type)
         if build is None:  # pragma: no cover - the schema lists every type
             raise UserError(f"terrain.layers.{i}.type: unknown layer {layer.type!r}")
-        scene.add(name, build(layer, ctx), mats.get(mat_name, mat_name))
+        mesh = build(layer, ctx)
+        scene.add(name, mesh, mats.get(mat_name, mat_name))
+        if layer.type not in BUILDING_LAYERS and not (layer.type == "mesh_file" and layer.building):
+            ctx.ground.append(mesh)
         if layer.type in BUILDING_LAYERS or (layer.type == "mesh_file" and layer.building):
             buildings.append(name)
     _check_landing_over_data(cfg, ctx.dems)

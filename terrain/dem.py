@@ -74,7 +74,7 @@ def _north_first(crs) -> bool:
     return crs.axis_info[0].direction in ("north", "south")
 
 
-class _Geo:
+class CrsGeodetic:
     """A raster CRS and its geographic coordinates: raster (x, y) <-> geodetic (lat, lon) in radians, east-positive.
 
     Raster coordinates are in GDAL's order (x along the columns, the easting or longitude, then y); each CRS's
@@ -220,7 +220,7 @@ def load_dem(path, body: str, ecef_to_enu, enu_to_ecef, window_enu_m, vertical_d
         if raster_body != body:
             raise TerrainError(f"{path}: the raster's CRS {crs.name!r} is on {raster_body.capitalize()}, "
                                f"the scenario flies on {body.capitalize()}")
-        geo = _Geo(crs, path)
+        geo = CrsGeodetic(crs, path)
         x0, x1, y0, y1 = (float(v) for v in window_enu_m)
         s = np.linspace(0.0, 1.0, _EDGE_POINTS)
         ex = np.concatenate([x0 + (x1 - x0) * s, np.full_like(s, x1), x1 - (x1 - x0) * s, np.full_like(s, x0)])

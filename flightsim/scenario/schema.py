@@ -315,12 +315,22 @@ class DemLayer(_Layer):
     margin_m: float = Field(1000.0, ge=0, description="read around the planned track (window_m None)")
 
 
+class FootprintsLayer(_Layer):
+    type: Literal["footprints"]
+    path: str = Field(..., description="a GeoJSON file of Polygon or MultiPolygon features")
+    height_property: str = Field("height", description="the feature property holding its height above the ground, m")
+    default_height_m: float | None = Field(None, gt=0, description="the height of a feature without one")
+    crs: str | None = Field(None, description="the coordinates' CRS; None: WGS84 longitude and latitude (RFC 7946), "
+                            "on Earth only")
+    sink_m: float = Field(0.1, ge=0, description="walls sunk below the lowest ground under the corners")
+
+
 Layer = Annotated[
     FlatLayer | TiltedLayer | FractalLayer | CratersLayer | HeightfieldFileLayer | MeshFileLayer | CityBlocksLayer
-    | BoxesLayer | WallLayer | DemLayer,
+    | BoxesLayer | WallLayer | DemLayer | FootprintsLayer,
     Field(discriminator="type"),
 ]
-BUILDING_LAYERS = ("city_blocks", "boxes", "wall")
+BUILDING_LAYERS = ("city_blocks", "boxes", "wall", "footprints")
 
 
 class MaterialConfig(Model):
