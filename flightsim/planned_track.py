@@ -88,8 +88,8 @@ def ground_rectangles(cfg) -> list[tuple[float, float, float, float]] | None:
     for layer in cfg.terrain.layers:
         if layer.type in BUILDING_LAYERS:
             continue
-        if layer.type not in _CENTRED:
-            return None
+        if layer.type not in _CENTRED or getattr(layer, "tile_m", None) is not None:
+            return None  # known from its file, or streamed without bounds
         sx, sy = np.broadcast_to(np.asarray(layer.size_m, float), (2,))
         cx, cy = getattr(layer, "center_m", (0.0, 0.0))
         rects.append((cx - sx / 2, cx + sx / 2, cy - sy / 2, cy + sy / 2))
@@ -121,6 +121,8 @@ def track_leaves_terrain(cfg, scene=None) -> tuple[float, float, float] | None:
     the scene's extent is not known without building it and ``scene`` is None). With ``scene`` (a built
     terrain.scene.Scene) a point is on the terrain where the scene has a surface under it."""
     track = planned_track(cfg)
+    if scene is not None and scene.streams:
+        return None  # streamed tiles: the scene has no edge
     if scene is not None:
         return first_off_terrain(track, lambda xy: np.isfinite(scene.terrain_height(xy)))
     rects = ground_rectangles(cfg)

@@ -37,9 +37,10 @@ from flightsim.pipeline import Frame, FramePipeline, Probes, RayStage
 from flightsim.radar_setup import ModeSelector, build_radar_setup
 from flightsim.run_state import LEFT_TERRAIN_S, RunState
 from flightsim.scenario.loader import Scenario
-from flightsim.scene_builder import build_plan, build_scene
+from flightsim.scene_builder import build_plan, build_scene, footprint_points
 from radar.frames import body_to_scene
 from terrain.collision import CollisionWorld
+from terrain.scene import FollowingCaster
 
 _PIPELINE_BY_DEFAULT = True
 
@@ -78,7 +79,9 @@ class Simulation:
         # scene, rays, radar
         self.scene, self.building_names = build_scene(cfg, np.random.default_rng(s_scene), scenario.base_dir)
         self.ray_backend = cfg.terrain.ray_backend
-        self.caster = self.probes.wrap(self.probes.ray_caster, self.scene.caster)
+        # a streamed scene's caster changes with its tiles: the radar holds one that follows it
+        own = FollowingCaster(self.scene) if self.scene.streams else self.scene.caster
+        self.caster = self.probes.wrap(self.probes.ray_caster, own)
         self.setup = build_radar_setup(cfg, self.scene, self.caster, f"{scenario.source}: radar")
         self._mode_index = 0
         # flight
@@ -196,7 +199,7 @@ class Simulation:
         radar mode (chosen from the previous frame's estimate) decides the next frame's radar or the flight
         control flies on the radar's estimate (:attr:`reads_radar`); ``self.pipeline`` True or False overrides
         the cores."""
-        serial = self.setup.switching or self.reads_radar
+        serial = self.setup.switching or self.reads_radar or bool(self.scene.streams)  # a worker's scene is a copy
         if self.pipeline is not None:
             return bool(self.pipeline) and not serial
         from radar.numeric import available_cores
@@ -324,6 +327,8 @@ class _FrameLoop:
                     break
                 if self.watch is None:  # the flight's first state: its gear is known
                     self._started()
+                if sim.scene.streams and sim.scene.follow(footprint_points(s.position_enu_m, s.velocity_enu_m_s)):
+                    sim.collision.refresh()  # the tiles around the aircraft changed
                 if s.time_s > duration + 1e-9:
                     yield from flush()
                     if st.stopped:

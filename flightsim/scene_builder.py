@@ -154,6 +154,43 @@ def _footprints(layer, ctx):
         raise UserError(f"{where}: {err}") from None
 
 
+#: Seconds of flight ahead of the aircraft whose footprint a streamed layer's tiles cover.
+LOOKAHEAD_S = 20.0
+
+
+def footprint_points(position_enu_m, velocity_enu_m_s) -> np.ndarray:
+    """(2, 2) scene (x, y): where the aircraft is and where it will be LOOKAHEAD_S on."""
+    p = np.asarray(position_enu_m, float)[:2]
+    return np.stack([p, p + LOOKAHEAD_S * np.asarray(velocity_enu_m_s, float)[:2]])
+
+
+def tile_stream(layer, cfg: ScenarioConfig, index: int):
+    """The terrain.tiles.TileStream of a layer with ``tile_m``: the tileable generator of its fields, seeded with
+    the scenario's seed and the layer's index."""
+    from terrain.tiles import CraterSpec, LatticeTerrain, TileStream, Tiling
+
+    n = layer.tile_m / layer.pixel_m
+    if abs(n - round(n)) > 1e-9 * n or round(n) < 1:
+        raise UserError(f"terrain.layers.{index}.tile_m: {layer.tile_m} m is not a whole number of pixels of "
+                        f"{layer.pixel_m} m")
+    seed = int(np.random.SeedSequence([cfg.simulation.seed, index]).generate_state(1)[0])
+    if layer.type == "craters":
+        craters = CraterSpec(layer.d_min_m, layer.d_max_m, layer.density_per_km2, layer.slope, layer.depth_ratio,
+                             layer.rim_ratio)
+        terrain = LatticeTerrain(seed, layer.pixel_m, 0.0, layer.base_rms_height_m, 0.8, craters=craters)
+    else:
+        terrain = LatticeTerrain(seed, layer.pixel_m, layer.height_m, layer.rms_height_m, layer.hurst)
+    return TileStream(Tiling(terrain, int(round(n))), radius_m=max(layer.tile_m / 2, 500.0))
+
+
+def _initial_footprint(cfg: ScenarioConfig) -> np.ndarray:
+    i = cfg.aircraft.initial
+    if i is None:
+        return np.zeros((1, 2))
+    h = math.radians(i.heading_deg)
+    return footprint_points(i.position_enu_m, (i.airspeed_m_s * math.sin(h), i.airspeed_m_s * math.cos(h)))
+
+
 #: layer type -> builder ``(layer, LayerContext) -> trimesh.Trimesh``
 LAYER_BUILDERS = {
     "flat": _flat, "tilted": _tilted, "fractal": _fractal, "craters": _craters,
@@ -184,6 +221,9 @@ def build_scene(cfg: ScenarioConfig, rng: np.random.Generator, base_dir: Path):
         build = LAYER_BUILDERS.get(layer.type)
         if build is None:  # pragma: no cover - the schema lists every type
             raise UserError(f"terrain.layers.{i}.type: unknown layer {layer.type!r}")
+        if getattr(layer, "tile_m", None) is not None:
+            scene.stream(name, tile_stream(layer, cfg, i), mats.get(mat_name, mat_name), _initial_footprint(cfg))
+            continue
         mesh = build(layer, ctx)
         scene.add(name, mesh, mats.get(mat_name, mat_name))
         if layer.type not in BUILDING_LAYERS and not (layer.type == "mesh_file" and layer.building):

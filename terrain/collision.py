@@ -120,6 +120,7 @@ class CollisionWorld:
     """
 
     def __init__(self, scene) -> None:
+        self._source = scene
         if isinstance(scene, trimesh.Trimesh):
             mesh, names, tri_obj = scene, ("mesh",), np.zeros(len(scene.faces), dtype=np.int64)
         else:
@@ -128,6 +129,11 @@ class CollisionWorld:
         self._tri_object = np.asarray(tri_obj)
         self._rays = RayCaster(scene)
         self._mesh = mesh
+
+    def refresh(self) -> None:
+        """Follow the scene's current objects (after terrain.scene.Scene.follow changed them)."""
+        self.__dict__.pop("_scene", None)
+        self.__init__(self._source)
 
     @cached_property
     def _scene(self):

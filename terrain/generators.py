@@ -243,12 +243,17 @@ def add_craters(hf: HeightField, rng: np.random.Generator, diameters_m: np.ndarr
         xs = x0 + hf.pixel_m * np.arange(j0, j1)
         ys = y0 + hf.pixel_m * np.arange(i0, i1)
         r = np.hypot(xs[None, :] - xc, ys[:, None] - yc) / radius
-        h_rim, depth = rim_ratio * d, depth_ratio * d
-        inside = h_rim - depth * (1 - r**2)
-        outside = h_rim * np.clip(r, 1, None) ** -3
-        dz = np.where(r < 1, inside, np.where(r < 3, outside - h_rim / 27 * (r - 1) / 2, 0.0))
-        z[i0:i1, j0:j1] += dz
+        z[i0:i1, j0:j1] += crater_profile(r, d, depth_ratio, rim_ratio)
     return HeightField(z, hf.origin, hf.pixel_m)
+
+
+def crater_profile(r: np.ndarray, d: float, depth_ratio: float, rim_ratio: float) -> np.ndarray:
+    """Height change (m) of a fresh crater of diameter ``d`` at distance r radii from its centre (the
+    profile of :func:`add_craters`; exactly 0 from 3 radii on)."""
+    h_rim, depth = rim_ratio * d, depth_ratio * d
+    inside = h_rim - depth * (1 - r**2)
+    outside = h_rim * np.clip(r, 1, None) ** -3
+    return np.where(r < 1, inside, np.where(r < 3, outside - h_rim / 27 * (r - 1) / 2, 0.0))
 
 
 def crater_field(rng: np.random.Generator, size_m=2000.0, pixel_m: float = 2.0, d_min_m: float = 10.0,

@@ -61,6 +61,8 @@ class Scene:
         self.ray_backend = ray_backend
         self.objects: list[SceneObject] = []
         self.materials: list[Material] = []
+        #: object name -> terrain.tiles.TileStream of the objects made in tiles around the aircraft (follow)
+        self.streams: dict = {}
 
     @property
     def ray_backend(self) -> str:
@@ -94,6 +96,36 @@ class Scene:
         for key in ("mesh", "triangle_material", "triangle_object", "_caster"):
             self.__dict__.pop(key, None)
         return self
+
+    def replace(self, name: str, mesh: trimesh.Trimesh) -> Scene:
+        """Put a new mesh in object ``name`` (its material kept); the caches and the caster are rebuilt on the
+        next query (hold :class:`FollowingCaster` to follow them)."""
+        check_mesh(mesh, f"scene object {name!r}")
+        k = self.object_id(name)
+        self.objects[k] = SceneObject(name, mesh, self.objects[k].material)
+        n = sum(len(o.mesh.faces) for o in self.objects)
+        if n > MAX_SCENE_TRIANGLES:
+            raise TerrainError(f"scene: {n} triangles exceed the limit of {MAX_SCENE_TRIANGLES}")
+        for key in ("mesh", "triangle_material", "triangle_object", "_caster"):
+            self.__dict__.pop(key, None)
+        return self
+
+    def stream(self, name: str, stream, mat: Material | str, points_xy) -> Scene:
+        """Add object ``name`` made of a terrain.tiles.TileStream's tiles around ``points_xy`` (n, 2)."""
+        stream.update(points_xy)
+        self.add(name, stream.mesh(), mat)
+        self.streams[name] = stream
+        return self
+
+    def follow(self, points_xy) -> bool:
+        """Update every streamed object to the tiles around ``points_xy`` (the aircraft's predicted footprint,
+        (n, 2) metres); whether the scene changed."""
+        changed = False
+        for name, stream in self.streams.items():
+            if stream.update(points_xy):
+                self.replace(name, stream.mesh())
+                changed = True
+        return changed
 
     def material_id(self, name: str) -> int:
         for i, m in enumerate(self.materials):
@@ -248,6 +280,17 @@ class Scene:
             if np.any(seen):
                 best = min(best, float(np.min(r[seen])))
         return best
+
+
+class FollowingCaster:
+    """The current caster of a scene whose objects change (:meth:`Scene.follow`): every attribute is the scene's
+    caster's at the time it is read."""
+
+    def __init__(self, scene: Scene) -> None:
+        self._scene = scene
+
+    def __getattr__(self, name):
+        return getattr(self._scene.caster, name)
 
 
 def cone_directions(boresight: np.ndarray, half_angle_rad: float, n: int) -> np.ndarray:

@@ -201,6 +201,10 @@ class WindConfig(Model):
 
 
 # -------------------------------------------------------------------------------------------- terrain
+TILE_M = ("streamed in square tiles of this side (a multiple of pixel_m) made around the aircraft and dropped "
+          "behind it, from the tileable generator (terrain.tiles), without bounds: size_m is not used")
+
+
 class _Layer(Model):
     name: str | None = Field(None, description="scene object name (default: type and index)")
     material: str | None = Field(None, description="material name (library or [terrain.materials])")
@@ -235,6 +239,7 @@ class FractalLayer(_Patch):
     hurst: float = Field(0.8, gt=0, lt=1)
     rms_height_m: float = Field(10.0, ge=0)
     height_m: float = 0.0
+    tile_m: float | None = Field(None, gt=0, description=TILE_M)
 
 
 class CratersLayer(_Patch):
@@ -248,6 +253,7 @@ class CratersLayer(_Patch):
     depth_ratio: float = Field(0.2, ge=0, description="bowl depth over diameter (fresh simple craters: 0.2)")
     rim_ratio: float = Field(0.04, ge=0, description="rim height over diameter (fresh simple craters: 0.04)")
     base_rms_height_m: float = Field(0.0, ge=0, description="fractal relief under the craters")
+    tile_m: float | None = Field(None, gt=0, description=TILE_M)
 
 
 class HeightfieldFileLayer(_Layer):
