@@ -155,7 +155,7 @@ def _footprints(layer, ctx):
 
 
 #: Seconds of flight ahead of the aircraft whose footprint a streamed layer's tiles cover.
-LOOKAHEAD_S = 20.0
+LOOKAHEAD_S = 5.0
 
 
 def footprint_points(position_enu_m, velocity_enu_m_s) -> np.ndarray:
@@ -180,7 +180,7 @@ def tile_stream(layer, cfg: ScenarioConfig, index: int):
         terrain = LatticeTerrain(seed, layer.pixel_m, 0.0, layer.base_rms_height_m, 0.8, craters=craters)
     else:
         terrain = LatticeTerrain(seed, layer.pixel_m, layer.height_m, layer.rms_height_m, layer.hurst)
-    return TileStream(Tiling(terrain, int(round(n))), radius_m=max(layer.tile_m / 2, 500.0))
+    return TileStream(Tiling(terrain, int(round(n))), radius_m=layer.tile_m / 2)
 
 
 def _initial_footprint(cfg: ScenarioConfig) -> np.ndarray:

@@ -4,6 +4,7 @@ a second ends with end_reason "left_terrain", never a touchdown."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -46,15 +47,22 @@ def test_a_descent_off_the_mesh_ends_left_terrain_without_a_touchdown(tmp_path):
     assert summary["left_terrain"]["position_enu_m"][2] < 3.0
 
 
-def test_validate_warns_when_the_planned_track_leaves_the_scene(capsys):
+def test_validate_warns_when_the_planned_track_leaves_the_scene(capsys, tmp_path):
     from flightsim.cli import main
 
-    # mars_cruise's crater field is 8 km wide: 120 s at 58 m/s from x = -3600 m stays on it, 300 s does not
-    assert main(["validate", "scenarios/mars_cruise.toml"]) == 0
+    # mars_cruise with its crater field finite, 8 km wide: 120 s at 58 m/s from x = -3600 m stays on it, 300 s
+    # does not; streamed in tiles (as shipped) it has no edge
+    text = Path("scenarios/mars_cruise.toml").read_text()
+    assert "tile_m = 1000.0\n" in text
+    finite = tmp_path / "mars_cruise_finite.toml"
+    finite.write_text(text.replace("tile_m = 1000.0\n", "size_m = [8000.0, 1500.0]\n"))
+    assert main(["validate", str(finite)]) == 0
     assert "warning" not in capsys.readouterr().err
-    assert main(["validate", "scenarios/mars_cruise.toml", "--set", "simulation.duration_s=300"]) == 0
+    assert main(["validate", str(finite), "--set", "simulation.duration_s=300"]) == 0
     err = capsys.readouterr().err
     assert "leaves the terrain at t = 132 s, (4056, 0) m" in err and "left_terrain" in err
+    assert main(["validate", "scenarios/mars_cruise.toml", "--set", "simulation.duration_s=300"]) == 0
+    assert "warning" not in capsys.readouterr().err
 
 
 def test_the_planned_track_of_a_translation_and_a_hover():

@@ -165,9 +165,8 @@ def test_sawtooth_gust_bias_against_the_triangle_control():
 # ----------------------------------------------------------------------------------------- Mars cruise
 CRUISE = ROOT / "scenarios" / "mars_cruise.toml"
 SIGMA0_M20 = 'terrain.materials.regolith.backscatter={model="constant",sigma0_db=-20.0}'
-#: the paper's 30-minute cruise (the scenario file's comment): a 110 km crater field, the track across it
-CRUISE_30_MIN = ["simulation.duration_s=1800.0", "terrain.layers.0.size_m=[110000.0,1500.0]",
-                 "aircraft.initial.position_enu_m=[-53000.0,0.0,1500.0]", SIGMA0_M20, "output.rerun=false"]
+#: the paper's 30-minute cruise (the scenario file's comment): the crater field streams in tiles along the track
+CRUISE_30_MIN = ["simulation.duration_s=1800.0", SIGMA0_M20, "output.rerun=false"]
 
 
 def _check_false_estimates(t: dict, summary: dict) -> dict:
@@ -201,9 +200,9 @@ def test_cruise_counts_false_estimates_at_sigma0_minus_20_db(tmp_path):
 
 @pytest.mark.slow
 def test_cruise_30_minutes_at_sigma0_minus_20_db_false_estimates(tmp_path):
-    """The paper's 30-minute cruise at 1 Hz over craters at sigma0 -20 dB (8.5 GB, 9 minutes here): 1800
-    measurements, none false (|agl_single_m - nearest_in_beam_m| at most 30.5 m against the 50 m
-    tolerance). 1800 frames alone bound the rate below 1.7e-3 (95 %, none seen); the closed form at the
+    """The paper's 30-minute cruise at 1 Hz over streamed craters at sigma0 -20 dB: 1800
+    measurements, none false (|agl_single_m - nearest_in_beam_m| at most 30.5 m on the former 110 km mesh
+    against the 50 m tolerance). 1800 frames alone bound the rate below 1.7e-3 (95 %, none seen); the closed form at the
     run's lowest per-sample SNR (22.9 dB) is what sits under the paper's 1e-4."""
     t, summary = _run(CRUISE, tmp_path, CRUISE_30_MIN)
     assert summary["end_reason"] == "duration"

@@ -1,0 +1,65 @@
+"""A run over streamed tiles: the tiles follow the aircraft during the run, its truths are the untiled
+generator's, and the paper's 30-minute Mars cruise runs in bounded memory (slow)."""
+
+from __future__ import annotations
+
+import json
+import resource
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from flightsim.record.telemetry import read_telemetry
+from flightsim.runner import Simulation
+from flightsim.scenario import scenario_from_dict
+from flightsim.scene_builder import tile_stream
+from terrain.scene import Scene
+
+from .test_runner import hover_data
+
+
+def _translate_over_tiles():
+    data = hover_data(duration_s=3.0)
+    data["terrain"]["layers"] = [{"type": "fractal", "tile_m": 40.0, "pixel_m": 2.0, "rms_height_m": 0.5,
+                                  "material": "ground"}]
+    data["aircraft"]["plan"] = [{"type": "translate", "target_enu_m": [200.0, 0.0, 20.0], "speed_m_s": 8.0}]
+    return scenario_from_dict(data)
+
+
+def test_the_tiles_follow_the_aircraft_and_the_truths_are_the_untiled_fields():
+    sc = _translate_over_tiles()
+    sim = Simulation(sc)
+    assert sim.scene.streams and not sim._pipelined()
+    made0 = sim.scene.streams["fractal_0"].made
+    frames = list(sim.frames())
+    stream = sim.scene.streams["fractal_0"]
+    assert stream.made > made0 and len(stream.tiles) <= 25  # made ahead, dropped behind
+    east = np.array([f.estimates["east_m"] for f in frames])
+    assert east[-1] - east[0] > 10.0
+    # the same generator untiled over the flown area gives the same heights under the antenna
+    lattice = tile_stream(sc.config.terrain.layers[0], sc.config, 0).tiling.terrain
+    hf = lattice.heightfield(-20, 120, -20, 20)
+    ref = Scene(seed=0).add("g", hf.to_mesh(), "medium_dry_ground")
+    for f in frames:
+        e = f.estimates
+        p = np.array([[e["east_m"], e["north_m"], e["up_m"]]])
+        assert np.isfinite(e["agl_true_m"])
+        assert e["agl_true_m"] == pytest.approx(float(ref.agl_true_m(p)[0]), abs=1e-9)
+
+
+@pytest.mark.slow
+def test_the_30_minute_mars_cruise_runs_in_bounded_memory(tmp_path):
+    """``flightsim run scenarios/mars_cruise.toml --duration 1800``: peak memory below 2 GB (the former
+    110 km mesh took 8.5 GB), a truth on every frame."""
+    out = tmp_path / "cruise"
+    subprocess.run([sys.executable, "-m", "flightsim", "run", "scenarios/mars_cruise.toml", "--out", str(out),
+                    "--duration", "1800"], check=True, capture_output=True)
+    peak_gb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024**2
+    assert peak_gb < 2.0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["end_reason"] == "duration" and summary["frames"] >= 1800
+    t = read_telemetry(out)
+    for col in ("agl_true_m", "nearest_in_beam_m", "vz_true_mps"):
+        assert np.all(np.isfinite(t.column(col).to_numpy(zero_copy_only=False))), col
