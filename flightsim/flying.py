@@ -135,8 +135,14 @@ class EstimateBus:
 
 def terrain_height_fn(scene):
     """(east_m, north_m) -> the scene's height under the point, NaN where there is no surface: the FDM's ground
-    (which then has none, flightsim.fdm.jsbsim_fdm.NO_GROUND_BELOW_M)."""
+    (which then has none, flightsim.fdm.jsbsim_fdm.NO_GROUND_BELOW_M). A streamed scene's top changes with its
+    tiles: the probe starts above the current one."""
     top = float(scene.mesh.bounds[1, 2]) + 1.0
+    if scene.streams:
+        def height(east_m: float, north_m: float) -> float:
+            return float(scene.height_below_point(east_m, north_m, scene.top_m + 1.0))
+
+        return height
 
     def height(east_m: float, north_m: float) -> float:
         return float(scene.height_below_point(east_m, north_m, top))

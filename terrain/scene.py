@@ -93,7 +93,7 @@ class Scene:
         if n > MAX_SCENE_TRIANGLES:
             raise TerrainError(f"scene: {n} triangles exceed the limit of {MAX_SCENE_TRIANGLES}")
         self.objects.append(SceneObject(name, mesh, mat.name))
-        for key in ("mesh", "triangle_material", "triangle_object", "_caster"):
+        for key in ("mesh", "top_m", "triangle_material", "triangle_object", "_caster"):
             self.__dict__.pop(key, None)
         return self
 
@@ -106,7 +106,7 @@ class Scene:
         n = sum(len(o.mesh.faces) for o in self.objects)
         if n > MAX_SCENE_TRIANGLES:
             raise TerrainError(f"scene: {n} triangles exceed the limit of {MAX_SCENE_TRIANGLES}")
-        for key in ("mesh", "triangle_material", "triangle_object", "_caster"):
+        for key in ("mesh", "top_m", "triangle_material", "triangle_object", "_caster"):
             self.__dict__.pop(key, None)
         return self
 
@@ -159,6 +159,11 @@ class Scene:
             faces.append(np.asarray(o.mesh.faces, dtype=np.int64) + offset)
             offset += len(o.mesh.vertices)
         return trimesh.Trimesh(np.concatenate(vertices), np.concatenate(faces), process=False)
+
+    @cached_property
+    def top_m(self) -> float:
+        """Height of the scene's highest vertex, m (a cast from above it meets every surface)."""
+        return float(self.mesh.bounds[1, 2])
 
     @cached_property
     def triangle_object(self) -> np.ndarray:
