@@ -183,6 +183,25 @@ def tile_stream(layer, cfg: ScenarioConfig, index: int):
     return TileStream(Tiling(terrain, int(round(n))), radius_m=layer.tile_m / 2)
 
 
+def dem_stream(layer, cfg: ScenarioConfig, index: int, base_dir: Path):
+    """The terrain.tiles.TileStream of a dem layer with ``tile_px``: blocks of the raster read on demand (the file
+    stays open for the run), kept within half a block of the aircraft's predicted footprint."""
+    from terrain.dem import DemSource, DemTiling
+    from terrain.tiles import TileStream
+
+    frame = scene_frame_of(cfg)
+    where = f"terrain.layers.{index} ({layer.name or 'dem'})"
+    try:
+        src = DemSource(base_dir / layer.path, cfg.simulation.planet, frame.ecef_to_enu, frame.enu_to_ecef,
+                        layer.vertical_datum, layer.datum_height_m, layer.z_scale, layer.band)
+        c, r = (int(v) for v in np.clip(np.floor(src.pixel_of([[0.0, 0.0]])[0]), 0, [src.width - 2, src.height - 2]))
+        probe = src.read(c, r, c + 2, r + 2)
+    except TerrainError as err:
+        raise UserError(f"{where}: {err}") from None
+    pixel_m = probe.pixel_m if probe is not None else 1.0
+    return TileStream(DemTiling(src, layer.tile_px), radius_m=layer.tile_px * pixel_m / 2)
+
+
 def _initial_footprint(cfg: ScenarioConfig) -> np.ndarray:
     i = cfg.aircraft.initial
     if i is None:
@@ -221,8 +240,13 @@ def build_scene(cfg: ScenarioConfig, rng: np.random.Generator, base_dir: Path):
         build = LAYER_BUILDERS.get(layer.type)
         if build is None:  # pragma: no cover - the schema lists every type
             raise UserError(f"terrain.layers.{i}.type: unknown layer {layer.type!r}")
-        if getattr(layer, "tile_m", None) is not None:
-            scene.stream(name, tile_stream(layer, cfg, i), mats.get(mat_name, mat_name), _initial_footprint(cfg))
+        if getattr(layer, "tile_m", None) is not None or getattr(layer, "tile_px", None) is not None:
+            stream = (dem_stream(layer, cfg, i, base_dir) if layer.type == "dem" else tile_stream(layer, cfg, i))
+            try:
+                scene.stream(name, stream, mats.get(mat_name, mat_name), _initial_footprint(cfg))
+            except TerrainError as err:
+                raise UserError(f"terrain.layers.{i} ({name}): {err}") from None
+            ctx.ground.append(scene.objects[-1].mesh)  # footprints stand on the first tiles
             continue
         mesh = build(layer, ctx)
         scene.add(name, mesh, mats.get(mat_name, mat_name))

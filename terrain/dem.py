@@ -171,6 +171,107 @@ class DemPatch:
         return inside & ok
 
 
+class DemSource:
+    """An open DEM: its CRS and geographic chain checked, pixel blocks read on demand (:meth:`read`); closed with
+    :meth:`close`. The arguments are :func:`load_dem`'s."""
+
+    def __init__(self, path, body: str, ecef_to_enu, enu_to_ecef, vertical_datum: str, datum_height_m: float = 0.0,
+                 z_scale: float = 1.0, band: int = 1):
+        import rasterio
+        from pyproj import CRS
+
+        path = Path(path)
+        if not path.is_file():
+            raise TerrainError(f"{path}: no such file")
+        if vertical_datum not in VERTICAL_DATUMS:
+            raise TerrainError(f"vertical_datum: one of {', '.join(VERTICAL_DATUMS)}, got {vertical_datum!r}")
+        if vertical_datum == "ellipsoid" and datum_height_m:
+            raise TerrainError("datum_height_m: only with a geoid or areoid vertical datum")
+        if (vertical_datum, body) in (("geoid", "mars"), ("areoid", "earth")):
+            raise TerrainError(f"vertical_datum: {vertical_datum!r} is not a datum of {body}")
+        try:
+            src = rasterio.open(path)
+        except Exception as exc:  # rasterio raises RasterioIOError and others for unreadable files
+            raise TerrainError(f"{path}: cannot read raster ({type(exc).__name__}: {exc})") from None
+        try:
+            if src.crs is None:
+                raise TerrainError(f"{path}: the raster has no CRS; a DEM must be georeferenced")
+            if not 1 <= band <= src.count:
+                raise TerrainError(f"{path}: band {band} not in 1..{src.count}")
+            crs = CRS.from_wkt(src.crs.to_wkt())
+            raster_body = crs_body(crs, path)
+            if raster_body != body:
+                raise TerrainError(f"{path}: the raster's CRS {crs.name!r} is on {raster_body.capitalize()}, "
+                                   f"the scenario flies on {body.capitalize()}")
+        except TerrainError:
+            src.close()
+            raise
+        self.src, self.crs, self.body, self.path = src, crs, raster_body, path
+        self.geo = CrsGeodetic(crs, path)
+        self.ecef_to_enu, self.enu_to_ecef = ecef_to_enu, enu_to_ecef
+        self.datum_height_m, self.z_scale, self.band = float(datum_height_m), float(z_scale), int(band)
+        self.width, self.height = src.width, src.height
+
+    def close(self) -> None:
+        self.src.close()
+
+    def pixel_of(self, enu_xy) -> np.ndarray:
+        """(n, 2) fractional (column, row) of scene points (n, 2) on the ground (z = 0), pixel centres at .5."""
+        xy = np.atleast_2d(np.asarray(enu_xy, float))
+        geo = self.geo
+        lat, lon, _ = ecef_to_geodetic(geo.a, geo.b, self.enu_to_ecef(np.column_stack([xy, np.zeros(len(xy))])))
+        cx, cy = geo.from_geodetic(lat, lon)
+        if not (np.all(np.isfinite(cx)) and np.all(np.isfinite(cy))):
+            raise TerrainError(f"{self.path}: the scene's window does not project into the raster's CRS "
+                               f"{self.crs.name!r}")
+        inv = ~self.src.transform
+        return np.column_stack([inv.a * cx + inv.b * cy + inv.c, inv.d * cx + inv.e * cy + inv.f])
+
+    def window_for(self, window_enu_m) -> tuple[int, int, int, int]:
+        """The pixel block (c_lo, r_lo, c_hi, r_hi), ends excluded, whose centres cover a scene rectangle
+        (x0, x1, y0, y1), one pixel more around it, clipped to the raster."""
+        x0, x1, y0, y1 = (float(v) for v in window_enu_m)
+        s = np.linspace(0.0, 1.0, _EDGE_POINTS)
+        ex = np.concatenate([x0 + (x1 - x0) * s, np.full_like(s, x1), x1 - (x1 - x0) * s, np.full_like(s, x0)])
+        ey = np.concatenate([np.full_like(s, y0), y0 + (y1 - y0) * s, np.full_like(s, y1), y1 - (y1 - y0) * s])
+        cr = self.pixel_of(np.column_stack([ex, ey]))
+        c_lo, r_lo = math.floor(cr[:, 0].min() - 0.5) - 1, math.floor(cr[:, 1].min() - 0.5) - 1
+        c_hi, r_hi = math.ceil(cr[:, 0].max() - 0.5) + 2, math.ceil(cr[:, 1].max() - 0.5) + 2
+        return max(c_lo, 0), max(r_lo, 0), min(c_hi, self.width), min(r_hi, self.height)
+
+    def read(self, c_lo: int, r_lo: int, c_hi: int, r_hi: int) -> DemPatch | None:
+        """The pixel block c_lo..c_hi - 1 by r_lo..r_hi - 1 as a DemPatch; None when it holds no pixel square
+        with data."""
+        from rasterio.windows import Window
+
+        path = self.path
+        if c_hi - c_lo < 2 or r_hi - r_lo < 2:
+            return None
+        if (c_hi - c_lo) * (r_hi - r_lo) > MAX_GRID_SAMPLES:
+            raise TerrainError(f"{path}: the window of {c_hi - c_lo} x {r_hi - r_lo} pixels exceeds the limit of "
+                               f"{MAX_GRID_SAMPLES}")
+        window = Window(c_lo, r_lo, c_hi - c_lo, r_hi - r_lo)
+        raw = self.src.read(self.band, window=window, masked=True)
+        t = self.src.window_transform(window)
+        z = np.ma.filled(raw.astype(np.float64), np.nan)
+        valid = ~np.ma.getmaskarray(raw) & np.isfinite(z)
+        ny, nx = z.shape
+        rows, cols = np.mgrid[0:ny, 0:nx]
+        cc, rr = cols.ravel() + 0.5, rows.ravel() + 0.5
+        px, py = t.c + t.a * cc + t.b * rr, t.f + t.d * cc + t.e * rr
+        geo = self.geo
+        lat, lon = geo.to_geodetic(px, py)
+        h = np.where(valid.ravel(), z.ravel() * self.z_scale, 0.0) + self.datum_height_m
+        enu = np.asarray(self.ecef_to_enu(geodetic_to_ecef(geo.a, geo.b, lat, lon, h)), float).reshape(ny, nx, 3)
+        mesh = _grid_mesh(enu, valid)
+        if mesh is None:
+            return None
+        grid = enu.copy()
+        grid[..., 2][~valid] = np.nan
+        spacing = np.hypot(*(enu[0, 1, :2] - enu[0, 0, :2]))
+        return DemPatch(mesh, grid, valid, self.body, self.crs.name, float(spacing))
+
+
 def load_dem(path, body: str, ecef_to_enu, enu_to_ecef, window_enu_m, vertical_datum: str,
              datum_height_m: float = 0.0, z_scale: float = 1.0, band: int = 1) -> DemPatch:
     """The window of a DEM covering a scene rectangle, as a mesh in the scene frame.
@@ -193,76 +294,50 @@ def load_dem(path, body: str, ecef_to_enu, enu_to_ecef, window_enu_m, vertical_d
     band : int
         Raster band (1-based).
     """
-    import rasterio
-    from pyproj import CRS
-    from rasterio.windows import Window, from_bounds
-
-    path = Path(path)
-    if not path.is_file():
-        raise TerrainError(f"{path}: no such file")
-    if vertical_datum not in VERTICAL_DATUMS:
-        raise TerrainError(f"vertical_datum: one of {', '.join(VERTICAL_DATUMS)}, got {vertical_datum!r}")
-    if vertical_datum == "ellipsoid" and datum_height_m:
-        raise TerrainError("datum_height_m: only with a geoid or areoid vertical datum")
-    if (vertical_datum, body) in (("geoid", "mars"), ("areoid", "earth")):
-        raise TerrainError(f"vertical_datum: {vertical_datum!r} is not a datum of {body}")
+    src = DemSource(path, body, ecef_to_enu, enu_to_ecef, vertical_datum, datum_height_m, z_scale, band)
     try:
-        src = rasterio.open(path)
-    except Exception as exc:  # rasterio raises RasterioIOError and others for unreadable files
-        raise TerrainError(f"{path}: cannot read raster ({type(exc).__name__}: {exc})") from None
-    with src:
-        if src.crs is None:
-            raise TerrainError(f"{path}: the raster has no CRS; a DEM must be georeferenced")
-        if not 1 <= band <= src.count:
-            raise TerrainError(f"{path}: band {band} not in 1..{src.count}")
-        crs = CRS.from_wkt(src.crs.to_wkt())
-        raster_body = crs_body(crs, path)
-        if raster_body != body:
-            raise TerrainError(f"{path}: the raster's CRS {crs.name!r} is on {raster_body.capitalize()}, "
-                               f"the scenario flies on {body.capitalize()}")
-        geo = CrsGeodetic(crs, path)
-        x0, x1, y0, y1 = (float(v) for v in window_enu_m)
-        s = np.linspace(0.0, 1.0, _EDGE_POINTS)
-        ex = np.concatenate([x0 + (x1 - x0) * s, np.full_like(s, x1), x1 - (x1 - x0) * s, np.full_like(s, x0)])
-        ey = np.concatenate([np.full_like(s, y0), y0 + (y1 - y0) * s, np.full_like(s, y1), y1 - (y1 - y0) * s])
-        lat, lon, _ = ecef_to_geodetic(geo.a, geo.b, enu_to_ecef(np.column_stack([ex, ey, np.zeros_like(ex)])))
-        cx, cy = geo.from_geodetic(lat, lon)
-        if not (np.all(np.isfinite(cx)) and np.all(np.isfinite(cy))):
-            raise TerrainError(f"{path}: the scene's window does not project into the raster's CRS {crs.name!r}")
-        win = from_bounds(float(cx.min()), float(cy.min()), float(cx.max()), float(cy.max()), src.transform)
-        c_lo, r_lo = math.floor(win.col_off) - 1, math.floor(win.row_off) - 1
-        c_hi = math.ceil(win.col_off + win.width) + 1
-        r_hi = math.ceil(win.row_off + win.height) + 1
-        c_lo, r_lo = max(c_lo, 0), max(r_lo, 0)
-        c_hi, r_hi = min(c_hi, src.width), min(r_hi, src.height)
+        c_lo, r_lo, c_hi, r_hi = src.window_for(window_enu_m)
         if c_hi - c_lo < 2 or r_hi - r_lo < 2:
-            raise TerrainError(f"{path}: the raster does not cover the scene's window ({x0:.0f}..{x1:.0f}, "
+            x0, x1, y0, y1 = (float(v) for v in window_enu_m)
+            raise TerrainError(f"{src.path}: the raster does not cover the scene's window ({x0:.0f}..{x1:.0f}, "
                                f"{y0:.0f}..{y1:.0f}) m around the origin")
-        if (c_hi - c_lo) * (r_hi - r_lo) > MAX_GRID_SAMPLES:
-            raise TerrainError(f"{path}: the window of {c_hi - c_lo} x {r_hi - r_lo} pixels exceeds the limit of "
-                               f"{MAX_GRID_SAMPLES}")
-        window = Window(c_lo, r_lo, c_hi - c_lo, r_hi - r_lo)
-        raw = src.read(band, window=window, masked=True)
-        transform = src.window_transform(window)
-    z = np.ma.filled(raw.astype(np.float64), np.nan)
-    valid = ~np.ma.getmaskarray(raw) & np.isfinite(z)
-    ny, nx = z.shape
-    rows, cols = np.mgrid[0:ny, 0:nx]
-    cc, rr = cols.ravel() + 0.5, rows.ravel() + 0.5
-    t = transform
-    px, py = t.c + t.a * cc + t.b * rr, t.f + t.d * cc + t.e * rr
-    lat, lon = geo.to_geodetic(px, py)
-    h = np.where(valid.ravel(), z.ravel() * z_scale, 0.0) + datum_height_m
-    enu = np.asarray(ecef_to_enu(geodetic_to_ecef(geo.a, geo.b, lat, lon, h)), float).reshape(ny, nx, 3)
-    grid = enu.copy()
-    grid[..., 2][~valid] = np.nan
-    mesh = _grid_mesh(enu, valid, path)
-    spacing = np.hypot(*(enu[0, 1, :2] - enu[0, 0, :2])) if nx > 1 else 0.0
-    return DemPatch(mesh, grid, valid, raster_body, crs.name, float(spacing))
+        patch = src.read(c_lo, r_lo, c_hi, r_hi)
+        if patch is None:
+            raise TerrainError(f"{src.path}: no data in the scene's window")
+        return patch
+    finally:
+        src.close()
 
 
-def _grid_mesh(enu: np.ndarray, valid: np.ndarray, path) -> trimesh.Trimesh:
-    """Two triangles per pixel square whose four corners have data, over the pixel centres (ny, nx, 3)."""
+class DemTiling:
+    """Tiles of ``tile_px`` pixels of an open DEM (a DemSource): tile (a, b) is the pixel block of columns
+    a tile_px .. (a + 1) tile_px and rows b tile_px .. (b + 1) tile_px, ends included, so two tiles share their
+    edge pixels and the seams match exactly. The interface of terrain.tiles.Tiling."""
+
+    def __init__(self, source: DemSource, tile_px: int):
+        self.source, self.tile_px = source, int(tile_px)
+
+    def tile_mesh(self, a: int, b: int) -> trimesh.Trimesh | None:
+        n, s = self.tile_px, self.source
+        patch = s.read(max(a * n, 0), max(b * n, 0), min((a + 1) * n + 1, s.width), min((b + 1) * n + 1, s.height))
+        return None if patch is None else patch.mesh
+
+    def tiles_near(self, points_xy, radius_m: float) -> set[tuple[int, int]]:
+        pts = np.atleast_2d(np.asarray(points_xy, float))
+        corners = np.concatenate([pts + [dx, dy] for dx in (-radius_m, radius_m) for dy in (-radius_m, radius_m)])
+        cr = self.source.pixel_of(corners).reshape(4, len(pts), 2)
+        lo = np.floor(cr.min(axis=0) / self.tile_px).astype(int)
+        hi = np.floor(cr.max(axis=0) / self.tile_px).astype(int)
+        na, nb = (self.source.width - 1) // self.tile_px, (self.source.height - 1) // self.tile_px
+        out = set()
+        for (a0, b0), (a1, b1) in zip(lo, hi, strict=True):
+            out.update((a, b) for a in range(max(a0, 0), min(a1, na) + 1) for b in range(max(b0, 0), min(b1, nb) + 1))
+        return out
+
+
+def _grid_mesh(enu: np.ndarray, valid: np.ndarray) -> trimesh.Trimesh | None:
+    """Two triangles per pixel square whose four corners have data, over the pixel centres (ny, nx, 3); None
+    without one."""
     ny, nx = valid.shape
     idx = np.arange(ny * nx).reshape(ny, nx)
     a, b = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel()
@@ -270,7 +345,7 @@ def _grid_mesh(enu: np.ndarray, valid: np.ndarray, path) -> trimesh.Trimesh:
     v = valid.ravel()
     keep = v[a] & v[b] & v[c] & v[d]
     if not np.any(keep):
-        raise TerrainError(f"{path}: no data in the scene's window")
+        return None
     faces = np.concatenate([np.column_stack([a, c, b])[keep], np.column_stack([b, c, d])[keep]])
     # the raster's rows run south: (a, c, b) turns counter-clockwise seen from above when x east, y north;
     # make every normal point up whatever the raster's orientation

@@ -113,7 +113,10 @@ class Scene:
     def stream(self, name: str, stream, mat: Material | str, points_xy) -> Scene:
         """Add object ``name`` made of a terrain.tiles.TileStream's tiles around ``points_xy`` (n, 2)."""
         stream.update(points_xy)
-        self.add(name, stream.mesh(), mat)
+        mesh = stream.mesh()
+        if mesh is None:
+            raise TerrainError(f"scene object {name!r}: no terrain in the tiles around {np.asarray(points_xy)[0]}")
+        self.add(name, mesh, mat)
         self.streams[name] = stream
         return self
 
@@ -123,8 +126,10 @@ class Scene:
         changed = False
         for name, stream in self.streams.items():
             if stream.update(points_xy):
-                self.replace(name, stream.mesh())
-                changed = True
+                mesh = stream.mesh()
+                if mesh is not None:  # past the terrain's end: the last tiles stay
+                    self.replace(name, mesh)
+                    changed = True
         return changed
 
     def material_id(self, name: str) -> int:

@@ -182,6 +182,9 @@ class Tiling:
         n = self.tile_px
         return self.terrain.heightfield(a * n, (a + 1) * n, b * n, (b + 1) * n)
 
+    def tile_mesh(self, a: int, b: int) -> trimesh.Trimesh:
+        return self.tile(a, b).to_mesh()
+
     def tiles_near(self, points_xy: np.ndarray, radius_m: float) -> set[tuple[int, int]]:
         """The tiles with a point within ``radius_m`` (a square's half side) of any of the points (n, 2)."""
         pts = np.atleast_2d(np.asarray(points_xy, float))
@@ -195,7 +198,9 @@ class Tiling:
 
 
 class TileStream:
-    """The tiles of a Tiling kept around the points it is updated with; :meth:`mesh` is their union."""
+    """The tiles of a Tiling (or any object with ``tile_mesh(a, b)``, a mesh or None where there is no terrain,
+    and ``tiles_near(points, radius_m)``: terrain.dem.DemTiling) kept around the points it is updated with;
+    :meth:`mesh` is their union."""
 
     def __init__(self, tiling: Tiling, radius_m: float, max_tiles: int = 64):
         self.tiling, self.radius_m, self.max_tiles = tiling, float(radius_m), int(max_tiles)
@@ -212,15 +217,16 @@ class TileStream:
         for key in set(self.tiles) - want:
             del self.tiles[key]
         for key in sorted(want - set(self.tiles)):
-            self.tiles[key] = self.tiling.tile(*key).to_mesh()
+            self.tiles[key] = self.tiling.tile_mesh(*key)
             self.made += 1
         return True
 
     def mesh(self) -> trimesh.Trimesh:
-        """The loaded tiles as one mesh, in tile order (shared edge nodes appear once per tile)."""
-        if not self.tiles:
-            raise TerrainError("tiles: none loaded")
-        meshes = [self.tiles[k] for k in sorted(self.tiles)]
+        """The loaded tiles as one mesh, in tile order (shared edge nodes appear once per tile); None when no
+        loaded tile has terrain."""
+        meshes = [self.tiles[k] for k in sorted(self.tiles) if self.tiles[k] is not None]
+        if not meshes:
+            return None
         offsets = np.cumsum([0] + [len(m.vertices) for m in meshes[:-1]])
         return trimesh.Trimesh(np.concatenate([m.vertices for m in meshes]),
                                np.concatenate([m.faces + o for m, o in zip(meshes, offsets, strict=True)]),

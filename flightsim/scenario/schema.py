@@ -319,6 +319,8 @@ class DemLayer(_Layer):
                                           "on center_m; None: the planned track's extent plus margin_m")
     center_m: Vec2 = (0.0, 0.0)
     margin_m: float = Field(1000.0, ge=0, description="read around the planned track (window_m None)")
+    tile_px: int | None = Field(None, ge=2, description="streamed in square blocks of this many pixels read around "
+                                "the aircraft and dropped behind it, instead of one window")
 
 
 class FootprintsLayer(_Layer):

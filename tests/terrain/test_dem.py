@@ -174,9 +174,9 @@ def test_only_a_window_around_the_flight_is_read(utm_tile, monkeypatch):
     seen = {}
     real = dem._grid_mesh
 
-    def spy(enu, valid, p):
+    def spy(enu, valid):
         seen["shape"] = valid.shape
-        return real(enu, valid, p)
+        return real(enu, valid)
 
     monkeypatch.setattr(dem, "_grid_mesh", spy)
     # a hover at the origin: the planned track's extent plus a 60 m margin
@@ -203,3 +203,40 @@ def test_a_descent_over_a_no_data_hole_is_refused_before_the_run(tmp_path, utm_t
     scene = _scene(sc)
     assert np.isnan(scene.terrain_height([[0.0, 0.0]])[0])
     assert np.isfinite(scene.terrain_height([[-150.0, 100.0]])[0])
+
+
+def test_dem_tiles_have_exact_seams_and_equal_the_untiled_window(utm_tile):
+    from terrain.dem import DemSource, DemTiling
+    from terrain.scene import Scene
+    from terrain.tiles import TileStream
+
+    path = utm_tile[0]
+    frame = SceneFrame(EARTH, math.radians(EARTH_ORIGIN[0]), math.radians(EARTH_ORIGIN[1]))
+    src = DemSource(path, "earth", frame.ecef_to_enu, frame.enu_to_ecef, "ellipsoid")
+    tiling = DemTiling(src, 16)
+    left, right = tiling.tile_mesh(1, 1), tiling.tile_mesh(2, 1)
+    # the shared column of pixel centres: the same vertices in both tiles, bit for bit
+    shared = {tuple(v) for v in left.vertices} & {tuple(v) for v in right.vertices}
+    assert len(shared) == 17
+    whole = Scene(seed=0).add("g", _scene(_scenario(path, "earth", EARTH_ORIGIN, window_m=400.0)).mesh,
+                              "medium_dry_ground")
+    xs = np.linspace(-150.0, 150.0, 41)
+    pts = np.column_stack([xs, 0.3 * xs - 20.0])
+    seen = []
+    for order in (xs, xs[::-1]):  # flown east, then west
+        scene = Scene(seed=0)
+        scene.stream("g", TileStream(tiling, radius_m=80.0), "medium_dry_ground", [[order[0], 0.0]])
+        h = []
+        for x in order:
+            scene.follow([[x, 0.3 * x - 20.0]])
+            h.append(scene.terrain_height([[x, 0.3 * x - 20.0]])[0])
+        seen.append(np.array(h if order is xs else h[::-1]))
+    np.testing.assert_allclose(seen[0], seen[1], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(seen[0], whole.terrain_height(pts), rtol=0, atol=1e-9)
+    src.close()
+
+
+def test_a_streamed_dem_layer_builds_from_its_first_tiles(utm_tile):
+    scene = _scene(_scenario(utm_tile[0], "earth", EARTH_ORIGIN, tile_px=16))
+    assert scene.streams and len(scene.streams["tile"].tiles) <= 9
+    assert np.isfinite(scene.terrain_height([[0.0, 0.0]])[0])
