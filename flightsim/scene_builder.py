@@ -32,6 +32,10 @@ class LayerContext:
     rng: np.random.Generator
     base_dir: Path
     ground_hf: object = None
+    cfg: ScenarioConfig | None = None  # the scenario (the georeferenced layers read its origin and plan)
+    index: int = 0  # the layer's place in terrain.layers
+    dems: dict = None  # layer name -> terrain.dem.DemPatch of the dem layers built so far
+    ground: list = None  # the meshes of the ground layers built so far (footprints stand on them)
 
 
 def _ground(ctx: LayerContext, hf):
@@ -88,11 +92,130 @@ def _wall(layer, ctx):
     return gen.vertical_wall(layer.start_m, layer.end_m, layer.height_m, layer.base_m, layer.thickness_m)
 
 
+def scene_frame_of(cfg: ScenarioConfig):
+    """The scenario's ENU patch on its planet (flightsim.fdm.SceneFrame)."""
+    from flightsim.fdm import EARTH, MARS, SceneFrame
+
+    s = cfg.simulation
+    return SceneFrame(MARS if s.planet == "mars" else EARTH, math.radians(s.origin_lat_deg),
+                      math.radians(s.origin_lon_deg), s.origin_alt_m)
+
+
+def dem_window(layer, cfg: ScenarioConfig) -> tuple[float, float, float, float]:
+    """The scene rectangle (x0, x1, y0, y1) a dem layer reads: ``window_m`` about ``center_m``, or the planned
+    track's extent (flightsim.planned_track) plus ``margin_m``."""
+    from flightsim.planned_track import planned_track
+
+    if layer.window_m is not None:
+        sx, sy = np.broadcast_to(np.asarray(layer.window_m, float), (2,))
+        cx, cy = layer.center_m
+        return cx - sx / 2, cx + sx / 2, cy - sy / 2, cy + sy / 2
+    track = planned_track(cfg)
+    xy = track[:, 1:] if len(track) else np.zeros((1, 2))
+    m = layer.margin_m
+    return (float(xy[:, 0].min() - m), float(xy[:, 0].max() + m), float(xy[:, 1].min() - m),
+            float(xy[:, 1].max() + m))
+
+
+def _dem(layer, ctx):
+    from terrain.dem import load_dem
+
+    cfg = ctx.cfg
+    frame = scene_frame_of(cfg)
+    try:
+        patch = load_dem(ctx.base_dir / layer.path, cfg.simulation.planet, frame.ecef_to_enu, frame.enu_to_ecef,
+                         dem_window(layer, cfg), layer.vertical_datum, layer.datum_height_m, layer.z_scale,
+                         layer.band)
+    except TerrainError as err:
+        raise UserError(f"terrain.layers.{ctx.index} ({layer.name or 'dem'}): {err}") from None
+    ctx.dems[layer.name or f"dem_{ctx.index}"] = patch
+    return patch.mesh
+
+
+def _footprints(layer, ctx):
+    from terrain.footprints import extrude, project_rings, read_geojson
+
+    cfg = ctx.cfg
+    planet = cfg.simulation.planet
+    where = f"terrain.layers.{ctx.index} ({layer.name or 'footprints'})"
+    if layer.crs is None and planet != "earth":
+        raise UserError(f"{where}: crs: required on {planet} (a GeoJSON file without one is WGS84 longitude and "
+                        "latitude)")
+    if not ctx.ground:
+        raise UserError(f"{where}: footprints stand on a ground layer listed before them")
+    ground = Scene(seed=0)
+    for k, mesh in enumerate(ctx.ground):
+        ground.add(f"ground_{k}", mesh, "medium_dry_ground")
+    path = ctx.base_dir / layer.path
+    try:
+        rings, heights = read_geojson(path, layer.height_property, layer.default_height_m)
+        xy = project_rings(rings, layer.crs or "EPSG:4326", planet, scene_frame_of(cfg).ecef_to_enu, path)
+        return extrude(xy, heights, ground.terrain_height, layer.sink_m, path)
+    except TerrainError as err:
+        raise UserError(f"{where}: {err}") from None
+
+
+#: Seconds of flight ahead of the aircraft whose footprint a streamed layer's tiles cover.
+LOOKAHEAD_S = 5.0
+
+
+def footprint_points(position_enu_m, velocity_enu_m_s) -> np.ndarray:
+    """(2, 2) scene (x, y): where the aircraft is and where it will be LOOKAHEAD_S on."""
+    p = np.asarray(position_enu_m, float)[:2]
+    return np.stack([p, p + LOOKAHEAD_S * np.asarray(velocity_enu_m_s, float)[:2]])
+
+
+def tile_stream(layer, cfg: ScenarioConfig, index: int):
+    """The terrain.tiles.TileStream of a layer with ``tile_m``: the tileable generator of its fields, seeded with
+    the scenario's seed and the layer's index."""
+    from terrain.tiles import CraterSpec, LatticeTerrain, TileStream, Tiling
+
+    n = layer.tile_m / layer.pixel_m
+    if abs(n - round(n)) > 1e-9 * n or round(n) < 1:
+        raise UserError(f"terrain.layers.{index}.tile_m: {layer.tile_m} m is not a whole number of pixels of "
+                        f"{layer.pixel_m} m")
+    seed = int(np.random.SeedSequence([cfg.simulation.seed, index]).generate_state(1)[0])
+    if layer.type == "craters":
+        craters = CraterSpec(layer.d_min_m, layer.d_max_m, layer.density_per_km2, layer.slope, layer.depth_ratio,
+                             layer.rim_ratio)
+        terrain = LatticeTerrain(seed, layer.pixel_m, 0.0, layer.base_rms_height_m, 0.8, craters=craters)
+    else:
+        terrain = LatticeTerrain(seed, layer.pixel_m, layer.height_m, layer.rms_height_m, layer.hurst)
+    return TileStream(Tiling(terrain, int(round(n))), radius_m=layer.tile_m / 2)
+
+
+def dem_stream(layer, cfg: ScenarioConfig, index: int, base_dir: Path):
+    """The terrain.tiles.TileStream of a dem layer with ``tile_px``: blocks of the raster read on demand (the file
+    stays open for the run), kept within half a block of the aircraft's predicted footprint."""
+    from terrain.dem import DemSource, DemTiling
+    from terrain.tiles import TileStream
+
+    frame = scene_frame_of(cfg)
+    where = f"terrain.layers.{index} ({layer.name or 'dem'})"
+    try:
+        src = DemSource(base_dir / layer.path, cfg.simulation.planet, frame.ecef_to_enu, frame.enu_to_ecef,
+                        layer.vertical_datum, layer.datum_height_m, layer.z_scale, layer.band)
+        c, r = (int(v) for v in np.clip(np.floor(src.pixel_of([[0.0, 0.0]])[0]), 0, [src.width - 2, src.height - 2]))
+        probe = src.read(c, r, c + 2, r + 2)
+    except TerrainError as err:
+        raise UserError(f"{where}: {err}") from None
+    pixel_m = probe.pixel_m if probe is not None else 1.0
+    return TileStream(DemTiling(src, layer.tile_px), radius_m=layer.tile_px * pixel_m / 2)
+
+
+def _initial_footprint(cfg: ScenarioConfig) -> np.ndarray:
+    i = cfg.aircraft.initial
+    if i is None:
+        return np.zeros((1, 2))
+    h = math.radians(i.heading_deg)
+    return footprint_points(i.position_enu_m, (i.airspeed_m_s * math.sin(h), i.airspeed_m_s * math.cos(h)))
+
+
 #: layer type -> builder ``(layer, LayerContext) -> trimesh.Trimesh``
 LAYER_BUILDERS = {
     "flat": _flat, "tilted": _tilted, "fractal": _fractal, "craters": _craters,
     "heightfield_file": _heightfield_file, "mesh_file": _mesh_file, "city_blocks": _city_blocks,
-    "boxes": _boxes, "wall": _wall,
+    "boxes": _boxes, "wall": _wall, "dem": _dem, "footprints": _footprints,
 }
 
 
@@ -109,9 +232,10 @@ def build_scene(cfg: ScenarioConfig, rng: np.random.Generator, base_dir: Path, s
             mats[name] = material(m.base).with_(name=name, **changes)
         except (TerrainError, ConfigError) as err:
             raise UserError(f"{source}: terrain.materials.{name}: {err}") from None
-    ctx = LayerContext(rng, base_dir)
+    ctx = LayerContext(rng, base_dir, cfg=cfg, dems={}, ground=[])
     buildings = []
     for i, layer in enumerate(t.layers):
+        ctx.index = i
         if layer.type in BUILDING_LAYERS and not t.include_buildings:
             continue
         name = layer.name or f"{layer.type}_{i}"
@@ -121,13 +245,44 @@ def build_scene(cfg: ScenarioConfig, rng: np.random.Generator, base_dir: Path, s
         build = LAYER_BUILDERS.get(layer.type)
         if build is None:  # pragma: no cover - the schema lists every type
             raise UserError(f"terrain.layers.{i}.type: unknown layer {layer.type!r}")
+        if getattr(layer, "tile_m", None) is not None or getattr(layer, "tile_px", None) is not None:
+            try:
+                stream = (dem_stream(layer, cfg, i, base_dir) if layer.type == "dem" else tile_stream(layer, cfg, i))
+                scene.stream(name, stream, mats.get(mat_name, mat_name), _initial_footprint(cfg))
+            except (TerrainError, ConfigError) as err:
+                raise UserError(f"{source}: terrain.layers.{i} ({name}): {' '.join(str(err).split())}") from None
+            ctx.ground.append(scene.objects[-1].mesh)  # footprints stand on the first tiles
+            continue
         try:
-            scene.add(name, build(layer, ctx), mats.get(mat_name, mat_name))
+            mesh = build(layer, ctx)
+            scene.add(name, mesh, mats.get(mat_name, mat_name))
         except (TerrainError, ConfigError) as err:
             raise UserError(f"{source}: terrain.layers.{i}: {' '.join(str(err).split())}") from None
+        if layer.type not in BUILDING_LAYERS and not (layer.type == "mesh_file" and layer.building):
+            ctx.ground.append(mesh)
         if layer.type in BUILDING_LAYERS or (layer.type == "mesh_file" and layer.building):
             buildings.append(name)
+    _check_landing_over_data(cfg, ctx.dems)
     return scene, tuple(buildings)
+
+
+def _check_landing_over_data(cfg: ScenarioConfig, dems: dict) -> None:
+    """A plan that ends over a dem layer's no-data hole is refused before the run, naming the layer."""
+    if not dems or cfg.aircraft.initial is None:
+        return
+    from flightsim.flying import planned_landing_point
+
+    point = planned_landing_point(build_plan(cfg), cfg.aircraft.initial.position_enu_m)
+    if point is None:
+        return
+    for i, layer in enumerate(cfg.terrain.layers):
+        patch = dems.get(layer.name or f"dem_{i}")
+        if patch is None:
+            continue
+        xy = np.asarray(point, float)[None]
+        if patch.covers(xy)[0] and not patch.has_data(xy)[0]:
+            raise UserError(f"terrain.layers.{i} ({layer.name or 'dem'}): the plan descends to ({point[0]:.1f}, "
+                            f"{point[1]:.1f}) m over a no-data hole of {layer.path}")
 
 
 _SEGMENTS = {

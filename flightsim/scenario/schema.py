@@ -257,6 +257,10 @@ class WindConfig(Model):
 
 
 # -------------------------------------------------------------------------------------------- terrain
+TILE_M = ("streamed in square tiles of this side (a multiple of pixel_m) made around the aircraft and dropped "
+          "behind it, from the tileable generator (terrain.tiles), without bounds: size_m is not used")
+
+
 class _Layer(Model):
     name: str | None = Field(None, min_length=1, max_length=200, description="scene object name (default: type "
                              "and index)")
@@ -292,6 +296,7 @@ class FractalLayer(_Patch):
     hurst: float = Field(0.8, gt=0, lt=1)
     rms_height_m: float = Field(10.0, ge=0, le=1e4)
     height_m: Height = 0.0
+    tile_m: float | None = Field(None, gt=0, le=1e6, description=TILE_M)
 
 
 class CratersLayer(_Patch):
@@ -305,6 +310,7 @@ class CratersLayer(_Patch):
     depth_ratio: float = Field(0.2, ge=0, le=1, description="bowl depth over diameter (fresh simple craters: 0.2)")
     rim_ratio: float = Field(0.04, ge=0, le=1, description="rim height over diameter (fresh simple craters: 0.04)")
     base_rms_height_m: float = Field(0.0, ge=0, le=1e4, description="fractal relief under the craters")
+    tile_m: float | None = Field(None, gt=0, le=1e6, description=TILE_M)
 
     @model_validator(mode="after")
     def _diameters(self):
@@ -375,12 +381,41 @@ class WallLayer(_Layer):
         return self
 
 
+# georeferenced terrain: elevation models and building footprints (flightsim.scene_builder, terrain.dem)
+class DemLayer(_Layer):
+    type: Literal["dem"]
+    path: str = Field(..., description="a raster GDAL reads (GeoTIFF, ...) with a CRS on the scenario's planet")
+    vertical_datum: Literal["ellipsoid", "geoid", "areoid"] = Field(
+        ..., description="what the heights are above: the CRS's ellipsoid (or sphere), a geoid (Earth) or an "
+        "areoid (Mars) datum_height_m above it over the scene")
+    datum_height_m: float = Field(0.0, description="the geoid's or areoid's height above the CRS's ellipsoid "
+                                  "over the scene (its undulation N)")
+    z_scale: float = Field(1.0, gt=0, description="height = raw value * z_scale")
+    band: int = Field(1, ge=1)
+    window_m: float | Vec2 | None = Field(None, description="side (or x, y) of the scene rectangle read, centred "
+                                          "on center_m; None: the planned track's extent plus margin_m")
+    center_m: Vec2 = (0.0, 0.0)
+    margin_m: float = Field(1000.0, ge=0, description="read around the planned track (window_m None)")
+    tile_px: int | None = Field(None, ge=2, description="streamed in square blocks of this many pixels read around "
+                                "the aircraft and dropped behind it, instead of one window")
+
+
+class FootprintsLayer(_Layer):
+    type: Literal["footprints"]
+    path: str = Field(..., description="a GeoJSON file of Polygon or MultiPolygon features")
+    height_property: str = Field("height", description="the feature property holding its height above the ground, m")
+    default_height_m: float | None = Field(None, gt=0, description="the height of a feature without one")
+    crs: str | None = Field(None, description="the coordinates' CRS; None: WGS84 longitude and latitude (RFC 7946), "
+                            "on Earth only")
+    sink_m: float = Field(0.1, ge=0, description="walls sunk below the lowest ground under the corners")
+
+
 Layer = Annotated[
     FlatLayer | TiltedLayer | FractalLayer | CratersLayer | HeightfieldFileLayer | MeshFileLayer | CityBlocksLayer
-    | BoxesLayer | WallLayer,
+    | BoxesLayer | WallLayer | DemLayer | FootprintsLayer,
     Field(discriminator="type"),
 ]
-BUILDING_LAYERS = ("city_blocks", "boxes", "wall")
+BUILDING_LAYERS = ("city_blocks", "boxes", "wall", "footprints")
 
 
 class MaterialConfig(Model):
