@@ -121,7 +121,7 @@ def test_point_target_and_attenuation():
     p = received_power_point_w(1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
     assert p == pytest.approx(1 / (4 * math.pi) ** 3)
     assert received_power_point_w(1.0, 10.0, 10.0, 0.07, 2.0, 100.0, 3.0) == pytest.approx(
-        100 * 0.0049 * 2 / ((4 * math.pi) ** 3 * 1e8 * 10**0.3))
+        100 * 0.0049 * 2 / ((4 * math.pi) ** 3 * 1e8 * 10**0.3), rel=1e-12, abs=0)  # 2.5e-12 W
     np.testing.assert_allclose(relative_attenuation_db([1, 10, 100]), [0, 40, 80])
     np.testing.assert_allclose(relative_attenuation_db([1, 10], target="extended"), [0, 20])
     assert round_trip_delay_s(150.0) == pytest.approx(1.000692e-6, rel=1e-6, abs=0)

@@ -32,8 +32,8 @@ def no_paths(n_elements=1):
                    delay_rate=np.zeros(0), amplitude=np.zeros(0))
 
 
-@pytest.mark.parametrize("sampling", ["real", "iq"])
-def test_noise_variance_is_k_tsys_bn(sampling):
+def _check_noise_is_k_tsys_bn(sampling):
+    """The receiver's noise against k T_sys B_n computed here from the constants (not from radar.noise)."""
     params = FMCWParams(sampling=sampling, **LANDING)
     rx = ReceiverParams(noise_figure_db=6.0, antenna_temperature_k=210.0)
     t_sys = 210.0 + 290.0 * (10**0.6 - 1)
@@ -50,6 +50,31 @@ def test_noise_variance_is_k_tsys_bn(sampling):
         assert abs(np.mean(y * y)) < 4 * expected / math.sqrt(n)  # circular: E n^2 = 0
     else:
         assert y.dtype == np.float64
+
+
+@pytest.mark.parametrize("sampling", ["real", "iq"])
+def test_noise_variance_is_k_tsys_bn(sampling):
+    _check_noise_is_k_tsys_bn(sampling)
+
+
+@pytest.mark.parametrize("sampling", ["real", "iq"])
+@pytest.mark.parametrize("where, factor", [("channel", 2.0), ("noise", 0.5)])
+def test_a_doubled_or_halved_noise_power_fails_the_noise_test(monkeypatch, sampling, where, factor):
+    """The noise powers are about 1e-14 W, below pytest.approx's default absolute tolerance of 1e-12: the check
+    above compares with abs=0, so a receiver whose noise power is off by a factor of two fails it. Doubled in
+    the receiver's noise draw (radar.channel), or k T B halved where it is computed (radar.noise)."""
+    import radar.channel
+    import radar.noise
+
+    if where == "channel":
+        var = radar.channel.noise_variance_w
+        monkeypatch.setattr(radar.channel, "noise_variance_w", lambda p, r: factor * var(p, r))
+    else:
+        monkeypatch.setattr(radar.noise, "BOLTZMANN_J_K", factor * BOLTZMANN_J_K)
+    with pytest.raises(AssertionError):
+        _check_noise_is_k_tsys_bn(sampling)
+    # and the default tolerance would have let it through: the reason the check passes abs=0
+    assert factor * 1.4e-14 == pytest.approx(1.4e-14, rel=0.03)
 
 
 def test_same_seed_same_samples():

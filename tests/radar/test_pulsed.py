@@ -43,7 +43,7 @@ def test_gated_noise_keeps_one_minus_d_of_its_power():
 def test_snr_cost_min_range_and_blind_ranges():
     g = InterruptedFMCW.for_range(LANDING, 10.0, 0.5)  # plateau (a point for d = 1/2) at 10 m
     tau10 = 2 * 10.0 / SPEED_OF_LIGHT_M_S
-    assert g.pri_s == pytest.approx(4 * 10.0 / SPEED_OF_LIGHT_M_S)
+    assert g.pri_s == pytest.approx(4 * 10.0 / SPEED_OF_LIGHT_M_S, rel=1e-12, abs=0)
     assert g.eclipsing_factor(tau10) == pytest.approx(1.0)
     assert g.snr_change_db(tau10, "peak") == pytest.approx(10 * np.log10(0.5), abs=1e-9)  # -3 dB
     assert g.snr_change_db(tau10, "average") == pytest.approx(0.0, abs=1e-9)

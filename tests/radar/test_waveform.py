@@ -43,13 +43,13 @@ def test_triangle_and_sawtooth_slopes():
     assert saw.slope_hz_per_s == pytest.approx(200e6 * 300)
     assert tri.ramp_slope_hz_per_s(1) == -tri.slope_hz_per_s
     assert tri.ramp_start_hz(1) == pytest.approx(4.3e9 + 100e6)
-    assert tri.delay_limit_s == pytest.approx(tri.period_s / 4)
+    assert tri.delay_limit_s == pytest.approx(tri.period_s / 4, rel=1e-12, abs=0)
 
 
 def test_installation_delay_shifts_beat_and_is_removed_by_range_from_beat():
     p = landing(installation_delay_s=20e-9)
     assert p.range_from_beat_m(p.beat_hz(12.0)) == pytest.approx(12.0, rel=1e-12, abs=0)
-    assert p.beat_hz(0.0) == pytest.approx(p.slope_hz_per_s * 20e-9)
+    assert p.beat_hz(0.0) == pytest.approx(p.slope_hz_per_s * 20e-9, rel=1e-9, abs=0)
 
 
 @pytest.mark.parametrize(
