@@ -4,11 +4,11 @@
 
     samples = ADC( HPF( IF(scene paths * loss + coupling path) ) + HPF(noise) )
 
-- **Noise** (docs/conventions.md): T_sys = T_antenna + 290 (F - 1) (:func:`radar.noise.system_temperature_k`),
-  power k T_sys B_n over ``params.effective_noise_bandwidth_hz`` (f_s/2 real, f_s I/Q by default), white at
-  the ADC: a real sample has variance k T_sys B_n; an I/Q sample is circular complex Gaussian with
-  E|n|^2 = k T_sys B_n (each of I and Q k T_sys B_n / 2). On the scale of the PathSet amplitudes, so
-  ``|a|^2 / (k T_sys B_n)`` is the per-sample SNR (landing paper eq. 25).
+- **Noise** (docs/conventions.md): T_sys = T_antenna + 290 (F - 1) (:func:`radar.noise.system_temperature_k`), power k
+  T_sys B_n over ``params.effective_noise_bandwidth_hz`` (f_s by default, real and I/Q alike: the real IF's f_s/2 band
+  holds both sidebands' noise), white at the ADC: a real sample has variance k T_sys B_n; an I/Q sample is circular
+  complex Gaussian with E|n|^2 = k T_sys B_n (each of I and Q k T_sys B_n / 2). On the scale of the PathSet
+  amplitudes, so ``|a|^2 / (k T_sys B_n)`` is the per-sample SNR (landing paper eq. 25).
 - **Coupling**: the leak from the transmitter into the receiver, a path of class ``"coupling"`` with a
   fixed total delay ``2 R_eq / c`` (``R_eq`` its equivalent range; the installation delay is not added to
   it) and a power at the receiver input. The Mars bench's spur sits near 4 kHz with S = 4e11 Hz/s

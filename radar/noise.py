@@ -1,8 +1,9 @@
 """Receiver noise: system temperature and noise power (docs/conventions.md).
 
-T_sys = T_antenna + 290 K (F - 1), F the receiver noise factor (linear); noise power k T_sys B_noise over the
-noise bandwidth (f_s/2 for real samples, f_s for I/Q). The Mars paper's eq. (9) writes k T B F instead;
-:func:`noise_power_eq9_w` is that form, kept for reproducing the paper's figure as printed.
+T_sys = T_antenna + 290 K (F - 1), F the receiver noise factor (linear); noise power k T_sys B_noise over the noise
+bandwidth (f_s for real and I/Q samples: a real mixer adds the image sideband's noise to its f_s/2 band). The Mars
+paper's eq. (9) writes k T B F instead; :func:`noise_power_eq9_w` is that form, kept for reproducing the paper's
+figure as printed.
 """
 
 from __future__ import annotations

@@ -54,7 +54,8 @@ class FMCWParams:
         The largest range the radar is designed for. Checked against the Nyquist frequency and the T/4
         delay limit; it also sets the blanking interval. Default: ``max_unambiguous_range_m``.
     noise_bandwidth_hz : float, optional
-        Receiver noise bandwidth; default f_s/2 for real sampling, f_s for I/Q (docs/conventions.md).
+        Receiver noise bandwidth; default f_s for real and I/Q sampling alike: a real IF of band f_s/2
+        from one mixer carries the image sideband's noise too (docs/conventions.md).
     adc_bits : int, optional
         ADC resolution; ``None`` for an ideal ADC.
     installation_delay_s : float
@@ -212,9 +213,15 @@ class FMCWParams:
 
     @property
     def effective_noise_bandwidth_hz(self) -> float:
+        """The noise bandwidth B_n of k T_sys B_n per sample, Hz: ``noise_bandwidth_hz``, or f_s.
+
+        I/Q: the complex samples span f_s. Real samples span f_s/2, but a single real mixer folds the image
+        sideband (f_c - f beside f_c + f) onto the same IF with its own k T_sys of noise while the echo sits
+        on one side only, so the per-sample noise is k T_sys f_s there too (docs/conventions.md).
+        """
         if self.noise_bandwidth_hz is not None:
             return self.noise_bandwidth_hz
-        return self.sample_rate_hz / 2 if self.sampling == "real" else self.sample_rate_hz
+        return self.sample_rate_hz
 
     @property
     def beat_hz_per_m(self) -> float:

@@ -218,10 +218,10 @@ def mars_fig12(ctx: FigureContext) -> FigureResult:
         (line,) = ax.plot(altitude / 1e3, eq9[:, j], label=f"sigma0 = {s:g} dB, eq. (9) as printed")
         ax.plot(altitude / 1e3, tsys[:, j], ls="--", c=line.get_color(), lw=1)
     ax.plot(altitude / 1e3, foot_unit - 20.0, ls=":", c="k", lw=1.2,
-            label="sigma0 = -20 dB, footprint integral, T_sys (simulation)")
+            label="sigma0 = -20 dB, footprint integral, k T_sys f_s (simulation)")
     ax.axhline(MIN_SNR_DB, c="k", ls=(0, (1, 2)), lw=1.5, label="6 dB (paper's minimum)")
-    _finish_axes(ax, "altitude R (km)", "SNR (dB)", (0, 80), "Mars paper Fig. 12 (solid: k T B F_n; dashed: k T_sys B)",
-                 legend_fontsize=7)
+    _finish_axes(ax, "altitude R (km)", "SNR (dB)", (0, 80),
+                 "Mars paper Fig. 12 (solid: k T B F_n; dashed: k T_sys f_s)", legend_fontsize=7)
     i20 = 0
     e = float(eq9[-1, i20])
     ts = float(tsys[-1, i20])
@@ -229,8 +229,10 @@ def mars_fig12(ctx: FigureContext) -> FigureResult:
     claims = [
         Claim("10 km, sigma0 = -20 dB, eq. (9) as printed (k T B F_n), above the 6 dB line", "> 6 dB",
               f"{e:.2f} dB", e > MIN_SNR_DB and abs(e - 6.7) < 0.05),
-        Claim("same with T_sys = T_ant + 290 (F - 1) = 1074.5 K (the simulation's noise)", "(not in paper)",
-              f"{ts:.2f} dB", None, note=f"{MIN_SNR_DB - ts:.2f} dB below the 6 dB line"),
+        Claim("same with the simulation's noise: T_sys = T_ant + 290 (F - 1) = 1074.5 K over f_s = 400 kHz "
+              "(the real IF's 200 kHz band holds both sidebands' noise)", "(not in paper)",
+              f"{ts:.2f} dB", None, note=f"{MIN_SNR_DB - ts:.2f} dB below the 6 dB line; {e - ts:.2f} dB below eq. (9) "
+                                         "as printed (1.09 dB of T_sys, 3.01 dB of the image sideband)"),
         Claim("same, numerical footprint integral of a Gaussian 5.1 deg beam, T_sys", "(not in paper)",
               f"{fo:.2f} dB", None, note=f"{fo - ts:+.2f} dB vs eq. (10): the integral of a Gaussian beam is "
                                            "larger than eq. (10)'s 1.33^2 area"),
@@ -242,7 +244,8 @@ def mars_fig12(ctx: FigureContext) -> FigureResult:
         cols[f"snr_tsys_sigma0_{tag}db_db"] = tsys[:, j]
     cols["snr_footprint_tsys_sigma0_m20db_db"] = foot_unit - 20.0
     notes = ["Table II (mars_20hz preset): 23 dBm, 32 dBi, 12.41 mm, L_s 1 dB, T 210 K, B 200 kHz, F_n 6 dB, 5.1 deg.",
-             "The simulation uses T_sys (docs/conventions.md): its SNR at 10 km for sigma0 = -20 dB is the "
+             "The simulation's noise is k T_sys f_s (docs/conventions.md: T_sys, and the real mixer's image "
+             "sideband doubling the 200 kHz band's noise): its SNR at 10 km for sigma0 = -20 dB is the "
              f"footprint-integral value {fo:.2f} dB (eq. (10) with T_sys: {ts:.2f} dB)."]
     return FigureResult(cols, fig, claims, notes)
 
@@ -267,7 +270,7 @@ def mars_fig13(ctx: FigureContext) -> FigureResult:
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     ax.plot(theta_deg, eq9_printed, label="eqs. (9)-(10) at R', no elongation, k T B F_n")
     ax.plot(theta_deg, eq9_elong, label="eqs. (9)-(10) at R', footprint sec(theta) elongation, k T B F_n")
-    ax.plot(theta_deg, foot, "k", lw=2, label="footprint integral, Gaussian beam, T_sys (simulation)")
+    ax.plot(theta_deg, foot, "k", lw=2, label="footprint integral, Gaussian beam, k T_sys f_s (simulation)")
     ax.axhline(MIN_SNR_DB, c="k", ls=(0, (1, 2)), lw=1.5, label="6 dB")
     ax.axvline(-60, c="gray", ls=":", lw=1)
     ax.axvline(60, c="gray", ls=":", lw=1, label="paper: $|\\theta|$ < 60 deg")
@@ -284,15 +287,16 @@ def mars_fig13(ctx: FigureContext) -> FigureResult:
     c_foot = _crossing(theta_deg, foot, MIN_SNR_DB)
     i60 = int(np.nonzero(theta_deg == 60.0)[0][0])
     claims = [
-        Claim("SNR > 6 dB for abs(theta) < 60 deg: the simulation's footprint integral with T_sys",
-              "abs(theta) < 60 deg",
-              f"abs(theta) < {c_foot:.1f} deg (SNR {foot[i60]:.2f} dB at 60 deg)",
-              bool(foot[i60] >= MIN_SNR_DB and abs(c_foot - 60.0) <= 5.0)),
+        Claim("SNR > 6 dB for abs(theta) < 60 deg: eqs. (9)-(10) as printed (k T B F_n) at R' with the sec(theta) "
+              "elongation", "abs(theta) < 60 deg", f"abs(theta) < {c_elong:.1f} deg (SNR {eq9_elong[i60]:.2f} dB at "
+              "60 deg)", bool(abs(c_elong - 60.0) <= 5.0)),
         Claim("same, eqs. (9)-(10) at R' without the elongation", "abs(theta) < 60 deg",
               f"abs(theta) < {c_print:.1f} deg", None,
               note="the bare eq. (10) area at R' misses the sec(theta) stretch of the footprint"),
-        Claim("same, eqs. (9)-(10) at R' with the sec(theta) elongation", "abs(theta) < 60 deg",
-              f"abs(theta) < {c_elong:.1f} deg", None),
+        Claim("same, the simulation's footprint integral with k T_sys f_s", "(not in paper)",
+              f"abs(theta) < {c_foot:.1f} deg (SNR {foot[i60]:.2f} dB at 60 deg)", None,
+              note="4.1 dB below eq. (9) as printed: T_sys (1.09 dB) and the real IF's image-sideband noise "
+                   "(3.01 dB); the paper's 60 deg needs 2.2 dB more than Table II's link"),
         Claim("slant range at 60 deg, R' = R sec(theta)", "20 km", f"{slant[i60] / 1e3:.2f} km",
               abs(slant[i60] - 20_000.0) < 1.0),
     ]

@@ -25,7 +25,9 @@ def test_budget_json_keys_and_numbers(capsys):
     assert sorted({r["sigma0_db"] for r in rows}) == [-20.0, -10.0, 0.0]
     (r,) = [r for r in rows if r["altitude_m"] == 10_000.0 and r["sigma0_db"] == -20.0]
     assert r["snr_db"] == pytest.approx(6.7, abs=0.05)
-    assert r["snr_tsys_db"] == pytest.approx(5.6, abs=0.06)
+    # T_sys instead of T F (1.09 dB) over the real IF's two sidebands, f_s = 400 kHz (3.01 dB)
+    assert r["snr_tsys_db"] == pytest.approx(2.64, abs=0.02)
+    assert doc["noise_bandwidth_hz"] == 400e3
 
 
 def test_budget_landing_and_bench(capsys):

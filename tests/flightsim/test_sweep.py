@@ -139,7 +139,7 @@ def test_grid_sweep_measures_the_requested_snr(grid_run):
         assert r["status"] == "ok" and r["error"] is None and r["wall_time_s"] > 0
         assert r["snr_db_requested"] == pytest.approx(r["snr_db"], abs=1e-9)
         # 64 ramps x 1024 real samples: the noise power is measured to ~0.5 % (0.02 dB); a wrong
-        # noise bandwidth (f_s instead of f_s/2) would be off by 3 dB
+        # noise bandwidth (f_s/2 instead of f_s) would be off by 3 dB
         assert abs(r["snr_db_measured"] - r["snr_db"]) < 0.15
         # range: unbiased to a tenth of a bin (6.05 m), spread at least the CRB and a few times it at most
         assert abs(r["range_error_mean_m"]) < 0.1 * r["range_bin_m"]

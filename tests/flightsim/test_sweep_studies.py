@@ -20,8 +20,9 @@ from radar.waveform import FMCWParams
 
 @pytest.mark.parametrize(("shape", "sampling"), [("triangle", "iq"), ("sawtooth", "real"), ("sawtooth", "iq")])
 def test_beat_snr_measures_snr_and_range_for_every_shape_and_sampling(shape, sampling):
-    # 16 ramps x 1024 samples: noise power to ~1 % (0.04 dB); I/Q noise is over f_s, real over f_s/2, so a
-    # wrong bandwidth is 3 dB off. Triangle I/Q down-ramp beats are negative: the estimate is |f|.
+    # 16 ramps x 1024 samples: noise power to ~1 % (0.04 dB); the noise is over f_s for real and I/Q (the real
+    # IF holds the image sideband's noise), so a wrong bandwidth is 3 dB off. Triangle I/Q down-ramp beats are
+    # negative: the estimate is |f|.
     row = beat_snr({"shape": shape, "sampling": sampling, "snr_db": 0.0, "trials": 16, "altitude_m": 800.0}, 5)
     assert abs(row["snr_db_measured"]) < 0.2
     assert row["p_false"] == 0.0
@@ -33,8 +34,8 @@ def test_beat_snr_takes_an_explicit_received_power():
     radar = FMCWParams(carrier_hz=24.15e9, sweep_bandwidth_hz=72.6e6, modulation_hz=66.7, sample_rate_hz=400e3,
                        samples_per_ramp=1024)
     noise = noise_variance_w(radar, ReceiverParams(noise_figure_db=6.0, antenna_temperature_k=210.0))
-    # T_sys = 210 + 290 (10^0.6 - 1) = 1073.4 K over 200 kHz: 2.96e-15 W
-    assert noise == pytest.approx(1.380649e-23 * (210 + 290 * (10**0.6 - 1)) * 200e3, rel=1e-12, abs=0)
+    # T_sys = 210 + 290 (10^0.6 - 1) = 1073.4 K over f_s = 400 kHz (real samples, both sidebands): 5.93e-15 W
+    assert noise == pytest.approx(1.380649e-23 * (210 + 290 * (10**0.6 - 1)) * 400e3, rel=1e-12, abs=0)
     row = beat_snr({"power_w": 20 * noise, "trials": 8}, 2)
     assert row["snr_db_requested"] == pytest.approx(10 * math.log10(20), abs=1e-9)
     assert row["snr_db_measured"] == pytest.approx(row["snr_db_requested"], abs=0.25)

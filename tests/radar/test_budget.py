@@ -41,8 +41,10 @@ def test_eq9_as_printed_at_10km_and_tsys():
                                                         * 1.380649e-23 * 210 * 200e3 * 10**0.6)
     assert snr_eq10_db(lb, 0.0124, 200e3, 10e3, -20.0, "eq9") == pytest.approx(_db(hand), abs=0.01)
     assert snr_eq10_db(lb, 0.0124, 200e3, 10e3, -20.0, "eq9") == pytest.approx(6.73, abs=0.02)
-    # T_sys = 210 + 290 (10^0.6 - 1) = 1074.5 K instead of T F = 836 K: 1.09 dB less
+    # T_sys = 210 + 290 (10^0.6 - 1) = 1074.5 K instead of T F = 836 K: 1.09 dB less over the same 200 kHz
     assert snr_eq10_db(lb, 0.0124, 200e3, 10e3, -20.0, "tsys") == pytest.approx(5.64, abs=0.02)
+    # and the real IF's noise over f_s = 400 kHz (its 200 kHz band holds both sidebands' noise): 3.01 dB less
+    assert snr_eq10_db(lb, 0.0124, 400e3, 10e3, -20.0, "tsys") == pytest.approx(2.63, abs=0.02)
 
 
 def test_fig12_preset_mars_20hz_above_the_6db_line():
@@ -52,7 +54,8 @@ def test_fig12_preset_mars_20hz_above_the_6db_line():
     assert len(at10) == 1
     r = at10[0]
     assert r["snr_db"] == pytest.approx(6.7, abs=0.05) and r["snr_db"] > 6.0  # eq. (9) as printed
-    assert r["snr_tsys_db"] == pytest.approx(5.6, abs=0.06) and r["snr_tsys_db"] < 6.0  # the simulation's noise
+    # the simulation's noise: T_sys (1.09 dB) over f_s = 400 kHz (3.01 dB), 4.1 dB below eq. (9) as printed
+    assert r["snr_tsys_db"] == pytest.approx(2.64, abs=0.02) and r["snr_tsys_db"] < 6.0
     # the footprint integral of a Gaussian beam is about 1 dB above eq. (10)
     assert r["snr_footprint_tsys_db"] - r["snr_tsys_db"] == pytest.approx(1.05, abs=0.05)
     # SNR falls as R^-2 for an extended target

@@ -37,7 +37,7 @@ def _check_noise_is_k_tsys_bn(sampling):
     params = FMCWParams(sampling=sampling, **LANDING)
     rx = ReceiverParams(noise_figure_db=6.0, antenna_temperature_k=210.0)
     t_sys = 210.0 + 290.0 * (10**0.6 - 1)
-    b_n = 0.5e6 if sampling == "real" else 1e6
+    b_n = 1e6  # f_s for both: the real IF carries the image sideband's noise too
     expected = BOLTZMANN_J_K * t_sys * b_n
     assert noise_variance_w(params, rx) == pytest.approx(expected, rel=1e-12, abs=0)
     y = receive(params, no_paths(4), rx, np.random.default_rng(11), n_ramps=4)

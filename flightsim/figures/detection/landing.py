@@ -2,8 +2,10 @@
 
 The altimeter: 4.3 GHz, B = 200 MHz, f_m = 300 Hz triangle, 800 Hz/m. Figs. 5-9 (frequency vs altitude, FFT
 and level crossing, time windows), 11 (relative error vs SNR), 13-15 (multipath). 100 runs per point (the
-paper's count), real sampling at 1 MS/s, noise white up to f_s/2 (the noise bandwidth of real samples, so
-the IF bandwidth is 500 kHz); the trials are :mod:`flightsim.figures.detection.common`'s.
+paper's count), real sampling at 1 MS/s, noise white up to f_s/2 (the real samples' band, so the IF bandwidth
+is 500 kHz); the trials are :mod:`flightsim.figures.detection.common`'s. The axes are per-sample SNR, which
+for one link is the same for real and I/Q samples (the real mixer's f_s/2 band holds the image sideband's
+noise too, docs/conventions.md): equal SNR on the axis is equal echo power and noise density for both.
 """
 
 from __future__ import annotations
@@ -375,7 +377,8 @@ def landing_fig11(ctx: FigureContext) -> FigureResult:
               "the level-crossing curves depend on the hysteresis; the paper does not state it"),
     ]
     notes = [f"{trials} runs per SNR point (the paper's count); per-sample SNR (eq. 25); sample rate 1 MS/s real "
-             "(I/Q at 1 MS/s for the quadrature counter); IF/noise bandwidth f_s/2 = 500 kHz, white.",
+             "(I/Q at 1 MS/s for the quadrature counter); IF bandwidth f_s/2 = 500 kHz, white; one SNR is one link for "
+             "both, the real IF's band holding the image sideband's noise.",
              f"Comparator hysteresis +/-{HYSTERESIS_SIGMA:g} noise standard deviations per channel (set against "
              "the receiver's noise floor, so at low SNR the comparator still toggles on noise).",
              "Level-crossing frequency: toggles / (2 T_w), quadrature (I + Q toggles) / (4 T_w).",
