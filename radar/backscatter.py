@@ -12,8 +12,9 @@ Models (``sigma0_model(name, **params)`` builds one by name, so a material can n
 - ``"constant"``: sigma0 = s (a Lambertian-free flat rough surface, the Mars paper's Fig. 12 sweep).
 - ``"constant_gamma"``: sigma0 = gamma cos(theta) (the classical clutter model).
 - ``"muhleman"``: Muhleman's planetary law sigma0 = k cos(theta) / (sin(theta) + c cos(theta))^3
-  (Muhleman 1964, Astron. J. 69, 34; the Magellan constants k = 0.0188, c = 0.111 of Pettengill et al.
-  1991 for Venus are the default). It rises towards nadir, so it carries the quasi-specular part.
+  (Muhleman 1964, Astron. J. 69, 34; the published constants k = 0.0118, c = 0.111, as the Magellan
+  radar used them for Venus, Pettengill et al. 1991, are the default). It rises towards nadir, so it
+  carries the quasi-specular part.
 - ``"hagfors"``: Hagfors's quasi-specular law sigma0 = (rho0 C / 2) (cos^4 theta + C sin^2 theta)^(-3/2)
   (Hagfors 1964, J. Geophys. Res. 69, 3779), rho0 the Fresnel power reflectivity at normal incidence and
   C = 1 / (rms slope)^2.
@@ -96,10 +97,11 @@ class ConstantGamma(_Sigma0):
 class Muhleman(_Sigma0):
     """Muhleman's law sigma0 = k cos(theta) / (sin(theta) + c cos(theta))^3 (Muhleman 1964).
 
-    Defaults k = 0.0188, c = 0.111: the Magellan fit for Venus (Pettengill et al. 1991). sigma0(0) = k/c^3.
+    Defaults k = 0.0118, c = 0.111: the published law as the Magellan radar used it for Venus (Muhleman 1964;
+    Pettengill et al. 1991), sigma0(0) = k/c^3 = 9.4 dB, -13.2 dB at 30 deg. A material may set its own k and c.
     """
 
-    k: float = _number(0.0188, positive=True)
+    k: float = _number(0.0118, positive=True)
     c: float = _number(0.111, positive=True)
 
     includes_quasi_specular = True

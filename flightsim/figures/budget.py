@@ -180,7 +180,7 @@ def mars_fig11(ctx: FigureContext) -> FigureResult:
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     ax.plot(theta_deg, cols["mars_estimate_db"], "k-.", lw=2, label="Mars estimate (paper's chained line, ours)")
     ax.plot(theta_deg, cols["constant_gamma_m10db_db"], label="constant gamma = -10 dB")
-    ax.plot(theta_deg, cols["muhleman_db"], label="Muhleman (k 0.0188, c 0.111)")
+    ax.plot(theta_deg, cols["muhleman_db"], label="Muhleman (k 0.0118, c 0.111)")
     ax.plot(theta_deg, cols["hagfors_db"], label="Hagfors (rho0 0.07, C 100)")
     for v in (-20.0, -10.0, 0.0):
         ax.axhline(v, c="gray", lw=0.6, ls=":")

@@ -28,9 +28,13 @@ def test_closed_forms():
     t = np.radians([0.0, 30.0, 60.0])
     np.testing.assert_allclose(ConstantGamma(-10.0).sigma0(t), 0.1 * np.cos(t))
     mu = Muhleman()
-    assert mu.sigma0(0.0) == pytest.approx(0.0188 / 0.111**3)
-    assert mu.sigma0(math.radians(45)) == pytest.approx(0.0188 * math.cos(math.pi / 4) / (math.sin(math.pi / 4)
-                                                        + 0.111 * math.cos(math.pi / 4)) ** 3)
+    # the published law (Muhleman 1964, as used for Magellan): 0.0118 cos t / (sin t + 0.111 cos t)^3
+    assert mu.sigma0(0.0) == pytest.approx(0.0118 / 0.111**3, rel=1e-12, abs=0)
+    assert mu.sigma0_db(0.0) == pytest.approx(9.36, abs=0.01)
+    assert mu.sigma0(math.radians(45)) == pytest.approx(0.0118 * math.cos(math.pi / 4) / (math.sin(math.pi / 4)
+                                                        + 0.111 * math.cos(math.pi / 4)) ** 3, rel=1e-12, abs=0)
+    # the 0.0188 of an earlier default is 2.0 dB above it at every angle; a material can still ask for it
+    assert Muhleman(k=0.0188).sigma0_db(t) - mu.sigma0_db(t) == pytest.approx(np.full(3, 2.02), abs=0.01)
     h = Hagfors(0.07, 100.0)
     assert h.sigma0(0.0) == pytest.approx(0.07 * 100 / 2)  # rho0 C / 2 at nadir: 5.4 dB
     # the drop at twice the rms slope follows the (cos^4 + C sin^2)^(-3/2) law
