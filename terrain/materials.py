@@ -53,6 +53,9 @@ class Material:
         incidence must be added as a specular path. Never both: the return would be counted twice.
     target_class : str
         One of :data:`TARGET_CLASSES`.
+    rms_height_m : float
+        RMS height of the surface's roughness, m (0: smooth); the radar side puts the Ament factor of it on
+        the material's coherent reflections.
     """
 
     name: str
@@ -61,6 +64,7 @@ class Material:
     backscatter: Mapping = field(default_factory=lambda: MappingProxyType({"model": "constant", "sigma0_db": -10.0}))
     near_nadir: str = "sigma0"
     target_class: str = "ground"
+    rms_height_m: float = 0.0
 
     def __post_init__(self) -> None:
         if not self.name:
@@ -73,6 +77,9 @@ class Material:
             raise TerrainError(f"material.near_nadir: {self.name}: must be one of {NEAR_NADIR_CARRIERS}")
         if self.target_class not in TARGET_CLASSES:
             raise TerrainError(f"material.target_class: {self.name}: unknown class {self.target_class!r}")
+        h = self.rms_height_m
+        if isinstance(h, bool) or not isinstance(h, int | float) or not np.isfinite(h) or h < 0:
+            raise TerrainError(f"material.rms_height_m: {self.name}: must be a finite number >= 0, got {h!r}")
         bs = dict(self.backscatter)
         if "model" not in bs or not isinstance(bs["model"], str):
             raise TerrainError(f"material.backscatter: {self.name}: needs a 'model' name")

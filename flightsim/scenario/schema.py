@@ -311,6 +311,8 @@ class MaterialConfig(Model):
     backscatter: dict[str, float | str] | None = Field(None, description='e.g. {model = "constant", sigma0_db = -10}')
     near_nadir: Literal["sigma0", "specular"] | None = None
     target_class: str | None = None
+    rms_height_m: float | None = Field(None, ge=0, description="RMS roughness height, m: the Ament factor "
+                                       "exp(-(2 k sigma_h cos theta)^2) on the coherent (specular) reflections")
 
 
 class TerrainConfig(Model):

@@ -56,12 +56,17 @@ class RadioMaterial:
     near_nadir : {"sigma0", "specular"}
         Which term carries the near-nadir return: "specular" adds the coherent Fresnel reflection (the
         sigma0 model must then be purely diffuse); "sigma0" adds none.
+    rms_height_m : float
+        RMS height of the surface's roughness, m: the coherent (specular) reflections carry the Ament
+        (Rayleigh) factor exp(-(2 k sigma_h cos theta)^2) on their power (:func:`roughness_power_factor`).
+        0 is a smooth surface.
     """
 
     sigma0: Callable | object
     permittivity: complex = complex(5.0, -0.5)
     target_class: str = "ground"
     near_nadir: str = "sigma0"
+    rms_height_m: float = 0.0
 
     def __post_init__(self) -> None:
         fn = self.sigma0.sigma0 if hasattr(self.sigma0, "sigma0") else self.sigma0
@@ -77,13 +82,17 @@ class RadioMaterial:
         if not (np.isfinite(eps.real) and np.isfinite(eps.imag)) or eps.real < 1.0 or eps.imag > 0:
             raise ConfigError(f"permittivity: need eps' >= 1 and eps'' <= 0 (eps' - j eps''), got {eps}")
         object.__setattr__(self, "permittivity", eps)
+        h = self.rms_height_m
+        if isinstance(h, bool) or not isinstance(h, int | float) or not math.isfinite(h) or h < 0:
+            raise ConfigError(f"rms_height_m: must be a finite number >= 0, got {h!r}")
+        object.__setattr__(self, "rms_height_m", float(h))
 
     @classmethod
     def from_spec(cls, spec: Mapping, frequency_hz: float) -> RadioMaterial:
         """A RadioMaterial from plain data, e.g. a terrain material's fields::
 
             {"itu_abcd": (a, b, c, d), "backscatter": {"model": "constant", "sigma0_db": -10},
-             "near_nadir": "sigma0", "target_class": "ground"}
+             "near_nadir": "sigma0", "target_class": "ground", "rms_height_m": 0.01}
 
         eps_r' = a f_GHz^b and sigma = c f_GHz^d (ITU-R P.2040 eqs. 28-29) evaluated at ``frequency_hz``;
         the backscatter model is built by :func:`radar.backscatter.sigma0_model`.
@@ -100,7 +109,8 @@ class RadioMaterial:
             raise ConfigError("backscatter.model: missing model name")
         f_ghz = frequency_hz / 1e9
         eps = complex_permittivity(a * f_ghz**b, c * f_ghz**d, frequency_hz)
-        return cls(sigma0_model(name, **bs), eps, spec.get("target_class", "ground"), spec.get("near_nadir", "sigma0"))
+        return cls(sigma0_model(name, **bs), eps, spec.get("target_class", "ground"), spec.get("near_nadir", "sigma0"),
+                   spec.get("rms_height_m", 0.0))
 
     def sigma0_of(self, theta_rad: np.ndarray) -> np.ndarray:
         fn = self.sigma0.sigma0 if hasattr(self.sigma0, "sigma0") else self.sigma0
@@ -155,6 +165,35 @@ def _gamma(materials, mat_ids, cos_inc, polarization):
         sel = mat_ids == mid
         out[sel] = _fresnel_one(cos_inc[sel], materials[int(mid)].permittivity, polarization)
     return out
+
+
+def roughness_power_factor(rms_height_m, cos_incidence, wavelength_m: float) -> np.ndarray:
+    """The Ament (Rayleigh) factor on the power of a coherent reflection from a rough surface,
+    exp(-(2 k sigma_h cos theta)^2) = exp(-(4 pi sigma_h cos theta / lambda)^2), k = 2 pi / lambda
+    (Gaussian height distribution of RMS ``rms_height_m``): 1 for a smooth surface, -14.1 dB at 4.3 GHz for
+    1 cm at normal incidence."""
+    g = 4.0 * math.pi * np.asarray(rms_height_m, dtype=float) * np.asarray(cos_incidence, dtype=float) / wavelength_m
+    return np.exp(-(g**2))
+
+
+def _coherent(materials, mat_ids, cos_inc, polarization, wavelength_m):
+    """The coherent reflection coefficient of each reflection: Gamma times the square root of the roughness
+    factor (:func:`roughness_power_factor`) of its material."""
+    gam = _gamma(materials, mat_ids, cos_inc, polarization)
+    heights = _rms_heights(materials, mat_ids)
+    if np.any(heights > 0):
+        gam = gam * np.sqrt(roughness_power_factor(heights, cos_inc, wavelength_m))
+    return gam
+
+
+def _rms_heights(materials, mat_ids):
+    mat_ids = np.asarray(mat_ids, dtype=np.int64)
+    if len(mat_ids) == 0:
+        return np.zeros(0)
+    lut = np.zeros(max(max(materials), int(mat_ids.max())) + 1)
+    for k, mat in materials.items():
+        lut[int(k)] = mat.rms_height_m
+    return lut[mat_ids]
 
 
 def _class_of(materials, mat_ids):

@@ -2,9 +2,11 @@
 
 - **Near-nadir specular return.** For a material whose sigma0 model does not carry the near-nadir return
   (``near_nadir == "specular"``), the coherent Fresnel reflection from each reflector plane is one more
-  single-bounce path: |a|^2 = P_t G_t G_r lambda^2 |Gamma|^2 / ((4 pi)^2 (R_1 + R_2)^2 L). A quasi-specular
+  single-bounce path: |a|^2 = P_t G_t G_r lambda^2 |Gamma|^2 A / ((4 pi)^2 (R_1 + R_2)^2 L), A the Ament
+  roughness factor exp(-(2 k sigma_h cos theta)^2) of the material's RMS height. A quasi-specular
   sigma0 (``near_nadir == "sigma0"``) already holds it: never both.
-- **Two reflections** tx -> A -> B -> element between two such planes (a dihedral: ground and wall).
+- **Two reflections** tx -> A -> B -> element between two such planes (a dihedral: ground and wall), each
+  with its Fresnel coefficient and its roughness factor.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from radar.numeric import cis
 from radar.propagation._parts import _empty_parts
 from radar.propagation._vec import _dot, _unit
 from radar.propagation.frontend import FOUR_PI_SQUARED, SceneRadar, _gain, _rx_gain
-from radar.propagation.materials import RadioMaterial, _class_of, _gamma
+from radar.propagation.materials import RadioMaterial, _class_of, _coherent
 from radar.propagation.reflectors import _on_plane, _Reflectors
 from radar.propagation.settings import PropagationSettings
 
@@ -57,7 +59,7 @@ def specular_paths(scene, materials: Mapping[int, RadioMaterial], radar: SceneRa
         good[good] = ~np.asarray(scene.occluded(np.broadcast_to(tx, (good.sum(), 3)).copy(), q[good]))
     u_tq, r_tq = _unit(q - tx[None, :])
     cos_inc = np.abs(_dot(n, u_tq))
-    gam = _gamma(materials, refl.material[jj], cos_inc, settings.polarization)
+    gam = _coherent(materials, refl.material[jj], cos_inc, settings.polarization, lam)
     length = r_tq + r_eq
     power = (front.tx_power_w * _gain(front.tx_pattern, u_tq, rot) * _rx_gain(front, ee, u_eq, rot) * lam**2
              * np.abs(gam) ** 2 / (FOUR_PI_SQUARED * length**2 * loss))
@@ -135,8 +137,8 @@ def double_specular(scene, materials: Mapping[int, RadioMaterial], radar: SceneR
     u_t1, _ = _unit(q1[idx] - tx[None, :])
     u_e2, _ = _unit(q2[idx] - e[idx])
     length = np.linalg.norm(e_ba[idx] - tx[None, :], axis=1)
-    gam_a = _gamma(materials, refl.material[ja[idx]], np.abs(_dot(na[idx], u_t1)), settings.polarization)
-    gam_b = _gamma(materials, refl.material[jb[idx]], np.abs(_dot(nb[idx], u_e2)), settings.polarization)
+    gam_a = _coherent(materials, refl.material[ja[idx]], np.abs(_dot(na[idx], u_t1)), settings.polarization, lam)
+    gam_b = _coherent(materials, refl.material[jb[idx]], np.abs(_dot(nb[idx], u_e2)), settings.polarization, lam)
     power = (front.tx_power_w * _gain(front.tx_pattern, u_t1, rot) * _rx_gain(front, ee[idx], u_e2, rot) * lam**2
              * np.abs(gam_a * gam_b) ** 2 / (FOUR_PI_SQUARED * length**2 * loss))
     v_img = _mirror_vec(_mirror_vec(v_rx[ee[idx]], nb[idx]), na[idx])
