@@ -108,7 +108,9 @@ def build_radar_setup(cfg, scene, caster, where: str) -> RadarSetup:
             pass
     front = RadarFrontEnd(carrier, budget.tx_power_w, tx_pat, tuple(patterns), np.array(rx_positions), tx_radar, 0.0)
     p = cfg.processing
-    settings = PropagationSettings(n_rays=p.n_rays, max_bounces=p.max_bounces, max_reflectors=p.max_reflectors)
+    settings = PropagationSettings(n_rays=p.n_rays, max_bounces=p.max_bounces, max_reflectors=p.max_reflectors,
+                                   polarization=cfg.radar.polarization,
+                                   polarization_angle_rad=math.radians(cfg.radar.polarization_angle_deg))
     ramps = cfg.radar.ramps_per_frame
     if fmcw.shape == "triangle" and ramps % 2:
         raise UserError(f"{where}.ramps_per_frame: a triangle needs an even number of ramps, got {ramps}")

@@ -357,6 +357,11 @@ class ScenarioRadarConfig(RadarConfig):
     frame_rate_hz: float = Field(10.0, gt=0, le=1000)
     ramps_per_frame: int = Field(2, ge=1, le=64, description="ramps synthesised per frame (a triangle is 2)")
     coupling_power_dbm: float | None = Field(None, description="transmitter-to-receiver leakage")
+    polarization: Literal["linear", "circular", "te", "tm"] = Field(
+        "linear", description="the antenna's polarization through the specular reflections (radar.propagation."
+        "polarization); te/tm: that Fresnel coefficient for every reflection")
+    polarization_angle_deg: float = Field(0.0, ge=-180.0, le=180.0, description="linear: the E field's direction "
+                                          "in the radar frame, from +x (forward) towards +y")
 
 
 # ----------------------------------------------------------------------------------------- processing

@@ -11,7 +11,8 @@ scatterer s and reflector P (image method, one Fresnel reflection on P):
 The reflection point is checked by casting a ray to it (it must land on P) and both legs by occlusion.
 Power: the bistatic equation with the unfolded leg length, the geometric mean of sigma0 at the incoming and
 at the outgoing incidence angle, and |Gamma|^2 (Fresnel, ITU-R P.2040 eqs. 31-32) of P's material times its
-Ament roughness factor exp(-(2 k sigma_h cos theta)^2).
+Ament roughness factor exp(-(2 k sigma_h cos theta)^2); Gamma is the antenna polarization's
+(:func:`radar.propagation.polarization.copolar_coefficient`: TE and TM weighted by the field's share in each).
 """
 
 from __future__ import annotations
@@ -24,7 +25,8 @@ from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.propagation._vec import _dot, _rows, _unit
 from radar.propagation.direct import DirectPaths
 from radar.propagation.frontend import FOUR_PI_CUBED, SceneRadar, _gain, _rx_gain
-from radar.propagation.materials import RadioMaterial, _class_of, _coherent, _sigma0
+from radar.propagation.materials import RadioMaterial, _class_of, _copolar, _sigma0
+from radar.propagation.polarization import antenna_field
 from radar.propagation.reflectors import _on_plane, _Reflectors
 from radar.propagation.scatterers import Scatterers
 from radar.propagation.settings import PropagationSettings
@@ -80,6 +82,7 @@ def double_bounces(scene, materials: Mapping[int, RadioMaterial], radar: SceneRa
     phase + arg Gamma without an arctangent, a cosine and a sine per path.
     """
     front, tx, rx, v_tx, v_rx, rot, lam, loss = radar
+    h = antenna_field(settings.polarization, settings.polarization_angle_rad)  # (h_x, h_y), None: scalar
     sig, g_t, rt, vt_vtx, phasor = direct.sig, direct.g_t, direct.rt, direct.vt_vtx, direct.phasor
     vis_se = direct.visible
     c = SPEED_OF_LIGHT_M_S
@@ -117,7 +120,7 @@ def double_bounces(scene, materials: Mapping[int, RadioMaterial], radar: SceneRa
             gn, gu_sq = _rows(n, g_idx), _rows(u_sq, g_idx)
             u_tq, _ = _unit(_rows(q, g_idx) - tx[None, :])
             u_img, r_img = _unit(_rows(t_img, g_idx) - _rows(sc.position, gs))
-            gam = _coherent(materials, refl.material[gj], np.abs(_dot(gn, gu_sq)), settings.polarization, lam)
+            gam = _copolar(materials, refl.material[gj], np.abs(_dot(gn, gu_sq)), settings, lam, h, rot, u_tq, gn)
             sig_in = _sigma0(materials, sc.material[gs], np.clip(_dot(_rows(sc.normal, gs), gu_sq), 0.0, 1.0))
             g_tq = _gain(front.tx_pattern, u_tq, rot)
             # u . (v mirrored in the plane), v - 2 (v . n) n, without the mirrored (G, 3) rows
@@ -196,7 +199,7 @@ def double_bounces(scene, materials: Mapping[int, RadioMaterial], radar: SceneRa
             u_sq, _ = _unit(q - pos)
             u_img, r_img = _unit(e_img - pos)
             cos_q = np.abs(_dot(nn, u_sq))
-            gam = _coherent(materials, refl.material[jj], cos_q, settings.polarization, lam)
+            gam = _copolar(materials, refl.material[jj], cos_q, settings, lam, h, rot, u_eq, nn)
             cos_out = np.clip(_dot(_rows(sc.normal, ss), u_sq), 0.0, 1.0)
             sig_b = np.sqrt(sig[ss] * _sigma0(materials, sc.material[ss], cos_out))
             abs_gam = np.abs(gam)

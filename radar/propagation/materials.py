@@ -177,13 +177,30 @@ def roughness_power_factor(rms_height_m, cos_incidence, wavelength_m: float) -> 
 
 
 def _coherent(materials, mat_ids, cos_inc, polarization, wavelength_m):
-    """The coherent reflection coefficient of each reflection: Gamma times the square root of the roughness
-    factor (:func:`roughness_power_factor`) of its material."""
+    """The coherent reflection coefficient of each reflection: Gamma of ``polarization`` ("te" or "tm") times
+    the square root of the roughness factor (:func:`roughness_power_factor`) of its material."""
     gam = _gamma(materials, mat_ids, cos_inc, polarization)
     heights = _rms_heights(materials, mat_ids)
     if np.any(heights > 0):
         gam = gam * np.sqrt(roughness_power_factor(heights, cos_inc, wavelength_m))
     return gam
+
+
+def _coherent_pair(materials, mat_ids, cos_inc, wavelength_m):
+    """(Gamma_TE, Gamma_TM) of each reflection, roughness included (:func:`_coherent`)."""
+    return (_coherent(materials, mat_ids, cos_inc, "te", wavelength_m),
+            _coherent(materials, mat_ids, cos_inc, "tm", wavelength_m))
+
+
+def _copolar(materials, mat_ids, cos_inc, settings, wavelength_m, h, rot, u, n):
+    """A reflection's coefficient beside a diffuse scatterer: the scalar model's ("te", "tm"; ``h`` None) or
+    that of the antenna's field (h_x, h_y) sent along u (:mod:`radar.propagation.polarization`)."""
+    from radar.propagation.polarization import copolar_coefficient, field_towards
+
+    if h is None:
+        return _coherent(materials, mat_ids, cos_inc, settings.polarization, wavelength_m)
+    te, tm = _coherent_pair(materials, mat_ids, cos_inc, wavelength_m)
+    return copolar_coefficient(field_towards(h, u, rot), u, n, te, tm)
 
 
 def _rms_heights(materials, mat_ids):

@@ -31,8 +31,12 @@ class PropagationSettings:
         The beam's support ends where the two-way pattern falls below this fraction of its peak.
     max_reflectors : int
         Largest number of reflector planes for multipath (ranked by the direct power their scatterers return).
-    polarization : {"te", "tm"}
-        Which Fresnel coefficient the specular reflections use.
+    polarization : {"linear", "circular", "te", "tm"}
+        The antenna's polarization, traced through the coherent reflections
+        (:mod:`radar.propagation.polarization`): linear at ``polarization_angle_rad``, or circular; "te" and
+        "tm" give every reflection that one Fresnel coefficient whatever its geometry.
+    polarization_angle_rad : float
+        A linear antenna's E-field direction in the radar frame's x-y plane, from +x towards +y.
     los_range_m : float
         A direct path counts as LOS when it comes from the object directly below the transmitter and is
         at most this much longer (one-way) than the vertical distance to it.
@@ -45,7 +49,8 @@ class PropagationSettings:
     uniform_fraction: float = 0.1
     support_level: float = 1e-6
     max_reflectors: int = 8
-    polarization: str = "te"
+    polarization: str = "linear"
+    polarization_angle_rad: float = 0.0
     los_range_m: float = 0.75
     base_cell_m: float = 1.0
 
@@ -58,7 +63,9 @@ class PropagationSettings:
             raise ConfigError(f"uniform_fraction: must lie in [0, 1), got {self.uniform_fraction!r}")
         if not 0.0 < self.support_level < 1.0:
             raise ConfigError(f"support_level: must lie in (0, 1), got {self.support_level!r}")
-        if self.polarization not in ("te", "tm"):
-            raise ConfigError(f"polarization: must be 'te' or 'tm', got {self.polarization!r}")
+        if self.polarization not in ("linear", "circular", "te", "tm"):
+            raise ConfigError(f"polarization: must be 'linear', 'circular', 'te' or 'tm', got {self.polarization!r}")
+        if not np.isfinite(self.polarization_angle_rad):
+            raise ConfigError(f"polarization_angle_rad: must be finite, got {self.polarization_angle_rad!r}")
         if not self.los_range_m >= 0 or not self.base_cell_m > 0 or self.max_reflectors < 0:
             raise ConfigError("los_range_m/base_cell_m/max_reflectors: need >= 0, > 0, >= 0")

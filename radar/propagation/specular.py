@@ -20,7 +20,8 @@ from radar.numeric import cis
 from radar.propagation._parts import _empty_parts
 from radar.propagation._vec import _dot, _unit
 from radar.propagation.frontend import FOUR_PI_SQUARED, SceneRadar, _gain, _rx_gain
-from radar.propagation.materials import RadioMaterial, _class_of, _coherent
+from radar.propagation.materials import RadioMaterial, _class_of, _coherent, _coherent_pair
+from radar.propagation.polarization import antenna_field, field_towards, reflect_field
 from radar.propagation.reflectors import _on_plane, _Reflectors
 from radar.propagation.settings import PropagationSettings
 
@@ -59,7 +60,14 @@ def specular_paths(scene, materials: Mapping[int, RadioMaterial], radar: SceneRa
         good[good] = ~np.asarray(scene.occluded(np.broadcast_to(tx, (good.sum(), 3)).copy(), q[good]))
     u_tq, r_tq = _unit(q - tx[None, :])
     cos_inc = np.abs(_dot(n, u_tq))
-    gam = _coherent(materials, refl.material[jj], cos_inc, settings.polarization, lam)
+    h = antenna_field(settings.polarization, settings.polarization_angle_rad)
+    if h is None:
+        gam = _coherent(materials, refl.material[jj], cos_inc, settings.polarization, lam)
+    else:  # the antenna's field through the reflection, received by the element's own: h_rx . E
+        te, tm = _coherent_pair(materials, refl.material[jj], cos_inc, lam)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            e_r, _ = reflect_field(field_towards(h, u_tq, rot), u_tq, n, te, tm)
+            gam = np.where(good, np.sum(field_towards(h, u_eq, rot) * e_r, axis=1), 0.0)
     length = r_tq + r_eq
     power = (front.tx_power_w * _gain(front.tx_pattern, u_tq, rot) * _rx_gain(front, ee, u_eq, rot) * lam**2
              * np.abs(gam) ** 2 / (FOUR_PI_SQUARED * length**2 * loss))
@@ -137,16 +145,24 @@ def double_specular(scene, materials: Mapping[int, RadioMaterial], radar: SceneR
     u_t1, _ = _unit(q1[idx] - tx[None, :])
     u_e2, _ = _unit(q2[idx] - e[idx])
     length = np.linalg.norm(e_ba[idx] - tx[None, :], axis=1)
-    gam_a = _coherent(materials, refl.material[ja[idx]], np.abs(_dot(na[idx], u_t1)), settings.polarization, lam)
-    gam_b = _coherent(materials, refl.material[jb[idx]], np.abs(_dot(nb[idx], u_e2)), settings.polarization, lam)
+    cos_a, cos_b = np.abs(_dot(na[idx], u_t1)), np.abs(_dot(nb[idx], u_e2))
+    h = antenna_field(settings.polarization, settings.polarization_angle_rad)
+    if h is None:
+        coef = (_coherent(materials, refl.material[ja[idx]], cos_a, settings.polarization, lam)
+                * _coherent(materials, refl.material[jb[idx]], cos_b, settings.polarization, lam))
+    else:  # the antenna's field through both reflections, received by the element's own: h_rx . E
+        e1, u_r = reflect_field(field_towards(h, u_t1, rot), u_t1, na[idx], *_coherent_pair(
+            materials, refl.material[ja[idx]], cos_a, lam))
+        e2, _ = reflect_field(e1, u_r, nb[idx], *_coherent_pair(materials, refl.material[jb[idx]], cos_b, lam))
+        coef = np.sum(field_towards(h, u_e2, rot) * e2, axis=1)
     power = (front.tx_power_w * _gain(front.tx_pattern, u_t1, rot) * _rx_gain(front, ee[idx], u_e2, rot) * lam**2
-             * np.abs(gam_a * gam_b) ** 2 / (FOUR_PI_SQUARED * length**2 * loss))
+             * np.abs(coef) ** 2 / (FOUR_PI_SQUARED * length**2 * loss))
     v_img = _mirror_vec(_mirror_vec(v_rx[ee[idx]], nb[idx]), na[idx])
     u_l, _ = _unit(e_ba[idx] - tx[None, :])
     rate = (-_dot(u_l, v_tx[None, :]) + _dot(u_l, v_img)) / c
     live = power > 0
     return dict(element=ee[idx][live], delay_s=(length / c)[live], delay_rate=rate[live],
-                amplitude=(np.sqrt(power) * cis(np.angle(gam_a * gam_b)))[live], direction=(u_e2 @ rot)[live],
+                amplitude=(np.sqrt(power) * cis(np.angle(coef)))[live], direction=(u_e2 @ rot)[live],
                 bounces=np.full(int(live.sum()), 2, np.int64),
                 target_class=_class_of(materials, refl.material[jb[idx]][live]),
                 object_id=refl.object[jb[idx]][live], point=q2[idx][live], is_los=np.zeros(int(live.sum()), bool))
