@@ -182,7 +182,8 @@ class RayStage:
         fm = mode.fmcw
         r_radar = body_to_scene(state.roll_rad, state.pitch_rad, state.yaw_rad) @ s.r_mount
         cg = np.asarray(state.position_enu_m, float)
-        pose = Pose(cg, r_radar, np.asarray(state.velocity_enu_m_s, float), s.r_mount.T @ state.body_rates_rad_s)
+        pose = Pose(cg, r_radar, np.asarray(state.velocity_enu_m_s, float), s.r_mount.T @ state.body_rates_rad_s,
+                    float(state.time_s))
         paths = propagate(s.caster, mode.materials, mode.front, pose, self.scene_seed, s.settings)
         # echoes from beyond the radar's design range land in the blanked start of the next ramp: not sampled
         far = total_delays_s(fm, paths) > fm.blanking_s

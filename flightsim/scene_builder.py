@@ -101,7 +101,9 @@ def build_scene(cfg: ScenarioConfig, rng: np.random.Generator, base_dir: Path):
     mats = {}
     for name, m in t.materials.items():
         changes = {k: v for k, v in (("backscatter", m.backscatter), ("near_nadir", m.near_nadir),
-                                     ("target_class", m.target_class), ("rms_height_m", m.rms_height_m))
+                                     ("target_class", m.target_class), ("rms_height_m", m.rms_height_m),
+                                     ("texture_shape", m.texture_shape), ("texture_cell_m", m.texture_cell_m),
+                                     ("correlation_time_s", m.correlation_time_s))
                    if v is not None}
         mats[name] = material(m.base).with_(name=name, **changes)
     ctx = LayerContext(rng, base_dir)

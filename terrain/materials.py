@@ -56,6 +56,12 @@ class Material:
     rms_height_m : float
         RMS height of the surface's roughness, m (0: smooth); the radar side puts the Ament factor of it on
         the material's coherent reflections.
+    texture_shape : float, optional
+        Shape nu of a K-distributed clutter texture (vegetation), over patches of ``texture_cell_m``.
+    texture_cell_m : float
+        Side of the texture's patches, m.
+    correlation_time_s : float, optional
+        Correlation time of the speckle of a moving surface (wind-blown vegetation, water), s.
     """
 
     name: str
@@ -65,6 +71,9 @@ class Material:
     near_nadir: str = "sigma0"
     target_class: str = "ground"
     rms_height_m: float = 0.0
+    texture_shape: float | None = None
+    texture_cell_m: float = 10.0
+    correlation_time_s: float | None = None
 
     def __post_init__(self) -> None:
         if not self.name:
@@ -80,6 +89,12 @@ class Material:
         h = self.rms_height_m
         if isinstance(h, bool) or not isinstance(h, int | float) or not np.isfinite(h) or h < 0:
             raise TerrainError(f"material.rms_height_m: {self.name}: must be a finite number >= 0, got {h!r}")
+        for key in ("texture_shape", "texture_cell_m", "correlation_time_s"):
+            v = getattr(self, key)
+            if v is None and key != "texture_cell_m":
+                continue
+            if isinstance(v, bool) or not isinstance(v, int | float) or not np.isfinite(v) or v <= 0:
+                raise TerrainError(f"material.{key}: {self.name}: must be a finite number > 0, got {v!r}")
         bs = dict(self.backscatter)
         if "model" not in bs or not isinstance(bs["model"], str):
             raise TerrainError(f"material.backscatter: {self.name}: needs a 'model' name")

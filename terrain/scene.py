@@ -103,9 +103,12 @@ class Scene:
 
     def material_specs(self) -> dict[int, dict]:
         """Plain data per material id (name, ITU (a, b, c, d), backscatter model by name, near-nadir carrier,
-        target class, RMS height): what the radar side turns into its radio materials without importing terrain."""
+        target class, roughness, texture, correlation time): what the radar side turns into its radio materials
+        without importing terrain."""
         return {i: {"name": m.name, "itu_abcd": m.itu_abcd, "backscatter": dict(m.backscatter),
-                    "near_nadir": m.near_nadir, "target_class": m.target_class, "rms_height_m": m.rms_height_m}
+                    "near_nadir": m.near_nadir, "target_class": m.target_class, "rms_height_m": m.rms_height_m,
+                    "texture_shape": m.texture_shape, "texture_cell_m": m.texture_cell_m,
+                    "correlation_time_s": m.correlation_time_s}
                 for i, m in enumerate(self.materials)}
 
     def object_id(self, name: str) -> int:

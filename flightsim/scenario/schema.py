@@ -313,6 +313,11 @@ class MaterialConfig(Model):
     target_class: str | None = None
     rms_height_m: float | None = Field(None, ge=0, description="RMS roughness height, m: the Ament factor "
                                        "exp(-(2 k sigma_h cos theta)^2) on the coherent (specular) reflections")
+    texture_shape: float | None = Field(None, gt=0, description="K-distributed clutter texture: the Gamma shape "
+                                        "nu of the power over patches of texture_cell_m (vegetation)")
+    texture_cell_m: float | None = Field(None, gt=0, description="side of the texture's patches, m (default 10)")
+    correlation_time_s: float | None = Field(None, gt=0, description="speckle correlation time of a moving "
+                                             "surface (wind-blown vegetation, water), s")
 
 
 class TerrainConfig(Model):

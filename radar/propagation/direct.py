@@ -23,12 +23,12 @@ from typing import NamedTuple
 import numpy as np
 
 from radar.constants import SPEED_OF_LIGHT_M_S
-from radar.numeric import cis
 from radar.propagation._vec import _dot, _rows, _unit
 from radar.propagation.frontend import FOUR_PI_CUBED, SceneRadar, _gain, _rx_gain
 from radar.propagation.materials import RadioMaterial, _class_of, _sigma0
 from radar.propagation.scatterers import Scatterers, _hits_object
 from radar.propagation.settings import PropagationSettings
+from radar.propagation.texture import scatterer_phasors
 
 
 def los_reference(scene, tx: np.ndarray) -> tuple[int, float]:
@@ -62,9 +62,11 @@ class DirectPaths(NamedTuple):
 
 
 def direct_paths(scene, materials: Mapping[int, RadioMaterial], radar: SceneRadar, sc: Scatterers,
-                 settings: PropagationSettings, below: tuple[int, float]) -> DirectPaths:
+                 settings: PropagationSettings, below: tuple[int, float], seed: int = 0,
+                 time_s: float = 0.0) -> DirectPaths:
     """Every scatterer against every element: the visible pairs' paths (module docstring). ``scene``: the
-    ray protocol (occlusion rays); ``below``: :func:`los_reference`."""
+    ray protocol (occlusion rays); ``below``: :func:`los_reference`; ``seed`` and ``time_s``: the scene seed
+    and the frame's time, for the materials' texture and decorrelation (:mod:`radar.propagation.texture`)."""
     front, tx, rx, v_tx, v_rx, rot, lam, loss = radar
     below_obj, below_h = below
     c = SPEED_OF_LIGHT_M_S
@@ -106,7 +108,7 @@ def direct_paths(scene, materials: Mapping[int, RadioMaterial], radar: SceneRada
     rate = (-vt_vtx[s_idx] - vr_vrx[e_idx * m + s_idx]) / c
     cls = _class_of(materials, sc.material)
     obj_k = sc.object[s_idx]
-    phasor = cis(sc.phase_rad)  # each scatterer's e^{j phase}, shared by all its paths
+    phasor = scatterer_phasors(materials, sc, seed, time_s)  # each scatterer's, shared by all its paths
     paths = dict(element=e_idx, delay_s=(rt_k + rr) / c, delay_rate=rate,
                  amplitude=np.sqrt(power) * phasor[s_idx], direction=vr @ rot,
                  bounces=np.ones(len(s_idx), np.int64), target_class=cls[s_idx], object_id=obj_k,

@@ -94,12 +94,15 @@ class Pose:
         Rotation taking body-frame (FRD) vectors to the scene frame; default level, heading north.
     velocity_m_s : (3,) float, m/s, scene frame
     angular_rate_rad_s : (3,) float, rad/s, body frame
+    time_s : float
+        The frame's time, s: what decorrelating materials' speckle depends on (:mod:`radar.propagation.texture`).
     """
 
     position_m: np.ndarray
     body_to_scene: np.ndarray = field(default_factory=lambda: NED_TO_ENU.copy())
     velocity_m_s: np.ndarray = field(default_factory=lambda: np.zeros(3))
     angular_rate_rad_s: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    time_s: float = 0.0
 
     def __post_init__(self) -> None:
         p = np.asarray(self.position_m, dtype=float).reshape(-1)
@@ -108,7 +111,7 @@ class Pose:
         w = np.asarray(self.angular_rate_rad_s, dtype=float).reshape(-1)
         if p.shape != (3,) or v.shape != (3,) or w.shape != (3,) or r.shape != (3, 3):
             raise ConfigError("pose: position, velocity, angular rate need 3 values, rotation 3 x 3")
-        if not all(np.all(np.isfinite(a)) for a in (p, r, v, w)):
+        if not all(np.all(np.isfinite(a)) for a in (p, r, v, w)) or not math.isfinite(self.time_s):
             raise ConfigError("pose: non-finite values")
         if not np.allclose(r @ r.T, np.eye(3), atol=1e-9) or np.linalg.det(r) < 0:
             raise ConfigError("pose.body_to_scene: not a proper rotation")

@@ -60,6 +60,14 @@ class RadioMaterial:
         RMS height of the surface's roughness, m: the coherent (specular) reflections carry the Ament
         (Rayleigh) factor exp(-(2 k sigma_h cos theta)^2) on their power (:func:`roughness_power_factor`).
         0 is a smooth surface.
+    texture_shape : float, optional
+        Shape nu of a K-distributed clutter texture (vegetation): the power of the scatterers in each cube of
+        ``texture_cell_m`` is multiplied by a Gamma(nu, 1/nu) draw (:mod:`radar.propagation.texture`).
+    texture_cell_m : float
+        Side of the texture's patches, m.
+    correlation_time_s : float, optional
+        Temporal decorrelation of the speckle (wind-blown vegetation, water): field correlation
+        exp(-(dt / T_c)^2) between frames dt apart (:mod:`radar.propagation.texture`).
     """
 
     sigma0: Callable | object
@@ -67,6 +75,9 @@ class RadioMaterial:
     target_class: str = "ground"
     near_nadir: str = "sigma0"
     rms_height_m: float = 0.0
+    texture_shape: float | None = None
+    texture_cell_m: float = 10.0
+    correlation_time_s: float | None = None
 
     def __post_init__(self) -> None:
         fn = self.sigma0.sigma0 if hasattr(self.sigma0, "sigma0") else self.sigma0
@@ -86,6 +97,13 @@ class RadioMaterial:
         if isinstance(h, bool) or not isinstance(h, int | float) or not math.isfinite(h) or h < 0:
             raise ConfigError(f"rms_height_m: must be a finite number >= 0, got {h!r}")
         object.__setattr__(self, "rms_height_m", float(h))
+        for name, optional in (("texture_shape", True), ("texture_cell_m", False), ("correlation_time_s", True)):
+            v = getattr(self, name)
+            if v is None and optional:
+                continue
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
+                raise ConfigError(f"{name}: must be a finite number > 0, got {v!r}")
+            object.__setattr__(self, name, float(v))
 
     @classmethod
     def from_spec(cls, spec: Mapping, frequency_hz: float) -> RadioMaterial:
@@ -110,7 +128,8 @@ class RadioMaterial:
         f_ghz = frequency_hz / 1e9
         eps = complex_permittivity(a * f_ghz**b, c * f_ghz**d, frequency_hz)
         return cls(sigma0_model(name, **bs), eps, spec.get("target_class", "ground"), spec.get("near_nadir", "sigma0"),
-                   spec.get("rms_height_m", 0.0))
+                   spec.get("rms_height_m", 0.0), spec.get("texture_shape"), spec.get("texture_cell_m", 10.0),
+                   spec.get("correlation_time_s"))
 
     def sigma0_of(self, theta_rad: np.ndarray) -> np.ndarray:
         fn = self.sigma0.sigma0 if hasattr(self.sigma0, "sigma0") else self.sigma0

@@ -54,7 +54,7 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
     sc = scatterers_of_hits(scene, hits, radar.tx, dirs, beam.solid_angle_sr, int(seed), settings.base_cell_m)
     _check_materials(materials, sc.material)
     below = los_reference(scene, radar.tx)
-    direct = direct_paths(scene, materials, radar, sc, settings, below)
+    direct = direct_paths(scene, materials, radar, sc, settings, below, int(seed), pose.time_s)
     parts = [direct.paths]
     refl = reflector_planes(materials, sc, direct, settings)
     spec = specular_planes(materials, refl)
