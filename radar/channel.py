@@ -14,13 +14,13 @@
   it) and a power at the receiver input. The Mars bench's spur sits near 4 kHz with S = 4e11 Hz/s
   (B 200 MHz, f_m 1 kHz): tau = 10 ns, R_eq = 1.5 m (Mars paper, Fig. 16a).
 - **High-pass filter**: an analog Butterworth high-pass of ``highpass_order`` at ``highpass_hz`` (the
-  Mars bench's 15 kHz), |H(f)|^2 = 1 / (1 + (f_hp/f)^(2n)). Transient handling: the filter is applied in
-  steady state. Each path is a tone within a ramp, so it is multiplied by H at its beat frequency
-  (``beat_signal(..., if_response=H)``): no start-up transient at all. The price is the transient a real
-  filter shows after each ramp turnaround, which lasts a few 1/(2 pi f_hp) (about 10-40 us at 15 kHz)
-  and is not modelled. The noise is filtered in the frequency domain over each ramp's samples
-  (FFT, multiply by H at the bin frequencies, inverse FFT): for white Gaussian noise this circular
-  filtering gives exactly a stationary Gaussian process with the PSD |H|^2 N0, again with no transient.
+  Mars bench's 15 kHz), |H(f)|^2 = 1 / (1 + (f_hp/f)^(2n)). Each path is a tone within a ramp, multiplied
+  by H at its beat (``beat_signal(..., if_response=H)``): the steady state; the ringing after each ramp's
+  turnaround, which lasts a few 1/(2 pi f_hp) (10-20 % of the bench's 0.5 ms ramp), is added from the
+  filter's poles (:mod:`radar.transient`), and the processing blanks the ramp's first ``blanking_s``. The
+  noise is stationary and is filtered in the frequency domain over each ramp's samples (FFT, multiply by H
+  at the bin frequencies, inverse FFT): for white Gaussian noise this circular filtering gives exactly a
+  stationary Gaussian process with the PSD |H|^2 N0.
 - **ADC**: optional ``params.adc_bits`` uniform mid-rise quantizer over +-full scale (I and Q separately),
   clipping beyond. ``adc_full_scale`` None means an ideal automatic gain control: full scale =
   ``agc_crest_factor`` times the RMS of the element's frame.
@@ -46,6 +46,7 @@ from radar.errors import ConfigError, check_number
 from radar.noise import noise_power_w, system_temperature_k
 from radar.paths import PathSet, target_class_index
 from radar.synthesis import beat_signal
+from radar.transient import highpass_transient
 from radar.waveform import FMCWParams
 
 #: The fast synthesis's RMS error per sample as a fraction of the thermal noise's RMS per real channel.
@@ -272,6 +273,9 @@ def receive(params: FMCWParams, paths: PathSet, receiver: ReceiverParams, rng: n
     max_error = SYNTHESIS_NOISE_FRACTION * math.sqrt(noise_variance_w(params, receiver) / 2.0)
     x = beat_signal(params, scene, n_ramps=n_ramps, first_ramp=first_ramp, t0_s=t0_s, method=method,
                     max_error=max_error if max_error > 0 else None, if_response=h)
+    if h is not None:  # the filter rings after each turnaround (radar.transient)
+        x = x + highpass_transient(params, scene, receiver.highpass_order, receiver.highpass_hz, n_ramps=n_ramps,
+                                   first_ramp=first_ramp)
     noise = thermal_noise(params, receiver, rng, x.shape)
     if h is not None:
         noise = filter_stationary_noise(noise, params.sample_rate_hz, h)
