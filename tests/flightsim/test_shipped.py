@@ -190,12 +190,13 @@ def _check_false_estimates(t: dict, summary: dict) -> dict:
 
 def test_cruise_counts_false_estimates_at_sigma0_minus_20_db(tmp_path):
     """A short cruise at sigma0 -20 dB: summary.json's false_estimates agrees with the telemetry; the
-    per-sample SNR at 1.5 km is about 23 dB, 35 dB above the closed form's 1e-4 crossing (about -12 dB),
-    so no false estimate and a closed-form probability at the quadrature's floor (about 1e-14)."""
+    per-sample SNR at 1.5 km is about 20 dB (noise k T_sys f_s), 32 dB above the closed form's 1e-4 crossing
+    (about -12 dB), so no false estimate and a closed-form probability at the quadrature's floor (about
+    1e-14)."""
     t, summary = _run(CRUISE, tmp_path, ["simulation.duration_s=10.0", SIGMA0_M20, "output.rerun=false"])
     fe = _check_false_estimates(t, summary)
     assert fe["frames"] == 11 and fe["count"] == 0
-    assert 20.0 < fe["snr_db_min"] < 26.0  # sigma0 -20 dB; the shipped mars_estimate gives 13 dB more
+    assert 17.0 < fe["snr_db_min"] < 23.0  # sigma0 -20 dB; the shipped mars_estimate gives 13 dB more
     assert fe["closed_form_probability"] < 1e-10
 
 
@@ -204,7 +205,7 @@ def test_cruise_30_minutes_at_sigma0_minus_20_db_false_estimates(tmp_path):
     """The paper's 30-minute cruise at 1 Hz over craters at sigma0 -20 dB (8.5 GB, 9 minutes here): 1800
     measurements, none false (|agl_single_m - nearest_in_beam_m| at most 30.5 m against the 50 m
     tolerance). 1800 frames alone bound the rate below 1.7e-3 (95 %, none seen); the closed form at the
-    run's lowest per-sample SNR (22.9 dB) is what sits under the paper's 1e-4."""
+    run's lowest per-sample SNR (19.9 dB) is what sits under the paper's 1e-4."""
     t, summary = _run(CRUISE, tmp_path, CRUISE_30_MIN)
     assert summary["end_reason"] == "duration"
     fe = _check_false_estimates(t, summary)
