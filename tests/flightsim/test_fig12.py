@@ -361,7 +361,9 @@ def return_windows(sim: Simulation, tx: np.ndarray) -> list[tuple[str, float, fl
 
 @pytest.fixture(scope="module")
 def sim():
-    return Simulation(load_scenario(SCENARIO))
+    # the quadrature takes one Fresnel coefficient per reflection: the scalar TE model (the shipped linear
+    # antenna's field through each reflection is checked against closed forms in tests/radar/test_coherent.py)
+    return Simulation(load_scenario(SCENARIO, ["radar.polarization=te"]))
 
 
 @pytest.fixture(scope="module")

@@ -39,9 +39,10 @@ def _relative_bias(d: dict) -> float:
     return float(np.mean((d["agl"][ok] - d["h"][ok]) / d["h"][ok]))
 
 
-@pytest.mark.parametrize("slope_deg, measured", [(30.0, 0.0067), (15.0, 0.0044)])
+@pytest.mark.parametrize("slope_deg, measured", [(30.0, 0.0062), (15.0, 0.0044)])
 def test_descent_over_a_sloping_plane_reads_the_vertical_within_1_percent(slope_deg, measured):
-    """Measured on this run: +0.67 % at 30 deg (+0.86 % of the mean height), +0.44 % at 15 deg (+0.43 %); over
+    """Measured on this run: +0.62 % at 30 deg (+0.67 % before the real IF's noise bandwidth became f_s and
+    Muhleman's constants the published ones; then +0.86 % of the mean height), +0.44 % at 15 deg (+0.43 %); over
     five seeds -0.75 to +0.91 % at 30 deg (mean +0.10 %) and -0.58 to +0.44 % at 15 deg (mean +0.03 %): the
     plane fits of one scene err together by up to about 1.5 deg, 1.8 % of the height at 30 deg, and over level
     ground the estimate reads +0.39 %. The range the beam measured is the foot's, h cos
