@@ -423,6 +423,13 @@ class MaterialConfig(Model):
     backscatter: dict[str, float | str] | None = Field(None, description='e.g. {model = "constant", sigma0_db = -10}')
     near_nadir: Literal["sigma0", "specular"] | None = None
     target_class: str | None = None
+    rms_height_m: float | None = Field(None, ge=0, description="RMS roughness height, m: the Ament factor "
+                                       "exp(-(2 k sigma_h cos theta)^2) on the coherent (specular) reflections")
+    texture_shape: float | None = Field(None, gt=0, description="K-distributed clutter texture: the Gamma shape "
+                                        "nu of the power over patches of texture_cell_m (vegetation)")
+    texture_cell_m: float | None = Field(None, gt=0, description="side of the texture's patches, m (default 10)")
+    correlation_time_s: float | None = Field(None, gt=0, description="speckle correlation time of a moving "
+                                             "surface (wind-blown vegetation, water), s")
 
 
 class TerrainConfig(Model):
@@ -471,6 +478,11 @@ class ScenarioRadarConfig(RadarConfig):
     frame_rate_hz: float = Field(10.0, gt=0, le=1000)
     ramps_per_frame: int = Field(2, ge=1, le=64, description="ramps synthesised per frame (a triangle is 2)")
     coupling_power_dbm: float | None = Field(None, ge=-200, le=90, description="transmitter-to-receiver leakage")
+    polarization: Literal["linear", "circular", "te", "tm"] = Field(
+        "linear", description="the antenna's polarization through the specular reflections (radar.propagation."
+        "polarization); te/tm: that Fresnel coefficient for every reflection")
+    polarization_angle_deg: float = Field(0.0, ge=-180.0, le=180.0, description="linear: the E field's direction "
+                                          "in the radar frame, from +x (forward) towards +y")
 
 
 # ----------------------------------------------------------------------------------------- processing
