@@ -89,7 +89,10 @@ class EstimateBus:
     height held; ``coast_s`` after the last good word became readable (or before the first) the reading is
     ``safe``. The vertical speed is the latest word's only (NaN while that word is invalid): a rate held across a
     gap is not a measurement (flown, it wound up a quad's vertical-speed loop and bounced it 0.9 m back up when
-    the single antenna went blind 0.36 m above the ground). The barometer: a reading at every FDM step (its own
+    the single antenna went blind 0.36 m above the ground). A tracker's word carries its own rate, which the
+    flight control runs at every step between words: the height read is the word's plus its rate times the time
+    since the word's frame (a 10 Hz word held 0.1 s at 2.5 m/s is 0.25 m stale, and flown held it flared 0.3 s
+    late and touched down at twice the truth's rate). The barometer: a reading at every FDM step (its own
     rate and noise), never invalid. Either way the scene altitude is ``site_ground_m`` plus the height."""
 
     def __init__(self, sources, latency_s: float, coast_s: float, antenna_offset_body_m, site_ground_m: float,
@@ -100,7 +103,9 @@ class EstimateBus:
         self.barometer = barometer
         self._radar = {src: RADAR_SOURCES[src] for src in sources if src in RADAR_SOURCES}
         self._pending = {src: deque() for src in self._radar}
-        self._held = {src: (math.nan, math.nan, -math.inf) for src in self._radar}  # height, vz, time readable
+        # height, vz, time readable, its frame's time
+        self._held = {src: (math.nan, math.nan, -math.inf, -math.inf) for src in self._radar}
+        self._extrapolate = {src: src.endswith("_track") for src in self._radar}
 
     @property
     def reads_radar(self) -> bool:
@@ -114,7 +119,8 @@ class EstimateBus:
         for src, (agl_col, agl_flag, vz_col, vz_flag) in self._radar.items():
             agl, vz = float(row[agl_col]), float(row[vz_col])
             good = math.isfinite(agl) and bool(row[agl_flag])
-            self._pending[src].append((t, agl + depth if good else math.nan, vz if row[vz_flag] else math.nan))
+            self._pending[src].append((t, agl + depth if good else math.nan, vz if row[vz_flag] else math.nan,
+                                       float(frame_time_s)))
 
     def read(self, seg, s) -> HeightReading:
         """The reading of segment ``seg``'s altitude source at state ``s``."""
@@ -122,14 +128,16 @@ class EstimateBus:
         if src == "baro":
             h = self.barometer.height_m(float(s.time_s), float(s.pressure_pa), seg.baro_bias_m)
             return HeightReading(h, self.site_ground_m + h, math.nan, not math.isfinite(h))
-        height, vz, t_good = self._held[src]
+        height, vz, t_good, t_frame = self._held[src]
         pending = self._pending[src]
         while pending and pending[0][0] <= s.time_s + 1e-9:
-            t, h, v = pending.popleft()
+            t, h, v, tf = pending.popleft()
             if math.isfinite(h):
-                height, t_good = h, t
+                height, t_good, t_frame = h, t, tf
             vz = v if math.isfinite(h) else math.nan  # a speed is not held: see the class docstring
-        self._held[src] = (height, vz, t_good)
+        self._held[src] = (height, vz, t_good, t_frame)
+        if self._extrapolate[src] and math.isfinite(vz):
+            height = height + vz * (float(s.time_s) - t_frame)
         return HeightReading(height, self.site_ground_m + height, vz, s.time_s - t_good > self.coast_s)
 
 

@@ -135,6 +135,25 @@ def test_the_bus_holds_each_word_from_the_frame_time_plus_latency_and_coasts_to_
     assert not bus.read(seg, S(1.42)).safe and bus.read(seg, S(1.43)).safe  # 1 s after 0.42 s
 
 
+def test_a_trackers_word_is_run_on_with_its_own_rate_between_words():
+    """A track's word (height and rate) is propagated by the flight control at every step: 0.08 s after the word
+    of a frame at 0.1 s, sinking at 2.5 m/s, the height read is 0.2 m below the word's (0.25 m at the next
+    frame's time, the staleness a held word had); the raw single antenna's word is held as it came."""
+    class S:
+        def __init__(self, t):
+            self.time_s, self.pressure_pa = t, math.nan
+
+    seg = VerticalDescent(1.0, altitude_source="array_track")
+    bus = EstimateBus(["array_track", "single"], 0.02, 1.0, (0.0, 0.0, 0.0), site_ground_m=0.0)
+    row = {"agl_array_track_m": 5.0, "vz_array_track_mps": -2.5, "array_track_valid": True,
+           "agl_slant_corrected_m": 5.0, "agl_single_valid": True, "vz_single_mps": -2.5, "vz_single_valid": True}
+    bus.hand_over(0.1, row, (0.0, 0.0, 0.0))
+    assert bus.read(seg, S(0.12)).height_m == pytest.approx(5.0 - 2.5 * 0.02, rel=1e-12, abs=0)
+    assert bus.read(seg, S(0.18)).height_m == pytest.approx(5.0 - 2.5 * 0.08, rel=1e-12, abs=0)
+    single = VerticalDescent(1.0, altitude_source="single")
+    assert bus.read(single, S(0.18)).height_m == 5.0
+
+
 def test_barometer_inverts_the_standard_atmosphere_and_reads_jsbsim_to_the_millimetre():
     for planet, h in (("earth", np.array([-100.0, 0.0, 500.0, 3000.0])), ("mars", np.array([-2000.0, 0.0, 3000.0]))):
         np.testing.assert_allclose(pressure_altitude_m(planet, standard_pressure_pa(planet, h)), h, atol=1e-6)
