@@ -5,6 +5,7 @@ one-line errors for bad sources."""
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 
@@ -367,5 +368,11 @@ def test_urban_street_over_20_seeds(seed):
                                 f"simulation.seed={seed}"])
     assert all(r["agl_true_m"] > 36.0 for r in rows if r["sim_time_s"] >= 11.0)
     truth, _ = _urban("truth", [*URBAN_DESCENT, f"simulation.seed={seed}"])
-    shipped, _ = _urban("truth", URBAN_DESCENT)
-    assert landing(truth)["vertical_speed_mps"] == pytest.approx(landing(shipped)["vertical_speed_mps"], abs=0.02)
+    assert landing(truth)["vertical_speed_mps"] == pytest.approx(_shipped_truth_touchdown(), abs=0.02)
+
+
+@functools.cache
+def _shipped_truth_touchdown() -> float:
+    """The street's descent from 45 m on the truth with the shipped seed: its touchdown's vertical speed."""
+    sim, _ = _urban("truth", URBAN_DESCENT)
+    return landing(sim)["vertical_speed_mps"]
