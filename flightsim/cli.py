@@ -6,6 +6,7 @@ import argparse
 import importlib
 import pkgutil
 import sys
+import warnings
 
 import flightsim.commands
 from flightsim.errors import Terminated, UserError
@@ -53,7 +54,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args._run(args) or 0)
+        with warnings.catch_warnings():  # a warning is one line too, restored on return
+            warnings.showwarning = lambda message, *rest, **kw: print(
+                f"flightsim {args.command}: warning: {message}", file=sys.stderr)
+            return int(args._run(args) or 0)
     except _user_error_types() as err:
         message = " ".join(str(err).split())
         print(f"flightsim {args.command}: error: {message}", file=sys.stderr)

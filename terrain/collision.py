@@ -22,6 +22,7 @@ import trimesh
 from terrain.errors import TerrainError
 from terrain.ray_fcl import bvh_object
 from terrain.rays import RayCaster
+from terrain.scene import clean_mesh
 
 #: Distance at or below which a part counts as touching (FCL reports touching spheres as ~1e-300).
 CONTACT_TOLERANCE_M = 1e-9
@@ -58,6 +59,8 @@ class Airframe:
                 raise TerrainError("airframe.box_m: need three positive lengths (or a mesh)")
         elif len(self.mesh.faces) == 0:
             raise TerrainError("airframe.mesh: empty mesh")
+        else:  # FCL crashes on degenerate faces
+            object.__setattr__(self, "mesh", clean_mesh(self.mesh, "airframe.mesh"))
         if not self.gear_radius_m > 0:
             raise TerrainError("airframe.gear_radius_m: must be positive")
 
@@ -116,11 +119,14 @@ class CollisionWorld:
     """FCL objects for a scene (a terrain Scene, or a plain trimesh.Trimesh named "mesh").
 
     The vertical depth of a point under a surface is cast with the scene's own ray caster
-    (``scene.caster``, of its ``ray_backend``); a plain mesh gets an Embree caster of its own.
+    (``scene.caster``, of its ``ray_backend``); a plain mesh gets an Embree caster of its own. FCL sees no
+    degenerate face: a Scene's meshes are cleaned as they are added, a plain mesh here
+    (terrain.scene.clean_mesh).
     """
 
     def __init__(self, scene) -> None:
         if isinstance(scene, trimesh.Trimesh):
+            scene = clean_mesh(scene, "mesh")
             mesh, names, tri_obj = scene, ("mesh",), np.zeros(len(scene.faces), dtype=np.int64)
         else:
             mesh, names, tri_obj = scene.mesh, tuple(o.name for o in scene.objects), scene.triangle_object

@@ -6,6 +6,10 @@ Raster convention: row 0 is the northern edge (as images and GeoTIFFs store it),
 x = origin_x + j * pixel_m, y = origin_y - i * pixel_m. The returned :class:`HeightField` is flipped to
 rows along +y.
 
+Meshes are cleaned of degenerate and duplicate faces (terrain.scene.clean_mesh, with a warning counting
+them), and a binary STL's length is checked against the triangle count in its header before trimesh reads
+it, so a truncated file is named as such.
+
 GeoTIFFs are read with Pillow (single-band 16-bit integer or 32-bit float, uncompressed or with a codec
 Pillow has); the GeoTIFF tags ModelPixelScale (33550) and ModelTiepoint (33922) give the pixel size and
 origin when the caller gives none. Projections are not interpreted: coordinates are taken as metres.
@@ -13,6 +17,7 @@ origin when the caller gives none. Projections are not interpreted: coordinates 
 
 from __future__ import annotations
 
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +25,7 @@ import trimesh
 
 from terrain.errors import TerrainError
 from terrain.generators import MAX_GRID_SAMPLES, HeightField
-from terrain.ray_base import check_mesh
+from terrain.scene import clean_mesh
 
 MESH_SUFFIXES = (".obj", ".stl", ".ply", ".glb", ".gltf", ".off")
 RASTER_SUFFIXES = (".npy", ".png", ".tif", ".tiff")
@@ -36,13 +41,35 @@ def load_mesh(path) -> trimesh.Trimesh:
         raise TerrainError(f"{path}: no such file")
     if path.suffix.lower() not in MESH_SUFFIXES:
         raise TerrainError(f"{path}: unknown mesh format {path.suffix!r}; expected one of {MESH_SUFFIXES}")
+    if path.suffix.lower() == ".stl":
+        _check_stl(path)
     try:
         mesh = trimesh.load(path, force="mesh", process=False)
+    except ImportError:  # trimesh reaching for an optional decoder: the file is not what its suffix says
+        raise TerrainError(f"{path}: cannot read mesh (corrupt, or not a {path.suffix} file)") from None
     except Exception as exc:  # trimesh raises many types for corrupt files
         raise TerrainError(f"{path}: cannot read mesh ({type(exc).__name__}: {exc})") from None
     if not isinstance(mesh, trimesh.Trimesh):
         raise TerrainError(f"{path}: no triangle mesh in the file")
-    return check_mesh(mesh, str(path))
+    return clean_mesh(mesh, str(path))
+
+
+def _check_stl(path: Path) -> None:
+    """A binary STL is an 80-byte header, a uint32 triangle count n and 50 bytes a triangle: a file that does
+    not start with ``solid`` (ASCII STL) must be exactly 84 + 50 n bytes long."""
+    size = path.stat().st_size
+    with open(path, "rb") as f:
+        head = f.read(84)
+    if size >= 84:
+        (n,) = struct.unpack_from("<I", head, 80)
+        if size == 84 + 50 * n:
+            return  # binary, whole (some binary headers start with "solid" too)
+    if head.lstrip()[:5].lower() == b"solid":
+        return  # ASCII: trimesh's parser names what is wrong
+    if size < 84:
+        raise TerrainError(f"{path}: truncated binary STL ({size} bytes, shorter than its 84-byte header)")
+    raise TerrainError(f"{path}: truncated binary STL (its header counts {n} triangles, {84 + 50 * n} bytes; "
+                       f"the file has {size})")
 
 
 def load_heightfield(path, pixel_m: float | None = None, origin=None, z_scale: float = 1.0,

@@ -1,11 +1,16 @@
 """A scene: named meshes, each with a material, concatenated into one triangle mesh with per-triangle
 material and object ids; and the truth queries the scoring needs (height below a point, ``agl_true_m``,
 ``nearest_in_beam_m``).
+
+Every mesh is cleaned as it enters (:func:`clean_mesh`): degenerate faces (two corners on one vertex, or
+three collinear corners) and duplicate faces are removed, with a :class:`MeshCleanedWarning` counting
+them. FCL's distance queries crash the process (SIGSEGV) or report a bogus contact on such faces.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -19,6 +24,58 @@ from terrain.rays import DEFAULT_BACKEND, check_backend, new_caster
 
 #: Upper bound on the triangles of one scene (memory: about 100 bytes per triangle with the BVHs).
 MAX_SCENE_TRIANGLES = 20_000_000
+#: A face is degenerate when twice its area is at most this fraction of its longest edge squared (the sine of
+#: its smallest angle, roughly): three collinear corners in float64, whatever the mesh's scale.
+DEGENERATE_SINE = 1e-12
+
+
+class MeshCleanedWarning(UserWarning):
+    """A mesh had degenerate or duplicate faces, which were removed; the message names the mesh and counts
+    them."""
+
+
+def clean_mesh(mesh: trimesh.Trimesh, name: str) -> trimesh.Trimesh:
+    """``mesh`` without its degenerate and duplicate faces, checked first (:func:`check_mesh`).
+
+    Degenerate: two corners with one vertex index or one position, or three collinear corners (twice the
+    area at most :data:`DEGENERATE_SINE` times the longest edge squared). Duplicate: the same three vertex
+    positions as an earlier face, in either winding; the first is kept. The same mesh comes back when nothing
+    is removed (no copy); otherwise a new one (unprocessed, the vertices untouched) and a
+    :class:`MeshCleanedWarning` naming ``name`` with the counts. A mesh with nothing left is a
+    :class:`TerrainError`.
+    """
+    check_mesh(mesh, name)
+    v = np.asarray(mesh.vertices, dtype=np.float64)
+    f = np.asarray(mesh.faces, dtype=np.int64)
+    a = v[f[:, 0]]
+    e1, e2 = v[f[:, 1]] - a, v[f[:, 2]] - a
+    cross = np.stack([e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1], e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2],
+                      e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]])
+    twice_area_sq = np.einsum("ij,ij->j", cross, cross)
+    e3 = e2 - e1
+    longest_sq = np.maximum(np.maximum(np.einsum("ij,ij->i", e1, e1), np.einsum("ij,ij->i", e2, e2)),
+                            np.einsum("ij,ij->i", e3, e3))
+    # NaN-safe; a zero-length edge gives area 0
+    degenerate = ~(twice_area_sq > (DEGENERATE_SINE * longest_sq) ** 2)
+    # duplicates by position: the vertices at one place share one id, and a face is its sorted ids; a stable
+    # sort keeps the first of equal faces first
+    place = np.ascontiguousarray(v + 0.0).view(np.dtype((np.void, 24))).ravel()  # + 0.0: -0.0 is 0.0
+    _, same = np.unique(place, return_inverse=True)
+    key = np.sort(same.reshape(-1)[f], axis=1)
+    order = np.lexsort(key.T[::-1])
+    ranked = key[order]
+    duplicate = np.zeros(len(f), dtype=bool)
+    duplicate[order[1:]] = np.all(ranked[1:] == ranked[:-1], axis=1)
+    duplicate &= ~degenerate
+    n_deg, n_dup = int(degenerate.sum()), int(duplicate.sum())
+    if n_deg == 0 and n_dup == 0:
+        return mesh
+    keep = ~(degenerate | duplicate)
+    if not keep.any():
+        raise TerrainError(f"{name}: all {len(f)} faces are degenerate ({n_deg}) or duplicates ({n_dup})")
+    warnings.warn(f"{name}: removed {n_deg} degenerate and {n_dup} duplicate faces of {len(f)}",
+                  MeshCleanedWarning, stacklevel=2)
+    return trimesh.Trimesh(v, f[keep], process=False)
 
 
 @dataclass(frozen=True)
@@ -80,7 +137,7 @@ class Scene:
         """Add a mesh under a unique name with a material (a :class:`Material` or a library name)."""
         if any(o.name == name for o in self.objects):
             raise TerrainError(f"scene.objects: duplicate name {name!r}")
-        check_mesh(mesh, f"scene object {name!r}")
+        mesh = clean_mesh(mesh, f"scene object {name!r}")
         mat = material(mat) if isinstance(mat, str) else mat
         known = {m.name: m for m in self.materials}
         if mat.name in known and known[mat.name] != mat:
