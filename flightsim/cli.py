@@ -62,6 +62,10 @@ def main(argv: list[str] | None = None) -> int:
         message = " ".join(str(err).split())
         print(f"flightsim {args.command}: error: {message}", file=sys.stderr)
         return 2
+    except OSError as err:  # the machine's refusal (a full disk, a removed directory): the file and the reason
+        where = f"{err.filename}: " if err.filename else ""
+        print(f"flightsim {args.command}: error: {where}{err.strerror or err}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print(f"flightsim {args.command}: interrupted", file=sys.stderr)
         return 130

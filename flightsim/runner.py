@@ -211,7 +211,8 @@ class Simulation:
         for the run (a second run into it is a one-line error) and a previous run's files in it are replaced
         only now, when this one starts writing. Every sink is closed whatever ends the run: a failure mid-run
         keeps the frames computed so far and writes a summary with end_reason "error" ("interrupted" on
-        Ctrl-C, "terminated" on SIGTERM) before re-raising."""
+        Ctrl-C, "terminated" on SIGTERM) before re-raising; a sink that fails to finish its file (a full disk)
+        sets ``end.error`` and the run ends the same way."""
         from flightsim.rundir import RunDirLock, check_out_dir
 
         with RunDirLock(check_out_dir(out_dir, overwrite)), _sigterm_raises():
@@ -260,8 +261,8 @@ class Simulation:
                 if sink.name == "summary":
                     end.wall_time_s = time.perf_counter() - wall0
                 end.results[sink.name] = sink.close(end)
-        if error is not None:
-            raise error
+        if end.error is not None:  # the run's, or one a sink met closing (a full disk), which it recorded
+            raise end.error
         return end.results["telemetry"], end.results["summary"]
 
     def outputs(self) -> tuple:

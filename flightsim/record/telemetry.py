@@ -1,17 +1,26 @@
 """Telemetry: one row per radar frame, written as frames arrive and compacted to Parquet at the end.
 
-Rows go to an Arrow IPC stream (``telemetry.arrows``) one record batch per frame and are flushed at once,
-so a run that is killed keeps every frame it finished; :meth:`TelemetryWriter.close` (or
-:func:`compact`, for a stream a killed run left behind) rewrites the stream as ``telemetry.parquet`` and
-removes it. Each column carries its unit in the Arrow field metadata (key ``unit``; an integer code
+Rows go to an Arrow IPC stream (``telemetry.arrows``) one record batch per frame and are flushed at once
+(the schema too, as the stream opens), so a run that is killed keeps every frame it finished;
+:meth:`TelemetryWriter.close` (or :func:`compact`, for a stream a killed run left behind) rewrites the stream
+as ``telemetry.parquet`` and removes it. What the disk or the user does to the files is survived:
+
+- a write that fails (a full disk: ENOSPC) raises an OSError naming the stream; every batch written before
+  it stays readable (:func:`read_stream` reads the complete ones of a stream cut anywhere), and ``close``
+  then keeps the stream instead of compacting it (``flightsim recover`` compacts it later);
+- a run directory removed while the run writes is noticed at the next frame (FileNotFoundError naming it),
+  and ``close`` makes the directory again with the stream's bytes, read back through the writer's still
+  open file. Each column carries its unit in the Arrow field metadata (key ``unit``; an integer code
 column such as ``radar_mode`` also the names of its values, key ``labels``), and an invalid estimate is
 NaN, never 0.
 """
 
 from __future__ import annotations
 
+import errno
 import json
 import math
+import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,6 +28,8 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.ipc as ipc
 import pyarrow.parquet as pq
+
+from flightsim.errors import UserError
 
 STREAM_NAME = "telemetry.arrows"
 PARQUET_NAME = "telemetry.parquet"
@@ -93,10 +104,17 @@ class TelemetryWriter:
         self.schema = schema_for(self.columns)
         self._names = [c.name for c in self.columns]
         self._float = {c.name for c in self.columns if pa.types.is_floating(c.type)}
-        self._sink = pa.OSFile(str(self.out_dir / STREAM_NAME), "wb")
+        self.path = self.out_dir / STREAM_NAME
+        self._sink = pa.OSFile(str(self.path), "wb")
         self._writer = ipc.new_stream(self._sink, self.schema)
+        # the schema on disk at once (pyarrow writes it with the first batch: an empty one): a process that
+        # dies before its first frame leaves a stream of 0 rows, not 0 bytes
+        self._writer.write_batch(pa.RecordBatch.from_pylist([], schema=self.schema))
+        self._sink.flush()
         self.rows = 0
         self._closed = False
+        #: the OSError that kept :meth:`close` from compacting the stream (None when it did)
+        self.error: OSError | None = None
 
     def write(self, row: Mapping[str, object]) -> None:
         """Write one frame's row. Missing float columns are NaN; unknown keys are an error."""
@@ -109,18 +127,62 @@ class TelemetryWriter:
             if v is None and c.name in self._float:
                 v = math.nan
             arrays.append(pa.array([v], type=c.type))
-        self._writer.write_batch(pa.RecordBatch.from_arrays(arrays, schema=self.schema))
-        self._sink.flush()
+        batch = pa.RecordBatch.from_arrays(arrays, schema=self.schema)
+        if self.removed():  # before the row: a frame is in every output or in none
+            raise FileNotFoundError(errno.ENOENT, "the run directory was removed during the run; it is made "
+                                    "again with the frames finished before", str(self.out_dir))
+        try:
+            self._writer.write_batch(batch)
+            self._sink.flush()
+        except OSError as err:
+            raise disk_error(err, self.path) from None
         self.rows += 1
 
+    def removed(self) -> bool:
+        """Whether the stream's file is gone from the directory (no link left): its directory was removed."""
+        return os.fstat(self._sink.fileno()).st_nlink == 0
+
     def close(self) -> pa.Table:
-        """Finish the stream and compact it to ``telemetry.parquet``; returns the table."""
+        """Finish the stream and compact it to ``telemetry.parquet``; returns the table (every row written).
+
+        When the directory was removed, it is made again and the stream written back from the open file
+        first. When the disk refuses the stream's end or the Parquet file, the stream is kept as it is
+        (every complete batch readable), :attr:`error` holds the OSError, and the table is read back from
+        it."""
         if self._closed:
-            return pq.read_table(self.out_dir / PARQUET_NAME)
-        self._writer.close()
-        self._sink.close()
+            return read_telemetry(self.out_dir)
         self._closed = True
-        return compact(self.out_dir)
+        try:
+            self._writer.close()
+            self._sink.flush()
+        except OSError as err:  # the end-of-stream marker did not fit: the batches before it are whole
+            self.error = disk_error(err, self.path)
+        removed = self.removed()
+        if removed:
+            self._write_back()
+        self._sink.close()
+        if removed and self.error is not None:
+            return pa.Table.from_batches([], schema=self.schema)
+        if self.error is None:
+            try:
+                return compact(self.out_dir)
+            except OSError as err:
+                self.error = disk_error(err, self.out_dir / PARQUET_NAME)
+        return read_stream(self.path).table
+
+    def _write_back(self) -> None:
+        """Make the removed directory again and copy the stream's bytes into it from the open file (read
+        through /proc/self/fd, Linux: the writer's descriptor is write-only)."""
+        try:
+            fd = os.open(f"/proc/self/fd/{self._sink.fileno()}", os.O_RDONLY)
+        except OSError as err:
+            self.error = OSError(errno.ENOENT, f"the run directory was removed and its telemetry cannot be read "
+                                 f"back ({err.strerror})", str(self.out_dir))
+            return
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        with os.fdopen(fd, "rb") as src, open(self.path, "wb") as out:
+            while chunk := src.read(1 << 20):
+                out.write(chunk)
 
     def __enter__(self) -> TelemetryWriter:
         return self
@@ -129,30 +191,73 @@ class TelemetryWriter:
         self.close()
 
 
-def compact(out_dir: Path) -> pa.Table:
-    """Rewrite ``out_dir/telemetry.arrows`` as ``telemetry.parquet`` (keeping every complete batch of a
-    stream that a killed run left unfinished) and remove the stream."""
-    out_dir = Path(out_dir)
-    stream = out_dir / STREAM_NAME
+def disk_error(err: OSError, path: Path) -> OSError:
+    """``err`` (pyarrow's, whose errno is in its text) as an OSError with its errno, the system's reason and
+    ``path``: ENOSPC reads "No space left on device"."""
+    code = err.errno
+    if code is None:
+        for candidate in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO, errno.EROFS):
+            if f"errno {candidate}]" in str(err).lower():
+                code = candidate
+                break
+    if code is None:
+        return OSError(f"{path}: {err}")
+    return OSError(code, os.strerror(code), str(path))
+
+
+@dataclass(frozen=True)
+class StreamRead:
+    """A telemetry stream read back: the table of its complete batches (None when the file does not even
+    hold a schema: 0 bytes, or cut inside it), and whether the stream ended properly (``complete``: False
+    for a stream a killed run, or a full disk, left unfinished)."""
+
+    table: pa.Table | None
+    complete: bool
+
+
+def read_stream(path: Path) -> StreamRead:
+    """Every complete batch of an Arrow IPC stream, however it was cut short."""
     batches = []
-    with pa.OSFile(str(stream), "rb") as src:
-        reader = ipc.open_stream(src)
-        schema = reader.schema
+    with pa.OSFile(str(path), "rb") as src:
+        try:
+            reader = ipc.open_stream(src)
+        except (pa.ArrowInvalid, OSError):  # nothing, or a schema cut short
+            return StreamRead(None, False)
+        complete = False
         while True:
             try:
                 batches.append(reader.read_next_batch())
             except StopIteration:
+                complete = True
                 break
-            except (pa.ArrowInvalid, OSError):  # a batch cut short by a kill
+            except (pa.ArrowInvalid, OSError):  # a batch cut short by a kill or a full disk
                 break
-    table = pa.Table.from_batches(batches, schema=schema)
-    pq.write_table(table, out_dir / PARQUET_NAME)
+    return StreamRead(pa.Table.from_batches(batches, schema=reader.schema), complete)
+
+
+def compact(out_dir: Path) -> pa.Table:
+    """Rewrite ``out_dir/telemetry.arrows`` as ``telemetry.parquet`` (keeping every complete batch of a
+    stream that a killed run left unfinished) and remove the stream. The Parquet file is written under a
+    temporary name and renamed, so a failure (a full disk) leaves the stream and no partial Parquet file.
+    A stream without even a schema is a :class:`flightsim.errors.UserError`."""
+    out_dir = Path(out_dir)
+    stream = out_dir / STREAM_NAME
+    table = read_stream(stream).table
+    if table is None:
+        raise UserError(f"{stream}: holds no schema (the run ended before it wrote one)")
+    part = out_dir / (PARQUET_NAME + ".part")
+    try:
+        pq.write_table(table, part)
+        part.replace(out_dir / PARQUET_NAME)
+    finally:
+        part.unlink(missing_ok=True)
     stream.unlink()
     return table
 
 
 def read_telemetry(path: Path) -> pa.Table:
-    """Read a run's telemetry: ``telemetry.parquet``, or the stream of a run that did not close."""
+    """Read a run's telemetry: ``telemetry.parquet``, or every complete batch of the stream of a run that did
+    not close (a stream without even a schema is a :class:`flightsim.errors.UserError`)."""
     path = Path(path)
     if path.is_dir():
         if (path / PARQUET_NAME).exists():
@@ -160,8 +265,10 @@ def read_telemetry(path: Path) -> pa.Table:
         path = path / STREAM_NAME
     if path.suffix == ".parquet":
         return pq.read_table(path)
-    with pa.OSFile(str(path), "rb") as src:
-        return ipc.open_stream(src).read_all()
+    table = read_stream(path).table
+    if table is None:
+        raise UserError(f"{path}: holds no schema (the run ended before it wrote one)")
+    return table
 
 
 def units(table: pa.Table) -> dict[str, str]:

@@ -1,13 +1,22 @@
 """The recording sink: the run as a Rerun ``recording.rrd`` (and, on request, a live viewer): the scene once,
 then each frame's pose, rays, hits, obstacles, beam footprint, beat spectrum, DOA image and range-time row,
-and every declared plot (flightsim.record.rerun_log has the entity paths)."""
+and every declared plot (flightsim.record.rerun_log has the entity paths).
+
+Closing survives what the disk and the user did: a recording cut short mid-message (a full disk) is cut back
+to its last complete message, so it reads back (flightsim.record.rrd_file); a recording whose directory was
+removed during the run is written back from the process's still open file (Linux, ``/proc/self/fd``)."""
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import shutil
+from pathlib import Path
 
 import numpy as np
 
+from flightsim.record import rrd_file
 from flightsim.record.rerun_log import FrameLog, RerunRecorder
 from flightsim.sinks.base import RunContext, RunEnd, Sink
 from radar.array import direction_from_azel
@@ -38,6 +47,8 @@ class RerunSink(Sink):
                                  spawn=ctx.options.get("spawn", False), connect_url=ctx.options.get("connect_url"),
                                  series=scalar_series(ctx.outputs))
         self.frames = 0
+        self.path = ctx.out_dir / RRD_NAME
+        self._real = os.path.realpath(self.path)
         self._log_static()
 
     def _log_static(self) -> None:
@@ -64,7 +75,23 @@ class RerunSink(Sink):
     def close(self, end: RunEnd) -> None:
         for t, level, text in end.state.end_events:
             self.rec.log_event(max(self.frames - 1, 0), t, level, text)  # on the last frame: no frame was measured
-        self.rec.close()
+        removed = _open_removed(self._real)  # held open past the recorder's own close
+        try:
+            self.rec.close()
+        except RuntimeError as err:  # the SDK's file writer stopped (a full disk): what it wrote is kept
+            with contextlib.suppress(Exception):
+                self.rec.rec.disconnect()
+            if end.error is None:
+                end.error = OSError(f"{self.path}: the recording's writer stopped ({err})")
+                end.state.end("error")
+        finally:
+            if removed is not None:
+                with os.fdopen(removed, "rb") as src:
+                    self.path.parent.mkdir(parents=True, exist_ok=True)
+                    with open(self.path, "wb") as out:
+                        shutil.copyfileobj(src, out)
+            if self.path.exists():
+                rrd_file.cut_to_complete(self.path)  # a full disk's partial message
 
     def frame_log(self, f) -> FrameLog:
         sim = self.ctx.sim
@@ -121,3 +148,20 @@ class RerunSink(Sink):
                          cube.bin_m)
         power, _ = beam_profiles(sub, sim.setup.array, d)
         return (10 * np.log10(np.maximum(power[:, 0], 1e-30))).reshape(n, 2 * n)
+
+
+def _open_removed(real_path: str) -> int | None:
+    """A new descriptor of this process's open file that was ``real_path`` before it was removed (Linux lists
+    it in /proc/self/fd as "<path> (deleted)"), None when the file is there or none is found."""
+    if os.path.exists(real_path):
+        return None
+    fds = Path("/proc/self/fd")
+    if not fds.is_dir():
+        return None
+    for link in fds.iterdir():
+        try:
+            if os.readlink(link) == f"{real_path} (deleted)":
+                return os.open(link, os.O_RDONLY)
+        except OSError:  # a descriptor closed meanwhile
+            continue
+    return None

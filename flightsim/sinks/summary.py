@@ -1,12 +1,14 @@
 """The summary sink: ``summary.json`` when the run ends (why it ended, the landing, each estimator's RMSE against
 the truth it declares, the ``[expect]`` verdict and its baseline's, the false estimates, provenance), and the resolved
 scenario ``scenario.resolved.toml`` when it starts. It is the last sink: it reads the telemetry the telemetry
-sink closed."""
+sink closed. It holds :data:`RESERVE_BYTES` of the disk from the start of the run (``.summary.reserve``) and
+frees them just before it writes, so a run that fills the disk still gets its summary."""
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -20,18 +22,30 @@ from flightsim.sinks.base import RunContext, RunEnd, Sink
 
 SUMMARY_NAME = "summary.json"
 RESOLVED_NAME = "scenario.resolved.toml"
+RESERVE_NAME = ".summary.reserve"
+#: the disk space the summary holds for itself during a run (a summary is a few kB)
+RESERVE_BYTES = 1 << 18
 
 
 class SummarySink(Sink):
     name = "summary"
-    files = (SUMMARY_NAME, RESOLVED_NAME)
+    files = (SUMMARY_NAME, RESOLVED_NAME, RESERVE_NAME)
 
     def __init__(self, ctx: RunContext):
         super().__init__(ctx)
         (ctx.out_dir / RESOLVED_NAME).write_text(ctx.sim.scenario.to_toml())
+        with open(ctx.out_dir / RESERVE_NAME, "wb") as f:
+            if hasattr(os, "posix_fallocate"):
+                os.posix_fallocate(f.fileno(), 0, RESERVE_BYTES)
+            else:  # pragma: no cover - macOS
+                f.write(bytes(RESERVE_BYTES))
 
     def close(self, end: RunEnd) -> dict:
-        """The summary dict, also written to summary.json."""
+        """The summary dict, also written to summary.json (and the resolved scenario again when the run
+        directory was removed during the run)."""
+        (self.ctx.out_dir / RESERVE_NAME).unlink(missing_ok=True)
+        if not (self.ctx.out_dir / RESOLVED_NAME).exists():
+            (self.ctx.out_dir / RESOLVED_NAME).write_text(self.ctx.sim.scenario.to_toml())
         summary = build_summary(self.ctx, end, end.results["telemetry"])
         (self.ctx.out_dir / SUMMARY_NAME).write_text(json.dumps(summary, indent=2, allow_nan=False,
                                                                 default=_json_default))

@@ -1,5 +1,7 @@
 """The telemetry sink: one row a frame, streamed to ``telemetry.arrows`` and compacted to ``telemetry.parquet``
-when the run ends (flightsim.record.telemetry); units in the field metadata."""
+when the run ends (flightsim.record.telemetry); units in the field metadata. When the disk refuses the
+compaction (or the stream's end), the stream is kept, every complete batch readable, and the run ends with
+end_reason "error" naming the reason (``flightsim recover`` compacts it later)."""
 
 from __future__ import annotations
 
@@ -9,7 +11,7 @@ from flightsim.sinks.base import RunContext, RunEnd, Sink
 
 class TelemetrySink(Sink):
     name = "telemetry"
-    files = (PARQUET_NAME, STREAM_NAME)
+    files = (PARQUET_NAME, PARQUET_NAME + ".part", STREAM_NAME)
 
     def __init__(self, ctx: RunContext):
         super().__init__(ctx)
@@ -19,5 +21,9 @@ class TelemetrySink(Sink):
         self.writer.write(frame.estimates)
 
     def close(self, end: RunEnd):
-        """The telemetry table."""
-        return self.writer.close()
+        """The telemetry table (every row written, whatever the disk did at the end)."""
+        table = self.writer.close()
+        if self.writer.error is not None and end.error is None:
+            end.error = self.writer.error
+            end.state.end("error")
+        return table
