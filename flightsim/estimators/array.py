@@ -89,7 +89,7 @@ class ArrayAltimeter(Estimator):
         threshold = p.threshold_db
         if p.array_dynamic_range_db is not None:
             # a return far below the nadir beam's strongest is a sidelobe/off-nadir echo, not the ground
-            peak_db = 10 * math.log10(float(pw.max()) / max(float(noise_floor(pw)[0, 0]), 1e-300))
+            peak_db = 10 * math.log10(max(float(pw.max()), 1e-300) / max(float(noise_floor(pw)[0, 0]), 1e-300))
             threshold = max(threshold, peak_db - p.array_dynamic_range_db)
         if p.nadir_tolerance_deg is not None:
             tol = math.radians(p.nadir_tolerance_deg)

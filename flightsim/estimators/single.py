@@ -57,7 +57,7 @@ def single_antenna(cube, p) -> tuple[float, float, np.ndarray]:
         floor = noise_floor(pw[None])
         thr = p.single_threshold_db
         if p.single_dynamic_range_db is not None:
-            peak_db = 10 * math.log10(float(pw.max()) / max(float(floor[0, 0]), 1e-300))
+            peak_db = 10 * math.log10(max(float(pw.max()), 1e-300) / max(float(floor[0, 0]), 1e-300))  # silence: 0
             thr = max(thr, peak_db - p.single_dynamic_range_db)
         r, _, pk = first_return(pw[None], cube.range_m, None, thr, 0.0, cube.kernel_width_m, floor, cube.kernel)
         return float(r[0]) if pk[0] >= 0 else math.nan

@@ -111,6 +111,9 @@ def estimate_beats(
         for i in range(0, o2.size, chunk)
     ]).reshape(shape)
     f = omega * sample_rate_hz / (2 * np.pi)
+    if not real:  # a complex beat is periodic in f_s: the refinement may step past -f_s/2, back into range
+        f = np.where((f < -sample_rate_hz / 2) | (f >= sample_rate_hz / 2),
+                     (f + sample_rate_hz / 2) % sample_rate_hz - sample_rate_hz / 2, f)
     if min_beat_hz > 0:  # the refinement stays inside the gate
         f = np.where(np.abs(f) < min_beat_hz, np.where(f < 0, -min_beat_hz, min_beat_hz), f)
     return f

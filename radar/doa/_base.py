@@ -70,6 +70,15 @@ def prepared_covariance(snapshots, array, smoothing=None, fb: bool = False):
     return spatial_smoothing(r, idx, fb=fb), sub
 
 
+def inverse(a: np.ndarray) -> np.ndarray:
+    """The inverse of (..., K, K) matrices; the pseudo-inverse when one is singular (a silent or noise-free
+    covariance, whose subspaces are degenerate), so an estimate stays finite instead of raising."""
+    try:
+        return np.linalg.inv(a)
+    except np.linalg.LinAlgError:
+        return np.linalg.pinv(a)
+
+
 def noise_subspace(covariance, n_sources: int) -> np.ndarray:
     """Eigenvectors of the M - K smallest eigenvalues (``eigh``, ascending): (..., M, M-K) complex."""
     _, vecs = np.linalg.eigh(covariance)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from radar.array import ULA
-from radar.doa._base import check_n_sources, prepared_covariance, theta_grid, top_peaks_1d
+from radar.doa._base import check_n_sources, inverse, prepared_covariance, theta_grid, top_peaks_1d
 from radar.errors import ConfigError
 
 
@@ -34,9 +34,10 @@ def mvdr_spectrum(snapshots, array, directions, smoothing=None, fb: bool = False
     if diagonal_loading:
         load = diagonal_loading * np.real(np.trace(r, axis1=-2, axis2=-1))[..., None, None] / m
         r = r + load * np.eye(m)
-    ri = np.linalg.inv(r)
+    ri = inverse(r)  # a singular R (silence, no noise): the pseudo-inverse
     a = _unit_steering(sub, directions)
-    return 1.0 / np.real(np.einsum("gm,...mn,gn->...g", a.conj(), ri, a))
+    q = np.real(np.einsum("gm,...mn,gn->...g", a.conj(), ri, a))
+    return 1.0 / np.where(q == 0.0, np.finfo(float).tiny, q)  # a^H R^+ a = 0: the largest power, not inf
 
 
 def _theta_estimator(spectrum_fn, snapshots, array, n_sources, grid_step_rad, **kw):

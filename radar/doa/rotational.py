@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from radar.array import ULA, URA, azel_from_direction
-from radar.doa._base import check_n_sources, prepared_covariance, signal_subspace
+from radar.doa._base import check_n_sources, inverse, prepared_covariance, signal_subspace
 from radar.errors import ConfigError
 
 
@@ -23,7 +23,7 @@ def tls_rotation(e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
     vecs = vecs[..., ::-1]  # descending
     e12 = vecs[..., :k, k:]
     e22 = vecs[..., k:, k:]
-    return -e12 @ np.linalg.inv(e22)
+    return -e12 @ inverse(e22)
 
 
 def ls_rotation(e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
@@ -94,7 +94,7 @@ def esprit_2d(snapshots, array: URA, n_sources: int, smoothing=None, fb: bool = 
     psi_x = _rotation(es[..., ix1, :], es[..., ix2, :], solver)
     psi_y = _rotation(es[..., iy1, :], es[..., iy2, :], solver)
     _, t = np.linalg.eig(psi_x + 0.618 * psi_y)
-    t_inv = np.linalg.inv(t)
+    t_inv = inverse(t)
     lx = np.diagonal(t_inv @ psi_x @ t, axis1=-2, axis2=-1)
     ly = np.diagonal(t_inv @ psi_y @ t, axis1=-2, axis2=-1)
     dx = -np.angle(lx) / (2 * np.pi * sub.spacing_wavelengths[0])

@@ -149,7 +149,8 @@ def root_music(snapshots, array: ULA, n_sources: int, smoothing=None, fb: bool =
 
     With a_m = z^-(m - c), z = exp(j mu), a^H C a = sum_l c_l z^l, c_l the sum of the l-th diagonal of
     C = E_n E_n^H (l = i - j). The K roots inside the unit circle nearest to it give mu = arg z and
-    theta = asin(mu / (2 pi Delta / lambda)). Roots come from the batched companion-matrix eigenvalues.
+    theta = asin(mu / (2 pi Delta / lambda)). Roots come from the batched companion-matrix eigenvalues. A
+    batch item whose leading coefficient vanishes (a silent or noise-free covariance) is NaN: invalid.
     """
     ula = _require_ula(array)
     r, sub = prepared_covariance(snapshots, ula, smoothing, fb)
@@ -161,6 +162,10 @@ def root_music(snapshots, array: ULA, n_sources: int, smoothing=None, fb: bool =
     coeffs = np.stack([np.trace(c, offset=-l, axis1=-2, axis2=-1) for l in range(m - 1, -m, -1)], axis=-1)
     deg = 2 * m - 2
     lead = coeffs[..., :1]
+    # a zero leading coefficient (a silent or noise-free covariance: a degenerate noise subspace) leaves the
+    # polynomial without its 2M - 2 roots: those estimates are NaN (invalid), the others go on
+    degenerate = np.abs(lead[..., 0]) <= 1e-12 * np.max(np.abs(coeffs), axis=-1)
+    lead = np.where(degenerate[..., None], 1.0, lead)
     comp = np.zeros((*coeffs.shape[:-1], deg, deg), dtype=complex)
     comp[..., 0, :] = -coeffs[..., 1:] / lead
     comp[..., np.arange(1, deg), np.arange(deg - 1)] = 1.0
@@ -171,7 +176,8 @@ def root_music(snapshots, array: ULA, n_sources: int, smoothing=None, fb: bool =
     order = np.argsort(dist, axis=-1)[..., :k]
     z = np.take_along_axis(roots, order, axis=-1)
     s = np.angle(z) / (2 * np.pi * sub.spacing_wavelengths)
-    return np.sort(np.arcsin(np.clip(s, -1, 1)), axis=-1)
+    theta = np.sort(np.arcsin(np.clip(s, -1, 1)), axis=-1)
+    return np.where(degenerate[..., None], np.nan, theta)
 
 
 def _uv_directions(u, v, hemisphere: float):

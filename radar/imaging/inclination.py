@@ -288,6 +288,8 @@ def fit_plane_model(cube: RangeCube, array: ArrayGeometry, rotation=None, positi
         return idx[:: max(1, int(round(spacing / cube.bin_m)))]
 
     sel = bins(kw / 2)
+    if sel.size < 2:  # a return at the cube's far end: no rings beyond it to fit
+        raise ConfigError("cube: the strong return leaves no range bins before the cube's end to fit a plane to")
     x = cube.spectra[:, :, sel] / np.sqrt(noise)  # noise power 1
     s_cov = np.einsum("mlw,nlw->wmn", x, x.conj()) / x.shape[1]
 
