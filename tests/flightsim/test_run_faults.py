@@ -117,7 +117,7 @@ def test_a_second_run_into_a_directory_being_written_is_refused(tmp_path, capsys
     out = tmp_path / "run"
     proc = _start(tmp_path, out)
     try:
-        _wait_for_frames(out, proc, frames=1)
+        _wait_for_frames(out, proc, frames=3)
         scen = tmp_path / "other.toml"
         scen.write_text(dumps_toml(hover_data(duration_s=0.2, seed=99)))
         assert main(["run", str(scen), "--out", str(out), "--overwrite", "--quiet"]) == 2
@@ -130,6 +130,7 @@ def test_a_second_run_into_a_directory_being_written_is_refused(tmp_path, capsys
             proc.kill()
     summary = json.loads((out / "summary.json").read_text())
     assert summary["seed"] == 5 and read_telemetry(out).num_rows == summary["frames"]  # the first run's, whole
+    _finished_frames_everywhere(out, capsys)
 
 
 def test_an_overwrite_that_fails_to_start_leaves_the_previous_run_whole(tmp_path, capsys):
@@ -145,6 +146,7 @@ def test_an_overwrite_that_fails_to_start_leaves_the_previous_run_whole(tmp_path
     assert main(["run", str(bad), "--out", str(out), "--overwrite", "--quiet"]) == 2
     assert "flies on mars" in capsys.readouterr().err
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    _finished_frames_everywhere(out, capsys)
 
 
 def _namespace_prefix() -> list[str] | None:
