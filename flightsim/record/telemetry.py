@@ -106,11 +106,15 @@ class TelemetryWriter:
         self._float = {c.name for c in self.columns if pa.types.is_floating(c.type)}
         self.path = self.out_dir / STREAM_NAME
         self._sink = pa.OSFile(str(self.path), "wb")
-        self._writer = ipc.new_stream(self._sink, self.schema)
-        # the schema on disk at once (pyarrow writes it with the first batch: an empty one): a process that
-        # dies before its first frame leaves a stream of 0 rows, not 0 bytes
-        self._writer.write_batch(pa.RecordBatch.from_pylist([], schema=self.schema))
-        self._sink.flush()
+        try:
+            self._writer = ipc.new_stream(self._sink, self.schema)
+            # the schema on disk at once (pyarrow writes it with the first batch: an empty one): a process that
+            # dies before its first frame leaves a stream of 0 rows, not 0 bytes
+            self._writer.write_batch(pa.RecordBatch.from_pylist([], schema=self.schema))
+            self._sink.flush()
+        except OSError as err:
+            self._sink.close()
+            raise disk_error(err, self.path) from None
         self.rows = 0
         self._closed = False
         #: the OSError that kept :meth:`close` from compacting the stream (None when it did)

@@ -198,6 +198,22 @@ def test_a_full_disk_ends_the_run_with_a_summary_and_every_finished_frame_readab
     assert read_telemetry(out).num_rows == n
 
 
+def test_a_write_the_disk_refuses_names_the_file_and_the_reason(tmp_path):
+    """Where no tmpfs can be mounted: /dev/full refuses every write with ENOSPC, as a full disk does; the
+    telemetry writer's error carries the errno, the system's reason and the stream's path (what the command line
+    prints as its one line)."""
+    if not Path("/dev/full").exists():
+        pytest.skip("needs /dev/full")
+    from flightsim.pipeline import contract_columns
+    from flightsim.record.telemetry import TelemetryWriter
+
+    (tmp_path / STREAM_NAME).symlink_to("/dev/full")
+    with pytest.raises(OSError) as err:
+        TelemetryWriter(tmp_path, contract_columns())
+    assert err.value.errno == 28 and err.value.strerror == "No space left on device"
+    assert err.value.filename == str(tmp_path / STREAM_NAME)
+
+
 def test_a_run_directory_removed_mid_run_is_written_back(tmp_path, capsys):
     """``rm -rf`` of the run directory while the run writes: the run stops at its next frame with one line
     (no FileNotFoundError after the whole flight), and the directory is made again with every finished frame
