@@ -212,7 +212,8 @@ class Simulation:
         only now, when this one starts writing. Every sink is closed whatever ends the run: a failure mid-run
         keeps the frames computed so far and writes a summary with end_reason "error" ("interrupted" on
         Ctrl-C, "terminated" on SIGTERM) before re-raising; a sink that fails to finish its file (a full disk)
-        sets ``end.error`` and the run ends the same way."""
+        sets ``end.error`` and the run ends the same way. A signal that arrives while the sinks close is held
+        until they have closed."""
         from flightsim.rundir import RunDirLock, check_out_dir
 
         with RunDirLock(check_out_dir(out_dir, overwrite)), _sigterm_raises():
@@ -253,14 +254,15 @@ class Simulation:
             self.state.end("error")
             error = err
         finally:
-            frames.close()
-            if bar is not None:
-                bar.close()
-            end = RunEnd(self.state, n, last_t, error, 0.0)
-            for sink in opened:
-                if sink.name == "summary":
-                    end.wall_time_s = time.perf_counter() - wall0
-                end.results[sink.name] = sink.close(end)
+            with _signals_held():  # a second Ctrl-C must not cut the closing short
+                frames.close()
+                if bar is not None:
+                    bar.close()
+                end = RunEnd(self.state, n, last_t, error, 0.0)
+                for sink in opened:
+                    if sink.name == "summary":
+                        end.wall_time_s = time.perf_counter() - wall0
+                    end.results[sink.name] = sink.close(end)
         if end.error is not None:  # the run's, or one a sink met closing (a full disk), which it recorded
             raise end.error
         return end.results["telemetry"], end.results["summary"]
@@ -432,6 +434,28 @@ def _sigterm_raises():
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
+
+
+@contextlib.contextmanager
+def _signals_held():
+    """While a run's sinks close, SIGINT and SIGTERM are held (a second Ctrl-C, or the second signal of a
+    scheduler, would leave the run without its summary or its compacted telemetry) and raised once they are
+    closed, as KeyboardInterrupt or :class:`flightsim.errors.Terminated`. Off the main thread nothing changes."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held: list[int] = []
+    previous = {sig: signal.signal(sig, lambda signum, frame: held.append(signum))
+                for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    if held and held[0] == signal.SIGINT:
+        raise KeyboardInterrupt
+    if held:
+        raise Terminated(f"signal {held[0]} (SIGTERM)")
 
 
 def _progress(total_s: float):

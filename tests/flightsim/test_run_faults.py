@@ -20,6 +20,7 @@ import pytest
 import trimesh
 
 from flightsim.cli import main
+from flightsim.errors import Terminated
 from flightsim.record.rerun_log import read_rrd
 from flightsim.record.telemetry import PARQUET_NAME, STREAM_NAME, read_stream, read_telemetry
 from flightsim.scenario import dumps_toml
@@ -279,3 +280,31 @@ def test_a_truncated_binary_stl_is_a_one_line_error(tmp_path, capsys):
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and "ground.stl: truncated binary STL (its header counts 12" in err
     assert not (tmp_path / "run").exists() or not any((tmp_path / "run").iterdir())
+
+
+@pytest.mark.parametrize("sig, raised", [(signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, Terminated)])
+def test_a_second_signal_while_the_run_closes_is_held_until_it_has_closed(tmp_path, capsys, sig, raised):
+    """Ctrl-C pressed twice (or a scheduler's second SIGTERM) arrives while the sinks close: it is held until
+    every sink has closed (the summary written, the telemetry compacted), then raised."""
+    from flightsim import sinks
+    from flightsim.runner import Simulation
+    from flightsim.scenario import scenario_from_dict
+    from flightsim.sinks.base import Sink
+
+    class SignalOnClose(Sink):  # closes between the recording and the summary
+        name = "signal_on_close"
+
+        def close(self, end):
+            os.kill(os.getpid(), sig)
+            time.sleep(0.2)  # the handler runs here, mid-close
+
+    sinks.register(SignalOnClose)
+    try:
+        with pytest.raises(raised):
+            Simulation(scenario_from_dict(hover_data(duration_s=0.3)), pipeline=False).run(tmp_path)
+    finally:
+        sinks.unregister(SignalOnClose.name)
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handlers are back
+    assert json.loads((tmp_path / "summary.json").read_text())["end_reason"] == "duration"
+    assert (tmp_path / PARQUET_NAME).exists() and not (tmp_path / STREAM_NAME).exists()
+    _finished_frames_everywhere(tmp_path, capsys)
