@@ -10,9 +10,13 @@ as ``telemetry.parquet`` and removes it. What the disk or the user does to the f
   then keeps the stream instead of compacting it (``flightsim recover`` compacts it later);
 - a run directory removed while the run writes is noticed at the next frame (FileNotFoundError naming it),
   and ``close`` makes the directory again with the stream's bytes, read back through the writer's still
-  open file. Each column carries its unit in the Arrow field metadata (key ``unit``; an integer code
+  open file.
+
+Each column carries its unit in the Arrow field metadata (key ``unit``; an integer code
 column such as ``radar_mode`` also the names of its values, key ``labels``), and an invalid estimate is
-NaN, never 0.
+null, never 0 and never NaN (a float that is not finite is written as null, also inside a list column), so
+SQL aggregates such as ``avg`` leave it out; the raw estimates carry their ``*_valid`` flags beside them.
+Read back with ``to_numpy`` a null float is NaN again.
 """
 
 from __future__ import annotations
@@ -87,6 +91,11 @@ def schema_for(columns: Sequence[Column]) -> pa.Schema:
     return pa.schema([pa.field(c.name, c.type, nullable=True, metadata=_metadata(c)) for c in columns])
 
 
+def _finite_or_null(v):
+    """A float cell's value: None (null) unless it is a finite number."""
+    return None if v is None or not math.isfinite(v) else v
+
+
 class TelemetryWriter:
     """Append telemetry rows to ``out_dir/telemetry.arrows``; ``close()`` compacts to Parquet.
 
@@ -104,6 +113,8 @@ class TelemetryWriter:
         self.schema = schema_for(self.columns)
         self._names = [c.name for c in self.columns]
         self._float = {c.name for c in self.columns if pa.types.is_floating(c.type)}
+        self._float_list = {c.name for c in self.columns
+                            if pa.types.is_list(c.type) and pa.types.is_floating(c.type.value_type)}
         self.path = self.out_dir / STREAM_NAME
         self._sink = pa.OSFile(str(self.path), "wb")
         try:
@@ -121,15 +132,18 @@ class TelemetryWriter:
         self.error: OSError | None = None
 
     def write(self, row: Mapping[str, object]) -> None:
-        """Write one frame's row. Missing float columns are NaN; unknown keys are an error."""
+        """Write one frame's row. Missing float columns and floats that are not finite are null; unknown keys are
+        an error."""
         unknown = set(row) - set(self._names)
         if unknown:
             raise KeyError(f"telemetry: unknown columns {sorted(unknown)}")
         arrays = []
         for c in self.columns:
             v = row.get(c.name)
-            if v is None and c.name in self._float:
-                v = math.nan
+            if c.name in self._float:
+                v = _finite_or_null(v)
+            elif c.name in self._float_list and v is not None:
+                v = [_finite_or_null(x) for x in v]
             arrays.append(pa.array([v], type=c.type))
         batch = pa.RecordBatch.from_arrays(arrays, schema=self.schema)
         if self.removed():  # before the row: a frame is in every output or in none
