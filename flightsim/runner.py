@@ -35,11 +35,12 @@ from flightsim.fdm import EARTH, FDM, MARS, DivergedError, SceneFrame, aircraft_
 from flightsim.flying import ContactWatch, Flight
 from flightsim.pipeline import Frame, FramePipeline, Probes, RayStage
 from flightsim.radar_setup import ModeSelector, build_radar_setup
-from flightsim.run_state import RunState
+from flightsim.run_state import LEFT_TERRAIN_S, RunState
 from flightsim.scenario.loader import Scenario
-from flightsim.scene_builder import build_plan, build_scene
+from flightsim.scene_builder import build_plan, build_scene, footprint_points
 from radar.frames import body_to_scene
 from terrain.collision import CollisionWorld
+from terrain.scene import FollowingCaster
 
 _PIPELINE_BY_DEFAULT = True
 
@@ -76,9 +77,12 @@ class Simulation:
         self.baro_seed = s_baro
         self.turbulence_seed = int(s_turb.generate_state(1)[0] % (2**31 - 1))
         # scene, rays, radar
-        self.scene, self.building_names = build_scene(cfg, np.random.default_rng(s_scene), scenario.base_dir)
+        self.scene, self.building_names = build_scene(cfg, np.random.default_rng(s_scene), scenario.base_dir,
+                                                    scenario.source)
         self.ray_backend = cfg.terrain.ray_backend
-        self.caster = self.probes.wrap(self.probes.ray_caster, self.scene.caster)
+        # a streamed scene's caster changes with its tiles: the radar holds one that follows it
+        own = FollowingCaster(self.scene) if self.scene.streams else self.scene.caster
+        self.caster = self.probes.wrap(self.probes.ray_caster, own)
         self.setup = build_radar_setup(cfg, self.scene, self.caster, f"{scenario.source}: radar")
         self._mode_index = 0
         # flight
@@ -196,7 +200,7 @@ class Simulation:
         radar mode (chosen from the previous frame's estimate) decides the next frame's radar or the flight
         control flies on the radar's estimate (:attr:`reads_radar`); ``self.pipeline`` True or False overrides
         the cores."""
-        serial = self.setup.switching or self.reads_radar
+        serial = self.setup.switching or self.reads_radar or bool(self.scene.streams)  # a worker's scene is a copy
         if self.pipeline is not None:
             return bool(self.pipeline) and not serial
         from radar.numeric import available_cores
@@ -295,6 +299,7 @@ class _FrameLoop:
         self.flight = sim.flight = Flight(sim)
         self.watch: ContactWatch | None = None
         self._mode_agl_m = math.nan
+        self._no_terrain_since: float | None = None  # the first of the frames finding no terrain, s
 
     def frames(self, duration: float, pool) -> Iterator[Frame]:
         sim, st = self.sim, self.state
@@ -316,7 +321,7 @@ class _FrameLoop:
                     s = next(states)
                 except StopIteration as stop:
                     yield from flush()
-                    if st.ended_by_contact:
+                    if st.stopped:
                         break
                     if pending is not None:
                         yield self.measure(k, pending, pending_fut)
@@ -326,9 +331,11 @@ class _FrameLoop:
                     break
                 if self.watch is None:  # the flight's first state: its gear is known
                     self._started()
+                if sim.scene.streams and sim.scene.follow(footprint_points(s.position_enu_m, s.velocity_enu_m_s)):
+                    sim.collision.refresh()  # the tiles around the aircraft changed
                 if s.time_s > duration + 1e-9:
                     yield from flush()
-                    if st.ended_by_contact:
+                    if st.stopped:
                         break
                     if pending is not None:
                         yield self.measure(k, pending, pending_fut)
@@ -345,11 +352,11 @@ class _FrameLoop:
                         yield self.measure(k, pending, None)
                     k += 1
                     pending = pending_fut = None
-                    if st.ended_by_contact:
+                    if st.stopped:
                         break
                 if crash is not None:
                     yield from flush()  # the frame flown before the crash comes first
-                    if st.ended_by_contact:
+                    if st.stopped:
                         break
                     st.crash = crash
                     st.end("crash")
@@ -364,11 +371,11 @@ class _FrameLoop:
                 pending_fut = pool.submit(s) if pool is not None else None
                 next_t += sim.setup.frame_dt_s
                 yield from flush()  # processed while the new frame's ray stage runs
-                if st.ended_by_contact:
+                if st.stopped:
                     break
         except DivergedError as err:
             yield from flush()
-            if not st.ended_by_contact:
+            if not st.stopped:
                 st.end("diverged")
                 st.diverged = str(err)
 
@@ -413,8 +420,27 @@ class _FrameLoop:
             st.set_touchdown(s)
             f.events.append(("INFO", f"touchdown at t = {s.time_s:.2f} s, v_z = {s.velocity_enu_m_s[2]:.2f} m/s"))
             st.end("touchdown")
+        elif self._off_terrain(f, s):
+            t0 = st.left_terrain["since_s"]
+            f.events.append(("WARN", f"left the terrain: no surface below or in the beam since t = {t0:.2f} s"))
+            st.end("left_terrain")
         st.frames += 1
         return f
+
+    def _off_terrain(self, f: Frame, s) -> bool:
+        """Whether the frame ends the run off the terrain: its vertical and its beam have found no surface for
+        LEFT_TERRAIN_S (run_state)."""
+        e = f.estimates
+        if math.isfinite(e["agl_true_m"]) or math.isfinite(e["nearest_in_beam_m"]):
+            self._no_terrain_since = None
+            return False
+        if self._no_terrain_since is None:
+            self._no_terrain_since = float(s.time_s)
+        if float(s.time_s) - self._no_terrain_since < LEFT_TERRAIN_S - 1e-9:
+            return False
+        self.state.left_terrain = {"time_s": float(s.time_s), "since_s": self._no_terrain_since,
+                                   "position_enu_m": [float(v) for v in s.position_enu_m]}
+        return True
 
 
 @contextlib.contextmanager

@@ -49,9 +49,22 @@ def test_shipped_scenario_passes_check_and_baseline_fails(name, tmp_path, capsys
     assert rc == 0 and expect["pass"], f"{name}: {failed or expect['baseline']}"
     assert expect["baseline"]["fails"], f"{name}: the naive baseline passes the bounds"
     assert summary["frames"] > 10
-    # the replay: the contract's entity paths, as many frames as the telemetry, every scalar series whole
+    if name == "earth_landing_urban.toml":  # flown on the truth, without a flare: the touchdown its comments state
+        block = summary["landing"]
+        assert block["altitude_source"] == "truth" and block["hit"] == "street" and block["hard_landing"]
+        assert block["vertical_speed_mps"] == pytest.approx(-2.50, abs=0.03)
+        assert block["time_s"] == pytest.approx(40.0, abs=0.2)
     table = read_telemetry(tmp_path)
     rrd = read_rrd(tmp_path / "recording.rrd")
+    # a scenario that moves vertically: each tracked vertical speed beats guessing zero
+    vz_true = np.array(table.column("vz_true_mps").to_pylist(), float)
+    zero = float(np.sqrt(np.mean(vz_true**2)))
+    if zero > 0.2:
+        for col in ("vz_single_track_mps", "vz_array_track_mps"):
+            err = np.array(table.column(col).to_pylist(), float) - vz_true
+            if np.isfinite(err).any():
+                assert np.sqrt(np.nanmean(err**2)) < zero, f"{name}: {col} worse than zero"
+    # the replay: the contract's entity paths, as many frames as the telemetry, every scalar series whole
     assert rrd.frames == table.num_rows == summary["frames"]
     must = {ENTITY_PATHS[k] for k in ("terrain", "aircraft", "trail", "rays_los", "beat_spectrum", "beam_footprint")}
     if summary["touchdown"] or summary["crash"]:
@@ -169,9 +182,8 @@ def test_sawtooth_gust_bias_against_the_triangle_control():
 # ----------------------------------------------------------------------------------------- Mars cruise
 CRUISE = ROOT / "scenarios" / "mars_cruise.toml"
 SIGMA0_M20 = 'terrain.materials.regolith.backscatter={model="constant",sigma0_db=-20.0}'
-#: the paper's 30-minute cruise (the scenario file's comment): a 110 km crater field, the track across it
-CRUISE_30_MIN = ["simulation.duration_s=1800.0", "terrain.layers.0.size_m=[110000.0,1500.0]",
-                 "aircraft.initial.position_enu_m=[-53000.0,0.0,1500.0]", SIGMA0_M20, "output.rerun=false"]
+#: the paper's 30-minute cruise (the scenario file's comment): the crater field streams in tiles along the track
+CRUISE_30_MIN = ["simulation.duration_s=1800.0", SIGMA0_M20, "output.rerun=false"]
 
 
 def _check_false_estimates(t: dict, summary: dict) -> dict:
@@ -205,9 +217,9 @@ def test_cruise_counts_false_estimates_at_sigma0_minus_20_db(tmp_path):
 
 @pytest.mark.slow
 def test_cruise_30_minutes_at_sigma0_minus_20_db_false_estimates(tmp_path):
-    """The paper's 30-minute cruise at 1 Hz over craters at sigma0 -20 dB (8.5 GB, 9 minutes here): 1800
-    measurements, none false (|agl_single_m - nearest_in_beam_m| at most 30.5 m against the 50 m
-    tolerance). 1800 frames alone bound the rate below 1.7e-3 (95 %, none seen); the closed form at the
+    """The paper's 30-minute cruise at 1 Hz over streamed craters at sigma0 -20 dB: 1800
+    measurements, none false (|agl_single_m - nearest_in_beam_m| at most 30.5 m on the former 110 km mesh
+    against the 50 m tolerance). 1800 frames alone bound the rate below 1.7e-3 (95 %, none seen); the closed form at the
     run's lowest per-sample SNR (22.9 dB) is what sits under the paper's 1e-4."""
     t, summary = _run(CRUISE, tmp_path, CRUISE_30_MIN)
     assert summary["end_reason"] == "duration"
