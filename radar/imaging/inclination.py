@@ -348,7 +348,11 @@ def fit_plane_model(cube: RangeCube, array: ArrayGeometry, rotation=None, positi
             grad = np.array([np.sum(np.real(np.einsum("imn,inm->i", pj, resid))) for pj in prod])
             fim = fisher(prod)
             scale = np.sqrt(np.maximum(np.diag(fim), 1e-300))
-            step = -np.linalg.lstsq(fim / np.outer(scale, scale), grad / scale, rcond=1e-9)[0] / scale
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                a, b = fim / np.outer(scale, scale), grad / scale
+            if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+                break  # the model overflowed (a cube of absurd power): keep the last finite estimate
+            step = -np.linalg.lstsq(a, b, rcond=1e-9)[0] / scale
             step[:2] = np.clip(step[:2], -0.1, 0.1)
             step[2] = np.clip(step[2], -kw, kw)
             step[3:] = np.clip(step[3:], -3.0, 3.0)

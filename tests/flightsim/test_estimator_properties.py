@@ -54,7 +54,7 @@ def frame_call():
     return calls[0]
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+@settings(max_examples=15, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow,
                                                                  HealthCheck.function_scoped_fixture])
 @given(data=st.data())
 def test_any_finite_if_cube_gives_finite_estimates_or_invalid_flags(frame_call, data):

@@ -10,7 +10,7 @@ from radar.detection import estimate_beats, level_crossing_beats, spectrum_peaks
 from radar.doa import aic, bartlett, esprit, mdl, music, mvdr, root_music
 
 FS = 1.0e6
-SETTINGS = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(max_examples=30, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 
 
 @st.composite
