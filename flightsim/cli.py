@@ -7,6 +7,7 @@ import importlib
 import os
 import pkgutil
 import sys
+import warnings
 
 import flightsim.commands
 from flightsim.errors import Terminated, UserError
@@ -54,7 +55,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        rc = int(args._run(args) or 0)
+        with warnings.catch_warnings():  # a warning is one line too, restored on return
+            warnings.showwarning = lambda message, *rest, **kw: print(
+                f"flightsim {args.command}: warning: {message}", file=sys.stderr)
+            rc = int(args._run(args) or 0)
         sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's last flush
         return rc
     except BrokenPipeError:
@@ -67,6 +71,10 @@ def main(argv: list[str] | None = None) -> int:
         message = " ".join(str(err).split())
         print(f"flightsim {args.command}: error: {message}", file=sys.stderr)
         return 2
+    except OSError as err:  # the machine's refusal (a full disk, a removed directory): the file and the reason
+        where = f"{err.filename}: " if err.filename else ""
+        print(f"flightsim {args.command}: error: {where}{err.strerror or err}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print(f"flightsim {args.command}: interrupted", file=sys.stderr)
         return 130

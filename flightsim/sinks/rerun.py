@@ -2,14 +2,23 @@
 aircraft's body once, then each frame's pose, rays, hits, obstacles, terrain map, beam footprint, beat spectrum
 (with the estimates marked), DOA spectrum (with the estimated directions marked) and range-time row, every
 declared plot, and the run's events: its start, each radar mode switch, each new obstacle track, the touchdown or
-crash, its end (flightsim.record.rerun_log has the entity paths)."""
+crash, its end (flightsim.record.rerun_log has the entity paths).
+
+Closing survives what the disk and the user did: a recording cut short mid-message (a full disk) is cut back
+to its last complete message, so it reads back (flightsim.record.rrd_file); a recording whose directory was
+removed during the run is written back from the process's still open file (Linux, ``/proc/self/fd``)."""
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import shutil
+from pathlib import Path
 
 import numpy as np
 
+from flightsim.record import rrd_file
 from flightsim.record.aircraft_mesh import body_mesh
 from flightsim.record.rerun_log import FrameLog, RerunRecorder
 from flightsim.sinks.base import RunContext, RunEnd, Sink
@@ -54,6 +63,8 @@ class RerunSink(Sink):
         self.frames = 0
         self._last = (0, 0.0)  # the last frame's index and time
         self._logged: list[str] = []  # the events' texts
+        self.path = ctx.out_dir / RRD_NAME
+        self._real = os.path.realpath(self.path)
         self._log_static()
 
     def _log_static(self) -> None:
@@ -101,7 +112,23 @@ class RerunSink(Sink):
         level = "ERROR" if st.end_reason in ("crash", "diverged", "error") else "INFO"
         self._event(frame, max(t_last, float(end.last_time_s)), level, f"end: {st.end_reason} after {self.frames} "
                     f"frames")
-        self.rec.close()
+        removed = _open_removed(self._real)  # held open past the recorder's own close
+        try:
+            self.rec.close()
+        except RuntimeError as err:  # the SDK's file writer stopped (a full disk): what it wrote is kept
+            with contextlib.suppress(Exception):
+                self.rec.rec.disconnect()
+            if end.error is None:
+                end.error = OSError(f"{self.path}: the recording's writer stopped ({err})")
+                end.state.end("error")
+        finally:
+            if removed is not None:
+                with os.fdopen(removed, "rb") as src:
+                    self.path.parent.mkdir(parents=True, exist_ok=True)
+                    with open(self.path, "wb") as out:
+                        shutil.copyfileobj(src, out)
+            if self.path.exists():
+                rrd_file.cut_to_complete(self.path)  # a full disk's partial message
 
     def frame_log(self, f) -> FrameLog:
         sim = self.ctx.sim
@@ -187,3 +214,20 @@ class RerunSink(Sink):
         marks = [(q, *(float(v) for v in azel_from_direction(d))) for q, d in looks]
         return {"doa_spectrum": (10 * np.log10(np.maximum(power[:, 0], 1e-30))).reshape(n, 2 * n),
                 "doa_axes": (az, el), "doa_marks": marks}
+
+
+def _open_removed(real_path: str) -> int | None:
+    """A new descriptor of this process's open file that was ``real_path`` before it was removed (Linux lists
+    it in /proc/self/fd as "<path> (deleted)"), None when the file is there or none is found."""
+    if os.path.exists(real_path):
+        return None
+    fds = Path("/proc/self/fd")
+    if not fds.is_dir():
+        return None
+    for link in fds.iterdir():
+        try:
+            if os.readlink(link) == f"{real_path} (deleted)":
+                return os.open(link, os.O_RDONLY)
+        except OSError:  # a descriptor closed meanwhile
+            continue
+    return None
