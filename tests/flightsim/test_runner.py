@@ -212,6 +212,7 @@ def test_serve_web_serves_the_viewer_and_the_recording_until_ctrl_c(tmp_path):
     import subprocess
     import sys
     import time
+    import urllib.parse
     import urllib.request
     from pathlib import Path
 
@@ -233,7 +234,7 @@ def test_serve_web_serves_the_viewer_and_the_recording_until_ctrl_c(tmp_path):
     with open(err_path, "w") as err:
         proc = subprocess.Popen([sys.executable, "-m", "flightsim", "run", str(scen), "--out", str(out), "--quiet",
                                  "--serve-web", "--web-port", str(web_port), "--grpc-port", str(grpc_port)],
-                                env=env, stdout=subprocess.DEVNULL, stderr=err)
+                                env=env, stdout=err, stderr=subprocess.STDOUT)
     try:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and "served at" not in err_path.read_text():
@@ -243,13 +244,16 @@ def test_serve_web_serves_the_viewer_and_the_recording_until_ctrl_c(tmp_path):
         assert "served at" in text, text
         page = text.split("served at", 1)[1].split()[0]
         assert page.startswith(f"http://127.0.0.1:{web_port}/?url=rerun%2Bhttp")
-        url = text.split("(the recording at", 1)[1].split(")")[0].strip()
+        url = urllib.parse.unquote(page.split("?url=", 1)[1])  # the recording's address the page opens
         assert url.startswith("rerun+http://") and f":{grpc_port}/" in url
         with socket.create_connection(("127.0.0.1", grpc_port), timeout=5):
             pass
         with urllib.request.urlopen(page, timeout=10) as resp:
             assert resp.status == 200
             assert b"<html" in resp.read(4096).lower()
+        while time.monotonic() < deadline and not (out / "summary.json").exists():  # served while it flies
+            assert proc.poll() is None, err_path.read_text()
+            time.sleep(0.2)
         assert (out / "summary.json").exists() and (out / "recording.rrd").exists()
         os.kill(proc.pid, signal.SIGINT)
         assert proc.wait(timeout=30) == 0
