@@ -41,11 +41,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
+from radar import impairments
 from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.errors import ConfigError, check_number
 from radar.noise import noise_power_w, system_temperature_k
 from radar.paths import PathSet, target_class_index
-from radar.synthesis import beat_signal
+from radar.synthesis import beat_signal, total_delays_s
 from radar.transient import highpass_transient
 from radar.waveform import FMCWParams
 
@@ -81,6 +82,8 @@ class ReceiverParams:
         Power of the coupling path at the receiver input, W.
     coupling_phase_rad : float
         Phase of the coupling path's amplitude, rad.
+    impairments : radar.impairments.ReceiverImpairments, optional
+        Phase noise, sweep error, compression, IQ imbalance, DC offset, clipping; ``None`` (or all off): none.
     """
 
     noise_figure_db: float = 6.0
@@ -93,6 +96,7 @@ class ReceiverParams:
     coupling_range_m: float | None = None
     coupling_power_w: float = 0.0
     coupling_phase_rad: float = 0.0
+    impairments: impairments.ReceiverImpairments | None = None
 
     def __post_init__(self) -> None:
         check_number("noise_figure_db", self.noise_figure_db, nonneg=True)
@@ -109,6 +113,8 @@ class ReceiverParams:
             check_number("coupling_range_m", self.coupling_range_m, nonneg=True)
         check_number("coupling_power_w", self.coupling_power_w, nonneg=True)
         check_number("coupling_phase_rad", self.coupling_phase_rad)
+        if self.impairments is not None and not isinstance(self.impairments, impairments.ReceiverImpairments):
+            raise ConfigError(f"impairments: expected ReceiverImpairments, got {type(self.impairments).__name__}")
 
     @property
     def system_temperature_k(self) -> float:
@@ -266,20 +272,30 @@ def receive(params: FMCWParams, paths: PathSet, receiver: ReceiverParams, rng: n
     if receiver.loss_db:
         scene = dataclasses.replace(paths, amplitude=paths.amplitude * 10.0 ** (-receiver.loss_db / 20.0))
     coupling = coupling_paths(receiver, paths.n_elements)
-    if coupling.n_paths:
-        scene = PathSet.concatenate([scene, coupling])
     h = highpass_response(receiver)
     # the synthesis error only has to stay well below the noise it is added to
     max_error = SYNTHESIS_NOISE_FRACTION * math.sqrt(noise_variance_w(params, receiver) / 2.0)
-    x = beat_signal(params, scene, n_ramps=n_ramps, first_ramp=first_ramp, t0_s=t0_s, method=method,
-                    max_error=max_error if max_error > 0 else None, if_response=h)
-    if h is not None:  # the filter rings after each turnaround (radar.transient)
-        x = x + highpass_transient(params, scene, receiver.highpass_order, receiver.highpass_hz, n_ramps=n_ramps,
-                                   first_ramp=first_ramp)
-    noise = thermal_noise(params, receiver, rng, x.shape)
-    if h is not None:
-        noise = filter_stationary_noise(noise, params.sample_rate_hz, h)
-    y = x + noise
+    imp = receiver.impairments if receiver.impairments is not None and receiver.impairments.active else None
+    if imp is not None:  # the one hook of radar.impairments
+        kw = dict(n_ramps=n_ramps, first_ramp=first_ramp, t0_s=t0_s, method=method,
+                  max_error=max_error if max_error > 0 else None)
+        y = _impaired_front_end(params, scene, coupling, receiver, imp, rng, h, kw)
+        if imp.adc_full_scale is not None:
+            if params.adc_bits is None:
+                return impairments.clip(y, imp.adc_full_scale)
+            return quantize(y, params.adc_bits, imp.adc_full_scale)
+    else:
+        if coupling.n_paths:
+            scene = PathSet.concatenate([scene, coupling])
+        x = beat_signal(params, scene, n_ramps=n_ramps, first_ramp=first_ramp, t0_s=t0_s, method=method,
+                        max_error=max_error if max_error > 0 else None, if_response=h)
+        if h is not None:  # the filter rings after each turnaround (radar.transient)
+            x = x + highpass_transient(params, scene, receiver.highpass_order, receiver.highpass_hz,
+                                       n_ramps=n_ramps, first_ramp=first_ramp)
+        noise = thermal_noise(params, receiver, rng, x.shape)
+        if h is not None:
+            noise = filter_stationary_noise(noise, params.sample_rate_hz, h)
+        y = x + noise
     if params.adc_bits is not None:
         if receiver.adc_full_scale is not None:
             full = receiver.adc_full_scale
@@ -289,4 +305,45 @@ def receive(params: FMCWParams, paths: PathSet, receiver: ReceiverParams, rng: n
                 rms = rms / math.sqrt(2.0)  # per real channel
             full = receiver.agc_crest_factor * np.where(rms > 0, rms, 1.0)
         y = quantize(y, params.adc_bits, full)
+    return y
+
+
+def _impaired_front_end(params: FMCWParams, scene: PathSet, coupling: PathSet, receiver: ReceiverParams,
+                        imp: impairments.ReceiverImpairments, rng: np.random.Generator, h, kw: dict) -> np.ndarray:
+    """The IF plus noise through the impairments before the ADC (radar.impairments, items 1-5)."""
+    n_el, n_ramps = scene.n_elements, kw["n_ramps"]
+    both = PathSet.concatenate([scene, coupling]) if coupling.n_paths else scene
+    # phase noise and sweep error depend on the delay: the coupling path apart from the scene
+    parts = [scene, coupling] if imp.delay_dependent and coupling.n_paths else [both]
+    noise = thermal_noise(params, receiver, rng, (n_el, n_ramps, params.n_samples))
+    spectrum = impairments.phase_noise_spectrum(params, imp, rng, n_ramps) if imp.phase_noise else None
+    compress = imp.lna_p1db_w is not None
+    z = np.zeros((n_el, n_ramps, params.n_samples), dtype=complex)
+    raw = np.zeros_like(z) if compress and h is not None else z
+    for part in parts:  # one or two parts
+        zp = beat_signal(params, part, if_response=h, complex_if=True, **kw)
+        rot = 1.0
+        if imp.delay_dependent and part.n_paths:
+            tau = impairments.element_delays_s(total_delays_s(params, part), part.amplitude, part.element, n_el)
+            rot = impairments.delay_phase(params, imp, tau, spectrum, kw["first_ramp"], n_ramps)
+        z += zp * rot
+        if raw is not z:  # the LNA sees the IF before the high-pass
+            raw += beat_signal(params, part, complex_if=True, **kw) * rot
+    gain = None
+    if compress:  # the envelope at the LNA (a real sample's noise stands in for its in-phase part)
+        env = np.abs(raw + (noise if params.sampling == "iq" else noise / math.sqrt(2.0)))
+        gain = impairments.rapp_gain(env, imp.lna_a_sat, imp.lna_smoothness)
+    x = z if params.sampling == "iq" else math.sqrt(2.0) * z.real
+    if h is not None:
+        x = x + highpass_transient(params, both, receiver.highpass_order, receiver.highpass_hz, n_ramps=n_ramps,
+                                   first_ramp=kw["first_ramp"])
+        noise = filter_stationary_noise(noise, params.sample_rate_hz, h)
+    y = x + noise
+    if gain is not None:
+        y = y * gain
+    if params.sampling == "iq" and (imp.iq_gain_db or imp.iq_phase_rad):
+        y = impairments.iq_imbalance(y, imp.iq_gain_db, imp.iq_phase_rad)
+    if imp.dc_offset_w:
+        dc = math.sqrt(imp.dc_offset_w)
+        y = y + (dc * np.exp(1j * imp.dc_offset_phase_rad) if params.sampling == "iq" else dc)
     return y

@@ -290,7 +290,8 @@ def _delay_span(params: FMCWParams, paths: PathSet, n_ramps: int, tau: np.ndarra
 
 def beat_signal(params: FMCWParams, paths: PathSet, *, n_ramps: int = 1, first_ramp: int = 0,
                 t0_s: float = 0.0, method: str = "fast", nufft_eps: float = 1e-9, max_error: float | None = None,
-                if_response: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
+                if_response: Callable[[np.ndarray], np.ndarray] | None = None,
+                complex_if: bool = False) -> np.ndarray:
     """Noise-free beat signal of every receive element, ramp by ramp.
 
     Parameters
@@ -319,6 +320,9 @@ def beat_signal(params: FMCWParams, paths: PathSet, *, n_ramps: int = 1, first_r
         applied to each path as a tone at its beat frequency (steady state; the chirp of the beat within
         a ramp, ``2 c2 u``, is a few Hz and ignored). ``H`` must be Hermitian (a real filter) so that a real
         IF is filtered consistently.
+    complex_if : bool
+        Return the complex IF even for real sampling (the receiver's impairments act on it before the real
+        channel is taken).
 
     Returns
     -------
@@ -370,7 +374,7 @@ def beat_signal(params: FMCWParams, paths: PathSet, *, n_ramps: int = 1, first_r
                 if sl.start < sl.stop:
                     out[e] = _exact_element(params, tau[sl], tau_dot[sl], amp[sl], n_ramps, first_ramp,
                                             if_response)
-    if params.sampling == "real":
+    if params.sampling == "real" and not complex_if:
         return np.sqrt(2.0) * out.real
     return out
 
