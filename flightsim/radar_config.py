@@ -30,6 +30,7 @@ from radar import presets
 from radar.budget import LinkBudget
 from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.errors import ConfigError
+from radar.impairments import ReceiverImpairments
 from radar.presets import RadarPreset
 from radar.waveform import FMCWParams
 
@@ -44,7 +45,8 @@ _REQUIRED_WITHOUT_PRESET = ("carrier_hz", "sweep_bandwidth_hz", "modulation_hz",
 
 #: Keys a scenario's ``[radar]`` table adds (flightsim.scenario.schema.ScenarioRadarConfig); the budget
 #: ignores them.
-SCENARIO_ONLY_KEYS = ("array", "mount", "frame_rate_hz", "ramps_per_frame", "coupling_power_dbm", "modes")
+SCENARIO_ONLY_KEYS = ("array", "mount", "frame_rate_hz", "ramps_per_frame", "coupling_power_dbm", "modes",
+                      "receiver")
 
 
 class RadarConfig(BaseModel):
@@ -81,6 +83,22 @@ class RadarConfig(BaseModel):
     highpass_hz: float | None = Field(None, gt=0, le=1e11)
     fft_points: int | None = Field(None, ge=2, le=2**24, description="N of eq. (8)")
     pattern: Literal["gaussian", "cos_n"] | None = None
+
+
+def impairments_from_config(rc) -> ReceiverImpairments | None:
+    """The receiver's impairments of a validated ``[radar.receiver]`` table (None: every one off)."""
+    def w(dbm):
+        return None if dbm is None else 10.0 ** (dbm / 10.0) * 1e-3
+
+    imp = ReceiverImpairments(
+        iq_gain_db=rc.iq_gain_error_db, iq_phase_rad=math.radians(rc.iq_phase_error_deg),
+        dc_offset_w=w(rc.dc_offset_dbm) or 0.0, dc_offset_phase_rad=math.radians(rc.dc_offset_phase_deg),
+        lna_p1db_w=w(rc.lna_input_p1db_dbm), lna_smoothness=rc.lna_smoothness,
+        adc_full_scale=None if rc.adc_full_scale_dbm is None else math.sqrt(2.0 * w(rc.adc_full_scale_dbm)),
+        phase_noise_offsets_hz=tuple(rc.phase_noise_offsets_hz), phase_noise_dbc_hz=tuple(rc.phase_noise_dbc_hz),
+        sweep_error_hz=tuple(rc.sweep_error_hz), dac_bits=rc.dac_bits, dac_step_rate_hz=rc.dac_step_rate_hz,
+        vco_tuning_hz_per_v=rc.vco_tuning_hz_per_v, dac_full_scale_v=rc.dac_full_scale_v)
+    return imp if imp.active else None
 
 
 def _given(cfg: RadarConfig) -> dict:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flightsim.errors import UserError
-from flightsim.radar_config import RadarConfig, radar_from_config
+from flightsim.radar_config import RadarConfig, impairments_from_config, radar_from_config
 from flightsim.run_state import finite_or_none
 from radar.antenna import CosinePowerPattern, two_way_half_angle_rad
 from radar.array import ULA, URA
@@ -76,6 +76,9 @@ def build_radar_setup(cfg, scene, caster, where: str) -> RadarSetup:
     rcv = {}
     if cfg.radar.coupling_power_dbm is not None:
         rcv = dict(coupling_range_m=0.0, coupling_power_w=10 ** (cfg.radar.coupling_power_dbm / 10) * 1e-3)
+    impairments = impairments_from_config(cfg.radar.receiver)
+    if impairments is not None:  # [radar.receiver], in every mode alike
+        rcv["impairments"] = impairments
     receiver = radar.receiver(**rcv)
     tx_pat, rx_pat = budget.antenna_patterns()
     beam_half_angle_rad = float(two_way_half_angle_rad(tx_pat, rx_pat))  # -3 dB, the footprint drawn

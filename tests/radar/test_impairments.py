@@ -191,3 +191,44 @@ def test_bad_impairments_are_refused():
         ReceiverImpairments(dac_bits=10)
     with pytest.raises(ConfigError, match="impairments"):
         ReceiverParams(impairments="on")
+
+
+# ---------------------------------------------------------------------------- [radar.receiver] in a scenario
+def _scenario(*overrides):
+    from pathlib import Path
+
+    from flightsim.scenario import load_scenario
+
+    root = Path(__file__).resolve().parents[2]
+    return load_scenario(root / "scenarios" / "tilted_ground.toml",
+                         ["output.rerun=false", "simulation.duration_s=0.5", *overrides])
+
+
+def test_scenario_receiver_table_reaches_the_receiver():
+    from flightsim.runner import Simulation
+
+    sim = Simulation(_scenario("radar.receiver.iq_gain_error_db=1.0", "radar.receiver.iq_phase_error_deg=5.0",
+                               "radar.receiver.lna_input_p1db_dbm=-20.0", "radar.receiver.adc_full_scale_dbm=-10.0",
+                               "radar.receiver.phase_noise_offsets_hz=[1e4, 1e5]",
+                               "radar.receiver.phase_noise_dbc_hz=[-80.0, -100.0]",
+                               "radar.receiver.sweep_error_hz=[0.0, 0.0, 1e4]"))
+    imp = sim.setup.modes[0].receiver.impairments
+    assert imp.iq_phase_rad == pytest.approx(math.radians(5.0), rel=1e-12, abs=0)
+    assert imp.lna_p1db_w == pytest.approx(1e-5, rel=1e-12, abs=0)
+    assert imp.adc_full_scale == pytest.approx(math.sqrt(2e-4), rel=1e-12, abs=0)
+    frame = next(iter(sim.frames()))  # a frame runs through every impairment
+    assert frame is not None
+    assert Simulation(_scenario()).setup.modes[0].receiver.impairments is None  # the table left out: none
+
+
+@pytest.mark.parametrize(("override", "match"), [
+    ("radar.receiver.phase_noise_dbc_hz=[-80.0]", r"radar\.receiver.*1 levels for 0 phase_noise_offsets_hz"),
+    ("radar.receiver.dac_bits=10", r"radar\.receiver.*stepped sweep needs"),
+    ("radar.receiver.iq_gain_db=1.0", r"radar\.receiver\.iq_gain_db"),
+])
+def test_bad_receiver_table_is_a_one_line_error(override, match):
+    from flightsim.errors import UserError
+
+    with pytest.raises(UserError, match=match) as err:
+        _scenario(override)
+    assert "\n" not in str(err.value)
