@@ -102,9 +102,9 @@ def test_phase_noise_range_correlation():
     df = params.sample_rate_hz / params.n_samples
     for f in MASK.phase_noise_offsets_hz:
         for side in (1, -1):
-            k = 20 + side * int(round(f / df))
-            band = psd[np.arange(k - 2, k + 3) % params.n_samples].mean()  # 5 bins about the offset
-            expected = 4 * phase_noise_psd(MASK, f) * math.sin(math.pi * f * tau) ** 2
+            m = int(round(f / df)) + np.arange(-1, 2)  # 3 bins about the offset, the estimate's variance down
+            band = psd[(20 + side * m) % params.n_samples].mean()
+            expected = np.mean(4 * phase_noise_psd(MASK, m * df) * np.sin(np.pi * m * df * tau) ** 2)
             assert 10 * math.log10(band / expected) == pytest.approx(0.0, abs=1.0), (f, side)
 
 
@@ -232,3 +232,13 @@ def test_bad_receiver_table_is_a_one_line_error(override, match):
     with pytest.raises(UserError, match=match) as err:
         _scenario(override)
     assert "\n" not in str(err.value)
+
+
+def test_real_sampling_takes_the_impaired_complex_if():
+    imp = ReceiverImpairments(lna_p1db_w=1e-3, phase_noise_offsets_hz=(1e4,), phase_noise_dbc_hz=(-90.0,),
+                              sweep_error_hz=(0.0, 1e3), dc_offset_w=1e-6, iq_gain_db=1.0)
+    _, y = run(imp, 2e-6, power_w=1e-6, sampling="real")
+    _, y0 = run(None, 2e-6, power_w=1e-6, sampling="real")
+    assert y.dtype == np.float64 and y.shape == y0.shape
+    # small impairments at -30 dBm: the tone's power is kept within 1 %, plus the DC
+    assert np.mean((y - np.mean(y)) ** 2) == pytest.approx(np.mean(y0**2), rel=0.01, abs=0)
