@@ -79,6 +79,9 @@ def build_radar_setup(cfg, scene, caster, where: str) -> RadarSetup:
     impairments = impairments_from_config(cfg.radar.receiver)
     if impairments is not None:  # [radar.receiver], in every mode alike
         rcv["impairments"] = impairments
+        if (impairments.iq_gain_db or impairments.iq_phase_rad) and fmcw.sampling != "iq":
+            raise UserError(f"{where}.receiver.iq_gain_error_db: IQ imbalance needs I/Q sampling "
+                            f'(radar.sampling = "iq"), got {fmcw.sampling!r}')
     receiver = radar.receiver(**rcv)
     tx_pat, rx_pat = budget.antenna_patterns()
     beam_half_angle_rad = float(two_way_half_angle_rad(tx_pat, rx_pat))  # -3 dB, the footprint drawn

@@ -207,7 +207,8 @@ def _scenario(*overrides):
 def test_scenario_receiver_table_reaches_the_receiver():
     from flightsim.runner import Simulation
 
-    sim = Simulation(_scenario("radar.receiver.iq_gain_error_db=1.0", "radar.receiver.iq_phase_error_deg=5.0",
+    sim = Simulation(_scenario('radar.sampling="iq"', "radar.receiver.iq_gain_error_db=1.0",
+                               "radar.receiver.iq_phase_error_deg=5.0",
                                "radar.receiver.lna_input_p1db_dbm=-20.0", "radar.receiver.adc_full_scale_dbm=-10.0",
                                "radar.receiver.phase_noise_offsets_hz=[1e4, 1e5]",
                                "radar.receiver.phase_noise_dbc_hz=[-80.0, -100.0]",
@@ -219,6 +220,14 @@ def test_scenario_receiver_table_reaches_the_receiver():
     frame = next(iter(sim.frames()))  # a frame runs through every impairment
     assert frame is not None
     assert Simulation(_scenario()).setup.modes[0].receiver.impairments is None  # the table left out: none
+
+
+def test_iq_imbalance_with_real_sampling_is_refused():
+    from flightsim.errors import UserError
+    from flightsim.runner import Simulation
+
+    with pytest.raises(UserError, match=r"radar\.receiver\.iq_gain_error_db: IQ imbalance needs I/Q sampling"):
+        Simulation(_scenario("radar.receiver.iq_gain_error_db=1.0"))  # the scenario samples real
 
 
 @pytest.mark.parametrize(("override", "match"), [
