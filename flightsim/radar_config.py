@@ -80,7 +80,7 @@ class RadarConfig(BaseModel):
     eq9_bandwidth_hz: float | None = Field(None, gt=0, le=1e11, description="B of eq. (9) as printed")
     highpass_hz: float | None = Field(None, gt=0, le=1e11)
     fft_points: int | None = Field(None, ge=2, le=2**24, description="N of eq. (8)")
-    pattern: Literal["gaussian", "cos_n"] | None = None
+    pattern: Literal["gaussian", "cos_n", "uniform_aperture", "tapered_aperture"] | None = None
 
 
 def _given(cfg: RadarConfig) -> dict:

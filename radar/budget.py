@@ -38,11 +38,13 @@ from typing import Literal
 import numpy as np
 
 from radar.antenna import CosinePowerPattern, GaussianBeam, level_angle_rad
+from radar.apertures import CircularAperture
 from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.errors import ConfigError
 from radar.noise import db_to_linear, linear_to_db, noise_power_eq9_w, noise_power_w, system_temperature_k
 
 FOUR_PI_CUBED = (4.0 * math.pi) ** 3
+PATTERNS = ("gaussian", "cos_n", "uniform_aperture", "tapered_aperture")
 EQ10_FACTOR = 1.33  # Mars paper eq. (10)
 
 
@@ -89,6 +91,9 @@ def received_power_gaussian_beam_w(tx_power_w, peak_gain, wavelength_m, sigma0, 
 
 # --- numerical footprint integral -------------------------------------------------------------------------
 def _support_half_angle(tx_pattern, rx_pattern, level: float = 1e-9) -> float:
+    stated = [getattr(p, "support_half_angle_rad", None) for p in (tx_pattern, rx_pattern)]
+    if all(s is not None for s in stated):  # patterns with nulls and sidelobes state their support
+        return float(min(stated))
     class _Two:
         def gain(self, psi):
             return tx_pattern.gain(psi) * rx_pattern.gain(psi)
@@ -214,8 +219,9 @@ class LinkBudget:
         Cut-off of the IF high-pass filter (the Mars bench's 15 kHz), Hz.
     fft_points : int or None
         N of eq. (8) (FFT length, with zero padding or consecutive ramps); None: samples per ramp.
-    pattern : {"gaussian", "cos_n"}
-        Shape given to the beamwidth by :meth:`antenna_patterns`.
+    pattern : {"gaussian", "cos_n", "uniform_aperture", "tapered_aperture"}
+        Shape given to the beamwidth by :meth:`antenna_patterns`; the apertures have sidelobes and a back
+        lobe (:mod:`radar.apertures`).
     """
 
     tx_power_dbm: float
@@ -229,7 +235,7 @@ class LinkBudget:
     eq9_bandwidth_hz: float | None = None
     highpass_hz: float | None = None
     fft_points: int | None = None
-    pattern: Literal["gaussian", "cos_n"] = "gaussian"
+    pattern: Literal["gaussian", "cos_n", "uniform_aperture", "tapered_aperture"] = "gaussian"
 
     def __post_init__(self) -> None:
         for name in ("tx_power_dbm", "tx_gain_dbi", "rx_gain_dbi", "feeder_loss_db", "noise_figure_db"):
@@ -252,8 +258,11 @@ class LinkBudget:
                 raise ConfigError(f"{name}: must be a finite positive number, got {v!r}")
         if self.fft_points is not None and not (isinstance(self.fft_points, int) and self.fft_points >= 2):
             raise ConfigError(f"fft_points: must be an integer >= 2, got {self.fft_points!r}")
-        if self.pattern not in ("gaussian", "cos_n"):
-            raise ConfigError(f"pattern: must be 'gaussian' or 'cos_n', got {self.pattern!r}")
+        if self.pattern not in PATTERNS:
+            raise ConfigError(f"pattern: must be one of {', '.join(PATTERNS)}, got {self.pattern!r}")
+        if self.pattern.endswith("_aperture") and not self.beamwidth_rad < math.pi / 2:
+            raise ConfigError(f"beamwidth_rad: an aperture pattern needs a beam below 90 deg, got "
+                              f"{math.degrees(self.beamwidth_rad):.4g} deg")
 
     @property
     def tx_power_w(self) -> float:
@@ -276,6 +285,10 @@ class LinkBudget:
         if self.pattern == "gaussian":
             return (GaussianBeam(self.tx_gain_dbi, self.beamwidth_rad),
                     GaussianBeam(self.rx_gain_dbi, self.beamwidth_rad))
+        if self.pattern.endswith("_aperture"):
+            taper = self.pattern.removesuffix("_aperture")
+            return (CircularAperture(self.tx_gain_dbi, self.beamwidth_rad, taper),
+                    CircularAperture(self.rx_gain_dbi, self.beamwidth_rad, taper))
         return (CosinePowerPattern.from_beamwidth(self.beamwidth_rad, self.tx_gain_dbi),
                 CosinePowerPattern.from_beamwidth(self.beamwidth_rad, self.rx_gain_dbi))
 
