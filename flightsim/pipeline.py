@@ -189,8 +189,13 @@ class RayStage:
         pose = Pose(cg, r_radar, np.asarray(state.velocity_enu_m_s, float), s.r_mount.T @ state.body_rates_rad_s,
                     float(state.time_s))
         paths = propagate(s.caster, mode.materials, mode.front, pose, self.scene_seed, s.settings)
-        # echoes from beyond the radar's design range land in the blanked start of the next ramp: not sampled
-        far = total_delays_s(fm, paths) > fm.blanking_s
+        # echoes from beyond the radar's design range: dropped, or (radar.beyond_range = "alias") kept for the
+        # receiver's anti-alias filter up to the delay of a whole ramp within the frame
+        tau = total_delays_s(fm, paths)
+        if mode.antialias is None:
+            far = tau > fm.blanking_s
+        else:
+            far = tau + np.abs(paths.delay_rate) * s.ramps * fm.ramp_duration_s >= 0.999 * fm.ramp_duration_s
         if np.any(far):
             paths = paths.select(~far)
         return paths, None
@@ -241,7 +246,7 @@ class FramePipeline:
         att = self.attitude_estimate(state, rng_nav)
         cg = np.asarray(state.position_enu_m, float)
         antenna = cg + r_body @ s.antenna_offset_body_m
-        x = receive(mode.fmcw, paths, mode.receiver, rng_noise, n_ramps=s.ramps)
+        x = receive(mode.fmcw, paths, mode.receiver, rng_noise, n_ramps=s.ramps, antialias=mode.antialias)
         vel = np.asarray(state.velocity_enu_m_s, float)
         truth = self.truth(antenna, r_radar @ _Z, vel, mode.half_angle_rad)
         cube = range_cube(x, mode.fmcw, p.window, p.sidelobe_db, p.oversample)  # one FFT pass for every element

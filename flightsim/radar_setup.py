@@ -18,6 +18,7 @@ from flightsim.errors import UserError
 from flightsim.radar_config import RadarConfig, radar_from_config
 from flightsim.run_state import finite_or_none
 from radar.antenna import CosinePowerPattern, two_way_half_angle_rad
+from radar.antialias import AntiAliasFilter
 from radar.array import ULA, URA
 from radar.errors import ConfigError
 from radar.frames import NED_TO_ENU, body_to_scene
@@ -43,6 +44,7 @@ class RadarMode:
     half_angle_rad: float
     below_agl_m: float = math.inf
     hysteresis_m: float = 0.0
+    antialias: object = None  # radar.antialias.AntiAliasFilter when echoes beyond the design range alias
 
 
 @dataclass(frozen=True)
@@ -119,11 +121,20 @@ def build_radar_setup(cfg, scene, caster, where: str) -> RadarSetup:
     if frame_time > frame_dt_s + 1e-12:
         raise UserError(f"{where}.ramps_per_frame: {ramps} ramps last {frame_time:.4g} s, longer than a "
                         f"frame at {cfg.radar.frame_rate_hz} Hz")
-    first = RadarMode(cfg.radar.preset or "radar", radar, fmcw, receiver, front, materials, half_angle_rad)
+    first = RadarMode(cfg.radar.preset or "radar", radar, fmcw, receiver, front, materials, half_angle_rad,
+                      antialias=_antialias(cfg, fmcw))
     modes = (first, *_more_modes(cfg, scene, first, rcv, tx_radar, ramps, frame_dt_s, where))
     return RadarSetup(modes, len(modes) > 1, p, caster, array, r_mount, antenna_offset_body_m, beam_half_angle_rad,
                       half_beam_rad, settings, ramps, frame_dt_s,
                       max([frame_time] + [ramps * m.fmcw.ramp_duration_s for m in modes[1:]]))
+
+
+def _antialias(cfg, fmcw):
+    """The IF anti-alias filter of a mode of sweep ``fmcw`` when ``radar.beyond_range`` is "alias", else None."""
+    r = cfg.radar
+    if r.beyond_range != "alias":
+        return None
+    return AntiAliasFilter.for_waveform(fmcw, r.antialias_hz, r.antialias_order)
 
 
 def _more_modes(cfg, scene, first: RadarMode, rcv: dict, tx_radar, ramps: int, frame_dt_s: float,
@@ -165,7 +176,7 @@ def _more_modes(cfg, scene, first: RadarMode, rcv: dict, tx_radar, ramps: int, f
             j: RadioMaterial.from_spec(spec, fm.carrier_hz) for j, spec in scene.material_specs().items()}
         modes.append(RadarMode(name, radar, fm, radar.receiver(**rcv), front, materials,
                                min(float(two_way_half_angle_rad(tx_pat, rx_pat, level)), math.pi / 2),
-                               m.below_agl_m, m.hysteresis_m))
+                               m.below_agl_m, m.hysteresis_m, _antialias(cfg, fm)))
     return modes[1:]
 
 

@@ -45,7 +45,7 @@ from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.errors import ConfigError, check_number
 from radar.noise import noise_power_w, system_temperature_k
 from radar.paths import PathSet, target_class_index
-from radar.synthesis import beat_signal
+from radar.synthesis import beat_signal, total_delays_s
 from radar.transient import highpass_transient
 from radar.waveform import FMCWParams
 
@@ -238,7 +238,8 @@ def quantize(x: np.ndarray, bits: int, full_scale: float | np.ndarray) -> np.nda
 
 
 def receive(params: FMCWParams, paths: PathSet, receiver: ReceiverParams, rng: np.random.Generator, *,
-            n_ramps: int = 1, first_ramp: int = 0, t0_s: float = 0.0, method: str = "fast") -> np.ndarray:
+            n_ramps: int = 1, first_ramp: int = 0, t0_s: float = 0.0, method: str = "fast",
+            antialias: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
     """ADC samples of every element: scene paths + coupling + thermal noise, high-passed and quantized.
 
     Parameters
@@ -251,6 +252,11 @@ def receive(params: FMCWParams, paths: PathSet, receiver: ReceiverParams, rng: n
         Source of the noise.
     n_ramps, first_ramp, t0_s, method
         As :func:`radar.synthesis.beat_signal`.
+    antialias : callable, optional
+        The IF anti-alias low-pass ``H(f_hz)`` (:class:`radar.antialias.AntiAliasFilter`), applied to every
+        path at its beat; with it, paths delayed beyond the blanking (echoes from beyond the design range)
+        are synthesized exactly, so that they alias as the ADC samples them. Without it such paths are
+        refused, as before.
 
     Returns
     -------
@@ -269,10 +275,20 @@ def receive(params: FMCWParams, paths: PathSet, receiver: ReceiverParams, rng: n
     if coupling.n_paths:
         scene = PathSet.concatenate([scene, coupling])
     h = highpass_response(receiver)
+    h_if = h if antialias is None else (antialias if h is None else (lambda f: h(f) * antialias(f)))
     # the synthesis error only has to stay well below the noise it is added to
     max_error = SYNTHESIS_NOISE_FRACTION * math.sqrt(noise_variance_w(params, receiver) / 2.0)
-    x = beat_signal(params, scene, n_ramps=n_ramps, first_ramp=first_ramp, t0_s=t0_s, method=method,
-                    max_error=max_error if max_error > 0 else None, if_response=h)
+    far = None
+    if antialias is not None and method == "fast":
+        beyond = total_delays_s(params, scene) > params.blanking_s
+        if np.any(beyond):  # echoes from beyond the design range: the exact synthesis samples them as they are
+            far = beat_signal(params, scene.select(beyond), n_ramps=n_ramps, first_ramp=first_ramp, t0_s=t0_s,
+                              method="exact", if_response=h_if)
+            scene_fast = scene.select(~beyond)
+    x = beat_signal(params, scene if far is None else scene_fast, n_ramps=n_ramps, first_ramp=first_ramp, t0_s=t0_s,
+                    method=method, max_error=max_error if max_error > 0 else None, if_response=h_if)
+    if far is not None:
+        x = x + far
     if h is not None:  # the filter rings after each turnaround (radar.transient)
         x = x + highpass_transient(params, scene, receiver.highpass_order, receiver.highpass_hz, n_ramps=n_ramps,
                                    first_ramp=first_ramp)

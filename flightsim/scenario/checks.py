@@ -242,9 +242,10 @@ def _check_range(scenario, setup) -> None:
         return
     # the antenna sits below the CG by the mount's z (body FRD; level at the start)
     agl = cfg.aircraft.initial.position_enu_m[2] - ground - setup.antenna_offset_body_m[2]
-    if agl > reach:
+    if agl > reach and cfg.radar.beyond_range != "alias":  # "alias": the aliased echo is what is studied
         raise UserError(f"{src}: radar.max_range_m = {reach:g}: the flight starts {agl:.0f} m above the ground, "
-                        "beyond the radar's design range (its estimates would be invalid)")
+                        "beyond the radar's design range (its estimates would be invalid; radar.beyond_range = "
+                        '"alias" lets its echo alias)')
 
 
 # ------------------------------------------------------------------------------------------- columns

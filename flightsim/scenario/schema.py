@@ -483,6 +483,13 @@ class ScenarioRadarConfig(RadarConfig):
         "polarization); te/tm: that Fresnel coefficient for every reflection")
     polarization_angle_deg: float = Field(0.0, ge=-180.0, le=180.0, description="linear: the E field's direction "
                                           "in the radar frame, from +x (forward) towards +y")
+    # echoes from beyond the design range (radar.antialias)
+    beyond_range: Literal["drop", "alias"] = Field("drop", description="echoes delayed beyond the design range: "
+                                                   "dropped, or through the IF anti-alias filter and aliased as "
+                                                   "the ADC samples them")
+    antialias_hz: float | None = Field(None, gt=0, le=1e11, description="the anti-alias low-pass's -3 dB "
+                                       "frequency (beyond_range = \"alias\"), Hz; default the Nyquist frequency")
+    antialias_order: int = Field(6, ge=1, le=12, description="its Butterworth order")
 
 
 # ----------------------------------------------------------------------------------------- processing
