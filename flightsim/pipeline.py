@@ -189,6 +189,8 @@ class RayStage:
         pose = Pose(cg, r_radar, np.asarray(state.velocity_enu_m_s, float), s.r_mount.T @ state.body_rates_rad_s,
                     float(state.time_s))
         paths = propagate(s.caster, mode.materials, mode.front, pose, self.scene_seed, s.settings)
+        if mode.dust is not None:  # a Martian dust storm's two-way loss (radar.dust)
+            paths = mode.dust.apply(paths, fm.carrier_hz, cg)
         # echoes from beyond the radar's design range: dropped, or (radar.beyond_range = "alias") kept for the
         # receiver's anti-alias filter up to the delay of a whole ramp within the frame
         tau = total_delays_s(fm, paths)

@@ -20,6 +20,7 @@ from flightsim.run_state import finite_or_none
 from radar.antenna import CosinePowerPattern, two_way_half_angle_rad
 from radar.antialias import AntiAliasFilter
 from radar.array import ULA, URA
+from radar.dust import DustStorm
 from radar.errors import ConfigError
 from radar.frames import NED_TO_ENU, body_to_scene
 from radar.propagation import PropagationSettings, RadarFrontEnd, RadioMaterial
@@ -45,6 +46,7 @@ class RadarMode:
     below_agl_m: float = math.inf
     hysteresis_m: float = 0.0
     antialias: object = None  # radar.antialias.AntiAliasFilter when echoes beyond the design range alias
+    dust: object = None  # radar.dust.DustStorm on Mars in a storm
 
 
 @dataclass(frozen=True)
@@ -122,7 +124,7 @@ def build_radar_setup(cfg, scene, caster, where: str) -> RadarSetup:
         raise UserError(f"{where}.ramps_per_frame: {ramps} ramps last {frame_time:.4g} s, longer than a "
                         f"frame at {cfg.radar.frame_rate_hz} Hz")
     first = RadarMode(cfg.radar.preset or "radar", radar, fmcw, receiver, front, materials, half_angle_rad,
-                      antialias=_antialias(cfg, fmcw))
+                      antialias=_antialias(cfg, fmcw), dust=_dust(cfg, where))
     modes = (first, *_more_modes(cfg, scene, first, rcv, tx_radar, ramps, frame_dt_s, where))
     return RadarSetup(modes, len(modes) > 1, p, caster, array, r_mount, antenna_offset_body_m, beam_half_angle_rad,
                       half_beam_rad, settings, ramps, frame_dt_s,
@@ -135,6 +137,17 @@ def _antialias(cfg, fmcw):
     if r.beyond_range != "alias":
         return None
     return AntiAliasFilter.for_waveform(fmcw, r.antialias_hz, r.antialias_order)
+
+
+def _dust(cfg, where: str):
+    """The dust storm of ``radar.dust_storm`` (None without one); refused off Mars."""
+    r = cfg.radar
+    if r.dust_storm == "none":
+        return None
+    if cfg.simulation.planet != "mars":
+        raise UserError(f"{where}.dust_storm: a dust storm is a Mars option; this scenario flies on "
+                        f"{cfg.simulation.planet}")
+    return DustStorm(r.dust_zenith_db, r.dust_top_m)
 
 
 def _more_modes(cfg, scene, first: RadarMode, rcv: dict, tx_radar, ramps: int, frame_dt_s: float,
@@ -176,7 +189,7 @@ def _more_modes(cfg, scene, first: RadarMode, rcv: dict, tx_radar, ramps: int, f
             j: RadioMaterial.from_spec(spec, fm.carrier_hz) for j, spec in scene.material_specs().items()}
         modes.append(RadarMode(name, radar, fm, radar.receiver(**rcv), front, materials,
                                min(float(two_way_half_angle_rad(tx_pat, rx_pat, level)), math.pi / 2),
-                               m.below_agl_m, m.hysteresis_m, _antialias(cfg, fm)))
+                               m.below_agl_m, m.hysteresis_m, _antialias(cfg, fm), _dust(cfg, where)))
     return modes[1:]
 
 

@@ -490,6 +490,12 @@ class ScenarioRadarConfig(RadarConfig):
     antialias_hz: float | None = Field(None, gt=0, le=1e11, description="the anti-alias low-pass's -3 dB "
                                        "frequency (beyond_range = \"alias\"), Hz; default the Nyquist frequency")
     antialias_order: int = Field(6, ge=1, le=12, description="its Butterworth order")
+    # Mars: a dust storm's attenuation beside the negligible clear-air CO2 loss (radar.dust)
+    dust_storm: Literal["none", "large"] = Field("none", description="large: a storm of dust_zenith_db one way "
+                                                 "at Ka-band, proportional to the frequency (Mars only)")
+    dust_zenith_db: float = Field(3.0, gt=0, le=100, description="the storm's one-way zenith loss at 32 GHz, dB")
+    dust_top_m: float = Field(20_000.0, gt=0, le=200_000, description="top of the uniform dust layer above "
+                              "the ground, m")
 
 
 # ----------------------------------------------------------------------------------------- processing
