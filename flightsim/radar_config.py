@@ -45,7 +45,8 @@ _REQUIRED_WITHOUT_PRESET = ("carrier_hz", "sweep_bandwidth_hz", "modulation_hz",
 #: Keys a scenario's ``[radar]`` table adds (flightsim.scenario.schema.ScenarioRadarConfig); the budget
 #: ignores them.
 SCENARIO_ONLY_KEYS = ("array", "mount", "frame_rate_hz", "ramps_per_frame", "coupling_power_dbm", "modes",
-                      "beyond_range", "antialias_hz", "antialias_order", "dust_storm", "dust_zenith_db", "dust_top_m")
+                      "beyond_range", "antialias_hz", "antialias_order", "dust_storm", "dust_zenith_db", "dust_top_m",
+                      "scatterers_on_facets")
 
 
 class RadarConfig(BaseModel):

@@ -51,7 +51,8 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
                      settings.support_level)
     dirs = beam.directions @ radar.rot.T
     hits = cast_beam(scene, radar.tx, dirs)
-    sc = scatterers_of_hits(scene, hits, radar.tx, dirs, beam.solid_angle_sr, int(seed), settings.base_cell_m)
+    sc = scatterers_of_hits(scene, hits, radar.tx, dirs, beam.solid_angle_sr, int(seed), settings.base_cell_m,
+                            on_facets=settings.scatterers_on_facets)
     _check_materials(materials, sc.material)
     below = los_reference(scene, radar.tx)
     direct = direct_paths(scene, materials, radar, sc, settings, below, int(seed), pose.time_s)

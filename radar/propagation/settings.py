@@ -42,6 +42,10 @@ class PropagationSettings:
         at most this much longer (one-way) than the vertical distance to it.
     base_cell_m : float
         Cell side of lattice level 0; level l has side base_cell_m * 2^l.
+    scatterers_on_facets : bool
+        Draw every cell's scatterer inside the part of its cell on its facet (rejection sampling on the
+        cell's hash streams, :mod:`radar.propagation.scatterers`), never at a ray's hit; default False, the
+        first hashed position with the ray-hit fallback.
     """
 
     n_rays: int = DEFAULT_RAYS
@@ -53,6 +57,7 @@ class PropagationSettings:
     polarization_angle_rad: float = 0.0
     los_range_m: float = 0.75
     base_cell_m: float = 1.0
+    scatterers_on_facets: bool = False
 
     def __post_init__(self) -> None:
         if not (isinstance(self.n_rays, int | np.integer) and 16 <= self.n_rays <= 10_000_000):
