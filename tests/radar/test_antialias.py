@@ -69,8 +69,10 @@ def test_beyond_range_echo_aliases_at_the_filters_level(sampling, beyond):
     assert abs(f_alias) < fm.nyquist_hz
     level = 1e-6 * math.sqrt(float(aa.power_gain(beat)))
     got = _tone(x, fm, f_alias)
+    print(f"{sampling} beat {beyond:.2f} x Nyquist -> {f_alias / 1e3:.1f} kHz: {20 * math.log10(got / level):+.3f} dB "
+          f"from the filter's {10 * math.log10(float(aa.power_gain(beat))):.2f} dB")
     assert 20 * math.log10(got / level) == pytest.approx(0.0, abs=0.3)
-    # the level is the filter's: far below the echo without it (4th order, 1.28 x cut-off: -4.9 dB)
+    # the level is the filter's, far below the echo without it (4th order at Nyquist: -9.1 dB at 1.28 x)
     assert level / 1e-6 < 0.6
     # the spectrum's peak sits at the aliased beat (within a bin), the near echo at its own beat
     n = 16 * x.size

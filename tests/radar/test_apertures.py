@@ -107,6 +107,9 @@ def test_nadir_echo_through_a_sidelobe_at_the_patterns_level():
     paths = propagate(_flat(h), {0: GROUND}, front, Pose([0.0, 0.0, h], body_to_scene=rot), 1, settings)
     expected = 0.1 * front.wavelength_m**2 * 0.1 * integral / ((4 * math.pi) ** 3 * h**2)
     got = _cone_power(paths, h, cone)
+    rel_db = 10 * math.log10(integral / (a.peak_gain**2 * 2 * math.pi * (1 - math.cos(cone))))
+    print(f"nadir cone through the sidelobe at {math.degrees(tilt):.1f} deg: {10 * math.log10(got / expected):+.2f} dB "
+          f"from the pattern's prediction, {rel_db:.1f} dB two-way vs the peak")
     assert abs(10 * math.log10(got / expected)) < 1.0
     # at the pattern's level: the sidelobe is levels[1] below the peak one way, twice that two way
     peak_cone = a.peak_gain**2 * 2 * math.pi * (1 - math.cos(cone))
