@@ -46,7 +46,8 @@ _REQUIRED_WITHOUT_PRESET = ("carrier_hz", "sweep_bandwidth_hz", "modulation_hz",
 #: Keys a scenario's ``[radar]`` table adds (flightsim.scenario.schema.ScenarioRadarConfig); the budget
 #: ignores them.
 SCENARIO_ONLY_KEYS = ("array", "mount", "frame_rate_hz", "ramps_per_frame", "coupling_power_dbm", "modes",
-                      "receiver")
+                      "receiver", "beyond_range", "antialias_hz", "antialias_order", "dust_storm", "dust_zenith_db",
+                      "dust_top_m", "scatterers_on_facets")
 
 
 class RadarConfig(BaseModel):
@@ -82,7 +83,7 @@ class RadarConfig(BaseModel):
     eq9_bandwidth_hz: float | None = Field(None, gt=0, le=1e11, description="B of eq. (9) as printed")
     highpass_hz: float | None = Field(None, gt=0, le=1e11)
     fft_points: int | None = Field(None, ge=2, le=2**24, description="N of eq. (8)")
-    pattern: Literal["gaussian", "cos_n"] | None = None
+    pattern: Literal["gaussian", "cos_n", "uniform_aperture", "tapered_aperture"] | None = None
 
 
 def impairments_from_config(rc) -> ReceiverImpairments | None:
