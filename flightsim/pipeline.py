@@ -127,7 +127,8 @@ class Frame:
         The telemetry row (column -> value).
     extras : dict
         The estimators' products for the recording (beat spectrum, range-time row, the array's cube, obstacles,
-        terrain map) and the frame's ``antenna`` position and ``r_body`` rotation.
+        terrain map), the frame's ``antenna`` position and ``r_body`` rotation, and navigation's
+        ``delta_v_up_m_s`` (what the IF sink saves for ``flightsim reprocess``).
     events : list of (level, text)
         The estimators' events (their Measurement.events, in registry order); the frame loop puts a radar
         mode change before them and a touchdown or crash after.
@@ -251,6 +252,17 @@ class FramePipeline:
                      "up_m": antenna[2], "roll_rad": state.roll_rad, "pitch_rad": state.pitch_rad,
                      "yaw_rad": state.yaw_rad, "agl_true_m": truth.agl_true_m,
                      "nearest_in_beam_m": truth.nearest_in_beam_m, "vz_true_mps": truth.vz_true_mps}
+        extras, events = self.estimate(inputs, row)
+        clear = self.collision.clearance(airframe, cg, r_body)
+        row["clearance_m"] = float(min(clear.airframe_m, np.min(clear.gear_m, initial=np.inf)))
+        extras["antenna"] = antenna
+        extras["r_body"] = r_body
+        extras["delta_v_up_m_s"] = inputs.delta_v_up_m_s  # what a saved frame is reprocessed with
+        return Frame(k, state, att, paths, x, row, extras, events)
+
+    def estimate(self, inputs: FrameInputs, row: dict) -> tuple[dict, list]:
+        """The estimators on one frame's ``inputs``, in registry order, their columns added to ``row``; returns
+        (products, events). What a run's frames and ``flightsim reprocess`` (from saved IF) both call."""
         extras: dict = {}
         events: list = []
         done: dict = {}
@@ -260,11 +272,7 @@ class FramePipeline:
             row.update(m.row)
             extras.update(m.products)
             events.extend(m.events)
-        clear = self.collision.clearance(airframe, cg, r_body)
-        row["clearance_m"] = float(min(clear.airframe_m, np.min(clear.gear_m, initial=np.inf)))
-        extras["antenna"] = antenna
-        extras["r_body"] = r_body
-        return Frame(k, state, att, paths, x, row, extras, events)
+        return extras, events
 
     def outputs(self) -> tuple[Output, ...]:
         """Every column of the run: the frame's and the truths', then the estimators'."""

@@ -82,11 +82,16 @@ def prepare_out_dir(out_dir, overwrite: bool) -> Path:
     """``out_dir`` checked (:func:`check_out_dir`), made, and cleared of a previous run's files (those the
     registered sinks write, flightsim.sinks.run_files; nothing else) with ``overwrite``: call it with the
     directory's lock held, when the run starts writing."""
+    import shutil
+
     from flightsim.sinks import run_files
 
     out = check_out_dir(out_dir, overwrite)
     if out.exists() and overwrite:
         for name in run_files():
-            (out / name).unlink(missing_ok=True)
+            if (out / name).is_dir() and not (out / name).is_symlink():  # a store (if.zarr) is a directory
+                shutil.rmtree(out / name)
+            else:
+                (out / name).unlink(missing_ok=True)
     out.mkdir(parents=True, exist_ok=True)
     return out

@@ -209,21 +209,22 @@ class Simulation:
 
     # --- run ------------------------------------------------------------------------------------------------
     def run(self, out_dir, *, overwrite: bool = False, progress: bool = False, spawn: bool = False,
-            connect_url: str | None = None, duration_s: float | None = None):
+            connect_url: str | None = None, duration_s: float | None = None, save_if: bool = False):
         """Run the scenario into ``out_dir`` through the registered sinks (telemetry.parquet, recording.rrd,
         summary.json, scenario.resolved.toml). Returns (telemetry table, summary dict). The directory is locked
         for the run (a second run into it is a one-line error) and a previous run's files in it are replaced
         only now, when this one starts writing. Every sink is closed whatever ends the run: a failure mid-run
         keeps the frames computed so far and writes a summary with end_reason "error" ("interrupted" on
         Ctrl-C, "terminated" on SIGTERM) before re-raising; a sink that fails to finish its file (a full disk)
-        sets ``end.error`` and the run ends the same way. A signal that arrives while the sinks close is held
+        sets ``end.error`` and the run ends the same way. ``save_if`` also writes the raw data (if.zarr,
+        paths.parquet: flightsim.sinks.raw). A signal that arrives while the sinks close is held
         until they have closed."""
         from flightsim.rundir import RunDirLock, check_out_dir
 
         with RunDirLock(check_out_dir(out_dir, overwrite)), _sigterm_raises():
-            return self._run(out_dir, overwrite, progress, spawn, connect_url, duration_s)
+            return self._run(out_dir, overwrite, progress, spawn, connect_url, duration_s, save_if)
 
-    def _run(self, out_dir, overwrite, progress, spawn, connect_url, duration_s):
+    def _run(self, out_dir, overwrite, progress, spawn, connect_url, duration_s, save_if=False):
         from flightsim.rundir import prepare_out_dir
         from flightsim.sinks.base import RunContext, RunEnd
 
@@ -231,7 +232,8 @@ class Simulation:
         wall0 = time.perf_counter()
         duration = self.cfg.simulation.duration_s if duration_s is None else duration_s
         frames = self.frames(duration)
-        ctx = RunContext(self, out, self.outputs(), {"spawn": spawn, "connect_url": connect_url})
+        ctx = RunContext(self, out, self.outputs(), {"spawn": spawn, "connect_url": connect_url,
+                                                    "save_if": save_if})
         opened = []
         error: BaseException | None = None
         n, last_t = 0, 0.0

@@ -51,6 +51,8 @@ def add_arguments(p) -> None:
     p.add_argument("--grpc-port", type=int, default=9876, metavar="N", help="--serve-web: the gRPC server's port "
                    "(default 9876)")
     p.add_argument("--overwrite", action="store_true", help="replace the files of a previous run in DIR")
+    p.add_argument("--save-if", action="store_true", help="also write each frame's IF samples (if.zarr) and "
+                   "paths (paths.parquet), what flightsim reprocess reads")
     p.add_argument("--check", action="store_true", help="exit 1 when an [expect] bound misses")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -105,7 +107,7 @@ def _fly(args, sim, connect) -> int:
     from flightsim.sinks.summary import format_files, format_summary
 
     table, summary = sim.run(args.out, overwrite=True, progress=not args.quiet, spawn=args.spawn,
-                             connect_url=connect)
+                             connect_url=connect, save_if=args.save_if)
     print(format_summary(summary, units(table)))
     print(format_files(args.out))
     if args.check and not summary["expect"]["pass"]:

@@ -2,8 +2,9 @@
 
 :data:`SINKS` maps a name to a :class:`~flightsim.sinks.base.Sink` subclass, in the order they are opened, handed
 each frame and closed: the telemetry (``telemetry.parquet``), the recording (``recording.rrd``), any sink
-registered since, and the summary (``summary.json``) last, since it reads what the others closed. A new output
-format is one new module and one :func:`register` line (docs/architecture.md).
+registered since (the IF sink, ``raw``, of ``--save-if``), and the summary (``summary.json``) last, since it
+reads what the others closed. A new output format is one new module and one :func:`register` line
+(docs/architecture.md).
 """
 
 from __future__ import annotations
@@ -40,5 +41,7 @@ def run_files() -> tuple[str, ...]:
     """Every file a run's sinks may write in its directory (what ``--overwrite`` clears)."""
     return tuple(f for cls in SINKS.values() for f in cls.files)
 
+
+from flightsim.sinks import raw as _raw  # noqa: E402, F401  (registers the IF sink of --save-if)
 
 __all__ = ["SINKS", "RunContext", "RunEnd", "Sink", "register", "run_files", "unregister"]
