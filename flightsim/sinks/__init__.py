@@ -1,21 +1,23 @@
 """The registry of output sinks: where a run's frames go.
 
 :data:`SINKS` maps a name to a :class:`~flightsim.sinks.base.Sink` subclass, in the order they are opened, handed
-each frame and closed: the telemetry (``telemetry.parquet``), the recording (``recording.rrd``), any sink
-registered since (the IF sink, ``raw``, of ``--save-if``), and the summary (``summary.json``) last, since it
-reads what the others closed. A new output format is one new module and one :func:`register` line
-(docs/architecture.md).
+each frame and closed: the telemetry (``telemetry.parquet``), the recording (``recording.rrd``), the raw data
+of ``--save-if`` (``if.zarr``, ``paths.parquet``), any sink registered since, and the summary
+(``summary.json``) last, since it reads what the others closed. A new output format is one new module and one
+:func:`register` line (docs/architecture.md).
 """
 
 from __future__ import annotations
 
 from flightsim.sinks.base import RunContext, RunEnd, Sink
+from flightsim.sinks.raw import RawSink
 from flightsim.sinks.rerun import RerunSink
 from flightsim.sinks.summary import SummarySink
 from flightsim.sinks.telemetry import TelemetrySink
 
 #: name -> sink class, in the order the run uses them; "summary" stays last.
-SINKS: dict[str, type[Sink]] = {"telemetry": TelemetrySink, "rerun": RerunSink, "summary": SummarySink}
+SINKS: dict[str, type[Sink]] = {"telemetry": TelemetrySink, "rerun": RerunSink, "raw": RawSink,
+                                "summary": SummarySink}
 
 
 def register(cls: type[Sink]) -> type[Sink]:
@@ -41,7 +43,5 @@ def run_files() -> tuple[str, ...]:
     """Every file a run's sinks may write in its directory (what ``--overwrite`` clears)."""
     return tuple(f for cls in SINKS.values() for f in cls.files)
 
-
-from flightsim.sinks import raw as _raw  # noqa: E402, F401  (registers the IF sink of --save-if)
 
 __all__ = ["SINKS", "RunContext", "RunEnd", "Sink", "register", "run_files", "unregister"]

@@ -7,7 +7,6 @@ from __future__ import annotations
 from flightsim.errors import UserError
 from flightsim.pipeline import FRAME_OUTPUTS
 from flightsim.record.raw_if import IF_NAME, PATHS_NAME, RawWriter
-from flightsim.sinks import register
 from flightsim.sinks.base import RunContext, RunEnd, Sink
 
 
@@ -33,5 +32,3 @@ class RawSink(Sink):
         self.writer.close()
         return self.writer.out_dir / IF_NAME
 
-
-register(RawSink)
