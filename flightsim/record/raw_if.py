@@ -72,7 +72,7 @@ class RawWriter:
         self.arrays: dict = {}
         self.events: list = []
         self.n_elements: int | None = None
-        self._paths = pq.ParquetWriter(str(self.out_dir / PATHS_NAME), PATHS_SCHEMA)
+        self._paths = pq.ParquetWriter(str(self.out_dir / PATHS_NAME), PATHS_SCHEMA, compression="zstd")
 
     def _array(self, name: str, value: np.ndarray, dims: tuple[str, ...]):
         arr = self.arrays.get(name)

@@ -219,6 +219,9 @@ def format_files(out_dir: Path) -> str:
     for p in sorted(out_dir.iterdir()):
         if p.is_file() and not p.name.startswith("."):
             lines.append(f"  {p.name:<24} {_size(p.stat().st_size):>9}")
+        elif p.is_dir() and not p.name.startswith("."):  # a store (if.zarr): the size of its files
+            size = sum(f.stat().st_size for f in p.rglob("*") if f.is_file())
+            lines.append(f"  {p.name + '/':<24} {_size(size):>9}")
     return "\n".join(lines)
 
 
