@@ -5,11 +5,14 @@ with ``flightsim run --save-if`` and read back by ``flightsim reprocess`` and ``
 
 - ``if`` (frame, element, ramp, sample): the ADC samples of the single antenna (element 0) and the array
   elements (1..M) over the frame's ramps, as the receiver gave them (real or complex);
-- the frame's own telemetry columns (flightsim.pipeline.FRAME_OUTPUTS: ``frame``, ``sim_time_s``, the antenna's
-  position, the true attitude, the truths, ``clearance_m``), one value a frame;
+- the frame's own telemetry columns (flightsim.pipeline.FRAME_OUTPUTS: ``frame``, ``sim_time_s``, the
+  antenna's position, the true attitude, the truths, ``clearance_m``), one value a frame;
 - what the estimators read besides: ``position_enu_m`` and ``velocity_enu_m_s`` (frame, axis) of the aircraft,
   ``attitude_estimate_rad`` (frame, axis: navigation's roll, pitch, yaw) and ``delta_v_up_m_s`` (frame);
 - attributes: ``n_elements``, ``dtype``, and ``events`` (each frame's list of [level, text]).
+
+The IF is appended frame by frame; the small per-frame arrays and the attributes are written when the run
+closes (whatever ends it; a killed process leaves the IF and the paths without them).
 
 ``paths.parquet`` has one row a path, one row group a frame: ``frame``, ``element``, ``delay_s``, ``delay_rate``
 (s/s), ``amplitude`` (magnitude, sqrt(W)), ``phase_rad``, ``kind`` ("los" or "nlos", docs/conventions.md),
@@ -71,6 +74,7 @@ class RawWriter:
         self.group = zarr.open_group(str(self.out_dir / IF_NAME), mode="w", zarr_format=3)
         self.arrays: dict = {}
         self.events: list = []
+        self._small: dict[str, list] = {}
         self.n_elements: int | None = None
         self._paths = pq.ParquetWriter(str(self.out_dir / PATHS_NAME), PATHS_SCHEMA, compression="zstd")
 
@@ -87,24 +91,29 @@ class RawWriter:
     def write(self, frame) -> None:
         x = np.asarray(frame.beat)
         self._array("if", x, ("element", "ramp", "sample")).append(x[None], axis=0)
-        row = frame.estimates
+        # the small per-frame values are kept here and written as whole arrays when the run closes (a zarr write
+        # costs milliseconds, whatever its size)
+        row, st = frame.estimates, frame.state
         for name in self.frame_columns:
-            v = np.asarray(row[name], np.int64 if name == "frame" else np.float64)
-            self._array(name, v, ()).append(v[None], axis=0)
-        st = frame.state
+            self._small.setdefault(name, []).append(row[name])
         vectors = {"position_enu_m": st.position_enu_m, "velocity_enu_m_s": st.velocity_enu_m_s,
                    "attitude_estimate_rad": frame.attitude_estimate_rad}
         for name in VECTORS:
-            v = np.asarray(vectors[name], np.float64)
-            self._array(name, v, ("axis",)).append(v[None], axis=0)
-        dv = np.asarray(frame.extras.get("delta_v_up_m_s", np.nan), np.float64)
-        self._array("delta_v_up_m_s", dv, ()).append(dv[None], axis=0)
+            self._small.setdefault(name, []).append(np.asarray(vectors[name], np.float64))
+        self._small.setdefault("delta_v_up_m_s", []).append(frame.extras.get("delta_v_up_m_s", np.nan))
         self.events.append([[str(level), str(text)] for level, text in frame.events])
         self.n_elements = int(frame.paths.n_elements)
         self._paths.write_table(paths_table(frame.index, frame.paths))
 
     def close(self) -> None:
         self._paths.close()
+        n = len(self.events)
+        for name in (*self.frame_columns, *VECTORS, "delta_v_up_m_s"):
+            vector = name in VECTORS
+            dtype = np.int64 if name == "frame" else np.float64
+            v = np.asarray(self._small.get(name, []), dtype).reshape((n, 3) if vector else (n,))
+            self.group.create_array(name, shape=v.shape, chunks=(max(n, 1), *v.shape[1:]), dtype=dtype,
+                                    dimension_names=("frame", "axis") if vector else ("frame",))[...] = v
         self.group.attrs.update({"n_elements": self.n_elements, "events": self.events,
                                  "dtype": str(self.arrays["if"].dtype) if "if" in self.arrays else None})
 
