@@ -177,3 +177,14 @@ def test_export_csv_and_mat(saved, tmp_path, capsys):
     raw = RawRun(run)
     np.testing.assert_array_equal(mat["if_samples"], raw.if_array[:])
     assert mat["if_samples"].shape[0] == table.num_rows
+
+
+def test_save_if_refuses_a_radar_with_modes_before_writing(tmp_path, capsys):
+    from flightsim.shipped import scenario
+
+    out = tmp_path / "modes"
+    assert main(["run", str(scenario("mars_descent.toml")), "--out", str(out), "--duration", "0.1", "--save-if",
+                 "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "--save-if" in err and "[[radar.modes]]" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists() or not any(out.iterdir())
