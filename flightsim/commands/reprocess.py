@@ -15,6 +15,8 @@ def add_arguments(p) -> None:
     p.add_argument("run_dir", type=Path, metavar="RUN", help="run directory written with --save-if")
     p.add_argument("--out", type=Path, required=True, help="output directory (must be empty unless --overwrite)")
     p.add_argument("--overwrite", action="store_true", help="replace the files of a previous reprocess in DIR")
+    p.add_argument("--scenario-dir", type=Path, default=None, metavar="DIR", help="the folder of the scenario "
+                   "file the run was made from, for the files it names (default: RUN)")
     add_set_argument(p)
 
 
@@ -27,6 +29,6 @@ def run(args) -> int:
         raise UserError(f"--out {args.out}: the run's own directory; give another")
     with RunDirLock(check_out_dir(args.out, args.overwrite)):
         out = prepare_out_dir(args.out, args.overwrite)
-        table = reprocess(args.run_dir, out, args.overrides)
+        table = reprocess(args.run_dir, out, args.overrides, args.scenario_dir)
     print(f"flightsim reprocess: {table.num_rows} frames -> {out / 'telemetry.parquet'}")
     return 0

@@ -23,9 +23,13 @@ from radar.frames import body_to_scene
 from radar.imaging import range_cube
 
 
-def load_run_scenario(run_dir: Path, overrides: list[str]):
-    """The run's resolved scenario with ``overrides`` (``processing.*`` only)."""
-    from flightsim.scenario import load_scenario
+def load_run_scenario(run_dir: Path, overrides: list[str], scenario_dir: Path | None = None):
+    """The run's resolved scenario with ``overrides`` (``processing.*`` only); the files it names (terrain,
+    trajectory) are read relative to ``scenario_dir``, the folder of the scenario file the run was made from
+    (the run directory when None)."""
+    from flightsim.config import apply_overrides, load_toml, validate
+    from flightsim.scenario.loader import Scenario, _checked
+    from flightsim.scenario.schema import ScenarioConfig
 
     for o in overrides:
         if not o.startswith("processing."):
@@ -34,17 +38,21 @@ def load_run_scenario(run_dir: Path, overrides: list[str]):
     path = Path(run_dir) / RESOLVED_NAME
     if not path.is_file():
         raise UserError(f"{path}: missing (not a run directory)")
-    return load_scenario(path, list(overrides))
+    base = Path(scenario_dir) if scenario_dir is not None else path.parent
+    if not base.is_dir():
+        raise UserError(f"--scenario-dir {base}: not a folder")
+    data = apply_overrides(load_toml(path), list(overrides))
+    return _checked(Scenario(validate(ScenarioConfig, data, str(path)), str(path), base), True)
 
 
-def reprocess(run_dir: Path, out_dir: Path, overrides: list[str] | None = None):
+def reprocess(run_dir: Path, out_dir: Path, overrides: list[str] | None = None, scenario_dir: Path | None = None):
     """Run the estimators again on ``run_dir``'s saved frames; telemetry.parquet and the resolved scenario to
     ``out_dir``. Returns the telemetry table."""
     from flightsim.record.telemetry import TelemetryWriter, telemetry_columns
     from flightsim.runner import Simulation
 
     raw = RawRun(run_dir)
-    scenario = load_run_scenario(run_dir, overrides or [])
+    scenario = load_run_scenario(run_dir, overrides or [], scenario_dir)
     sim = Simulation(scenario, pipeline=False)
     setup = sim.setup
     pipe = FramePipeline(setup, sim.scene, sim.collision, sim.cfg.navigation, lambda: sim.mode, sim.truth_rays)

@@ -95,6 +95,8 @@ def test_reprocess_refuses_other_fields_and_runs_without_if(saved, tmp_path, cap
     assert "processing.* fields only" in capsys.readouterr().err
     with pytest.raises(UserError, match="--save-if"):
         reprocess(tmp_path, tmp_path / "b")
+    assert main(["reprocess", str(run), "--out", str(tmp_path / "c"), "--scenario-dir", str(tmp_path / "no")]) == 2
+    assert "--scenario-dir" in capsys.readouterr().err
 
 
 def test_cli_run_save_if_and_reprocess(saved, tmp_path, capsys):
@@ -103,7 +105,7 @@ def test_cli_run_save_if_and_reprocess(saved, tmp_path, capsys):
     assert main(["run", str(run / "scenario.resolved.toml"), "--out", str(out), "--duration", "0.2", "--save-if",
                  "--quiet"]) == 0
     assert (out / "if.zarr").is_dir() and (out / PATHS_NAME).is_file()
-    assert main(["reprocess", str(out), "--out", str(tmp_path / "re")]) == 0
+    assert main(["reprocess", str(out), "--out", str(tmp_path / "re"), "--scenario-dir", str(run)]) == 0
     assert read_telemetry(tmp_path / "re").equals(read_telemetry(out))
     # --overwrite clears the store (a directory) with the other files
     assert main(["run", str(run / "scenario.resolved.toml"), "--out", str(out), "--duration", "0.1", "--quiet",
