@@ -561,6 +561,8 @@ class OutputConfig(Model):
     max_rays: int = Field(200, ge=0, le=1_000_000, description="rays logged per frame (decimated)")
     rerun: bool = True
     every_n_frames: int = Field(1, ge=1, le=1_000_000, description="log 3-D data every n frames (scalars every frame)")
+    save_if: bool = Field(False, description="also write each frame's IF samples (if.zarr) and paths (paths.parquet), "
+                          "as flightsim run --save-if does")
 
 
 # --------------------------------------------------------------------------------------------- expect

@@ -16,13 +16,13 @@ class RawSink(Sink):
 
     @classmethod
     def enabled(cls, ctx: RunContext) -> bool:
-        return bool(ctx.options.get("save_if"))
+        return bool(ctx.options.get("save_if")) or bool(ctx.sim.cfg.output.save_if)
 
     def __init__(self, ctx: RunContext):
         super().__init__(ctx)
         if ctx.sim.setup.switching:
-            raise UserError(f"{ctx.sim.scenario.source}: --save-if: a radar with [[radar.modes]] changes its "
-                            "samples per frame; saving its IF is not supported")
+            raise UserError(f"{ctx.sim.scenario.source}: --save-if / output.save_if: a radar with [[radar.modes]] "
+                            "changes its samples per frame; saving its IF is not supported")
         self.writer = RawWriter(ctx.out_dir, tuple(o.name for o in FRAME_OUTPUTS))
 
     def write(self, frame) -> None:

@@ -111,6 +111,10 @@ def test_cli_run_save_if_and_reprocess(saved, tmp_path, capsys):
     assert main(["run", str(run / "scenario.resolved.toml"), "--out", str(out), "--duration", "0.1", "--quiet",
                  "--overwrite"]) == 0
     assert not (out / "if.zarr").exists()
+    # the scenario's own switch does what the flag does
+    assert main(["run", str(run / "scenario.resolved.toml"), "--out", str(out), "--duration", "0.1", "--quiet",
+                 "--overwrite", "--set", "output.save_if=true"]) == 0
+    assert RawRun(out).n_frames == read_telemetry(out).num_rows
     capsys.readouterr()
 
 
