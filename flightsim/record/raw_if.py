@@ -135,6 +135,9 @@ class RawRun:
             raise UserError(f"{path}: not a saved IF store ({type(err).__name__}: {err})") from None
         self.n_frames = int(self.if_array.shape[0])
         self.attrs = dict(self.group.attrs)
+        if "n_elements" not in self.attrs or "delta_v_up_m_s" not in self.group:
+            raise UserError(f"{path}: holds no frame state (the run was killed before it closed); it cannot be "
+                            "reprocessed")
         self._paths = pq.ParquetFile(str(self.run_dir / PATHS_NAME))
 
     def column(self, name: str) -> np.ndarray:

@@ -97,6 +97,15 @@ def test_reprocess_refuses_other_fields_and_runs_without_if(saved, tmp_path, cap
         reprocess(tmp_path, tmp_path / "b")
     assert main(["reprocess", str(run), "--out", str(tmp_path / "c"), "--scenario-dir", str(tmp_path / "no")]) == 2
     assert "--scenario-dir" in capsys.readouterr().err
+    import shutil
+
+    import zarr
+
+    killed = tmp_path / "killed"  # a run killed before its sinks closed: the IF without the frame state
+    shutil.copytree(run, killed)
+    zarr.open_group(str(killed / "if.zarr"), mode="r+").attrs.pop("n_elements")
+    with pytest.raises(UserError, match="killed"):
+        reprocess(killed, tmp_path / "d")
 
 
 def test_cli_run_save_if_and_reprocess(saved, tmp_path, capsys):
