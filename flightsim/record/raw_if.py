@@ -76,7 +76,8 @@ class RawWriter:
         self.events: list = []
         self._small: dict[str, list] = {}
         self.n_elements: int | None = None
-        self._paths = pq.ParquetWriter(str(self.out_dir / PATHS_NAME), PATHS_SCHEMA, compression="zstd")
+        self._paths = pq.ParquetWriter(str(self.out_dir / PATHS_NAME), PATHS_SCHEMA, compression="zstd",
+                                        use_dictionary=["kind"])  # floats do not repeat: a dictionary only costs
 
     def _array(self, name: str, value: np.ndarray, dims: tuple[str, ...]):
         arr = self.arrays.get(name)
