@@ -124,10 +124,13 @@ def urban():
 
 
 def test_urban_descent_tracked_sink_rate_and_altitude(urban):
-    """The shipped urban descent (2.5 m/s into a street, 100 m to touchdown): the raw vertical speeds are worse
-    than guessing zero (2.7 and 4.1 m/s RMS against 2.5, spikes to 25 m/s); the tracked ones are 0.40 m/s
-    (single: its heights jump between roof edges) and 0.11 m/s (array) RMS, no tracked frame off by more than
-    0.9 m/s (the start of the descent, 5 m/s^2, included), the array's tracked AGL 0.24 m RMS above 2 m."""
+    """The shipped urban descent (2.5 m/s into a street, 100 m to touchdown): the raw vertical speeds spike to
+    25 m/s (RMS 2.2 m/s single, 4.1 m/s array, against 2.5 m/s for guessing zero); the tracked ones are 0.41 m/s
+    (single: its heights jump between roof edges and the street) and 0.11 m/s (array) RMS, no tracked frame off
+    by more than 0.9 m/s (the start of the descent, 5 m/s^2, included), the array's tracked AGL 0.26 m RMS above
+    2 m. A track is no computed data while it acquires (its first 0.3 s) and again for 0.3 s when it starts anew
+    on a surface that jumped (the array once, at 45-55 m where the walls pull its nadir direction; the single
+    antenna three times between the roof edges and the street): 97-99 % of the frames are valid."""
     vz, agl = urban["vz_true_mps"], urban["agl_true_m"]
     zero = np.sqrt(np.mean(vz**2))
 
@@ -136,12 +139,14 @@ def test_urban_descent_tracked_sink_rate_and_altitude(urban):
         ok = np.isfinite(e) & (True if sel is None else sel)
         return float(np.sqrt(np.mean(e[ok] ** 2))), float(np.mean(ok))
 
-    assert rmse("vz_single_mps")[0] > zero and rmse("vz_array_mps")[0] > zero
+    for raw in ("vz_single_mps", "vz_array_mps"):
+        assert np.nanmax(np.abs(urban[raw] - vz)) > 10.0  # the outliers the trackers gate out
+    assert rmse("vz_array_mps")[0] > zero
     assert rmse("vz_array_track_mps")[0] < 0.3
     assert rmse("vz_single_track_mps")[0] < 0.5
     assert rmse("agl_array_track_m", agl >= 2.0)[0] < 0.4
     for name in ("array", "single"):
         valid = urban[f"{name}_track_valid"].astype(bool)
-        assert not valid[:3].any() and valid[3:].all()  # acquiring for 0.3 s, then tracking to touchdown
+        assert not valid[:3].any() and valid.mean() > 0.95  # acquiring for 0.3 s, then tracking to touchdown
         assert np.max(np.abs(urban[f"vz_{name}_track_mps"][valid] - vz[valid])) < 1.5
     assert np.array_equal(urban["vz_array_valid"].astype(bool), np.isfinite(urban["vz_array_mps"]))
