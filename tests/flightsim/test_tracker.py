@@ -129,8 +129,8 @@ def test_urban_descent_tracked_sink_rate_and_altitude(urban):
     (single: its heights jump between roof edges and the street) and 0.11 m/s (array) RMS, no tracked frame off
     by more than 0.9 m/s (the start of the descent, 5 m/s^2, included), the array's tracked AGL 0.26 m RMS above
     2 m. A track is no computed data while it acquires (its first 0.3 s) and again for 0.3 s when it starts anew
-    on a surface that jumped (the array once, at 45-55 m where the walls pull its nadir direction; the single
-    antenna three times between the roof edges and the street): 97-99 % of the frames are valid."""
+    on a surface that jumped (the array once, 64 m up; the single antenna three times from 42 m down to 26 m,
+    between the roof edges and the street): 97-99 % of the frames are valid."""
     vz, agl = urban["vz_true_mps"], urban["agl_true_m"]
     zero = np.sqrt(np.mean(vz**2))
 
