@@ -51,6 +51,8 @@ def add_arguments(p) -> None:
     p.add_argument("--grpc-port", type=int, default=9876, metavar="N", help="--serve-web: the gRPC server's port "
                    "(default 9876)")
     p.add_argument("--overwrite", action="store_true", help="replace the files of a previous run in DIR")
+    p.add_argument("--save-if", action="store_true", help="also write each frame's IF samples (if.zarr) and "
+                   "paths (paths.parquet), what flightsim reprocess reads")
     p.add_argument("--check", action="store_true", help="exit 1 when an [expect] bound misses")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -87,6 +89,11 @@ def run(args) -> int:
 def _run(args, scenario, Simulation) -> int:
 
     sim = Simulation(scenario)
+    if (args.save_if or sim.cfg.output.save_if) and sim.setup.switching:  # before the run directory is touched
+        from flightsim.errors import UserError
+
+        raise UserError(f"{args.scenario}: --save-if / output.save_if: a radar with [[radar.modes]] changes its "
+                        "samples per frame; saving its IF is not supported")
     if not args.serve_web:
         return _fly(args, sim, args.connect)
     from flightsim.record.web_viewer import DEFAULT_BIND, serve
@@ -105,7 +112,7 @@ def _fly(args, sim, connect) -> int:
     from flightsim.sinks.summary import format_files, format_summary
 
     table, summary = sim.run(args.out, overwrite=True, progress=not args.quiet, spawn=args.spawn,
-                             connect_url=connect)
+                             connect_url=connect, save_if=args.save_if)
     print(format_summary(summary, units(table)))
     print(format_files(args.out))
     if args.check and not summary["expect"]["pass"]:
