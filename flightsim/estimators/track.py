@@ -142,27 +142,15 @@ class KalmanTrack:
             # with its uncertainty; otherwise unknown within a landing's (one outlying rate, a sidelobe's
             # Doppler, cannot start it off by tens of m/s), and the frame's rate goes through the gate
             if self.x is not None and t_s - self.last_rate <= self.s.coast_s:
-                dt = t_s - self.t
-                sigma_a = self.s.inertial_accel_noise_mps2 if self.s.inertial else self.s.accel_noise_mps2
-                vz0 = self.x[1] + (delta_v_up_m_s if self.s.inertial and math.isfinite(delta_v_up_m_s) else 0.0)
-                var0 = self.p[1, 1] + sigma_a**2 * dt
+                xp, pp = self._predict(t_s, delta_v_up_m_s, speed_h_m_s)
+                vz0, var0 = xp[1], pp[1, 1]
             else:
                 vz0, var0 = 0.0, self.START_RATE_SIGMA_MPS**2
             x = np.array([agl_m, vz0])
             p = np.diag([sigma_agl_m**2, var0])
             self.t_start, measurements, took_height = t_s, measurements[1:], True
         else:
-            dt = t_s - self.t
-            f = np.array([[1.0, dt], [0.0, 1.0]])
-            aided = self.s.inertial and math.isfinite(delta_v_up_m_s)
-            sigma_a = self.s.inertial_accel_noise_mps2 if aided else self.s.accel_noise_mps2
-            q = sigma_a**2 * np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]])
-            # the ground below changes height as the aircraft moves over it: white, of the terrain's slope times
-            # the ground speed, on the height above it only (the aircraft's own rate does not see it)
-            q[0, 0] += (self.s.terrain_slope * speed_h_m_s) ** 2 * dt
-            x, p = f @ self.x, f @ self.p @ f.T + q
-            if aided:  # a constant acceleration over the interval: the rate changes by dv, the height by dv dt / 2
-                x = x + delta_v_up_m_s * np.array([0.5 * dt, 1.0])
+            x, p = self._predict(t_s, delta_v_up_m_s, speed_h_m_s)
         for i, z, sigma in measurements:
             if not math.isfinite(z):
                 continue
@@ -180,6 +168,21 @@ class KalmanTrack:
         if took_height:
             self.last_height = t_s
         return float(x[0]), float(x[1]), t_s - self.t_start >= self.s.acquire_s - 1e-9
+
+    def _predict(self, t_s: float, delta_v_up_m_s: float, speed_h_m_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """The track's state and covariance predicted from its last step to ``t_s`` (the module docstring)."""
+        dt = t_s - self.t
+        f = np.array([[1.0, dt], [0.0, 1.0]])
+        aided = self.s.inertial and math.isfinite(delta_v_up_m_s)
+        sigma_a = self.s.inertial_accel_noise_mps2 if aided else self.s.accel_noise_mps2
+        q = sigma_a**2 * np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]])
+        # the ground below changes height as the aircraft moves over it: white, of the terrain's slope times the
+        # ground speed, on the height above it only (the aircraft's own rate does not see it)
+        q[0, 0] += (self.s.terrain_slope * speed_h_m_s) ** 2 * dt
+        x, p = f @ self.x, f @ self.p @ f.T + q
+        if aided:  # a constant acceleration over the interval: the rate changes by dv, the height by dv dt / 2
+            x = x + delta_v_up_m_s * np.array([0.5 * dt, 1.0])
+        return x, p
 
 
 class _Tracker(Estimator):
