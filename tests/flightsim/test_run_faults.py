@@ -190,8 +190,9 @@ def test_a_full_disk_ends_the_run_with_a_summary_and_every_finished_frame_readab
     assert (out / STREAM_NAME).exists() and not (out / PARQUET_NAME).exists()
     assert sorted(p.name for p in out.iterdir()) == ["recording.rrd", "scenario.resolved.toml", "summary.json",
                                                       STREAM_NAME]
-    # the recording is written in the background: the frame in flight when the disk filled may be missing
-    n = _finished_frames_everywhere(out, capsys, recording_may_lag=2)
+    # the recording is written in the background, in chunks far larger than a telemetry row: its writer can be
+    # the first to find no room, and the few rows that still fit in the pages left are then missing from it
+    n = _finished_frames_everywhere(out, capsys, recording_may_lag=6)
     capsys.readouterr()
     assert main(["recover", str(out)]) == 0
     assert "compacted telemetry.arrows to telemetry.parquet" in capsys.readouterr().out
