@@ -21,7 +21,7 @@ import pyarrow as pa
 
 from flightsim import estimators as registry
 from flightsim.estimators.base import Output, count
-from radar.channel import receive
+from radar.channel import highpass_response, receive
 from radar.frames import body_to_scene
 from radar.imaging import range_cube
 from radar.propagation import Pose, propagate
@@ -92,6 +92,9 @@ class FrameInputs:
     delta_v_up_m_s : float
         Navigation's vertical velocity change since the previous frame, m/s: the accelerometer's integral, with its
         noise and bias (``[navigation]``); NaN on a run's first frame.
+    interference : radar.interference.FrameInterference, optional
+        The interference the frame's IF holds (``[[interference.sources]]``); None without sources, and in a
+        reprocessed frame.
     """
 
     index: int
@@ -109,6 +112,7 @@ class FrameInputs:
     truth: Truth
     earlier: Mapping = field(default_factory=lambda: MappingProxyType({}))
     delta_v_up_m_s: float = math.nan
+    interference: object = None
 
 
 @dataclass
@@ -249,12 +253,14 @@ class FramePipeline:
         att = self.attitude_estimate(state, rng_nav)
         cg = np.asarray(state.position_enu_m, float)
         antenna = cg + r_body @ s.antenna_offset_body_m
-        x = receive(mode.fmcw, paths, mode.receiver, rng_noise, n_ramps=s.ramps, antialias=mode.antialias)
         vel = np.asarray(state.velocity_enu_m_s, float)
+        intf = None if s.interference is None else self.interference(k, state, mode, cg, r_radar, vel)
+        x = receive(mode.fmcw, paths, mode.receiver, rng_noise, n_ramps=s.ramps, antialias=mode.antialias,
+                    interference=intf)
         truth = self.truth(antenna, r_radar @ _Z, vel, mode.half_angle_rad)
         cube = range_cube(x, mode.fmcw, p.window, p.sidelobe_db, p.oversample)  # one FFT pass for every element
         inputs = FrameInputs(k, state, mode, att, r_body, r_radar, body_to_scene(*att) @ s.r_mount, antenna, vel,
-                             paths, x, cube, truth, delta_v_up_m_s=self.delta_v_up(state))
+                             paths, x, cube, truth, delta_v_up_m_s=self.delta_v_up(state), interference=intf)
         row: dict = {"frame": k, "sim_time_s": float(state.time_s), "east_m": antenna[0], "north_m": antenna[1],
                      "up_m": antenna[2], "roll_rad": state.roll_rad, "pitch_rad": state.pitch_rad,
                      "yaw_rad": state.yaw_rad, "agl_true_m": truth.agl_true_m,
@@ -266,6 +272,16 @@ class FramePipeline:
         extras["r_body"] = r_body
         extras["delta_v_up_m_s"] = inputs.delta_v_up_m_s  # what a saved frame is reprocessed with
         return Frame(k, state, att, paths, x, row, extras, events)
+
+    def interference(self, k: int, state, mode, cg, r_radar, vel):
+        """The frame's interference at every element (radar.interference), through the IF's response (the
+        high-pass and the anti-alias filter at each instantaneous beat)."""
+        s = self.setup
+        pose = Pose(cg, r_radar, vel, s.r_mount.T @ state.body_rates_rad_s, float(state.time_s))
+        h, aa = highpass_response(mode.receiver), mode.antialias
+        h_if = h if aa is None else (aa if h is None else (lambda f: h(f) * aa(f)))
+        return s.interference.frame_at(s.caster, mode.materials, mode.front, pose, mode.fmcw, mode.receiver, s.ramps,
+                                       k, h_if, s.settings.polarization)
 
     def estimate(self, inputs: FrameInputs, row: dict) -> tuple[dict, list]:
         """The estimators on one frame's ``inputs``, in registry order, their columns added to ``row``; returns
@@ -290,7 +306,8 @@ class FramePipeline:
 def contract_outputs() -> tuple[Output, ...]:
     """The columns every run writes: the frame's, the truths' and those of the registered estimators no
     ``[processing]`` switch turns on or off."""
-    return FRAME_OUTPUTS + tuple(o for cls in registry.ESTIMATORS.values() if cls.flag is None for o in cls.outputs)
+    return FRAME_OUTPUTS + tuple(o for cls in registry.ESTIMATORS.values() if cls.flag is None and not cls.optional
+                                 for o in cls.outputs)
 
 
 def contract_columns() -> tuple:

@@ -67,6 +67,7 @@ class RadarSetup:
     ramps: int
     frame_dt_s: float
     frame_time_s: float  # the longest mode's ramps of one frame
+    interference: object = None  # radar.interference.InterferenceModel of [[interference.sources]], or None
 
 
 def build_radar_setup(cfg, scene, caster, where: str) -> RadarSetup:

@@ -20,6 +20,7 @@ serial.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import signal
 import threading
@@ -36,6 +37,7 @@ from flightsim.flying import ContactWatch, Flight
 from flightsim.pipeline import Frame, FramePipeline, Probes, RayStage
 from flightsim.radar_setup import ModeSelector, build_radar_setup
 from flightsim.run_state import LEFT_TERRAIN_S, RunState
+from flightsim.scenario.interference import build_interference
 from flightsim.scenario.loader import Scenario
 from flightsim.scene_builder import build_plan, build_scene, footprint_points
 from radar.frames import body_to_scene
@@ -84,6 +86,9 @@ class Simulation:
         own = FollowingCaster(self.scene) if self.scene.streams else self.scene.caster
         self.caster = self.probes.wrap(self.probes.ray_caster, own)
         self.setup = build_radar_setup(cfg, self.scene, self.caster, f"{scenario.source}: radar")
+        intf = build_interference(cfg, scenario.base_dir, scenario.source, cfg.simulation.seed)
+        if intf is not None:  # [[interference.sources]] (radar.interference)
+            self.setup = dataclasses.replace(self.setup, interference=intf)
         self._mode_index = 0
         # flight
         s = cfg.simulation

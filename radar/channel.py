@@ -245,7 +245,7 @@ def quantize(x: np.ndarray, bits: int, full_scale: float | np.ndarray) -> np.nda
 
 def receive(params: FMCWParams, paths: PathSet, receiver: ReceiverParams, rng: np.random.Generator, *,
             n_ramps: int = 1, first_ramp: int = 0, t0_s: float = 0.0, method: str = "fast",
-            antialias: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
+            antialias: Callable[[np.ndarray], np.ndarray] | None = None, interference=None) -> np.ndarray:
     """ADC samples of every element: scene paths + coupling + thermal noise, high-passed and quantized.
 
     Parameters
@@ -263,6 +263,10 @@ def receive(params: FMCWParams, paths: PathSet, receiver: ReceiverParams, rng: n
         path at its beat; with it, paths delayed beyond the blanking (echoes from beyond the design range)
         are synthesized exactly, so that they alias as the ADC samples them. Without it such paths are
         refused, as before.
+    interference : radar.interference.FrameInterference, optional
+        Other transmitters' signals at each element: its white part joins the thermal noise before the
+        high-pass, its tones (already through the IF's response) join the IF, and with LNA compression its
+        blocker's envelope joins the envelope at the LNA. None (the default) changes nothing.
 
     Returns
     -------
@@ -286,7 +290,7 @@ def receive(params: FMCWParams, paths: PathSet, receiver: ReceiverParams, rng: n
     if imp is not None:  # the one hook of radar.impairments
         kw = dict(n_ramps=n_ramps, first_ramp=first_ramp, t0_s=t0_s, method=method,
                   max_error=max_error if max_error > 0 else None)
-        y = _impaired_front_end(params, scene, coupling, receiver, imp, rng, h_if, kw)
+        y = _impaired_front_end(params, scene, coupling, receiver, imp, rng, h_if, kw, interference)
         if imp.adc_full_scale is not None:
             if params.adc_bits is None:
                 return impairments.clip(y, imp.adc_full_scale)
@@ -309,6 +313,9 @@ def receive(params: FMCWParams, paths: PathSet, receiver: ReceiverParams, rng: n
             x = x + highpass_transient(params, scene, receiver.highpass_order, receiver.highpass_hz,
                                        n_ramps=n_ramps, first_ramp=first_ramp)
         noise = thermal_noise(params, receiver, rng, x.shape)
+        if interference is not None:  # radar.interference: white parts with the noise, tones with the IF
+            noise = noise + interference.sampled(interference.noise, params.sampling)
+            x = x + interference.sampled(interference.tones, params.sampling)
         if h is not None:
             noise = filter_stationary_noise(noise, params.sample_rate_hz, h)
         y = x + noise
@@ -325,8 +332,10 @@ def receive(params: FMCWParams, paths: PathSet, receiver: ReceiverParams, rng: n
 
 
 def _impaired_front_end(params: FMCWParams, scene: PathSet, coupling: PathSet, receiver: ReceiverParams,
-                        imp: impairments.ReceiverImpairments, rng: np.random.Generator, h, kw: dict) -> np.ndarray:
-    """The IF plus noise through the impairments before the ADC (radar.impairments, items 1-5)."""
+                        imp: impairments.ReceiverImpairments, rng: np.random.Generator, h, kw: dict,
+                        interference=None) -> np.ndarray:
+    """The IF plus noise through the impairments before the ADC (radar.impairments, items 1-5); the
+    interference (radar.interference.FrameInterference) before the LNA."""
     n_el, n_ramps = scene.n_elements, kw["n_ramps"]
     both = PathSet.concatenate([scene, coupling]) if coupling.n_paths else scene
     # phase noise and sweep error depend on the delay: the coupling path apart from the scene
@@ -345,9 +354,17 @@ def _impaired_front_end(params: FMCWParams, scene: PathSet, coupling: PathSet, r
         z += zp * rot
         if raw is not z:  # the LNA sees the IF before the high-pass
             raw += beat_signal(params, part, complex_if=True, **kw) * rot
+    if interference is not None:
+        noise = noise + interference.sampled(interference.noise, params.sampling)
+        z += interference.tones
+        if raw is not z:
+            raw += interference.tones
     gain = None
     if compress:  # the envelope at the LNA (a real sample's noise stands in for its in-phase part)
-        env = np.abs(raw + (noise if params.sampling == "iq" else noise / math.sqrt(2.0)))
+        env = raw + (noise if params.sampling == "iq" else noise / math.sqrt(2.0))
+        if interference is not None and interference.blocker is not None:
+            env = env + interference.blocker  # the out-of-band fundamental's envelope (radar.interference)
+        env = np.abs(env)
         gain = impairments.rapp_gain(env, imp.lna_a_sat, imp.lna_smoothness)
     x = z if params.sampling == "iq" else math.sqrt(2.0) * z.real
     if h is not None:

@@ -9,7 +9,8 @@ from the columns the registered estimators declare, so adding an estimator is on
 Modules: :mod:`~flightsim.estimators.base` (Output, Measurement, Estimator), :mod:`~flightsim.estimators.single`
 (the single antenna), :mod:`~flightsim.estimators.link` (SNR and path counts, the closed-form SNR reference),
 :mod:`~flightsim.estimators.array` (the array altimeter and its track), :mod:`~flightsim.estimators.obstacles`,
-:mod:`~flightsim.estimators.inclination`.
+:mod:`~flightsim.estimators.inclination`, :mod:`~flightsim.estimators.interference` (I/N with
+``[[interference.sources]]``).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from __future__ import annotations
 from flightsim.estimators.array import ArrayAltimeter
 from flightsim.estimators.base import QUANTITIES, Estimator, Measurement, Output, as_measurement
 from flightsim.estimators.inclination import Inclination
+from flightsim.estimators.interference import InterferenceLevel
 from flightsim.estimators.link import Link, SnrReference
 from flightsim.estimators.obstacles import Obstacles
 from flightsim.estimators.single import SingleAntenna
@@ -56,7 +58,8 @@ def outputs(estimators) -> tuple[Output, ...]:
     return tuple(o for e in estimators for o in type(e).outputs_for(e.setup))
 
 
-for _cls in (SingleAntenna, Link, ArrayAltimeter, Obstacles, SnrReference, Inclination, SingleTrack, ArrayTracker):
+for _cls in (SingleAntenna, Link, ArrayAltimeter, Obstacles, SnrReference, Inclination, SingleTrack, ArrayTracker,
+             InterferenceLevel):
     register(_cls)
 
 __all__ = ["ESTIMATORS", "QUANTITIES", "Estimator", "Measurement", "Output", "as_measurement", "build", "outputs",

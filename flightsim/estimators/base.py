@@ -101,6 +101,7 @@ class Estimator:
     name: str = ""
     outputs: tuple[Output, ...] = ()
     flag: str | None = None
+    optional: bool = False  # enabled by something other than a [processing] flag (not in every run's columns)
 
     def __init__(self, setup):
         self.setup = setup

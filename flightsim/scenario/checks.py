@@ -142,6 +142,11 @@ def path_fields(data) -> list[tuple[str, str]]:
     aircraft = data.get("aircraft")
     if isinstance(aircraft, dict) and isinstance(aircraft.get("trajectory_file"), str):
         out.append(("aircraft.trajectory_file", aircraft["trajectory_file"]))
+    intf = data.get("interference")
+    sources = intf.get("sources") if isinstance(intf, dict) else None
+    for i, source in enumerate(sources if isinstance(sources, list) else ()):
+        if isinstance(source, dict) and isinstance(source.get("trajectory_file"), str):
+            out.append((f"interference.sources.{i}.trajectory_file", source["trajectory_file"]))
     terrain = data.get("terrain")
     layers = terrain.get("layers") if isinstance(terrain, dict) else None
     for i, layer in enumerate(layers if isinstance(layers, list) else ()):

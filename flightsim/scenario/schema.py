@@ -26,6 +26,7 @@ from pydantic import ConfigDict, Field, ValidationInfo, field_validator, model_v
 
 from flightsim.config import StrictModel, vector
 from flightsim.radar_config import RadarConfig
+from flightsim.scenario.interference import InterferenceConfig
 from flightsim.scenario.receiver import ReceiverConfig
 
 # Bounds a real system could have (a value beyond them is a typo or a unit slip, not a scenario): they keep
@@ -662,6 +663,7 @@ class ScenarioConfig(Model):
     wind: WindConfig = Field(default_factory=WindConfig)
     terrain: TerrainConfig
     radar: ScenarioRadarConfig
+    interference: InterferenceConfig = Field(default_factory=InterferenceConfig)
     processing: ProcessingConfig = Field(default_factory=ProcessingConfig)
     output: OutputConfig = Field(default_factory=OutputConfig)
     expect: ExpectConfig = Field(default_factory=ExpectConfig)
