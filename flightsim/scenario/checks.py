@@ -185,6 +185,19 @@ def _check_files(scenario, allow_outside_paths: bool) -> None:
         except UserError as err:
             reason = str(err).removeprefix(f"{path}: ")
             raise UserError(f"{src}: aircraft.trajectory_file = {_q(traj)}: {reason}") from None
+    for i, source in enumerate(cfg.interference.sources):
+        other = getattr(source, "trajectory_file", None)
+        if other is None:
+            continue
+        field = f"interference.sources.{i}.trajectory_file"
+        path = scenario_file(scenario, field, other, allow_outside_paths)
+        from flightsim.scenario.interference import read_xyz_csv
+
+        try:
+            read_xyz_csv(path)
+        except UserError as err:
+            reason = str(err).removeprefix(f"{path}: ")
+            raise UserError(f"{src}: {field} = {_q(other)}: {reason}") from None
 
 
 def scene_frame(cfg):
