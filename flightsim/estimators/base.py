@@ -102,6 +102,7 @@ class Estimator:
     outputs: tuple[Output, ...] = ()
     flag: str | None = None
     optional: bool = False  # enabled by something other than a [processing] flag (not in every run's columns)
+    requires: str = ""  # what turns an optional estimator on, for the error naming one of its columns
 
     def __init__(self, setup):
         self.setup = setup
@@ -109,6 +110,12 @@ class Estimator:
     @classmethod
     def enabled(cls, setup) -> bool:
         return cls.flag is None or bool(getattr(setup.processing, cls.flag))
+
+    @classmethod
+    def enabled_by_config(cls, cfg) -> bool:
+        """Whether the scenario ``cfg`` turns on an ``optional`` estimator (what a check without the run's setup
+        asks; False by default)."""
+        return False
 
     @classmethod
     def outputs_for(cls, setup) -> tuple[Output, ...]:

@@ -23,6 +23,7 @@ class InterferenceLevel(Estimator):
 
     name = "interference"
     optional = True
+    requires = "[[interference.sources]]"
     outputs = (
         Output("i_over_n_db", "dB", "interference over thermal noise in the IF band, element 0",
                plot="plots/interference/i_over_n"),
@@ -35,6 +36,10 @@ class InterferenceLevel(Estimator):
     @classmethod
     def enabled(cls, setup) -> bool:
         return getattr(setup, "interference", None) is not None
+
+    @classmethod
+    def enabled_by_config(cls, cfg) -> bool:
+        return bool(cfg.interference.sources)
 
     def measure(self, inputs) -> dict:
         row = {"i_over_n_db": math.nan, "i_over_n_valid": False, "i_over_n_array_db": math.nan,

@@ -272,7 +272,8 @@ def run_outputs(cfg, setup) -> tuple:
     from flightsim import estimators as registry
     from flightsim.pipeline import FRAME_OUTPUTS, mode_output
 
-    outs = tuple(o for cls in registry.ESTIMATORS.values() if cls.enabled(setup) for o in cls.outputs_for(setup))
+    outs = tuple(o for cls in registry.ESTIMATORS.values() if cls.enabled(setup) or cls.enabled_by_config(cfg)
+                 for o in cls.outputs_for(setup))
     extra = (mode_output(m.name for m in setup.modes),) if setup.switching else ()
     return FRAME_OUTPUTS + outs + extra
 
@@ -283,6 +284,8 @@ def _unknown_column(src: str, field: str, name: str, names: set[str], cfg, setup
     for cls in registry.ESTIMATORS.values():
         if cls.flag and name in {o.name for o in cls.outputs}:
             return UserError(f"{src}: {field} = {_q(name)}: written only with processing.{cls.flag} = true")
+        if cls.optional and name in {o.name for o in cls.outputs}:
+            return UserError(f"{src}: {field} = {_q(name)}: written only with {cls.requires}")
     close = difflib.get_close_matches(name, sorted(names), n=1)
     hint = f"; did you mean {close[0]!r}?" if close else ""
     return UserError(f"{src}: {field} = {_q(name)}: not a telemetry column of this run{hint}")

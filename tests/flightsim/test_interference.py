@@ -72,6 +72,10 @@ def test_i_over_n_is_the_5g_link_budget():
 
 
 def test_no_sources_no_columns():
+    d = _data(None)
+    d["expect"]["bounds"].append({"metric": "mean", "estimate": "i_over_n_db", "min": 0.0})
+    with pytest.raises(UserError, match='i_over_n_db": written only with \\[\\[interference.sources\\]\\]'):
+        scenario_from_dict(d, base_dir=Path(scenario("fig12_geometry.toml")).parent)
     names = {o.name for o in _sim(None).outputs()}
     assert "i_over_n_db" not in names and "snr_db" in names
     assert {"i_over_n_db", "i_over_n_valid", "i_over_n_array_db", "i_over_n_array_valid"} <= {

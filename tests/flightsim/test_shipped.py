@@ -30,6 +30,7 @@ SHORT = {
     "mars_descent.toml": ["aircraft.initial.position_enu_m=[-20000.0,0.0,2500.0]", "simulation.duration_s=40.0"],
     "mars_gust_doppler.toml": ["simulation.duration_s=30.0"],
     "earth_approach_hills.toml": ["simulation.duration_s=16.0", "radar.frame_rate_hz=4.0", "processing.n_rays=2048"],
+    "two_uav_altimeters.toml": ["simulation.duration_s=4.0", "processing.n_rays=2048"],
 }
 
 
