@@ -330,3 +330,41 @@ def test_no_interference_changes_nothing():
     a = receive(FM, paths, RX, np.random.default_rng(6), n_ramps=2)
     b = receive(FM, paths, RX, np.random.default_rng(6), n_ramps=2, interference=None)
     assert np.array_equal(a, b)
+
+
+def _runs(on: np.ndarray) -> np.ndarray:
+    """Lengths of the runs of True in each row of ``on`` (R, N), those touching a row's ends left out."""
+    out = []
+    for row in on:  # a few ramps
+        edges = np.flatnonzero(np.diff(row.astype(int)))
+        starts, ends = edges[row[edges + 1]] + 1, edges[~row[edges + 1]] + 1
+        out += [e - s for s in starts for e in ends[ends > s][:1]]
+    return np.array(out)
+
+
+def test_altimeter_bursts_in_a_frame_have_the_analytic_duration():
+    """In a frame's ramps (the victim's sweep restarting with the frame): a sawtooth victim's bursts last
+    2 f_IF / |S1 - S2|; a triangle's up and down ramps give the two slopes' differences."""
+    from radar.waveform import FMCWParams
+
+    saw = FMCWParams(carrier_hz=4.3e9, sweep_bandwidth_hz=100e6, modulation_hz=1000.0, sample_rate_hz=2e6,
+                     shape="sawtooth")
+    other = FMCWAltimeter(positions_m=((30.0, 0.0, 130.0),), sweep=Sweep(4.3e9, 100e6, 1.25e-3), eirp_dbm=20.0)
+    fi = _frame([other], AIRCRAFT[:1], n_ramps=40, fm=saw, time_s=0.0123)
+    runs = _runs(np.abs(fi.tones[0]) > 0) / saw.sample_rate_hz
+    expect = burst_duration_s(saw.slope_hz_per_s, other.sweep.slope_hz_per_s, saw.nyquist_hz)
+    print(f"{len(runs)} bursts of {np.median(runs) * 1e6:.1f} us, analytic {expect * 1e6:.1f} us")
+    assert len(runs) >= 5
+    assert np.median(runs) == pytest.approx(expect, rel=0.05, abs=0)
+    # the landing paper's triangle against a 150 MHz sawtooth at 500 Hz (scenarios/two_uav_altimeters.toml)
+    other = FMCWAltimeter(positions_m=((30.0, 0.0, 130.0),), sweep=Sweep(4.3e9, 150e6, 2e-3), eirp_dbm=20.0)
+    fi = _frame([other], AIRCRAFT[:1], n_ramps=60, fm=FM)
+    on = np.abs(fi.tones[0]) > 0
+    up, down = _runs(on[0::2]) / FM.sample_rate_hz, _runs(on[1::2]) / FM.sample_rate_hz
+    s = FM.slope_hz_per_s
+    for got, slope in ((up, s), (down, -s)):
+        expect = burst_duration_s(slope, other.sweep.slope_hz_per_s, FM.nyquist_hz)
+        print(f"triangle ramp of slope {slope:.3g}: {len(got)} bursts of {np.median(got) * 1e6:.1f} us, "
+              f"analytic {expect * 1e6:.1f} us")
+        assert len(got) >= 3
+        assert abs(np.median(got) - expect) <= 1.0 / FM.sample_rate_hz  # a sample
