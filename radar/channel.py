@@ -362,10 +362,15 @@ def _impaired_front_end(params: FMCWParams, scene: PathSet, coupling: PathSet, r
     gain = None
     if compress:  # the envelope at the LNA (a real sample's noise stands in for its in-phase part)
         env = raw + (noise if params.sampling == "iq" else noise / math.sqrt(2.0))
-        if interference is not None and interference.blocker is not None:
+        blocked = interference is not None and interference.blocker is not None
+        if blocked:
             env = env + interference.blocker  # the out-of-band fundamental's envelope (radar.interference)
         env = np.abs(env)
         gain = impairments.rapp_gain(env, imp.lna_a_sat, imp.lna_smoothness)
+        if blocked:
+            from radar.interference import blocker_gain_factor
+
+            gain = gain * blocker_gain_factor(np.abs(interference.blocker), imp.lna_a_sat, imp.lna_smoothness)
     x = z if params.sampling == "iq" else math.sqrt(2.0) * z.real
     if h is not None:
         x = x + highpass_transient(params, both, receiver.highpass_order, receiver.highpass_hz, n_ramps=n_ramps,

@@ -12,7 +12,8 @@ Sources (frozen dataclasses, SI units and radians):
      I/N = N_I / (k T_sys) whatever the sample rate;
   2. **fundamental blocking**: the channels' power P_B at the LNA after the selectivity mask (far outside the IF,
      it never reaches the ADC itself) compresses the LNA of ``[radar.receiver]`` (``lna_input_p1db_dbm``): its
-     envelope joins the IF's in the Rapp model (desensitization, :mod:`radar.impairments` item 3), and the same
+     envelope joins the IF's in the Rapp model (desensitization, :mod:`radar.impairments` item 3, with the
+     blocker's cross term on a weak signal, :func:`blocker_gain_factor`), and the same
      AM/AM model's intermodulation of the channels falls into the altimeter's band (IM3 of 3.7 and 3.98 GHz at
      4.26 GHz, IM5 up to 4.54 GHz): :func:`intermod_psd_w_hz` puts Gaussian (OFDM-like) channels through the Rapp
      nonlinearity on a complex baseband grid spanning both bands and reads the output PSD over the altimeter's
@@ -537,6 +538,20 @@ class InterferenceModel:
             draw = (rng.standard_normal((len(amp), n_ramps, n)) + 1j * rng.standard_normal((len(amp), n_ramps, n)))
             blocker = np.einsum("km,krn->mrn", amp, draw) / math.sqrt(2.0)
         return FrameInterference(noise, tones, blocker, cov)
+
+
+def blocker_gain_factor(blocker_envelope: np.ndarray, a_sat: float, smoothness: float) -> np.ndarray:
+    """The extra in-band gain a strong out-of-band blocker of envelope A gives a weak signal in the Rapp LNA:
+    1 - r / (2 (1 + r)), r = (A / A_sat)^(2p).
+
+    Through the memoryless AM/AM model the output is (x + b) g(|x + b|) on the RF envelope. For a signal x much
+    weaker than the blocker b, |x + b| = A + Re(x b*) / A to first order, and besides x g(A) the blocker's own term
+    b g'(A) Re(x b*) / A holds x A g'(A) / 2 at the signal's frequency (its x* b^2 / A^2 half lies at the image of
+    the blocker, far out of band): the signal's gain is g + A g' / 2, with A g' = -g r / (1 + r) for Rapp's g, so
+    g (1 - r / (2 (1 + r))). The receiver multiplies its Rapp gain by this factor of the blocker's envelope.
+    """
+    r = (np.asarray(blocker_envelope, dtype=float) / a_sat) ** (2.0 * smoothness)
+    return 1.0 - r / (2.0 * (1.0 + r))
 
 
 def i_over_n_db(power_w: float, noise_w: float) -> float:

@@ -185,7 +185,8 @@ def test_5g_building_cuts_what_the_ray_paths_give():
 
 def test_5g_blocking_compresses_the_lna_and_intermodulates():
     """With an LNA compression point the channels' fundamental (after the selectivity) compresses the LNA: a
-    desired tone comes out E[g(|b|)] lower, and the intermodulation lands in the altimeter's band."""
+    weak desired tone comes out E[g(A) + A g'(A) / 2] lower over the blocker's envelope A, and the
+    intermodulation lands in the altimeter's band."""
     p1db_w = 1e-3 * 10 ** (-35.0 / 10)  # -35 dBm input P1dB
     imp = ReceiverImpairments(lna_p1db_w=p1db_w)
     rcv = dataclasses.replace(RX, impairments=imp)
@@ -203,9 +204,13 @@ def test_5g_blocking_compresses_the_lna_and_intermodulates():
     # a weak tone through the compressed LNA: its amplitude times the mean Rapp gain over the blocker's envelope
     tone = PathSet.single_element(delay_s=2 * 30.0 / SPEED_OF_LIGHT_M_S, amplitude=1e-6)
     y0 = receive(FM, tone, rcv, np.random.default_rng(2), n_ramps=2)
-    y1 = receive(FM, tone, rcv, np.random.default_rng(2), n_ramps=2, interference=fi)
+    # the intermodulation's white part (about 21 dB over the thermal noise) left out: the tone's gain alone
+    y1 = receive(FM, tone, rcv, np.random.default_rng(2), n_ramps=2,
+                 interference=dataclasses.replace(fi, noise=np.zeros_like(fi.noise)))
     x = np.random.default_rng(0).exponential(size=200_000)
-    mean_gain = float(np.mean(rapp_gain(np.sqrt(p_block * x), imp.lna_a_sat, imp.lna_smoothness)))
+    a = np.sqrt(p_block * x)  # the blocker's Rayleigh envelope; a weak signal's gain is g + A g' / 2
+    r = (a / imp.lna_a_sat) ** (2 * imp.lna_smoothness)
+    mean_gain = float(np.mean(rapp_gain(a, imp.lna_a_sat, imp.lna_smoothness) * (1 - r / (2 * (1 + r)))))
     beat = FM.beat_hz(30.0)
     t = np.arange(FM.n_samples) / FM.sample_rate_hz
     ref = np.exp(-2j * math.pi * beat * t)
@@ -214,10 +219,16 @@ def test_5g_blocking_compresses_the_lna_and_intermodulates():
         return np.mean(np.abs(y[0] @ ref) / FM.n_samples)
 
     drop = 20 * math.log10(amp(y1) / amp(y0))
-    print(f"desensitization {drop:.2f} dB, E[g] gives {20 * math.log10(mean_gain):.2f} dB")
+    print(f"desensitization {drop:.2f} dB, E[g + A g' / 2] gives {20 * math.log10(mean_gain):.2f} dB")
+    a = np.abs(fi.blocker[0])  # the frame's own draws
+    r = (a / imp.lna_a_sat) ** (2 * imp.lna_smoothness)
+    frame_gain = float(np.mean(rapp_gain(a, imp.lna_a_sat, imp.lna_smoothness) * (1 - r / (2 * (1 + r)))))
+    assert drop == pytest.approx(20 * math.log10(frame_gain), abs=0.1)
     assert drop == pytest.approx(20 * math.log10(mean_gain), abs=0.3)
     assert drop < -1.0
-    assert fi.power_w()[0] > 0  # the intermodulation's white part
+    im = 10 * math.log10(fi.power_w()[0] / N_W)
+    print(f"intermodulation {im:.1f} dB over the thermal noise")
+    assert im > 10.0  # the intermodulation's white part
 
 
 def test_intermodulation_grows_with_the_nonlinearity_order():
