@@ -305,7 +305,7 @@ class FramePipeline:
 
 def contract_outputs() -> tuple[Output, ...]:
     """The columns every run writes: the frame's, the truths' and those of the registered estimators no
-    ``[processing]`` switch turns on or off."""
+    ``[processing]`` switch turns on or off and nothing else makes optional (the interference's)."""
     return FRAME_OUTPUTS + tuple(o for cls in registry.ESTIMATORS.values() if cls.flag is None and not cls.optional
                                  for o in cls.outputs)
 
