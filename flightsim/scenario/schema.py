@@ -498,8 +498,8 @@ class ScenarioRadarConfig(RadarConfig):
     dust_zenith_db: float = Field(3.0, gt=0, le=100, description="the storm's one-way zenith loss at 32 GHz, dB")
     dust_top_m: float = Field(20_000.0, gt=0, le=200_000, description="top of the uniform dust layer above "
                               "the ground, m")
-    scatterers_on_facets: bool = Field(False, description="every cell's scatterer drawn on its facet, never at a "
-                                       "ray's hit (radar.propagation.scatterers)")
+    scatterers_on_facets: bool = Field(False, description="the footprint's scatterers enumerated on the facets, "
+                                       "fixed on the ground whatever the rays do (radar.propagation.ground_cells)")
 
 
 # ----------------------------------------------------------------------------------------- processing

@@ -9,7 +9,9 @@ One frame, :func:`propagate` (:mod:`radar.propagation.pipeline`), one module per
 1. **Beam rays** (:mod:`radar.propagation.beams`): rays leave the transmit antenna with a density that
    follows the two-way pattern, each carrying its solid angle.
 2. **Scatterers belong to the terrain** (:mod:`radar.propagation.scatterers`): the beam rays are cast and
-   their hits mapped to the scatterers of cells anchored on the facets, fixed by the scene seed.
+   their hits mapped to the scatterers of cells anchored on the facets, fixed by the scene seed; or, with
+   ``scatterers_on_facets``, the footprint's cells are enumerated on the facets whatever the rays do
+   (:mod:`radar.propagation.ground_cells`).
 3. **Direct paths** (:mod:`radar.propagation.direct`): tx -> scatterer -> element, the bistatic radar
    equation for an extended target.
 4. **Reflector planes** (:mod:`radar.propagation.reflectors`): the facet planes the beam lit.

@@ -15,6 +15,7 @@ from radar.propagation.beams import beam_rays
 from radar.propagation.direct import direct_paths, los_reference
 from radar.propagation.double import double_bounces
 from radar.propagation.frontend import Pose, RadarFrontEnd, scene_radar
+from radar.propagation.ground_cells import ground_scatterers, triangles_of
 from radar.propagation.materials import RadioMaterial, _check_materials
 from radar.propagation.reflectors import _Reflectors, reflector_planes
 from radar.propagation.scatterers import Scatterers, cast_beam, scatterers_of_hits
@@ -50,9 +51,7 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
     beam = beam_rays(front.tx_pattern, front.rx_patterns[0], int(settings.n_rays), settings.uniform_fraction,
                      settings.support_level)
     dirs = beam.directions @ radar.rot.T
-    hits = cast_beam(scene, radar.tx, dirs)
-    sc = scatterers_of_hits(scene, hits, radar.tx, dirs, beam.solid_angle_sr, int(seed), settings.base_cell_m,
-                            on_facets=settings.scatterers_on_facets)
+    sc = _scatterers(scene, front, radar, beam, dirs, int(seed), settings)
     _check_materials(materials, sc.material)
     below = los_reference(scene, radar.tx)
     direct = direct_paths(scene, materials, radar, sc, settings, below, int(seed), pose.time_s)
@@ -69,6 +68,20 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
     if not return_stats:
         return paths
     return paths, _stats(scene, settings, sc, refl, paths)
+
+
+def _scatterers(scene, front: RadarFrontEnd, radar, beam, dirs, seed: int, settings: PropagationSettings
+                ) -> Scatterers:
+    """The frame's scatterers: enumerated on the facets (:mod:`radar.propagation.ground_cells`) with
+    ``scatterers_on_facets`` on a scene that gives its triangles, otherwise mapped from the beam rays' hits."""
+    if settings.scatterers_on_facets and triangles_of(scene) is not None:
+        axis = np.asarray(getattr(front.tx_pattern, "boresight", (0.0, 0.0, 1.0)), dtype=float)
+        axis = axis / np.linalg.norm(axis)
+        psi = np.arccos(np.clip(beam.directions @ axis, -1.0, 1.0))
+        return ground_scatterers(scene, radar.tx, radar.rot @ axis, psi, beam.solid_angle_sr, seed,
+                                 settings.base_cell_m)
+    hits = cast_beam(scene, radar.tx, dirs)
+    return scatterers_of_hits(scene, hits, radar.tx, dirs, beam.solid_angle_sr, seed, settings.base_cell_m)
 
 
 def _checked(seed, settings: PropagationSettings | None) -> PropagationSettings:

@@ -10,12 +10,10 @@ and cells change). Rays falling in the same cell add their areas to that scatter
 foot of the perpendicular from the transmitter onto its facet plane puts its scatterer on that foot point,
 the stationary point of the path length, so the nearest path is exact (2h/c over flat ground). By default a
 jittered position that is not visible from the transmitter (off the facet, or hidden) falls back to the
-cell's first ray hit, which moves with the aircraft. With ``scatterers_on_facets`` (on a scene that gives
-its triangles' vertices, a terrain caster) the jitter is drawn inside the part of the cell that lies on its
-facet (rejection sampling on the cell's hash streams, :func:`_on_facet`): every scatterer is fixed on the
-ground by construction, never at a ray's hit (a foot point that is hidden or off its facet gives way to it).
-Which cells exist still depends on which the rays hit: with about one ray per cell, a displacement of the
-aircraft changes that set, and it decorrelates the speckle faster than scatterers fixed on the ground.
+cell's first ray hit, which moves with the aircraft; and which cells exist depends on which the rays hit (with
+about one ray per cell, a displacement of the aircraft changes that set). Both decorrelate the speckle faster
+than scatterers fixed on the ground: ``scatterers_on_facets`` enumerates the cells on the facets instead,
+whatever the rays do (:mod:`radar.propagation.ground_cells`).
 """
 
 from __future__ import annotations
@@ -98,14 +96,14 @@ def _hits_object(hits, n):
 
 
 def select_scatterers(scene, tx_world: np.ndarray, dirs_world: np.ndarray, solid_angle: np.ndarray, seed: int,
-                      base_cell_m: float = 1.0, on_facets: bool = False) -> tuple[Scatterers, object]:
+                      base_cell_m: float = 1.0) -> tuple[Scatterers, object]:
     """Cast the beam rays (:mod:`radar.propagation.beams`) and map them to the terrain's scatterers:
     :func:`cast_beam`, then :func:`scatterers_of_hits`.
 
     Returns the scatterers and the beam-ray hits.
     """
     hits = cast_beam(scene, tx_world, dirs_world)
-    return scatterers_of_hits(scene, hits, tx_world, dirs_world, solid_angle, seed, base_cell_m, on_facets), hits
+    return scatterers_of_hits(scene, hits, tx_world, dirs_world, solid_angle, seed, base_cell_m), hits
 
 
 def cast_beam(scene, tx_world: np.ndarray, dirs_world: np.ndarray):
@@ -116,10 +114,9 @@ def cast_beam(scene, tx_world: np.ndarray, dirs_world: np.ndarray):
 
 
 def scatterers_of_hits(scene, hits, tx_world: np.ndarray, dirs_world: np.ndarray, solid_angle: np.ndarray,
-                       seed: int, base_cell_m: float = 1.0, on_facets: bool = False) -> Scatterers:
+                       seed: int, base_cell_m: float = 1.0) -> Scatterers:
     """The scatterers the beam rays' ``hits`` select (the module docstring); ``scene`` casts the rays to the
-    foot points and the visibility checks, ``solid_angle`` (n,) sr is each beam ray's. ``on_facets``: each
-    scatterer drawn on its facet (:func:`_on_facet`) where the scene gives its triangles."""
+    foot points and the visibility checks, ``solid_angle`` (n,) sr is each beam ray's."""
     n = len(dirs_world)
     dist = np.asarray(hits.distance, dtype=float)
     ok = np.isfinite(dist) & (np.asarray(hits.triangle) >= 0)
@@ -191,85 +188,21 @@ def scatterers_of_hits(scene, hits, tx_world: np.ndarray, dirs_world: np.ndarray
     cell_s = cell[first]
     phase = 2.0 * math.pi * cell_hash(seed, t_s, l_s, ia_s, ib_s, 2)
     n_s, e1_s, e2_s, d_s = nc[first], e1[first], e2[first], offset[first]
-    facets = _facets(scene, t_s) if on_facets else None
-    if facets is None:  # a scene without triangle vertices: the first candidate, checked against the rays below
-        ju, jv = cell_hash(seed, t_s, l_s, ia_s, ib_s, 0), cell_hash(seed, t_s, l_s, ia_s, ib_s, 1)
-        pos = d_s[:, None] * n_s + ((ia_s + ju) * cell_s)[:, None] * e1_s + ((ib_s + jv) * cell_s)[:, None] * e2_s
-    else:
-        pos = _on_facet(seed, t_s, l_s, ia_s, ib_s, cell_s, n_s, e1_s, e2_s, d_s, facets)
+    ju, jv = cell_hash(seed, t_s, l_s, ia_s, ib_s, 0), cell_hash(seed, t_s, l_s, ia_s, ib_s, 1)
+    pos = d_s[:, None] * n_s + ((ia_s + ju) * cell_s)[:, None] * e1_s + ((ib_s + jv) * cell_s)[:, None] * e2_s
     # the cell holding the foot of the perpendicular from the transmitter carries its scatterer there
     foot = tx_world[None, :] - (_dot(n_s, tx_world[None, :]) - d_s)[:, None] * n_s
     on_foot = (np.floor(_dot(e1_s, foot) / cell_s).astype(np.int64) == ia_s) & (
         np.floor(_dot(e2_s, foot) / cell_s).astype(np.int64) == ib_s)
     cand = np.where(on_foot[:, None], foot, pos)
-    # visible from the transmitter, on a surface: a ray towards it must land on it. With the facets known the
-    # scatterers are on them by construction, and only a foot point is checked (it may fall off its facet)
-    checked = np.ones(len(cand), dtype=bool) if facets is None else on_foot
-    good = np.ones(len(cand), dtype=bool)
-    if np.any(checked):
-        u, r = _unit(cand[checked] - tx_world[None, :])
-        check = scene.cast(np.ascontiguousarray(np.broadcast_to(tx_world, u.shape)), u)
-        good[checked] = np.abs(np.asarray(check.distance) - r) <= 1e-9 * r + 1e-9
-    if facets is None:
-        pos = np.where(good[:, None], cand, point[first])
-    else:
-        pos = np.where((on_foot & good)[:, None], cand, pos)
+    # visible from the transmitter, on a surface: a ray towards it must land on it
+    u, r = _unit(cand - tx_world[None, :])
+    check = scene.cast(np.ascontiguousarray(np.broadcast_to(tx_world, u.shape)), u)
+    good = np.abs(np.asarray(check.distance) - r) <= 1e-9 * r + 1e-9
+    pos = np.where(good[:, None], cand, point[first])
     on_foot &= good
     normal_s = normal_view[first]
     return Scatterers(pos, normal_s, area_s, phase, mat[first], obj[first], t_s, on_foot, n_s, d_s, cell_s)
-
-
-#: Candidates drawn per cell until one lies on the cell's facet.
-_CANDIDATES = 16
-
-
-def _facets(scene, triangle: np.ndarray):
-    """(v0, e1, e2) (m, 3) of the scene's triangles ``triangle``, or None when the scene does not give them."""
-    for s in (scene, getattr(scene, "scene", None)):  # the scene itself, or the one a ray counter wraps
-        try:
-            v0, e1, e2 = s.triangle_v0, s.triangle_e1, s.triangle_e2
-            break
-        except AttributeError:
-            continue
-    else:
-        return None
-    return np.asarray(v0)[triangle], np.asarray(e1)[triangle], np.asarray(e2)[triangle]
-
-
-def _on_facet(seed, t_s, l_s, ia_s, ib_s, cell_s, n_s, e1_s, e2_s, d_s, facets) -> np.ndarray:
-    """Each cell's scatterer inside the part of its cell that lies on its facet: candidates (u, v) uniform in
-    the cell from the cell's hash streams (0, 1), (3, 4), (5, 6), ..., the first one inside the triangle
-    kept (rejection sampling: uniform over the cell's part on the facet); a cell none of whose
-    ``_CANDIDATES`` lands on the facet (a sliver) takes the facet's point nearest the first. Fixed by the
-    scene seed and the geometry: the scatterers stay on the ground whatever the transmitter does."""
-    v0, te1, te2 = facets
-    m = len(t_s)
-    streams = [(0, 1)] + [(3 + 2 * k, 4 + 2 * k) for k in range(_CANDIDATES - 1)]
-    ju = np.stack([cell_hash(seed, t_s, l_s, ia_s, ib_s, a) for a, _ in streams], axis=1)  # (m, K)
-    jv = np.stack([cell_hash(seed, t_s, l_s, ia_s, ib_s, b) for _, b in streams], axis=1)
-    base = d_s[:, None] * n_s
-    pts = (base[:, None, :] + ((ia_s[:, None] + ju) * cell_s[:, None])[..., None] * e1_s[:, None, :]
-           + ((ib_s[:, None] + jv) * cell_s[:, None])[..., None] * e2_s[:, None, :])  # (m, K, 3)
-    w = pts - v0[:, None, :]
-    d00, d01, d11 = _dot(te1, te1), _dot(te1, te2), _dot(te2, te2)
-    d20 = np.einsum("mkj,mj->mk", w, te1)
-    d21 = np.einsum("mkj,mj->mk", w, te2)
-    den = (d00 * d11 - d01 * d01)[:, None]
-    den = np.where(den > 0, den, 1.0)
-    beta = (d11[:, None] * d20 - d01[:, None] * d21) / den
-    gamma = (d00[:, None] * d21 - d01[:, None] * d20) / den
-    inside = (beta >= 0) & (gamma >= 0) & (beta + gamma <= 1)
-    k = np.argmax(inside, axis=1)
-    rows = np.arange(m)
-    pos = pts[rows, k]
-    none = ~inside[rows, k]
-    if np.any(none):  # the facet's point nearest the first candidate (barycentrics clamped onto the triangle)
-        b0, g0 = np.clip(beta[none, 0], 0.0, 1.0), np.clip(gamma[none, 0], 0.0, 1.0)
-        over = b0 + g0 > 1.0
-        total = np.where(over, b0 + g0, 1.0)
-        b0, g0 = b0 / total, g0 / total
-        pos[none] = v0[none] + b0[:, None] * te1[none] + g0[:, None] * te2[none]
-    return pos
 
 
 def _plane_groups(normal: np.ndarray, offset: np.ndarray, scale_m: float):

@@ -43,9 +43,10 @@ class PropagationSettings:
     base_cell_m : float
         Cell side of lattice level 0; level l has side base_cell_m * 2^l.
     scatterers_on_facets : bool
-        Draw every cell's scatterer inside the part of its cell on its facet (rejection sampling on the
-        cell's hash streams, :mod:`radar.propagation.scatterers`), never at a ray's hit; default False, the
-        first hashed position with the ray-hit fallback.
+        Enumerate the beam footprint's scatterers on the facets, independent of the rays
+        (:mod:`radar.propagation.ground_cells`: every scatterer fixed on the ground, the speckle of a field
+        fixed on the ground), on a scene that gives its triangles; default False, the cells the beam rays hit
+        (:mod:`radar.propagation.scatterers`).
     """
 
     n_rays: int = DEFAULT_RAYS

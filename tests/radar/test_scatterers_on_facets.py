@@ -1,5 +1,6 @@
-"""Scatterers drawn on their facets (PropagationSettings.scatterers_on_facets): none at a ray's hit, every one
-inside its triangle, and the same cell's scatterer at the same place whatever the aircraft does."""
+"""Scatterers enumerated on their facets (PropagationSettings.scatterers_on_facets,
+radar.propagation.ground_cells): none at a ray's hit, every one inside its triangle, and the same cell's
+scatterer at the same place whatever the aircraft does."""
 
 import numpy as np
 import pytest
@@ -7,6 +8,7 @@ import pytest
 from radar import presets
 from radar.frames import NED_TO_ENU
 from radar.propagation.beams import beam_rays
+from radar.propagation.ground_cells import ground_scatterers
 from radar.propagation.scatterers import select_scatterers
 from terrain import generators as g
 from terrain.rays import RayCaster
@@ -25,7 +27,12 @@ def _scatterers(caster, tx, on_facets, n_rays=4096):
     tx_pat, rx_pat = presets.get("landing_paper").budget.antenna_patterns()
     beam = beam_rays(tx_pat, rx_pat, n_rays)
     dirs = beam.directions @ NED_TO_ENU.T
-    return select_scatterers(caster, np.asarray(tx, float), dirs, beam.solid_angle_sr, 1, on_facets=on_facets)
+    sc, hits = select_scatterers(caster, np.asarray(tx, float), dirs, beam.solid_angle_sr, 1)
+    if on_facets:
+        psi = np.arccos(np.clip(beam.directions[:, 2], -1.0, 1.0))
+        sc = ground_scatterers(caster, np.asarray(tx, float), NED_TO_ENU @ [0.0, 0.0, 1.0], psi,
+                               beam.solid_angle_sr, 1)
+    return sc, hits
 
 
 def test_on_facets_never_at_a_hit_and_inside_the_triangle(fractal_1m):
