@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -19,6 +20,7 @@ from flightsim.radar_config import RadarConfig, impairments_from_config, radar_f
 from flightsim.run_state import finite_or_none
 from radar.antenna import CosinePowerPattern, two_way_half_angle_rad
 from radar.antialias import AntiAliasFilter
+from radar.apertures import read_pattern_file
 from radar.array import ULA, URA
 from radar.dust import DustStorm
 from radar.errors import ConfigError
@@ -69,8 +71,26 @@ class RadarSetup:
     frame_time_s: float  # the longest mode's ramps of one frame
 
 
-def build_radar_setup(cfg, scene, caster, where: str) -> RadarSetup:
-    """The radar of ``cfg`` over ``scene``; ``where`` prefixes error messages (the scenario's source)."""
+def antenna_patterns(cfg, budget, base_dir, where: str):
+    """(tx, rx) patterns of a link budget: its own, or ``radar.antenna_pattern_file`` (read relative to
+    ``base_dir``, the scenario's folder) with the budget's peak gains. Raises UserError naming the field."""
+    name = cfg.radar.antenna_pattern_file
+    if name is None:
+        return budget.antenna_patterns()
+    if cfg.radar.pattern is not None:
+        raise UserError(f"{where}.antenna_pattern_file: give pattern or antenna_pattern_file, not both")
+    path = Path(base_dir or ".") / name
+    try:
+        return (read_pattern_file(path, budget.tx_gain_dbi), read_pattern_file(path, budget.rx_gain_dbi))
+    except ConfigError as err:
+        reason = str(err).removeprefix("pattern_file: ").removeprefix(f"{path.name}: ")
+        reason = reason.replace("angles_rad, gains_db:", "rows:").replace("angles_rad:", "off_boresight_deg:")
+        raise UserError(f'{where}.antenna_pattern_file = "{name}": {reason}') from None
+
+
+def build_radar_setup(cfg, scene, caster, where: str, base_dir=None) -> RadarSetup:
+    """The radar of ``cfg`` over ``scene``; ``where`` prefixes error messages (the scenario's source);
+    ``base_dir`` the scenario's folder, which the files it names are relative to."""
     radar_fields = {k: v for k, v in cfg.radar.model_dump().items() if k in RadarConfig.model_fields}
     radar = radar_from_config(RadarConfig(**radar_fields), where)
     fmcw = radar.fmcw
@@ -87,7 +107,7 @@ def build_radar_setup(cfg, scene, caster, where: str) -> RadarSetup:
             raise UserError(f"{where}.receiver.iq_gain_error_db: IQ imbalance needs I/Q sampling "
                             f'(radar.sampling = "iq"), got {fmcw.sampling!r}')
     receiver = radar.receiver(**rcv)
-    tx_pat, rx_pat = budget.antenna_patterns()
+    tx_pat, rx_pat = antenna_patterns(cfg, budget, base_dir, where)
     beam_half_angle_rad = float(two_way_half_angle_rad(tx_pat, rx_pat))  # -3 dB, the footprint drawn
     level = cfg.processing.nearest_in_beam_level_db
     half_angle_rad = min(float(two_way_half_angle_rad(tx_pat, rx_pat, level)), math.pi / 2)
@@ -132,7 +152,7 @@ def build_radar_setup(cfg, scene, caster, where: str) -> RadarSetup:
                         f"frame at {cfg.radar.frame_rate_hz} Hz")
     first = RadarMode(cfg.radar.preset or "radar", radar, fmcw, receiver, front, materials, half_angle_rad,
                       antialias=_antialias(cfg, fmcw), dust=_dust(cfg, where))
-    modes = (first, *_more_modes(cfg, scene, first, rcv, tx_radar, ramps, frame_dt_s, where))
+    modes = (first, *_more_modes(cfg, scene, first, rcv, tx_radar, ramps, frame_dt_s, where, base_dir))
     return RadarSetup(modes, len(modes) > 1, p, caster, array, r_mount, antenna_offset_body_m, beam_half_angle_rad,
                       half_beam_rad, settings, ramps, frame_dt_s,
                       max([frame_time] + [ramps * m.fmcw.ramp_duration_s for m in modes[1:]]))
@@ -158,7 +178,7 @@ def _dust(cfg, where: str):
 
 
 def _more_modes(cfg, scene, first: RadarMode, rcv: dict, tx_radar, ramps: int, frame_dt_s: float,
-                where: str) -> list[RadarMode]:
+                where: str, base_dir=None) -> list[RadarMode]:
     """The modes of ``[[radar.modes]]`` after mode 0, each built once."""
     where = f"{where}.modes"
     if not cfg.radar.modes:
@@ -189,7 +209,7 @@ def _more_modes(cfg, scene, first: RadarMode, rcv: dict, tx_radar, ramps: int, f
         name = m.name or m.preset or f"mode_{i + 1}"
         if name in [x.name for x in modes]:
             raise UserError(f"{w}.name: {name!r} names two modes; give each mode a name")
-        tx_pat, rx_pat = radar.budget.antenna_patterns()
+        tx_pat, rx_pat = antenna_patterns(cfg, radar.budget, base_dir, where)
         front = RadarFrontEnd(fm.carrier_hz, radar.budget.tx_power_w, tx_pat, (rx_pat,), np.array([tx_radar]),
                               tx_radar, 0.0)
         materials = first.materials if fm.carrier_hz == first.fmcw.carrier_hz else {

@@ -83,7 +83,7 @@ class Simulation:
         # a streamed scene's caster changes with its tiles: the radar holds one that follows it
         own = FollowingCaster(self.scene) if self.scene.streams else self.scene.caster
         self.caster = self.probes.wrap(self.probes.ray_caster, own)
-        self.setup = build_radar_setup(cfg, self.scene, self.caster, f"{scenario.source}: radar")
+        self.setup = build_radar_setup(cfg, self.scene, self.caster, f"{scenario.source}: radar", scenario.base_dir)
         self._mode_index = 0
         # flight
         s = cfg.simulation

@@ -46,7 +46,7 @@ def check_scenario(scenario, *, allow_outside_paths: bool = True) -> None:
     _check_aircraft(cfg, src)
     _check_materials(cfg, src)
     _check_files(scenario, allow_outside_paths)
-    setup = radar_setup_without_scene(cfg, src)
+    setup = radar_setup_without_scene(cfg, src, scenario.base_dir)
     _check_range(scenario, setup)
     _check_columns(cfg, setup, src)
     from flightsim.scenario.resources import check_memory
@@ -142,6 +142,9 @@ def path_fields(data) -> list[tuple[str, str]]:
     aircraft = data.get("aircraft")
     if isinstance(aircraft, dict) and isinstance(aircraft.get("trajectory_file"), str):
         out.append(("aircraft.trajectory_file", aircraft["trajectory_file"]))
+    radar = data.get("radar")
+    if isinstance(radar, dict) and isinstance(radar.get("antenna_pattern_file"), str):
+        out.append(("radar.antenna_pattern_file", radar["antenna_pattern_file"]))
     terrain = data.get("terrain")
     layers = terrain.get("layers") if isinstance(terrain, dict) else None
     for i, layer in enumerate(layers if isinstance(layers, list) else ()):
@@ -170,6 +173,9 @@ def _check_files(scenario, allow_outside_paths: bool) -> None:
         if path.suffix.lower() not in suffixes:
             raise UserError(f"{src}: {field} = {_q(layer.path)}: unknown format {path.suffix!r}; expected one of "
                             f"{', '.join(suffixes)}")
+    pattern = cfg.radar.antenna_pattern_file
+    if pattern is not None:
+        scenario_file(scenario, "radar.antenna_pattern_file", pattern, allow_outside_paths)
     traj = cfg.aircraft.trajectory_file
     if traj is not None:
         path = scenario_file(scenario, "aircraft.trajectory_file", traj, allow_outside_paths)
@@ -199,13 +205,13 @@ class _NoScene:
         return {}
 
 
-def radar_setup_without_scene(cfg, src: str):
+def radar_setup_without_scene(cfg, src: str, base_dir=None):
     """The run's radar (flightsim.radar_setup.build_radar_setup, the same code a run builds it with), without
-    the scene's radio materials."""
+    the scene's radio materials; ``base_dir`` the scenario's folder."""
     from flightsim.radar_setup import build_radar_setup
 
     try:
-        return build_radar_setup(cfg, _NoScene(), None, f"{src}: radar")
+        return build_radar_setup(cfg, _NoScene(), None, f"{src}: radar", base_dir)
     except (ConfigError, TerrainError) as err:
         raise UserError(f"{src}: radar: {err}") from None
 
