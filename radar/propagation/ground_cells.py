@@ -8,24 +8,25 @@ facets themselves, so two frames a fraction of a wavelength apart see the same s
   each angle psi off the boresight: A(psi) = R^2 dOmega(psi) / cos(theta), the patch a ray tube of solid angle
   dOmega(psi) cuts at range R and incidence theta (dOmega interpolated over the rays' psi). The rays
   themselves are never cast: where a ray count halves dOmega, the scatterers are twice as dense.
-- **Facets smaller than a patch** (longest edge below sqrt(A) at the centroid) are one piece each, kept with
-  probability p = min(1, a / A) (a the facet's area) by a hash of the facet and weighted a / p: an unbiased
-  quadrature whose choice is fixed on the ground (Russian roulette on the facets).
-- **Larger facets** are cut by the square lattice of their plane (axes fixed by the facet's normal, side
-  ``base_cell_m`` 2^level), refined as a quadtree from a cell as large as the facet down to the side of A at
-  the cell's nearest point to the beam; each leaf's piece of the facet (the square clipped by the triangle,
-  its exact area a) is kept with p = min(1, a / A) the same way.
-- **Position and phase** of a piece's scatterer come from a hash of (scene seed, facet key, level, cell): a
-  point uniform over the piece and a phase uniform in [0, 2 pi). The piece that holds the foot of the
-  perpendicular from the transmitter onto its facet plane is always kept and puts its scatterer there (the
-  stationary point of the path: the nearest path is exact), as the ray-mapped scatterers do.
+- **Pieces.** Every facet, and then every piece, is split into the four congruent sub-triangles of its
+  midpoint subdivision while its area exceeds A at its point nearest the foot of the perpendicular from the
+  transmitter (or at its centroid): a piece's area a lies between A/4 and A, a facet smaller than its patch
+  is one piece. Each piece is kept with probability p = min(1, a / A) by a hash of the piece and weighted
+  a / p: an unbiased quadrature of the footprint whose choice is fixed on the ground (Russian roulette).
+- **Position and phase** of a piece's scatterer come from a hash of (scene seed, facet key, depth, child
+  code): a point uniform over the piece and a phase uniform in [0, 2 pi). The piece that holds the foot of
+  the perpendicular from the transmitter onto its facet plane is always kept and puts its scatterer there
+  (the stationary point of the path: the nearest path is exact, 2h/c over flat ground), as the ray-mapped
+  scatterers do; to first order its path changes with the transmitter as a fixed point's there does.
 - **Visibility**: a ray from the transmitter towards each scatterer must land on it (shadowed ground has
   no scatterer); these are the only rays of the stage.
 
-Which pieces exist depends on the transmitter only through the smooth A(psi) and the quadtree's levels, so a
-displacement of a wavelength changes almost none of them: the speckle decorrelates as a field of scatterers
-fixed on the ground does (tests/radar/test_speckle.py). The facet key is :func:`facet_keys`, the one input of
-the hashes that names a facet.
+Which pieces exist depends on the transmitter only through the smooth A (a roulette's threshold, a split's
+level), so a displacement of a wavelength changes almost none of them: the speckle decorrelates as a field
+of scatterers fixed on the ground does (tests/radar/test_speckle.py). The facet key is :func:`facet_keys`,
+the one input of the hashes that names a facet. Every facet of the scene is bounded once a frame (a few
+vector operations each) before the candidates are refined; the incoherent power is within about 0.1 dB of
+the ray quadrature's, the roulette's spread at 4 096 rays.
 """
 
 from __future__ import annotations
@@ -263,4 +264,4 @@ def _pieces(seed, lv: _Leaves, fc, dens, tx, base):
     p = np.where(on_foot, 1.0, np.minimum(1.0, lv.area / dens(pos, n_f)))
     keep = np.flatnonzero(cell_hash(seed, k_f, lv.depth, lv.code, zero, _S_KEEP) < p)
     cell = base * np.exp2(np.rint(0.5 * np.log2(np.maximum(lv.area[keep], 1e-300) / base**2)))
-    return (lv.facet[keep], pos[keep], (lv.area / p)[keep], lv.depth[keep], lv.code[keep], on_foot[keep], cell)
+    return (lv.facet[keep], pos[keep], lv.area[keep] / p[keep], lv.depth[keep], lv.code[keep], on_foot[keep], cell)
