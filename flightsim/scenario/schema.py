@@ -500,6 +500,8 @@ class ScenarioRadarConfig(RadarConfig):
                               "the ground, m")
     scatterers_on_facets: bool = Field(False, description="the footprint's scatterers enumerated on the facets, "
                                        "fixed on the ground whatever the rays do (radar.propagation.ground_cells)")
+    corner_law: Literal["geometric_mean", "bisector"] = Field("geometric_mean", description="the double bounces' "
+                                                              "diffuse sigma0 (radar.propagation.bistatic)")
     antenna_pattern_file: str | None = Field(None, description="a CSV of off_boresight_deg, gain_db rows, relative "
                                              "to the scenario file: the antenna's pattern (radar.apertures)")
 

@@ -9,9 +9,11 @@ scatterer s and reflector P (image method, one Fresnel reflection on P):
   transmitter mirrored in P.
 
 The reflection point is checked by casting a ray to it (it must land on P) and both legs by occlusion.
-Power: the bistatic equation with the unfolded leg length, the geometric mean of sigma0 at the incoming and
-at the outgoing incidence angle, and |Gamma|^2 (Fresnel, ITU-R P.2040 eqs. 31-32) of P's material times its
-Ament roughness factor exp(-(2 k sigma_h cos theta)^2); Gamma is the antenna polarization's
+Power: the bistatic equation with the unfolded leg length, the scatterer's bistatic sigma0
+(:mod:`radar.propagation.bistatic`, ``settings.corner_law``: by default the geometric mean of sigma0 at the
+incoming and at the outgoing incidence angle; ``bisector``: the monostatic law at the bisector, with the
+ground's forward-specular lobe towards a wall), and |Gamma|^2 (Fresnel, ITU-R P.2040 eqs. 31-32) of P's
+material times its Ament roughness factor exp(-(2 k sigma_h cos theta)^2); Gamma is the antenna polarization's
 (:func:`radar.propagation.polarization.copolar_coefficient`: TE and TM weighted by the field's share in each).
 """
 
@@ -23,6 +25,7 @@ import numpy as np
 
 from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.propagation._vec import _dot, _rows, _unit
+from radar.propagation.bistatic import bistatic_sigma0
 from radar.propagation.direct import DirectPaths
 from radar.propagation.frontend import FOUR_PI_CUBED, SceneRadar, _gain, _rx_gain
 from radar.propagation.materials import RadioMaterial, _class_of, _copolar, _sigma0
@@ -131,7 +134,11 @@ def double_bounces(scene, materials: Mapping[int, RadioMaterial], radar: SceneRa
             col = ee * len(sc.area_m2) + ss
             u_er, r_er = np.take(vr_c, col, axis=1).T, rr_c[col]  # element -> scatterer
             cos_out = np.clip(-_dot(_rows(sc.normal, ss), u_er), 0.0, 1.0)
-            sig_b = np.sqrt(sig_in[gk] * _sigma0(materials, sc.material[ss], cos_out))
+            if settings.corner_law == "geometric_mean":
+                sig_b = np.sqrt(sig_in[gk] * _sigma0(materials, sc.material[ss], cos_out))
+            else:  # lit from Q, seen from the element
+                sig_b = bistatic_sigma0(materials, sc.material[ss], _rows(sc.normal, ss), _rows(gu_sq, gk), -u_er,
+                                        settings.corner_law)
             abs_gam = np.abs(gam)  # per reflection
             unit_gam = _unit_phase(gam, abs_gam)
             r_img = r_img[gk]
@@ -201,7 +208,12 @@ def double_bounces(scene, materials: Mapping[int, RadioMaterial], radar: SceneRa
             cos_q = np.abs(_dot(nn, u_sq))
             gam = _copolar(materials, refl.material[jj], cos_q, settings, lam, h, rot, u_eq, nn)
             cos_out = np.clip(_dot(_rows(sc.normal, ss), u_sq), 0.0, 1.0)
-            sig_b = np.sqrt(sig[ss] * _sigma0(materials, sc.material[ss], cos_out))
+            if settings.corner_law == "geometric_mean":
+                sig_b = np.sqrt(sig[ss] * _sigma0(materials, sc.material[ss], cos_out))
+            else:  # lit from the transmitter, seen from Q
+                u_tx, _ = _unit(tx[None, :] - pos)
+                sig_b = bistatic_sigma0(materials, sc.material[ss], _rows(sc.normal, ss), u_tx, u_sq,
+                                        settings.corner_law)
             abs_gam = np.abs(gam)
             power = (front.tx_power_w * lam**2 * g_t[ss] * _rx_gain(front, ee, u_eq, rot) * sig_b
                      * sc.area_m2[ss] * abs_gam**2 / (FOUR_PI_CUBED * rt[ss] ** 2 * r_img**2 * loss))

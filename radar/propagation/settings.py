@@ -47,6 +47,10 @@ class PropagationSettings:
         (:mod:`radar.propagation.ground_cells`: every scatterer fixed on the ground, the speckle of a field
         fixed on the ground), on a scene that gives its triangles; default False, the cells the beam rays hit
         (:mod:`radar.propagation.scatterers`).
+    corner_law : {"geometric_mean", "bisector"}
+        The diffuse leg's bistatic sigma0 in the double bounces (:mod:`radar.propagation.bistatic`): the
+        geometric mean of the two monostatic values (default), or the monostatic law at the bisector (the
+        forward-specular lobe of the ground-wall corner).
     """
 
     n_rays: int = DEFAULT_RAYS
@@ -59,6 +63,7 @@ class PropagationSettings:
     los_range_m: float = 0.75
     base_cell_m: float = 1.0
     scatterers_on_facets: bool = False
+    corner_law: str = "geometric_mean"
 
     def __post_init__(self) -> None:
         if not (isinstance(self.n_rays, int | np.integer) and 16 <= self.n_rays <= 10_000_000):
@@ -73,5 +78,7 @@ class PropagationSettings:
             raise ConfigError(f"polarization: must be 'linear', 'circular', 'te' or 'tm', got {self.polarization!r}")
         if not np.isfinite(self.polarization_angle_rad):
             raise ConfigError(f"polarization_angle_rad: must be finite, got {self.polarization_angle_rad!r}")
+        if self.corner_law not in ("geometric_mean", "bisector"):
+            raise ConfigError(f"corner_law: must be 'geometric_mean' or 'bisector', got {self.corner_law!r}")
         if not self.los_range_m >= 0 or not self.base_cell_m > 0 or self.max_reflectors < 0:
             raise ConfigError("los_range_m/base_cell_m/max_reflectors: need >= 0, > 0, >= 0")
