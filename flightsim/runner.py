@@ -85,7 +85,7 @@ class Simulation:
         # a streamed scene's caster changes with its tiles: the radar holds one that follows it
         own = FollowingCaster(self.scene) if self.scene.streams else self.scene.caster
         self.caster = self.probes.wrap(self.probes.ray_caster, own)
-        self.setup = build_radar_setup(cfg, self.scene, self.caster, f"{scenario.source}: radar")
+        self.setup = build_radar_setup(cfg, self.scene, self.caster, f"{scenario.source}: radar", scenario.base_dir)
         intf = build_interference(cfg, scenario.base_dir, scenario.source, cfg.simulation.seed)
         if intf is not None:  # [[interference.sources]] (radar.interference)
             self.setup = dataclasses.replace(self.setup, interference=intf)
