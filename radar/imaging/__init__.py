@@ -10,6 +10,9 @@ From the beat signals of every receive element over a frame's ramps, (elements, 
    (Fig. 4's sweep); per look direction the range profile of the beam's output power and its *directivity
    ratio* rho (beam power over the total power the array receives in that bin, 1 for a lone scatterer on the
    beam axis, about the sidelobe level for a return leaking in from elsewhere).
+   Under interference, :mod:`radar.imaging.adaptive` makes MVDR or LCMV beams from the frame's
+   interference-plus-noise covariance (``beamformer=``): the conventional response toward the look
+   direction, nulls toward the interferers.
 3. :func:`first_return` (:mod:`radar.imaging.beams`): the first strong return of a profile (strong: above the
    threshold and arriving through the main lobe, rho >= ``min_rho``). Its range comes from a least-squares fit
    of the two shapes a return can have: a point scatterer, A K(r - r0), K the window's power response, and the

@@ -55,7 +55,7 @@ def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: 
                    threshold_db: float = 20.0, min_rho: float = 0.3, nadir_tolerance_rad: float | None = None,
                    max_candidates: int = 10, edge_fit: str = "flat", track_m: float | None = None,
                    track_gate_m: float | None = None, track_tolerance_rad: float | None = None,
-                   ground_normal=None) -> AltitudeEstimate:
+                   ground_normal=None, beamformer=None) -> AltitudeEstimate:
     """Leading edge of the first strong return along true nadir (beam steered for pitch and roll), or along the
     foot of the perpendicular onto a sloping ground plane, made vertical.
 
@@ -113,6 +113,14 @@ def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: 
     Only n's inclination enters the conversion: d(1/cos theta)/d theta = tan theta / cos theta, 0.67 per
     radian at 30 deg, so a 1 deg error in the slope there is a 1.2 % error in the altitude. Without it the
     altitude is the nadir range, bit for bit.
+
+    Interference (``beamformer``, a :class:`radar.imaging.adaptive.AdaptiveBeamformer` of the frame): every
+    beam of the search is the adaptive one (MVDR or LCMV: the conventional beam's response toward the beam's
+    axis, nulls toward the interferers of the frame's covariance), and the snapshots of a candidate's peak bin
+    are projected off the interference subspace before its direction is checked (the interferer would
+    otherwise be the bin's one source). The flat-surface edge fit keeps the conventional beam's model
+    profile: near its axis, where the leading edge lies, the adaptive beam's response is the conventional
+    one's (LCMV holds its slope there too).
     """
     from radar.doa import music_2d
 
@@ -131,7 +139,7 @@ def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: 
         nadir = rot.T @ -normal  # the foot of the perpendicular, body frame: the beam's axis from here on
         if track_m is not None:
             track_m = track_m * normal[2]  # the foot's range where the track predicts the altitude
-    power, rho = beam_profiles(cube, array, nadir[None], taper)
+    power, rho = beam_profiles(cube, array, nadir[None], taper, beamformer=beamformer)
     floor = noise_floor(power)
     check_doa = not isinstance(array, ULA) and array.n_elements >= 3
     if nadir_tolerance_rad is None:
@@ -154,12 +162,15 @@ def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: 
         accept = True
         d = np.full(3, np.nan)
         if check_doa:
-            d = music_2d(cube.snapshots(int(peak[0])), array, 1, return_directions=True)[0]
+            snaps = cube.snapshots(int(peak[0]))
+            if beamformer is not None:
+                snaps = beamformer.project(snaps)
+            d = music_2d(snaps, array, 1, return_directions=True)[0]
             off = float(np.arccos(np.clip(d @ nadir, -1, 1)))
             accept = off <= nadir_tolerance_rad or (tracking and abs(rng[0] - track_m) <= gate and off <= track_tol)
         if accept:
             est = _doppler_split(cube, array, nadir, taper, threshold_db, min_rho, floor, rng[0], disc[0],
-                                 int(peak[0]), p[0] > 0, edge_fit == "flat")
+                                 int(peak[0]), p[0] > 0, edge_fit == "flat", beamformer)
             if normal is None:
                 return replace(est, direction_body=d)
             return replace(est, altitude_m=est.range_m / normal[2], direction_body=d, ground_normal=normal)
@@ -169,7 +180,7 @@ def array_altitude(cube: RangeCube, array: ArrayGeometry, rotation=None, taper: 
 
 
 def _doppler_split(cube, array, nadir, taper, threshold_db, min_rho, floor, rng, disc, peak,
-                   not_rejected, flat_fit: bool = False) -> AltitudeEstimate:
+                   not_rejected, flat_fit: bool = False, beamformer=None) -> AltitudeEstimate:
     """Re-measure the accepted return on up and on down ramps and average (see :func:`array_altitude`);
     only bins near it that no rejected return blanked take part. A surface edge is refined by the
     flat-surface likelihood fit when ``flat_fit``."""
@@ -200,11 +211,13 @@ def _doppler_split(cube, array, nadir, taper, threshold_db, min_rho, floor, rng,
         return r_flat
 
     if not split:
-        r = refine(beam_profiles(cube, array, nadir[None], taper)[0][0], rng, disc) if shape is not None else rng
+        r = rng
+        if shape is not None:
+            r = refine(beam_profiles(cube, array, nadir[None], taper, beamformer=beamformer)[0][0], rng, disc)
         return AltitudeEstimate(float(r), float(r), bool(kinds[0]) if kinds else bool(disc), nadir)
     ranges = []
     for ramps in (sign > 0, sign < 0):
-        pw, rh = beam_profiles(cube, array, nadir[None], taper, ramps=ramps)
+        pw, rh = beam_profiles(cube, array, nadir[None], taper, ramps=ramps, beamformer=beamformer)
         mask = np.zeros_like(pw)
         mask[:, lo:hi] = 1.0
         mask[:, ~not_rejected] = 0.0
@@ -215,7 +228,7 @@ def _doppler_split(cube, array, nadir, taper, threshold_db, min_rho, floor, rng,
     if not (np.isfinite(r_up) and np.isfinite(r_down)):
         kinds.clear()
         if shape is not None:
-            rng = refine(beam_profiles(cube, array, nadir[None], taper)[0][0], rng, disc)
+            rng = refine(beam_profiles(cube, array, nadir[None], taper, beamformer=beamformer)[0][0], rng, disc)
         return AltitudeEstimate(float(rng), float(rng), bool(kinds[0]) if kinds else bool(disc), nadir)
     mean = 0.5 * (r_up + r_down)
     f_d = 0.5 * (r_down - r_up) * cube.beat_hz_per_m

@@ -52,7 +52,8 @@ def _taper(array: ArrayGeometry, taper: str | None) -> np.ndarray:
 _BEAM_CACHE_MAX_BEAMS = 4
 
 
-def beam_profiles(cube: RangeCube, array: ArrayGeometry, directions, taper: str | None = "hann", ramps=None):
+def beam_profiles(cube: RangeCube, array: ArrayGeometry, directions, taper: str | None = "hann", ramps=None,
+                  beamformer=None):
     """Range profiles of beams steered to ``directions``.
 
     Parameters
@@ -64,13 +65,17 @@ def beam_profiles(cube: RangeCube, array: ArrayGeometry, directions, taper: str 
         Amplitude taper across the aperture (lower sidelobes, wider beam).
     ramps : (R,) bool, optional
         Average over these ramps only (e.g. the up ramps); default all.
+    beamformer : radar.imaging.adaptive.AdaptiveBeamformer, optional
+        Adaptive (MVDR, LCMV) weights instead of the conventional steered beam: the same response toward
+        each look direction, nulls toward the interference of the frame's covariance.
 
     Returns
     -------
     power : (G, F) float
         Mean over ramps of |w^H x|^2 with |w| = 1, the beam's output power per bin.
     rho : (G, F) float
-        power / (mean over ramps of |x|^2): 1 for a lone scatterer on the beam axis (untapered).
+        power / (mean over ramps of |x|^2): 1 for a lone scatterer on the beam axis (untapered; an adaptive
+        beam has the conventional one's response there, so its rho too).
         For at most four directions both are kept on the cube and returned read-only (copy to modify).
     """
     if array.n_elements != cube.n_elements:
@@ -80,17 +85,21 @@ def beam_profiles(cube: RangeCube, array: ArrayGeometry, directions, taper: str 
     # altimeter, the range-time row): those are kept on the cube, read-only, like its total power
     key = None
     if d.shape[0] <= _BEAM_CACHE_MAX_BEAMS:
-        key = (id(array), d.tobytes(), d.shape, taper, None if ramps is None else np.asarray(ramps, bool).tobytes())
+        key = (id(array), id(beamformer), d.tobytes(), d.shape, taper,
+               None if ramps is None else np.asarray(ramps, bool).tobytes())
         cache = cube.__dict__.get("_beam_cache")
         if cache is None:
             cache = {}
             object.__setattr__(cube, "_beam_cache", cache)
         hit = cache.get(key)
-        if hit is not None and hit[0] is array:
+        if hit is not None and hit[0] is array and hit[3] is beamformer:
             return hit[1], hit[2]
-    a = array.steering(d, carrier_hz=cube.carrier_hz, include_pattern=False)
-    w = a * _taper(array, taper)
-    w = w / np.linalg.norm(w, axis=-1, keepdims=True)
+    if beamformer is None:
+        a = array.steering(d, carrier_hz=cube.carrier_hz, include_pattern=False)
+        w = a * _taper(array, taper)
+        w = w / np.linalg.norm(w, axis=-1, keepdims=True)
+    else:
+        w = beamformer.weights(array, d, cube.carrier_hz, taper)
     spectra = cube.spectra if ramps is None else cube.spectra[:, np.asarray(ramps, dtype=bool)]
     y = np.einsum("gm,mrf->grf", w.conj(), spectra)
     power = np.mean(np.abs(y) ** 2, axis=1)
@@ -101,7 +110,7 @@ def beam_profiles(cube: RangeCube, array: ArrayGeometry, directions, taper: str 
         rho.setflags(write=False)
         if len(cache) >= 32:
             cache.clear()
-        cache[key] = (array, power, rho)
+        cache[key] = (array, power, rho, beamformer)
     return power, rho
 
 
