@@ -1,6 +1,7 @@
 """One radar frame, stage by stage, as the physics goes:
 
-    FDM state -> scene truth -> ray stage (paths) -> receiver (IF samples) -> range cube -> estimators -> row
+    FDM state -> scene truth -> ray stage (paths) -> receiver (IF samples) -> [burst excision] -> range cube
+        -> estimators -> row
 
 :class:`FramePipeline` holds the stages of one run. The ray stage (:class:`RayStage`) depends on the state and
 the radar mode only, so the pipelined frame loop runs it for the next frame in a worker while this frame's
@@ -22,6 +23,7 @@ import pyarrow as pa
 from flightsim import estimators as registry
 from flightsim.estimators.base import Output, count
 from radar.channel import receive
+from radar.excision import excise_bursts
 from radar.frames import body_to_scene
 from radar.imaging import range_cube
 from radar.propagation import Pose, propagate
@@ -46,6 +48,17 @@ FRAME_OUTPUTS: tuple[Output, ...] = (
     Output("vz_true_mps", "m/s", "vertical speed, up positive", plot="plots/vz/true"),
     Output("clearance_m", "m", "minimum distance from the airframe to the scene"),
 )
+
+
+def range_cube_of(x: np.ndarray, fmcw, processing):
+    """The IF ``x`` (1 + M, R, N) as the estimators see it and its range cube: with ``processing.burst_excision``
+    ("blank", "interpolate"; radar.excision) the chirp-crossing bursts excised first, then one FFT pass for every
+    element. Returns (samples, cube); the samples are ``x`` itself when excision is off. What a run's frames and
+    ``flightsim reprocess`` (from the saved, unexcised IF) both call."""
+    p = processing
+    if p.burst_excision != "off":
+        x, _ = excise_bursts(x, p.burst_excision, p.burst_threshold_db)
+    return x, range_cube(x, fmcw, p.window, p.sidelobe_db, p.oversample)
 
 
 def mode_output(names) -> Output:
@@ -83,7 +96,8 @@ class FrameInputs:
     paths : radar.paths.PathSet
         The ray stage's paths of every element.
     if_samples : (1 + M, R, N) float or complex
-        ADC samples of the single antenna (0) and the array elements over the frame's R ramps.
+        ADC samples of the single antenna (0) and the array elements over the frame's R ramps, with
+        ``processing.burst_excision`` its bursts excised (:func:`range_cube_of`).
     cube : radar.imaging.RangeCube
         The range spectra of every element, ``spectra`` (1 + M, R, bins).
     truth : Truth
@@ -122,7 +136,7 @@ class Frame:
     attitude_estimate_rad : (3,) float
     paths : radar.paths.PathSet
     beat : (1 + M, R, N) float or complex
-        The IF samples, as in FrameInputs.if_samples.
+        The IF samples as received (before any burst excision, which FrameInputs.if_samples has had).
     estimates : dict
         The telemetry row (column -> value).
     extras : dict
@@ -252,9 +266,9 @@ class FramePipeline:
         x = receive(mode.fmcw, paths, mode.receiver, rng_noise, n_ramps=s.ramps, antialias=mode.antialias)
         vel = np.asarray(state.velocity_enu_m_s, float)
         truth = self.truth(antenna, r_radar @ _Z, vel, mode.half_angle_rad)
-        cube = range_cube(x, mode.fmcw, p.window, p.sidelobe_db, p.oversample)  # one FFT pass for every element
+        x_used, cube = range_cube_of(x, mode.fmcw, p)  # the frame keeps the IF as received (what --save-if saves)
         inputs = FrameInputs(k, state, mode, att, r_body, r_radar, body_to_scene(*att) @ s.r_mount, antenna, vel,
-                             paths, x, cube, truth, delta_v_up_m_s=self.delta_v_up(state))
+                             paths, x_used, cube, truth, delta_v_up_m_s=self.delta_v_up(state))
         row: dict = {"frame": k, "sim_time_s": float(state.time_s), "east_m": antenna[0], "north_m": antenna[1],
                      "up_m": antenna[2], "roll_rad": state.roll_rad, "pitch_rad": state.pitch_rad,
                      "yaw_rad": state.yaw_rad, "agl_true_m": truth.agl_true_m,

@@ -17,6 +17,7 @@ from flightsim.estimators.inclination import GroundPlane, fit_ground_plane
 from flightsim.estimators.single import vertical_speed
 from radar.frames import true_nadir_body
 from radar.imaging import array_altitude, beam_profiles, noise_floor
+from radar.imaging.adaptive import interference_covariance
 
 _NADIR_SCENE = np.array([0.0, 0.0, -1.0])
 
@@ -60,7 +61,14 @@ class ArrayAltimeter(Estimator):
     ``ground_normal``), and taken when it agrees with the nadir beam's (whose first return lies between the
     foot's range D and the vertical D / cos theta, within two range kernels: a closer return along the foot is
     something else than the plane); its vertical speed then comes from the radial velocity along the foot.
-    Over level ground no plane is carried and the estimate is the nadir beam's, bit for bit."""
+    Over level ground no plane is carried and the estimate is the nadir beam's, bit for bit.
+
+    Interference (``processing.array_beamformer`` "mvdr" or "lcmv"): the nadir beam, and the foot's, are the
+    adaptive beams of radar.imaging.adaptive, from the frame's interference-plus-noise covariance (the range
+    bins of the array's cube whose power does not come from nadir), loaded ``array_diagonal_loading_db`` above
+    the noise: the conventional beam's response toward the beam's axis, nulls toward an interferer off it. The
+    products (the cube, the range-time row of the nadir beam) and the ground-plane fit stay conventional;
+    "conventional", the default, is the steered Hann-tapered beam, bit for bit."""
 
     name = "array"
     outputs = (
@@ -86,7 +94,10 @@ class ArrayAltimeter(Estimator):
         r_est = inputs.r_radar_est
         cube = dataclasses.replace(inputs.cube, spectra=inputs.cube.spectra[1:])
         nadir = true_nadir_body(r_est)
-        pw, _ = beam_profiles(cube, s.array, nadir[None])
+        bf = None
+        if p.array_beamformer != "conventional":
+            bf = interference_covariance(cube, s.array, nadir, p.array_beamformer, p.array_diagonal_loading_db)
+        pw, _ = beam_profiles(cube, s.array, nadir[None], beamformer=bf)
         threshold = p.threshold_db
         if p.array_dynamic_range_db is not None:
             # a return far below the nadir beam's strongest is a sidelobe/off-nadir echo, not the ground
@@ -104,7 +115,7 @@ class ArrayAltimeter(Estimator):
         track = self.track.predict_m(t) if p.array_track else None
         xy = inputs.antenna_m[:2]
         kw = dict(rotation=r_est, threshold_db=threshold, min_rho=p.min_rho, nadir_tolerance_rad=tol,
-                  max_candidates=p.max_candidates, edge_fit=p.array_edge_fit, track_m=track)
+                  max_candidates=p.max_candidates, edge_fit=p.array_edge_fit, track_m=track, beamformer=bf)
         est = array_altitude(cube, s.array, **kw)
         self.plane.note_direction(r_est @ est.direction_body)
         products = {}

@@ -16,11 +16,10 @@ from types import SimpleNamespace
 import numpy as np
 
 from flightsim.errors import UserError
-from flightsim.pipeline import FrameInputs, FramePipeline, Truth
+from flightsim.pipeline import FrameInputs, FramePipeline, Truth, range_cube_of
 from flightsim.record.raw_if import VECTORS, RawRun
 from flightsim.sinks.summary import RESOLVED_NAME
 from radar.frames import body_to_scene
-from radar.imaging import range_cube
 
 
 def load_run_scenario(run_dir: Path, overrides: list[str], scenario_dir: Path | None = None):
@@ -73,8 +72,7 @@ def reprocess(run_dir: Path, out_dir: Path, overrides: list[str] | None = None, 
             r_body = body_to_scene(state.roll_rad, state.pitch_rad, state.yaw_rad)
             att = cols["attitude_estimate_rad"][k]
             antenna = np.array([row["east_m"], row["north_m"], row["up_m"]])
-            x = raw.if_samples(k)
-            cube = range_cube(x, mode.fmcw, p.window, p.sidelobe_db, p.oversample)
+            x, cube = range_cube_of(raw.if_samples(k), mode.fmcw, p)
             truth = Truth(row["agl_true_m"], row["nearest_in_beam_m"], row["vz_true_mps"])
             inputs = FrameInputs(row["frame"], state, mode, att, r_body, r_body @ setup.r_mount,
                                  body_to_scene(*att) @ setup.r_mount, antenna, state.velocity_enu_m_s,

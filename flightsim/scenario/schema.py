@@ -26,6 +26,7 @@ from pydantic import ConfigDict, Field, ValidationInfo, field_validator, model_v
 
 from flightsim.config import StrictModel, vector
 from flightsim.radar_config import RadarConfig
+from flightsim.scenario.mitigation import MitigationConfig
 from flightsim.scenario.receiver import ReceiverConfig
 
 # Bounds a real system could have (a value beyond them is a typo or a unit slip, not a scenario): they keep
@@ -525,7 +526,7 @@ class TrackerConfig(Model):
                                         "speed")
 
 
-class ProcessingConfig(Model):
+class ProcessingConfig(MitigationConfig, Model):  # the mitigation keys: flightsim.scenario.mitigation
     n_rays: int = Field(4096, ge=16, le=10_000_000)
     max_bounces: Literal[1, 2] = 2
     max_reflectors: int = Field(8, ge=0, le=1000)

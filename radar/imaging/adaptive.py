@@ -60,6 +60,7 @@ import numpy as np
 
 from radar.array import ArrayGeometry
 from radar.errors import ConfigError
+from radar.imaging.beams import _taper, beam_profiles
 from radar.imaging.cube import RangeCube
 
 #: The beamformers :func:`radar.imaging.beam_profiles` accepts besides the conventional one.
@@ -78,8 +79,10 @@ class AdaptiveBeamformer:
     noise_power : float, the noise power per element (the training covariance's smallest eigenvalue)
     loading : float, the diagonal loading added, in the covariance's units
     training_bins : (F,) bool, the range bins the covariance was estimated from
-    interference_basis : (M, J) complex, orthonormal: the training covariance's eigenvectors whose eigenvalue
-        exceeds the loaded noise level (noise + loading), the interferers the beams null deeply
+    interference_basis : (M, J) complex, orthonormal: the training covariance's eigenvectors above the loaded
+        noise level (noise + loading) that the conventional beam along the look direction receives through
+        its sidelobes (|w_c^H u|^2 below ``SIDELOBE_FRACTION``): the interferers, not the ground's near nadir
+    interference_power : (J,) float, their eigenvalues (power per element, the covariance's units)
     """
 
     method: str
@@ -89,17 +92,24 @@ class AdaptiveBeamformer:
     loading: float
     training_bins: np.ndarray
     interference_basis: np.ndarray
+    interference_power: np.ndarray
 
     def project(self, snapshots) -> np.ndarray:
-        """(M, K) snapshots with their component in the interference subspace removed (P x, P = I - U U^H)."""
-        u = self.interference_basis
+        """(M, ...) snapshots with the interference that competes with them removed: P x, P = I - U U^H over the
+        first axis, U the interference basis's vectors whose eigenvalue exceeds a tenth of the snapshots' mean
+        power per element. What a one-source DOA estimate (of a return's peak bin) and the directivity ratio's
+        total power see: a weaker interferer leaves them to the bins' own returns, and the ground's tail, when
+        some of it is in the training bins through the sidelobes, is weaker than the data at the leading edge
+        and is left alone."""
         x = np.asarray(snapshots)
-        return x - u @ (u.conj().T @ x) if u.shape[1] else x
+        level = 0.1 * float(np.mean(np.abs(x) ** 2))
+        u = self.interference_basis[:, self.interference_power > level]
+        if not u.shape[1]:
+            return x
+        return x - np.tensordot(u, np.tensordot(u.conj().T, x, axes=1), axes=1)
 
     def weights(self, array: ArrayGeometry, directions, carrier_hz: float, taper: str | None = "hann") -> np.ndarray:
         """(G, M) complex weights steered to ``directions`` (G, 3), body frame; the beam's output is w^H x."""
-        from radar.imaging.beams import _taper
-
         d = np.atleast_2d(np.asarray(directions, dtype=float))
         d = d / np.linalg.norm(d, axis=-1, keepdims=True)
         m = array.n_elements
@@ -130,6 +140,10 @@ def _across(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return e1, np.cross(d, e1)
 
 
+#: An eigenvector of the training covariance is an interferer's when the conventional beam along the look
+#: direction receives less than this fraction of it (|w_c^H u|^2, |u| = 1): it arrives through the sidelobes.
+SIDELOBE_FRACTION = 0.25
+
 #: The fraction of the range bins, those of lowest directivity ratio in the conventional beam along the look
 #: direction, the covariance is trained on (:func:`training_bins`).
 TRAINING_QUANTILE = 0.5
@@ -140,8 +154,6 @@ def training_bins(cube: RangeCube, array: ArrayGeometry, look_body, taper: str |
     """(F,) bool: the range bins the covariance is trained on, those where the conventional beam steered at
     ``look_body`` (3,) has its lowest directivity ratio rho (the ``quantile`` of its profile; the module's
     reasons)."""
-    from radar.imaging.beams import beam_profiles
-
     rho = beam_profiles(cube, array, np.asarray(look_body, dtype=float)[None], taper)[1][0]
     return rho <= np.quantile(rho, quantile)
 
@@ -177,8 +189,14 @@ def interference_covariance(cube: RangeCube, array: ArrayGeometry, look_body, me
     noise = max(float(vals[0]), np.finfo(float).tiny * 1e6, 1e-12 * float(np.real(np.trace(r))))
     loading = noise * 10 ** (loading_db / 10)
     loaded = r + loading * np.eye(r.shape[0])
-    basis = vecs[:, vals > noise + loading]
-    return AdaptiveBeamformer(method, loaded, np.linalg.inv(loaded), noise, loading, sel, basis)
+    look = np.asarray(look_body, dtype=float)
+    wc = array.steering(look / np.linalg.norm(look), carrier_hz=cube.carrier_hz, include_pattern=False)
+    wc = wc * _taper(array, taper)
+    wc = wc / np.linalg.norm(wc)
+    through_sidelobes = np.abs(wc.conj() @ vecs) ** 2 < SIDELOBE_FRACTION
+    keep = (vals > noise + loading) & through_sidelobes
+    return AdaptiveBeamformer(method, loaded, np.linalg.inv(loaded), noise, loading, sel, vecs[:, keep], vals[keep])
 
 
-__all__ = ["ADAPTIVE_METHODS", "TRAINING_QUANTILE", "AdaptiveBeamformer", "interference_covariance", "training_bins"]
+__all__ = ["ADAPTIVE_METHODS", "SIDELOBE_FRACTION", "TRAINING_QUANTILE", "AdaptiveBeamformer",
+           "interference_covariance", "training_bins"]

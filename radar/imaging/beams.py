@@ -75,7 +75,8 @@ def beam_profiles(cube: RangeCube, array: ArrayGeometry, directions, taper: str 
         Mean over ramps of |w^H x|^2 with |w| = 1, the beam's output power per bin.
     rho : (G, F) float
         power / (mean over ramps of |x|^2): 1 for a lone scatterer on the beam axis (untapered; an adaptive
-        beam has the conventional one's response there, so its rho too).
+        beam has the conventional one's response there, so its rho too, the total then taken without the
+        interference its covariance found, ``beamformer.project``).
         For at most four directions both are kept on the cube and returned read-only (copy to modify).
     """
     if array.n_elements != cube.n_elements:
@@ -103,7 +104,10 @@ def beam_profiles(cube: RangeCube, array: ArrayGeometry, directions, taper: str 
     spectra = cube.spectra if ramps is None else cube.spectra[:, np.asarray(ramps, dtype=bool)]
     y = np.einsum("gm,mrf->grf", w.conj(), spectra)
     power = np.mean(np.abs(y) ** 2, axis=1)
-    total = cube.ramp_mean_total_power(ramps)
+    if beamformer is None or not beamformer.interference_basis.shape[1]:
+        total = cube.ramp_mean_total_power(ramps)
+    else:  # the power the array receives but for the interference the beams null
+        total = np.mean(np.sum(np.abs(beamformer.project(spectra)) ** 2, axis=0), axis=0)
     rho = power / np.maximum(total, np.finfo(float).tiny)
     if key is not None:
         power.setflags(write=False)
