@@ -30,7 +30,8 @@ K times one tone's amplitude, against a median of about sqrt(K) times it: 12 dB 
   unmarked ones. Blanking instead convolves the range spectrum with the gap's: a gap of G of the ramp's N
   samples lays a copy of each strong return, about G / N of it in amplitude (more where the window is
   high), over N / G FFT bins on either side, and a leading-edge detector with tens of dB of SNR fires on that
-  skirt before the ground (tests/radar/test_excision.py: the array altimeter reads the ground metres short).
+  skirt before the ground (tests/radar/test_excision.py: the array altimeter reads the ground 8 m short at
+  50-70 m).
   A straight line across the gap is worse for a beat of a few samples a cycle (the gap then holds the beat's
   negative, broadband), and a fill limited to the design range's whole beat band recovers little (a gap of
   30 samples there holds a dozen degrees of freedom the band does not fix: measured, 88 % of the gap's

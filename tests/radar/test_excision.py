@@ -57,7 +57,7 @@ def ground_frame(seed: int):
 def test_with_bursts_the_interpolated_if_gives_the_interference_free_rmse():
     # 24 frames; bursts 60 dB above the noise (two per ramp, from 57 deg off nadir): the burst's energy spreads
     # over every range bin and lifts the ramp's floor by about 40 dB
-    errs = {"clean": [], "off": [], "interpolate": []}
+    errs = {"clean": [], "off": [], "interpolate": [], "blank": []}
     masked = []
     for seed in range(24):
         ura, rot, h, x, noise = ground_frame(seed)
@@ -65,18 +65,21 @@ def test_with_bursts_the_interpolated_if_gives_the_interference_free_rmse():
                                  np.array([np.sin(1.0), 0.0, np.cos(1.0)]), ura)
         y, mask = excise_bursts(xb, "interpolate", 12.0)
         masked.append(mask.mean())
-        for name, s in (("clean", x), ("off", xb), ("interpolate", y)):
+        for name, s in (("clean", x), ("off", xb), ("interpolate", y), ("blank", np.where(mask, 0.0, xb))):
             errs[name].append(im.array_altitude(im.range_cube(s, FAR), ura, rot, edge_fit="step").altitude_m - h)
     rmse = {}
     for name, e in errs.items():
         e = np.array(e)
         # an invalid frame counts as missing the ground by its altitude (no computed data is no altitude)
         rmse[name] = float(np.sqrt(np.mean(np.where(np.isfinite(e), e, 60.0) ** 2)))
-        print(name, "valid", int(np.isfinite(e).sum()), "of", e.size, "RMSE", round(rmse[name], 3), "m")
+        print(name, "valid", int(np.isfinite(e).sum()), "of", e.size, "RMSE", round(rmse[name], 3), "m, mean error",
+              round(float(np.nanmean(e)), 3), "m")
     print("excised fraction of the samples", np.round(np.mean(masked), 4))
     assert np.isfinite(errs["clean"]).all() and np.isfinite(errs["interpolate"]).all()
     assert rmse["interpolate"] <= 1.2 * rmse["clean"]
     assert rmse["off"] >= 3.0 * rmse["clean"]
+    # blanking leaves the gap's spectral skirt around the strong ground: the leading edge is found early
+    assert np.nanmean(errs["blank"]) < -1.0
 
 
 def test_the_mask_covers_a_burst_and_marks_noise_alone_rarely():
