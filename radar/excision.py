@@ -9,14 +9,17 @@ time spreads over every range bin and lifts the noise floor of its ramp; in the 
 run of samples whose envelope stands far above the ramp's, which is made of the ground's beat tones and the
 noise.
 
-:func:`burst_mask` finds them per ramp and element: the envelope |x| of each sample (the analytic signal's
-for real samples, from a Hilbert transform along the ramp) against a robust level, the median of the
+:func:`burst_mask` finds them per ramp and element: the envelope |x| of each sample (for real samples
+sqrt(2) times their RMS over ``REAL_ENVELOPE_SAMPLES`` samples, a tone's amplitude: the analytic signal's
+envelope would spread a strong burst over hundreds of samples through the Hilbert transform's 1 / t kernel)
+against a robust level, the median of the
 ramp's envelope (a burst of up to half the ramp does not move it), and a sample is a burst's when its
 envelope exceeds that median by ``threshold_db`` (in power, 20 log10 of the amplitude ratio). The mask is
 widened by ``guard`` samples on either side: a burst's skirts, shaped by the IF filter, lie below the
 threshold but far above the noise. The threshold against Gaussian noise alone: the Rayleigh envelope
 exceeds its median m = sigma sqrt(2 ln 2) by a factor g with probability 2^(-g^2), so 12 dB (g = 3.98) marks
-one sample in 60 000 and 10 dB one in 1 000; a ground return well above the noise makes the envelope of a
+one sample in 60 000 and 10 dB one in 1 000 (a real IF's RMS over five samples, a chi-square of five degrees
+of freedom, exceeds its median so far more rarely still); a ground return well above the noise makes the envelope of a
 single tone nearly constant, and a ramp of several strong tones beats between them (K equal tones peak at
 K times one tone's amplitude, against a median of about sqrt(K) times it: 12 dB admits some sixteen).
 
@@ -27,7 +30,8 @@ K times one tone's amplitude, against a median of about sqrt(K) times it: 12 dB 
 - "interpolate": fills the marked samples with the most likely continuation of the ramp's beats across the
   gap (:func:`interpolate_masked`): the samples a stationary Gaussian signal of the ramp's power spectrum
   (:func:`ramp_spectra`: the periodogram of the gapped ramps, averaged over the elements) takes given the
-  unmarked ones. Blanking instead convolves the range spectrum with the gap's: a gap of G of the ramp's N
+  unmarked ones; a ramp marked over more than a quarter of its samples (or 256) is left blank there.
+  Blanking instead convolves the range spectrum with the gap's: a gap of G of the ramp's N
   samples lays a copy of each strong return, about G / N of it in amplitude (more where the window is
   high), over N / G FFT bins on either side, and a leading-edge detector with tens of dB of SNR fires on that
   skirt before the ground (tests/radar/test_excision.py: the array altimeter reads the ground 8 m short at
@@ -44,9 +48,12 @@ complex. Vectorized over every ramp and element at once.
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import hilbert
+from scipy.ndimage import uniform_filter1d
 
 from radar.errors import ConfigError
+
+#: Samples of a real IF over which its envelope is taken (the RMS, times sqrt(2)): :func:`burst_mask`.
+REAL_ENVELOPE_SAMPLES = 5
 
 #: The excision modes of :func:`excise_bursts` ("off" leaves the samples as they are).
 EXCISION_MODES = ("off", "blank", "interpolate")
@@ -75,7 +82,10 @@ def burst_mask(x, threshold_db: float = 12.0, guard: int | None = None) -> np.nd
     g = default_guard(n) if guard is None else int(guard)
     if g < 0:
         raise ConfigError(f"guard: must be >= 0, got {guard!r}")
-    env = np.abs(x) if np.iscomplexobj(x) else np.abs(hilbert(x, axis=-1))
+    if np.iscomplexobj(x):
+        env = np.abs(x)
+    else:  # a real IF: sqrt(2) times the RMS over a few samples (a tone's amplitude, and a burst's)
+        env = np.sqrt(2.0 * np.maximum(uniform_filter1d(x * x, REAL_ENVELOPE_SAMPLES, axis=-1, mode="nearest"), 0.0))
     level = np.median(env, axis=-1, keepdims=True) * 10 ** (threshold_db / 20)
     hit = env > level
     if g == 0 or not hit.any():
@@ -98,10 +108,7 @@ def ramp_spectra(x, mask, smooth_bins: int = 9) -> np.ndarray:
     n = x.shape[-1]
     frac = np.maximum(1.0 - mask.mean(axis=-1, keepdims=True), 1.0 / n)
     s = np.mean(np.abs(np.fft.fft(x0, axis=-1)) ** 2 / frac, axis=0, keepdims=True)
-    k = np.ones(smooth_bins) / smooth_bins
-    pad = smooth_bins // 2
-    wrapped = np.concatenate([s[..., -pad:], s, s[..., :pad]], axis=-1) if pad else s
-    s = np.apply_along_axis(lambda v: np.convolve(v, k, mode="valid"), -1, wrapped) if pad else s
+    s = uniform_filter1d(s, size=max(1, int(smooth_bins)), axis=-1, mode="wrap")  # the FFT's bins are circular
     floor = np.quantile(s, 0.1, axis=-1, keepdims=True)
     return np.broadcast_to(np.maximum(s, np.maximum(floor, np.finfo(float).tiny)), x.shape)
 
@@ -132,25 +139,53 @@ def interpolate_masked(x, mask, spectrum=None) -> np.ndarray:
     x0 = np.where(m, 0.0, flat_x[rows])
     rhs_full = -np.fft.ifft(inv * np.fft.fft(x0, axis=-1), axis=-1)  # -(C x_0), (P, N)
     c = np.fft.ifft(inv, axis=-1)  # (P, N): C[i, j] = c[(i - j) mod N]
+    filled = x0.astype(complex)
+    g_count = m.sum(axis=-1)
+    fill = g_count <= max_fill(n)  # a longer gap is left blank (its system would be large and ill-posed)
+    todo = np.flatnonzero(fill)
+    todo = todo[np.argsort(g_count[todo], kind="stable")]  # chunks of similar gap counts: little padding
+    for start in range(0, todo.size, _CHUNK_ROWS):
+        sel = todo[start:start + _CHUNK_ROWS]
+        filled[sel] = _fill_rows(x0[sel], m[sel], c[sel], rhs_full[sel])
+    out = flat_x.copy() if np.iscomplexobj(x) else flat_x.astype(float, copy=True)
+    out[rows] = filled if np.iscomplexobj(x) else filled.real
+    return out.reshape(x.shape).astype(x.dtype, copy=False)
+
+
+#: Gapped ramps solved together (bounds the (rows, G, G) work array).
+_CHUNK_ROWS = 16
+
+
+def max_fill(n_samples: int) -> int:
+    """The most samples of one ramp :func:`interpolate_masked` fills (a quarter of the ramp, at most 256);
+    a ramp with more marked samples is left blank there."""
+    return min(256, n_samples // 4)
+
+
+def _fill_rows(x0, m, c, rhs_full):
+    """The gap samples of rows x0 (P, N) (gaps zeroed, ``m`` their mask) from C_gg y_g = rhs_g, C[i, j] =
+    c[(i - j) mod N] per row; returns the rows with their gaps filled."""
+    n = x0.shape[-1]
     g_count = m.sum(axis=-1)
     g_max = int(g_count.max())
+    filled = x0.astype(complex)
+    if g_max == 0:
+        return filled
     # each row's gap indices, padded (a padded unknown gets an identity row and a zero right-hand side)
     order = np.argsort(~m, axis=-1, kind="stable")[:, :g_max]  # the masked indices first, in order
     valid = np.arange(g_max)[None, :] < g_count[:, None]
     gi = np.where(valid, order, 0)
+    rows = x0.shape[0]
     diff = (gi[:, :, None] - gi[:, None, :]) % n
-    a = np.take_along_axis(c, diff.reshape(rows.size, -1), axis=-1).reshape(rows.size, g_max, g_max)
+    a = np.take_along_axis(c, diff.reshape(rows, -1), axis=-1).reshape(rows, g_max, g_max)
     both = valid[:, :, None] & valid[:, None, :]
     eye = np.eye(g_max, dtype=bool)[None]
     a = np.where(both, a, np.where(eye, 1.0, 0.0))
     rhs = np.where(valid, np.take_along_axis(rhs_full, gi, axis=-1), 0.0)
     y = np.linalg.solve(a, rhs[..., None])[..., 0]
-    filled = x0.astype(complex)
-    r_idx = np.broadcast_to(np.arange(rows.size)[:, None], gi.shape)
+    r_idx = np.broadcast_to(np.arange(rows)[:, None], gi.shape)
     filled[r_idx[valid], gi[valid]] = y[valid]
-    out = flat_x.copy() if np.iscomplexobj(x) else flat_x.astype(float, copy=True)
-    out[rows] = filled if np.iscomplexobj(x) else filled.real
-    return out.reshape(x.shape).astype(x.dtype, copy=False)
+    return filled
 
 
 def excise_bursts(x, mode: str, threshold_db: float = 12.0, guard: int | None = None):

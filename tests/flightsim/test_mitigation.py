@@ -91,10 +91,9 @@ def test_burst_excision_restores_the_altitude(saved, tmp_path, monkeypatch):
     fixed_err = column(fixed, "agl_array_m") - truth
     rms = {name: float(np.sqrt(np.mean(e**2))) for name, e in (("clean", clean_err), ("off", off_err),
                                                                  ("interpolate", fixed_err))}
-    print(rms)  # measured: clean 0.233 m, off 18.3 m (4 frames of 6 invalid), interpolate 0.275 m
+    print(rms)  # measured: clean 0.2331 m, off 18.3 m (frames invalid), interpolate 0.2332 m
     assert np.isfinite(fixed_err).all()
-    # six frames of a 20 m hover (the 20 % of a few dozen frames is tests/radar/test_excision.py's)
-    assert rms["interpolate"] <= 1.3 * rms["clean"]
+    assert rms["interpolate"] <= 1.2 * rms["clean"]
     assert rms["off"] >= 3.0 * rms["clean"]
 
 

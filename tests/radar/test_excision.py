@@ -95,7 +95,7 @@ def test_the_mask_covers_a_burst_and_marks_noise_alone_rarely():
     assert mask[:, 397:423].all()  # the burst and its guard
     # and little else: a noise sample past 12 dB (one in 60 000) marks itself and its guard, 7 samples
     assert mask.sum() - 26 * rows <= 7 * 20
-    # real samples: the analytic signal's envelope
+    # real samples: sqrt(2) times the RMS over five samples
     xr = np.sqrt(2) * x.real
     assert burst_mask(xr, 12.0, guard=3)[:, 400:420].all()
 
@@ -115,6 +115,15 @@ def test_interpolation_continues_the_beats_across_a_gap():
     assert np.array_equal(y[~mask], x[~mask])
     blank = excise_bursts(x, "blank")[0]
     assert blank.dtype == x.dtype
+    # a ramp marked over more than a quarter of its samples is left blank there, the others filled
+    long = mask.copy()
+    long[0, 0, 100:400] = True
+    y = interpolate_masked(x, long)
+    assert np.all(y[0, 0, 100:400] == 0)
+    assert np.sum(np.abs(y - x)[1][mask[1]] ** 2) / np.sum(np.abs(x[1][mask[1]]) ** 2) < 0.02
+    # real samples stay real, filled alike
+    yr = interpolate_masked(x.real, mask)
+    assert yr.dtype == np.float64 and np.sum((yr - x.real)[mask] ** 2) / np.sum(x.real[mask] ** 2) < 0.02
 
 
 def test_off_leaves_the_samples_and_bad_arguments_are_one_line_errors():
