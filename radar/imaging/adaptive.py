@@ -48,6 +48,17 @@ them):
   two of the M - 1 degrees of freedom on the slope: a 3 x 3 array keeps six for nulls. A derivative that
   vanishes for the array (a ULA across its axis) is a zero column, which the pseudo-inverse drops.
 
+The interference itself (:meth:`AdaptiveBeamformer.project`): the training covariance's eigenvectors above
+the loaded noise level that the conventional nadir beam receives through its sidelobes (under a quarter of
+their power, ``SIDELOBE_FRACTION``) span the interference. The directivity ratio of an adaptive beam (its
+power over the total power of the bin) takes that total without the interference, and a candidate return's
+direction (one-source MUSIC on its peak bin, :func:`radar.imaging.array_altitude`) is found on snapshots
+projected off it; both leave out only the eigenvectors stronger than a tenth of the data's own power per
+element, so the ground's tail, when some of it is in the training bins, is not taken for interference at the
+leading edge, where the return is far stronger (a 20 m hover's training covariance holds eight eigenvalues
+11-35 dB above the noise: projecting off the seven of them the sidelobe test takes placed the ground's return
+25 deg off nadir).
+
 Units: the covariance in the cube's units (W per bin, as the spectra are); directions in the body frame
 (docs/conventions.md, "Directions and arrays").
 """
@@ -59,6 +70,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from radar.array import ArrayGeometry
+from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.errors import ConfigError
 from radar.imaging.beams import _taper, beam_profiles
 from radar.imaging.cube import RangeCube
@@ -122,7 +134,7 @@ class AdaptiveBeamformer:
             c = a0[:, :, None]  # (G, M, 1)
         else:
             e1, e2 = _across(d)
-            k = 2 * np.pi * carrier_hz / 299_792_458.0
+            k = 2 * np.pi * carrier_hz / SPEED_OF_LIGHT_M_S
             p = np.asarray(array.relative_positions_m, dtype=float)  # (M, 3)
             c = np.stack([a0, -1j * k * (e1 @ p.T) * a0, -1j * k * (e2 @ p.T) * a0], axis=-1)  # (G, M, K)
         f = np.einsum("gmk,gm->gk", c.conj(), wc)  # (G, K): the conventional beam's response (and slopes)
