@@ -1,7 +1,10 @@
 """The web viewer's servers (``flightsim view RUN --web``, ``flightsim run --serve-web``) listen on 127.0.0.1 only
 unless ``--bind`` names another address, and print the address they bound; the listening sockets are read from
-/proc/net/tcp like the sweep's local cluster's (tests/flightsim/test_sweep.py)."""
+/proc/net/tcp like the sweep's local cluster's (tests/flightsim/test_sweep.py). A headless Chromium (software GL)
+loads a served recording and its screenshot shows the recording drawn; where no Chromium is installed that test
+skips (CI installs one where apt-get can, .ci/run)."""
 
+import json
 import os
 import shutil
 import signal
@@ -122,18 +125,159 @@ def _chromium() -> str | None:
     return None
 
 
-def test_the_web_viewer_page_loads_in_headless_chromium(tmp_path):
+class _Browser:
+    """Headless Chromium driven over the DevTools protocol on a pipe (``--remote-debugging-pipe``: JSON messages
+    ended by NUL, commands on the child's fd 3, answers on its fd 4), so nothing but Chromium is needed. WebGL runs
+    on SwiftShader (software GL); the background connections a closed network refuses are off, and the profile is
+    a fresh folder."""
+
+    def __init__(self, exe: str, profile: Path, width: int = 960, height: int = 600):
+        import select
+
+        self._select = select.select
+        cmd_r, self._cmd_w = os.pipe()
+        self._res_r, res_w = os.pipe()
+
+        def fds():  # the child's fd 3 and 4 (os.pipe's ends are close-on-exec, dup's copies are not)
+            a, b = os.dup(cmd_r), os.dup(res_w)
+            os.dup2(a, 3)
+            os.dup2(b, 4)
+
+        args = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader",
+                "--enable-unsafe-swiftshader", "--disable-quic", "--no-first-run", "--disable-background-networking",
+                "--disable-component-update", "--disable-sync", "--disable-extensions", "--mute-audio",
+                # no name resolves but this machine's (the page asks for web fonts), and the viewer's WebAssembly
+                # stays on V8's baseline compiler (its optimizing tier costs more CPU than the test has)
+                "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1", "--js-flags=--no-wasm-tier-up",
+                f"--user-data-dir={profile}", f"--window-size={width},{height}", "--remote-debugging-pipe",
+                "about:blank"]
+        self.proc = subprocess.Popen(args, preexec_fn=fds, close_fds=False, stdin=subprocess.DEVNULL,
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        os.close(cmd_r)
+        os.close(res_w)
+        self._buf, self._id = b"", 0
+        target = self.call("Target.createTarget", url="about:blank")["targetId"]
+        self.session = self.call("Target.attachToTarget", targetId=target, flatten=True)["sessionId"]
+
+    def call(self, method: str, session: bool = False, timeout_s: float = 30.0, **params) -> dict:
+        self._id += 1
+        msg = {"id": self._id, "method": method, "params": params}
+        if session:
+            msg["sessionId"] = self.session
+        os.write(self._cmd_w, json.dumps(msg).encode() + b"\0")
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            while b"\0" in self._buf:
+                raw, self._buf = self._buf.split(b"\0", 1)
+                m = json.loads(raw)
+                if m.get("id") == self._id:
+                    if "error" in m:
+                        raise AssertionError(f"{method}: {m['error']}")
+                    return m["result"]
+            ready, _, _ = self._select([self._res_r], [], [], 1.0)
+            if ready:
+                chunk = os.read(self._res_r, 1 << 20)
+                if not chunk:
+                    raise AssertionError(f"Chromium ended during {method} (exit {self.proc.poll()})")
+                self._buf += chunk
+        raise AssertionError(f"Chromium did not answer {method} within {timeout_s:.0f} s")
+
+    def evaluate(self, expression: str):
+        return self.call("Runtime.evaluate", session=True, expression=expression, returnByValue=True)["result"].get(
+            "value")
+
+    def screenshot(self, timeout_s: float = 30.0) -> np.ndarray:
+        """The page as (height, width, 3) uint8 (software GL draws a frame in seconds, on a loaded machine in
+        tens of them)."""
+        import base64
+        import io
+
+        from PIL import Image
+
+        shot = self.call("Page.captureScreenshot", session=True, timeout_s=timeout_s, format="png")
+        png = base64.b64decode(shot["data"])
+        return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
+
+    def close(self) -> None:
+        try:
+            self.call("Browser.close", timeout_s=5)
+        except (AssertionError, OSError):
+            pass
+        try:
+            self.proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            os.killpg(self.proc.pid, signal.SIGKILL)
+            self.proc.wait()
+        os.close(self._cmd_w)
+        os.close(self._res_r)
+
+
+#: what the browser test's recording draws: a ground square of this colour filling the scene view's middle
+_GROUND = (200, 60, 30)
+
+
+def _scene_rrd(path: Path) -> Path:
+    """A recording with something to see: a 40 m ground square in :data:`_GROUND`, the aircraft above it, a beat
+    spectrum and an event."""
+    from flightsim.record.rerun_log import FrameLog, RerunRecorder
+
+    with RerunRecorder(path, recording_id="browser", scene_bounds_m=[[-20, -20, 0], [20, 20, 10]]) as rec:
+        rec.log_mesh("terrain", np.array([[-20, -20, 0], [20, -20, 0], [20, 20, 0], [-20, 20, 0]], float),
+                     np.array([[0, 1, 2], [0, 2, 3]]), color=_GROUND)
+        rng = np.random.default_rng(0)
+        db = -60.0 + 3.0 * rng.standard_normal(256)
+        db[100] = 0.0
+        rec.log_frame(FrameLog(frame=0, sim_time_s=0.0, position_m=np.array([0.0, 0.0, 10.0]),
+                               rotation_body_to_scene=np.eye(3), beat_spectrum_db=db,
+                               beat_range_axis_m=np.linspace(0.0, 25.6, 256), beat_marks=[("array", 10.0)],
+                               events=[("INFO", "browser test")]))
+    return path
+
+
+def _drawn(img: np.ndarray) -> tuple[float, int]:
+    """(the share of the scene view's middle, in the page's left half, drawn in the ground's colour, shaded; the
+    pixels of the beat spectrum's blue mark in the top right)."""
+    h, w, _ = img.shape
+    mid = img[h // 4: 3 * h // 4, w // 16: w // 2].astype(int)
+    r, g, b = mid[..., 0], mid[..., 1], mid[..., 2]
+    top_right = img[: h // 3, w // 2:].astype(int)
+    blue = (top_right[..., 2] > 200) & (top_right[..., 0] < 120) & (top_right[..., 1] > 100)
+    return float(np.mean((r > g + 60) & (r > b + 60))), int(blue.sum())
+
+
+def test_the_web_viewer_draws_the_recording_in_headless_chromium(tmp_path):
+    """The served page, loaded in headless Chromium (software GL), draws the recording: the ground fills the
+    scene view and the beat spectrum shows its mark (the last screenshot is kept as ``page.png`` in the test's
+    folder)."""
     exe = _chromium()
     if exe is None:
         pytest.skip("no Chromium on this machine (the browser test runs where one is installed)")
-    _tiny_rrd(tmp_path / "recording.rrd")
+    _scene_rrd(tmp_path / "recording.rrd")
     web, grpc = _free_ports(2)
     proc, lines = _start(["view", str(tmp_path), "--web", "--port", str(web), "--grpc-port", str(grpc)],
                          "web viewer is served at")
+    browser = None
     try:
         url = lines[-1].split("served at ")[1].split()[0]
-        dom = subprocess.run([exe, "--headless=new", "--no-sandbox", "--disable-gpu", "--virtual-time-budget=15000",
-                              "--dump-dom", url], capture_output=True, text=True, timeout=120).stdout
-        assert "<canvas" in dom
+        browser = _Browser(exe, tmp_path / "profile")
+        browser.call("Page.navigate", session=True, url=url)
+        # the page sets window._handle once the viewer's WebAssembly runs; until then a screenshot is the loader's
+        wait_s = 180.0  # software GL: a loaded machine's share of two cores draws a frame in tens of seconds
+        deadline = time.monotonic() + wait_s
+        while not browser.evaluate("window._handle !== undefined") and time.monotonic() < deadline:
+            time.sleep(0.5)
+        (share, mark), img = (0.0, 0), None
+        while (share < 0.2 or mark < 20) and time.monotonic() < deadline:
+            time.sleep(1.0)
+            img = browser.screenshot(timeout_s=max(deadline - time.monotonic(), 5.0))
+            share, mark = _drawn(img)
+        from PIL import Image
+
+        if img is not None:
+            Image.fromarray(img).save(tmp_path / "page.png")
+        assert share >= 0.2, f"the scene view shows {share:.0%} ground after {wait_s:.0f} s ({tmp_path / 'page.png'})"
+        assert mark >= 20, f"the beat spectrum's mark is {mark} pixels ({tmp_path / 'page.png'})"
     finally:
+        if browser is not None:
+            browser.close()
         _stop(proc)
