@@ -89,11 +89,6 @@ def run(args) -> int:
 def _run(args, scenario, Simulation) -> int:
 
     sim = Simulation(scenario)
-    if (args.save_if or sim.cfg.output.save_if) and sim.setup.switching:  # before the run directory is touched
-        from flightsim.errors import UserError
-
-        raise UserError(f"{args.scenario}: --save-if / output.save_if: a radar with [[radar.modes]] changes its "
-                        "samples per frame; saving its IF is not supported")
     if not args.serve_web:
         return _fly(args, sim, args.connect)
     from flightsim.record.web_viewer import DEFAULT_BIND, serve

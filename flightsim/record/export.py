@@ -194,8 +194,10 @@ def write_mat(run_dir: Path, out: Path) -> int:
                   "units": units}
     if (Path(run_dir) / IF_NAME).is_dir():
         raw = RawRun(run_dir)
-        data["if_samples"] = np.asarray(raw.if_array[:])
+        data["if_samples"] = np.asarray(raw.if_array[: raw.n_frames])
         data["if_frame"] = raw.column("frame")
+        if "n_samples" in raw.columns and np.any(raw.column("n_samples") != raw.if_array.shape[-1]):
+            data["if_n_samples"] = raw.column("n_samples")  # radar modes: each frame's own, the rest zeros
     scipy.io.savemat(str(out), data, do_compression=True, long_field_names=True, oned_as="column")
     return table.num_rows
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from flightsim.errors import UserError
 from flightsim.pipeline import FrameInputs, FramePipeline, Truth
-from flightsim.record.raw_if import VECTORS, RawRun
+from flightsim.record.raw_if import EXTRAS, VECTORS, RawRun
 from flightsim.sinks.summary import RESOLVED_NAME
 from radar.frames import body_to_scene
 from radar.imaging import range_cube
@@ -57,16 +57,21 @@ def reprocess(run_dir: Path, out_dir: Path, overrides: list[str] | None = None, 
     setup = sim.setup
     pipe = FramePipeline(setup, sim.scene, sim.collision, sim.cfg.navigation, lambda: sim.mode, sim.truth_rays)
     outputs = sim.outputs()
-    frame_cols = [o.name for o in outputs if o.name in raw.group and o.name not in VECTORS]
-    cols = {name: raw.column(name) for name in (*frame_cols, *VECTORS, "delta_v_up_m_s")}
-    mode, p = setup.modes[0], setup.processing
+    frame_cols = [o.name for o in outputs if o.name in raw.columns and o.name not in VECTORS]
+    cols = {name: raw.column(name) for name in (*frame_cols, *VECTORS, *EXTRAS) if name in raw.columns}
+    modes = cols.get("radar_mode")
+    if setup.switching and modes is None:
+        raise UserError(f"{raw.run_dir}: the scenario switches radar modes but the saved frames name none")
+    p = setup.processing
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     (out / RESOLVED_NAME).write_text(scenario.to_toml())
     writer = TelemetryWriter(out, telemetry_columns(o.column() for o in outputs))
     try:
         for k in range(raw.n_frames):
-            row = {name: (int(cols[name][k]) if name == "frame" else cols[name][k]) for name in frame_cols}
+            row = {name: (int(cols[name][k]) if name in ("frame", "radar_mode") else cols[name][k])
+                   for name in frame_cols}
+            mode = setup.modes[int(modes[k]) if modes is not None else 0]
             state = SimpleNamespace(time_s=row["sim_time_s"], position_enu_m=cols["position_enu_m"][k],
                                     velocity_enu_m_s=cols["velocity_enu_m_s"][k], roll_rad=row["roll_rad"],
                                     pitch_rad=row["pitch_rad"], yaw_rad=row["yaw_rad"])

@@ -101,7 +101,7 @@ def test_reprocess_refuses_other_fields_and_runs_without_if(saved, tmp_path, cap
 
     import zarr
 
-    killed = tmp_path / "killed"  # a run killed before its sinks closed: the IF without the frame state
+    killed = tmp_path / "killed"  # a store without the frame state (neither the closed run's arrays nor `state`)
     shutil.copytree(run, killed)
     zarr.open_group(str(killed / "if.zarr"), mode="r+").attrs.pop("n_elements")
     with pytest.raises(UserError, match="killed"):
@@ -194,12 +194,74 @@ def test_export_csv_and_mat(saved, tmp_path, capsys):
     assert mat["if_samples"].shape[0] == table.num_rows
 
 
-def test_save_if_refuses_a_radar_with_modes_before_writing(tmp_path, capsys):
+def _same(a, b) -> None:
+    """Two telemetry tables bit for bit: schema, metadata, every column's bytes (NaN and nulls included)."""
+    assert a.schema.equals(b.schema, check_metadata=True)
+    for name in a.column_names:
+        assert a.column(name).combine_chunks().equals(b.column(name).combine_chunks()), name
+
+
+def test_save_if_with_radar_modes_reprocesses_bit_for_bit(tmp_path):
+    """The Mars descent switching from mars_20hz to its low mode at 2.5 km, the low mode sampling I/Q at half
+    the samples a ramp: each frame's IF is saved in its own mode's samples and type (padded to the largest), and
+    reprocess gives the run's telemetry bit for bit."""
+    from flightsim.scenario import load_scenario
     from flightsim.shipped import scenario
 
-    out = tmp_path / "modes"
-    assert main(["run", str(scenario("mars_descent.toml")), "--out", str(out), "--duration", "0.1", "--save-if",
-                 "--quiet"]) == 2
-    err = capsys.readouterr().err
-    assert "--save-if" in err and "[[radar.modes]]" in err and len(err.strip().splitlines()) == 1
-    assert not out.exists() or not any(out.iterdir())
+    sc = load_scenario(scenario("mars_descent.toml"), [
+        "output.rerun=false", "aircraft.initial.position_enu_m=[-20000.0,0.0,2510.0]", "simulation.duration_s=5.0",
+        "radar.modes.0.samples_per_ramp=512", 'radar.modes.0.sampling="iq"', "processing.n_rays=1024"])
+    run = tmp_path / "run"
+    table, _ = Simulation(sc).run(run, save_if=True)
+    modes = table.column("radar_mode").to_pylist()
+    assert modes[0] == 0 and modes[-1] == 1  # both modes flown
+    raw = RawRun(run)
+    assert raw.if_array.shape[3] == 1024 and raw.if_array.dtype == np.complex128
+    np.testing.assert_array_equal(raw.column("n_samples"), np.where(np.array(modes) == 1, 512, 1024))
+    for k, m in enumerate(modes):
+        x = raw.if_samples(k)
+        assert x.shape[-1] == (512 if m else 1024) and x.dtype == (np.complex128 if m else np.float64)
+        assert np.all(raw.if_array[k][..., x.shape[-1]:] == 0)  # the padding
+    again = reprocess(run, tmp_path / "re", scenario_dir=scenario("mars_descent.toml").parent)
+    _same(table, again)
+
+
+def test_a_killed_save_if_run_reprocesses_its_finished_frames(saved, tmp_path):
+    """``flightsim run --save-if`` SIGKILLed mid-flight: its IF, per-frame state and paths stream hold every frame
+    it finished, and reprocess gives those frames' telemetry bit for bit."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import zarr
+
+    from flightsim.record.raw_if import PATHS_STREAM
+
+    run, _ = saved
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "flightsim.cli", "run", str(run / "scenario.resolved.toml"), "--out",
+                             str(out), "--duration", "30", "--save-if", "--quiet"], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE)
+    try:
+        deadline, frames = time.monotonic() + 300, 0
+        while frames < 3 and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.2)
+            try:
+                frames = zarr.open_group(str(out / "if.zarr"), mode="r")["if"].shape[0]
+            except Exception:  # not there yet, or its metadata mid-write
+                frames = 0
+        assert proc.poll() is None, proc.stderr.read()[-2000:]
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.kill()
+        proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+    assert (out / PATHS_STREAM).is_file() and not (out / PATHS_NAME).exists() and not (out / "summary.json").exists()
+    raw = RawRun(out)
+    assert not raw.closed and raw.n_frames >= 3
+    again = reprocess(out, tmp_path / "re", scenario_dir=run)
+    flown = read_telemetry(out)  # the telemetry stream the kill left
+    assert again.num_rows == raw.n_frames and flown.num_rows >= raw.n_frames
+    _same(flown.slice(0, again.num_rows), again)
