@@ -205,14 +205,14 @@ def test_save_if_with_radar_modes_reprocesses_bit_for_bit(tmp_path):
     """The Mars descent switching from mars_20hz to its low mode at 2.5 km, the low mode sampling I/Q at half
     the samples a ramp: each frame's IF is saved in its own mode's samples and type (padded to the largest), and
     reprocess gives the run's telemetry bit for bit."""
-    from flightsim.scenario import load_scenario
     from flightsim.shipped import scenario
 
-    sc = load_scenario(scenario("mars_descent.toml"), [
-        "output.rerun=false", "aircraft.initial.position_enu_m=[-20000.0,0.0,2510.0]", "simulation.duration_s=5.0",
-        "radar.modes.0.samples_per_ramp=512", 'radar.modes.0.sampling="iq"', "processing.n_rays=1024"])
     run = tmp_path / "run"
-    table, _ = Simulation(sc).run(run, save_if=True)
+    sets = ["output.rerun=false", "aircraft.initial.position_enu_m=[-20000.0,0.0,2510.0]",
+            "radar.modes.0.samples_per_ramp=512", 'radar.modes.0.sampling="iq"', "processing.n_rays=1024"]
+    assert main(["run", str(scenario("mars_descent.toml")), "--out", str(run), "--duration", "5", "--save-if",
+                 "--quiet", *(a for s in sets for a in ("--set", s))]) == 0
+    table = read_telemetry(run)
     modes = table.column("radar_mode").to_pylist()
     assert modes[0] == 0 and modes[-1] == 1  # both modes flown
     raw = RawRun(run)
@@ -222,8 +222,8 @@ def test_save_if_with_radar_modes_reprocesses_bit_for_bit(tmp_path):
         x = raw.if_samples(k)
         assert x.shape[-1] == (512 if m else 1024) and x.dtype == (np.complex128 if m else np.float64)
         assert np.all(raw.if_array[k][..., x.shape[-1]:] == 0)  # the padding
-    again = reprocess(run, tmp_path / "re", scenario_dir=scenario("mars_descent.toml").parent)
-    _same(table, again)
+    reprocess(run, tmp_path / "re", scenario_dir=scenario("mars_descent.toml").parent)
+    _same(table, read_telemetry(tmp_path / "re"))
 
 
 def test_a_killed_save_if_run_reprocesses_its_finished_frames(saved, tmp_path):
