@@ -86,7 +86,7 @@ def ground_rectangles(cfg) -> list[tuple[float, float, float, float]] | None:
     from its file (build the scene to check those)."""
     rects = []
     for layer in cfg.terrain.layers:
-        if layer.type in BUILDING_LAYERS:
+        if layer.type in BUILDING_LAYERS or layer.type == "rocks":  # on the ground layers
             continue
         if layer.type not in _CENTRED or getattr(layer, "tile_m", None) is not None:
             return None  # known from its file, or streamed without bounds

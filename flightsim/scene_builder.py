@@ -36,6 +36,7 @@ class LayerContext:
     index: int = 0  # the layer's place in terrain.layers
     dems: dict = None  # layer name -> terrain.dem.DemPatch of the dem layers built so far
     ground: list = None  # the meshes of the ground layers built so far (footprints stand on them)
+    lattice: object = None  # the tileable generator of the last streamed ground layer (streamed objects stand on it)
 
 
 def _ground(ctx: LayerContext, hf):
@@ -80,6 +81,16 @@ def _city_blocks(layer, ctx):
     return gen.city_blocks(ctx.rng, layer.size_m, layer.block_m, layer.street_m, layer.lots_per_side, layer.fill,
                            layer.height_median_m, layer.height_sigma, layer.max_height_m, layer.occupancy,
                            ctx.ground_hf, layer.center_m)
+
+
+def _rocks(layer, ctx):
+    if ctx.ground_hf is None:
+        raise TerrainError("rocks: they stand on a height field layer listed before them (fractal, craters, "
+                           "heightfield_file)")
+    hf = ctx.ground_hf
+    ny, nx = hf.z.shape
+    count = int(round(layer.density_per_km2 * (nx - 1) * (ny - 1) * hf.pixel_m**2 / 1e6))
+    return gen.rocks(ctx.rng, hf, count, layer.cumulative_fraction_k, layer.d_min_m, layer.d_max_m)
 
 
 def _boxes(layer, ctx):
@@ -165,16 +176,27 @@ def footprint_points(position_enu_m, velocity_enu_m_s) -> np.ndarray:
     return np.stack([p, p + LOOKAHEAD_S * np.asarray(velocity_enu_m_s, float)[:2]])
 
 
-def tile_stream(layer, cfg: ScenarioConfig, index: int):
+def tile_stream(layer, cfg: ScenarioConfig, index: int, ground=None):
     """The terrain.tiles.TileStream of a layer with ``tile_m``: the tileable generator of its fields, seeded with
-    the scenario's seed and the layer's index."""
+    the scenario's seed and the layer's index; rocks and city blocks (terrain.tiled_objects) stand on ``ground``
+    (the last streamed ground layer's terrain.tiles.LatticeTerrain, a HeightField, or None: flat at 0 m)."""
+    from terrain.tiled_objects import CityTiling, RockTiling
     from terrain.tiles import CraterSpec, LatticeTerrain, TileStream, Tiling
 
+    seed = int(np.random.SeedSequence([cfg.simulation.seed, index]).generate_state(1)[0])
+    if layer.type == "rocks":
+        tiling = RockTiling(seed, layer.tile_m, layer.density_per_km2, layer.cumulative_fraction_k, layer.d_min_m,
+                            layer.d_max_m, ground)
+        return TileStream(tiling, radius_m=layer.tile_m / 2)
+    if layer.type == "city_blocks":
+        tiling = CityTiling(seed, layer.tile_m, layer.block_m, layer.street_m, layer.lots_per_side, layer.fill,
+                            layer.height_median_m, layer.height_sigma, layer.max_height_m, layer.occupancy,
+                            tuple(layer.center_m), ground)
+        return TileStream(tiling, radius_m=layer.tile_m / 2)
     n = layer.tile_m / layer.pixel_m
     if abs(n - round(n)) > 1e-9 * n or round(n) < 1:
         raise UserError(f"terrain.layers.{index}.tile_m: {layer.tile_m} m is not a whole number of pixels of "
                         f"{layer.pixel_m} m")
-    seed = int(np.random.SeedSequence([cfg.simulation.seed, index]).generate_state(1)[0])
     if layer.type == "craters":
         craters = CraterSpec(layer.d_min_m, layer.d_max_m, layer.density_per_km2, layer.slope, layer.depth_ratio,
                              layer.rim_ratio)
@@ -215,7 +237,7 @@ def _initial_footprint(cfg: ScenarioConfig) -> np.ndarray:
 LAYER_BUILDERS = {
     "flat": _flat, "tilted": _tilted, "fractal": _fractal, "craters": _craters,
     "heightfield_file": _heightfield_file, "mesh_file": _mesh_file, "city_blocks": _city_blocks,
-    "boxes": _boxes, "wall": _wall, "dem": _dem, "footprints": _footprints,
+    "boxes": _boxes, "wall": _wall, "dem": _dem, "footprints": _footprints, "rocks": _rocks,
 }
 
 
@@ -242,26 +264,36 @@ def build_scene(cfg: ScenarioConfig, rng: np.random.Generator, base_dir: Path, s
         if layer.type in BUILDING_LAYERS and not t.include_buildings:
             continue
         name = layer.name or f"{layer.type}_{i}"
+        mars = cfg.simulation.planet == "mars"
         default_mat = "concrete" if layer.type in BUILDING_LAYERS else (
-            "mars_regolith" if cfg.simulation.planet == "mars" else "medium_dry_ground")
+            ("mars_rock" if mars else "very_dry_ground") if layer.type == "rocks" else (
+                "mars_regolith" if mars else "medium_dry_ground"))
         mat_name = layer.material or default_mat
         build = LAYER_BUILDERS.get(layer.type)
         if build is None:  # pragma: no cover - the schema lists every type
             raise UserError(f"terrain.layers.{i}.type: unknown layer {layer.type!r}")
         if getattr(layer, "tile_m", None) is not None or getattr(layer, "tile_px", None) is not None:
+            if layer.type in ("rocks", "city_blocks") and ctx.lattice == "dem":
+                raise UserError(f"{source}: terrain.layers.{i} ({name}): tile_m: streamed {layer.type} stand on a "
+                                "streamed fractal or craters layer, not on a streamed dem")
             try:
-                stream = (dem_stream(layer, cfg, i, base_dir) if layer.type == "dem" else tile_stream(layer, cfg, i))
+                stream = (dem_stream(layer, cfg, i, base_dir) if layer.type == "dem" else
+                          tile_stream(layer, cfg, i, ctx.lattice if ctx.lattice is not None else ctx.ground_hf))
                 scene.stream(name, stream, mats.get(mat_name, mat_name), _initial_footprint(cfg))
             except (TerrainError, ConfigError) as err:
                 raise UserError(f"{source}: terrain.layers.{i} ({name}): {' '.join(str(err).split())}") from None
-            ctx.ground.append(scene.objects[-1].mesh)  # footprints stand on the first tiles
+            if layer.type in BUILDING_LAYERS:
+                buildings.append(name)
+            elif not stream.objects:
+                ctx.ground.append(scene.objects[-1].mesh)  # footprints stand on the first tiles
+                ctx.lattice = "dem" if layer.type == "dem" else stream.tiling.terrain
             continue
         try:
             mesh = build(layer, ctx)
             scene.add(name, mesh, mats.get(mat_name, mat_name))
         except (TerrainError, ConfigError) as err:
             raise UserError(f"{source}: terrain.layers.{i}: {' '.join(str(err).split())}") from None
-        if layer.type not in BUILDING_LAYERS and not (layer.type == "mesh_file" and layer.building):
+        if layer.type not in (*BUILDING_LAYERS, "rocks") and not (layer.type == "mesh_file" and layer.building):
             ctx.ground.append(mesh)
         if layer.type in BUILDING_LAYERS or (layer.type == "mesh_file" and layer.building):
             buildings.append(name)

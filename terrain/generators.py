@@ -281,6 +281,18 @@ def rocks(rng: np.random.Generator, ground: HeightField, count: int, cumulative_
     """
     if count < 1 or count > 100_000:
         raise TerrainError(f"rocks.count: must lie in [1, 100000], got {count}")
+    diam = rock_diameters(rng, count, cumulative_fraction_k, d_min_m, d_max_m)
+    shape = rock_shapes(rng, count)
+    ny, nx = ground.z.shape
+    px = ground.origin[0] + rng.random(count) * (nx - 1) * ground.pixel_m
+    py = ground.origin[1] + rng.random(count) * (ny - 1) * ground.pixel_m
+    pz = ground.sample(np.column_stack([px, py]))
+    return rock_mesh(diam, shape, px, py, pz, subdivisions)
+
+
+def rock_diameters(rng: np.random.Generator, count: int, cumulative_fraction_k: float = 0.05,
+                   d_min_m: float = 0.3, d_max_m: float = 3.0) -> np.ndarray:
+    """(count,) rock diameters, metres, of the Golombek & Rapp model of :func:`rocks` (rejection sampling)."""
     if not 0 < cumulative_fraction_k < 1 or not 0 < d_min_m < d_max_m:
         raise TerrainError("rocks: need 0 < k < 1 and 0 < d_min_m < d_max_m")
     q = 1.79 + 0.152 / cumulative_fraction_k
@@ -291,20 +303,28 @@ def rocks(rng: np.random.Generator, ground: HeightField, count: int, cumulative_
         d = 1.0 / (1.0 / d_min_m - u * (1.0 / d_min_m - 1.0 / d_max_m))
         keep = rng.random(len(d)) < np.exp(-q * (d - d_min_m))
         out = np.concatenate([out, d[keep]])
-    diam = out[:count]
+    return out[:count]
+
+
+def rock_shapes(rng: np.random.Generator, count: int) -> np.ndarray:
+    """(count, 4) each rock's stretch of its radius along x, y, z and its yaw (rad), as :func:`rocks` draws them."""
+    stretch = np.column_stack([rng.uniform(0.8, 1.2, count), rng.uniform(0.6, 1.0, count),
+                               rng.uniform(0.35, 0.6, count)])
+    return np.column_stack([stretch, rng.uniform(0, 2 * np.pi, count)])
+
+
+def rock_mesh(diam: np.ndarray, shape: np.ndarray, px: np.ndarray, py: np.ndarray, pz: np.ndarray,
+              subdivisions: int = 1) -> trimesh.Trimesh:
+    """One mesh of rocks of diameters ``diam`` and shapes ``shape`` (:func:`rock_shapes`) centred at (px, py, pz),
+    rock k's faces the k-th block of the icosphere's."""
+    count = len(diam)
     sphere = trimesh.creation.icosphere(subdivisions=subdivisions)
     nv = len(sphere.vertices)
-    stretch = diam[:, None] / 2 * np.column_stack([rng.uniform(0.8, 1.2, count), rng.uniform(0.6, 1.0, count),
-                                                   rng.uniform(0.35, 0.6, count)])
-    yaw = rng.uniform(0, 2 * np.pi, count)
-    c, s = np.cos(yaw), np.sin(yaw)
+    stretch = diam[:, None] / 2 * shape[:, :3]
+    c, s = np.cos(shape[:, 3]), np.sin(shape[:, 3])
     v = sphere.vertices[None, :, :] * stretch[:, None, :]
     vx = c[:, None] * v[:, :, 0] - s[:, None] * v[:, :, 1]
     vy = s[:, None] * v[:, :, 0] + c[:, None] * v[:, :, 1]
-    ny, nx = ground.z.shape
-    px = ground.origin[0] + rng.random(count) * (nx - 1) * ground.pixel_m
-    py = ground.origin[1] + rng.random(count) * (ny - 1) * ground.pixel_m
-    pz = ground.sample(np.column_stack([px, py]))
     verts = np.stack([vx + px[:, None], vy + py[:, None], v[:, :, 2] + pz[:, None]], axis=-1).reshape(-1, 3)
     faces = (sphere.faces[None, :, :] + nv * np.arange(count)[:, None, None]).reshape(-1, 3)
     return trimesh.Trimesh(verts, faces, process=False)
@@ -356,20 +376,33 @@ def city_blocks(rng: np.random.Generator, size_m=500.0, block_m: float = 60.0, s
                                  np.arange(lots_per_side), indexing="ij")
     cx = center[0] - nbx * pitch / 2 + street_m / 2 + bi * pitch + (li + 0.5) * lot
     cy = center[1] - nby * pitch / 2 + street_m / 2 + bj * pitch + (lj + 0.5) * lot
-    cx, cy = cx.ravel(), cy.ravel()
+    built = lot_buildings(rng, cx.ravel(), cy.ravel(), fill * lot, occupancy, height_median_m, height_sigma,
+                          max_height_m, ground, max_buildings)
+    if built is None:
+        raise TerrainError("city_blocks: no building placed (size too small or occupancy 0)")
+    return boxes(*built)
+
+
+def lot_buildings(rng: np.random.Generator, cx: np.ndarray, cy: np.ndarray, side_m: float, occupancy: float,
+                  height_median_m: float, height_sigma: float, max_height_m: float, ground: HeightField | None,
+                  max_buildings: int = 100_000):
+    """The buildings of the lots centred at (cx, cy), as :func:`city_blocks` draws them: each lot built with
+    probability ``occupancy`` (one draw a lot, in order), then a log-normal height a building; a square of
+    ``side_m`` standing 0.1 m below the lowest ground under its corners (-0.1 m without a ground). The arguments
+    of :func:`boxes` (centres, sizes, bases, heights), or None when no lot is built."""
     built = rng.random(len(cx)) < occupancy
     cx, cy = cx[built], cy[built]
     n = len(cx)
     if n == 0:
-        raise TerrainError("city_blocks: no building placed (size too small or occupancy 0)")
+        return None
     if n > max_buildings:
         raise TerrainError(f"city_blocks: {n} buildings exceed the limit of {max_buildings}")
     heights = np.minimum(height_median_m * np.exp(height_sigma * rng.standard_normal(n)), max_height_m)
-    side = np.full((n, 2), fill * lot)
+    side = np.full((n, 2), side_m)
     if ground is None:
         base = np.full(n, -0.1)
     else:
-        corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * fill * lot / 2
+        corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * side_m / 2
         pts = (np.column_stack([cx, cy])[:, None, :] + corners[None]).reshape(-1, 2)
         base = ground.sample(pts).reshape(n, 4).min(axis=1) - 0.1
-    return boxes(np.column_stack([cx, cy]), side, base, heights + 0.1)
+    return np.column_stack([cx, cy]), side, base, heights + 0.1

@@ -135,11 +135,13 @@ class Scene:
         self._ray_backend = name
 
     # ----------------------------------------------------------------------------------------- building
-    def add(self, name: str, mesh: trimesh.Trimesh, mat: Material | str) -> Scene:
-        """Add a mesh under a unique name with a material (a :class:`Material` or a library name)."""
+    def add(self, name: str, mesh: trimesh.Trimesh, mat: Material | str, empty: bool = False) -> Scene:
+        """Add a mesh under a unique name with a material (a :class:`Material` or a library name); ``empty``: a
+        mesh without faces is taken as it is (a stream of objects with none around the aircraft yet)."""
         if any(o.name == name for o in self.objects):
             raise TerrainError(f"scene.objects: duplicate name {name!r}")
-        mesh = clean_mesh(mesh, f"scene object {name!r}")
+        if not (empty and len(mesh.faces) == 0):
+            mesh = clean_mesh(mesh, f"scene object {name!r}")
         mat = material(mat) if isinstance(mat, str) else mat
         known = {m.name: m for m in self.materials}
         if mat.name in known and known[mat.name] != mat:
@@ -150,30 +152,34 @@ class Scene:
         if n > MAX_SCENE_TRIANGLES:
             raise TerrainError(f"scene: {n} triangles exceed the limit of {MAX_SCENE_TRIANGLES}")
         self.objects.append(SceneObject(name, mesh, mat.name))
-        for key in ("mesh", "top_m", "triangle_material", "triangle_object", "_caster"):
+        for key in ("mesh", "top_m", "triangle_material", "triangle_object", "triangle_key", "_caster"):
             self.__dict__.pop(key, None)
         return self
 
     def replace(self, name: str, mesh: trimesh.Trimesh) -> Scene:
         """Put a new mesh in object ``name`` (its material kept); the caches and the caster are rebuilt on the
         next query (hold :class:`FollowingCaster` to follow them)."""
-        check_mesh(mesh, f"scene object {name!r}")
+        if len(mesh.faces) or not (name in self.streams and self.streams[name].objects):
+            check_mesh(mesh, f"scene object {name!r}")
         k = self.object_id(name)
         self.objects[k] = SceneObject(name, mesh, self.objects[k].material)
         n = sum(len(o.mesh.faces) for o in self.objects)
         if n > MAX_SCENE_TRIANGLES:
             raise TerrainError(f"scene: {n} triangles exceed the limit of {MAX_SCENE_TRIANGLES}")
-        for key in ("mesh", "top_m", "triangle_material", "triangle_object", "_caster"):
+        for key in ("mesh", "top_m", "triangle_material", "triangle_object", "triangle_key", "_caster"):
             self.__dict__.pop(key, None)
         return self
 
     def stream(self, name: str, stream, mat: Material | str, points_xy) -> Scene:
-        """Add object ``name`` made of a terrain.tiles.TileStream's tiles around ``points_xy`` (n, 2)."""
+        """Add object ``name`` made of a terrain.tiles.TileStream's tiles around ``points_xy`` (n, 2); a stream of
+        objects (rocks, buildings) may have none there yet."""
         stream.update(points_xy)
         mesh = stream.mesh()
         if mesh is None:
             raise TerrainError(f"scene object {name!r}: no terrain in the tiles around {np.asarray(points_xy)[0]}")
-        self.add(name, mesh, mat)
+        self.add(name, mesh, mat, empty=stream.objects)
+        if len(self.objects[-1].mesh.faces) != len(mesh.faces):
+            raise TerrainError(f"scene object {name!r}: its tiles hold degenerate or duplicate faces")
         self.streams[name] = stream
         return self
 
@@ -239,6 +245,23 @@ class Scene:
     def triangle_material(self) -> np.ndarray:
         ids = np.array([self.material_id(o.material) for o in self.objects], dtype=np.int64)
         return ids[self.triangle_object]
+
+    @cached_property
+    def triangle_key(self) -> np.ndarray | None:
+        """(n_tri,) int64 key of each triangle that does not depend on which tiles are loaded, for the hashes that
+        fix the scatterers (radar.propagation.scatterers): a streamed object's face by its tile and its index in
+        the tile (terrain.tiles.TileStream.face_keys), another object's by its index in the object, each mixed
+        with the object's index. None for a scene without streamed objects (its triangle indices are stable)."""
+        if not self.streams:
+            return None
+        from terrain.tiles import tile_face_keys
+
+        keys = []
+        for k, o in enumerate(self.objects):
+            s = self.streams.get(o.name)
+            local = s.face_keys() if s is not None else tile_face_keys(-1, -1, len(o.mesh.faces))
+            keys.append(tile_face_keys(k, 0, 1).view(np.uint64) ^ local.view(np.uint64))
+        return np.concatenate(keys).view(np.int64)
 
     @property
     def n_triangles(self) -> int:

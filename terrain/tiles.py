@@ -186,15 +186,27 @@ class Tiling:
         return self.tile(a, b).to_mesh()
 
     def tiles_near(self, points_xy: np.ndarray, radius_m: float) -> set[tuple[int, int]]:
-        """The tiles with a point within ``radius_m`` (a square's half side) of any of the points (n, 2)."""
-        pts = np.atleast_2d(np.asarray(points_xy, float))
-        t = self.tile_m
-        lo = np.floor((pts - radius_m) / t).astype(int)
-        hi = np.floor((pts + radius_m) / t).astype(int)
-        out = set()
-        for (a0, b0), (a1, b1) in zip(lo, hi, strict=True):
-            out.update((a, b) for a in range(a0, a1 + 1) for b in range(b0, b1 + 1))
-        return out
+        return tiles_near(points_xy, radius_m, self.tile_m)
+
+
+def tiles_near(points_xy: np.ndarray, radius_m: float, tile_m: float) -> set[tuple[int, int]]:
+    """The square tiles of side ``tile_m`` (tile (a, b) from a tile_m to (a + 1) tile_m in x, b in y) with a point
+    within ``radius_m`` (a square's half side) of any of the points (n, 2)."""
+    pts = np.atleast_2d(np.asarray(points_xy, float))
+    lo = np.floor((pts - radius_m) / tile_m).astype(int)
+    hi = np.floor((pts + radius_m) / tile_m).astype(int)
+    out = set()
+    for (a0, b0), (a1, b1) in zip(lo, hi, strict=True):
+        out.update((a, b) for a in range(a0, a1 + 1) for b in range(b0, b1 + 1))
+    return out
+
+
+def tile_face_keys(a: int, b: int, n_faces: int) -> np.ndarray:
+    """(n_faces,) int64 keys of the faces of tile (a, b), a hash (splitmix64) of (a, b, the face's index in the
+    tile): the same whenever the tile is made, whatever else is loaded."""
+    h = _splitmix(np.full(n_faces, np.uint64(a & 0xFFFFFFFFFFFFFFFF), np.uint64))
+    h = _splitmix(h ^ np.uint64(b & 0xFFFFFFFFFFFFFFFF))
+    return _splitmix(h ^ np.arange(n_faces, dtype=np.uint64)).view(np.int64)
 
 
 class TileStream:
@@ -221,11 +233,29 @@ class TileStream:
             self.made += 1
         return True
 
+    @property
+    def objects(self) -> bool:
+        """Whether the tiles hold objects (rocks, buildings: terrain.tiled_objects), which a tile may lack: the
+        stream's mesh is then empty rather than None."""
+        return bool(getattr(self.tiling, "objects", False))
+
+    def loaded(self) -> list[tuple[tuple[int, int], trimesh.Trimesh]]:
+        """The loaded tiles that hold a mesh, in tile order: (index, mesh), the order of :meth:`mesh`'s faces."""
+        return [(k, self.tiles[k]) for k in sorted(self.tiles) if self.tiles[k] is not None]
+
+    def face_keys(self) -> np.ndarray:
+        """(n_faces,) int64 of :meth:`mesh`: each face's :func:`tile_face_keys`, fixed by its tile and its place in
+        it, so a face keeps its key whichever tiles are loaded beside it."""
+        parts = [tile_face_keys(a, b, len(m.faces)) for (a, b), m in self.loaded()]
+        return np.concatenate(parts) if parts else np.zeros(0, np.int64)
+
     def mesh(self) -> trimesh.Trimesh:
         """The loaded tiles as one mesh, in tile order (shared edge nodes appear once per tile); None when no
-        loaded tile has terrain."""
-        meshes = [self.tiles[k] for k in sorted(self.tiles) if self.tiles[k] is not None]
+        loaded tile has terrain (an empty mesh for a stream of :attr:`objects`)."""
+        meshes = [m for _, m in self.loaded()]
         if not meshes:
+            if self.objects:
+                return trimesh.Trimesh(np.zeros((0, 3)), np.zeros((0, 3), np.int64), process=False)
             return None
         offsets = np.cumsum([0] + [len(m.vertices) for m in meshes[:-1]])
         return trimesh.Trimesh(np.concatenate([m.vertices for m in meshes]),

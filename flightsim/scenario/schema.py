@@ -27,6 +27,7 @@ from pydantic import ConfigDict, Field, ValidationInfo, field_validator, model_v
 from flightsim.config import StrictModel, vector
 from flightsim.radar_config import RadarConfig
 from flightsim.scenario.receiver import ReceiverConfig
+from flightsim.scenario.rocks import RocksLayer
 
 # Bounds a real system could have (a value beyond them is a typo or a unit slip, not a scenario): they keep
 # every quantity finite through the physics (powers of ten of dB, squares of ranges) and admit the papers'
@@ -345,6 +346,8 @@ class CityBlocksLayer(_Patch):
     max_height_m: float = Field(150.0, gt=0, le=1000)
     occupancy: float = Field(0.9, ge=0, le=1)
     center_m: Point2 = (0.0, 0.0)
+    tile_m: float | None = Field(None, gt=0, le=1e6, description="streamed in square tiles (terrain.tiled_objects) "
+                                 "on one street grid anchored at center_m: size_m is not used")
 
 
 class BuildingConfig(Model):
@@ -413,7 +416,7 @@ class FootprintsLayer(_Layer):
 
 Layer = Annotated[
     FlatLayer | TiltedLayer | FractalLayer | CratersLayer | HeightfieldFileLayer | MeshFileLayer | CityBlocksLayer
-    | BoxesLayer | WallLayer | DemLayer | FootprintsLayer,
+    | BoxesLayer | WallLayer | DemLayer | FootprintsLayer | RocksLayer,
     Field(discriminator="type"),
 ]
 BUILDING_LAYERS = ("city_blocks", "boxes", "wall", "footprints")

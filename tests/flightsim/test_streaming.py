@@ -1,5 +1,6 @@
 """A run over streamed tiles: the tiles follow the aircraft during the run, its truths are the untiled
-generator's, and the paper's 30-minute Mars cruise runs in bounded memory (slow)."""
+generator's, rocks and city blocks stream with the ground, and the paper's 30-minute Mars cruise runs in bounded
+memory (slow)."""
 
 from __future__ import annotations
 
@@ -47,6 +48,33 @@ def test_the_tiles_follow_the_aircraft_and_the_truths_are_the_untiled_fields():
         p = np.array([[e["east_m"], e["north_m"], e["up_m"]]])
         assert np.isfinite(e["agl_true_m"])
         assert e["agl_true_m"] == pytest.approx(float(ref.agl_true_m(p)[0]), abs=1e-9)
+
+
+def _rocky_city(**layers):
+    data = hover_data(duration_s=1.0)
+    data["terrain"]["layers"] = [
+        {"type": "fractal", "tile_m": 40.0, "pixel_m": 2.0, "rms_height_m": 0.5, "material": "ground"},
+        {"type": "rocks", "tile_m": 40.0, "density_per_km2": 30000.0, "d_min_m": 0.5, "d_max_m": 2.0},
+        {"type": "city_blocks", "tile_m": 100.0, "block_m": 30.0, "street_m": 20.0, "lots_per_side": 1,
+         "height_median_m": 8.0, "name": "city", **layers}]
+    return scenario_from_dict(data)
+
+
+def test_rocks_and_city_blocks_stream_with_the_ground():
+    sim = Simulation(_rocky_city())
+    assert set(sim.scene.streams) == {"fractal_0", "rocks_1", "city"}
+    assert sim.building_names == ("city",)
+    mats = {o.name: o.material for o in sim.scene.objects}
+    assert mats["rocks_1"] == "very_dry_ground" and mats["city"] == "concrete"
+    rocks = sim.scene.streams["rocks_1"]
+    assert sum(len(rocks.tiling.rocks(*k)) for k in rocks.tiles) > 0
+    # a rock stands on the streamed ground: its lowest point below the ground there, its top above
+    (a, b), mesh = next((k, m) for k, m in rocks.loaded())
+    r = rocks.tiling.rocks(a, b)[0]
+    ground = sim.scene.streams["fractal_0"].tiling.terrain.heightfield(-50, 50, -50, 50).sample(r[None, :2])[0]
+    v = mesh.vertices[:42]  # the first rock's icosphere
+    assert v[:, 2].min() < ground < v[:, 2].max()
+    assert r[2] == pytest.approx(ground, abs=1e-9)
 
 
 @pytest.mark.slow
