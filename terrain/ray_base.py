@@ -166,6 +166,9 @@ class Caster(abc.ABC):
         The scene's triangles; triangle i is ``mesh.faces[i]``.
     triangle_material, triangle_object : (n_tri,) int
         Material and object id of each triangle.
+    triangle_key : (n_tri,) int or None
+        The scene's key of each triangle that does not change as streamed tiles come and go
+        (terrain.scene.Scene.triangle_key); None where the triangle indices are stable.
     triangle_v0, triangle_e1, triangle_e2 : (n_tri, 3) float, metres
         First vertex and the edges v1 - v0, v2 - v0 of each triangle, float64.
     triangle_normal : (n_tri, 3) float
@@ -183,10 +186,12 @@ class Caster(abc.ABC):
             mesh = check_mesh(scene, "mesh")
             self.triangle_material = np.zeros(len(mesh.faces), dtype=np.int64)
             self.triangle_object = np.zeros(len(mesh.faces), dtype=np.int64)
+            self.triangle_key = None
         elif hasattr(scene, "mesh") and hasattr(scene, "triangle_material"):
             mesh = scene.mesh
             self.triangle_material = np.asarray(scene.triangle_material, dtype=np.int64)
             self.triangle_object = np.asarray(scene.triangle_object, dtype=np.int64)
+            self.triangle_key = getattr(scene, "triangle_key", None)
         else:
             raise TerrainError(f"scene: expected a terrain Scene or a trimesh.Trimesh, got {type(scene).__name__}")
         self.mesh = mesh

@@ -75,7 +75,8 @@ class Scatterers:
     """The scatterers a frame evaluates (flat arrays over scatterers, scene frame).
 
     position (m, 3) metres; normal (m, 3) unit, facing the transmitter; area_m2 (m,); phase_rad (m,);
-    material (m,) int; object (m,) int; triangle (m,) int; foot (m,) bool: on the foot point of its plane;
+    material (m,) int; object (m,) int; triangle (m,) int: the facet's key in the hashes (its triangle index, or
+    the scene's ``triangle_key`` of it); foot (m,) bool: on the foot point of its plane;
     plane_normal (m, 3), plane_offset (m,): the facet plane n . x = offset (canonical sign); cell_m (m,) metres.
     """
 
@@ -184,14 +185,15 @@ def scatterers_of_hits(scene, hits, tx_world: np.ndarray, dirs_world: np.ndarray
     a, b = _dot(e1, point), _dot(e2, point)
     ia, ib = np.floor(a / cell).astype(np.int64), np.floor(b / cell).astype(np.int64)
 
-    first, inverse = _unique_rows(tri, level, ia, ib)
+    key = _facet_keys(scene, tri)  # the facet in the hashes: its triangle, or the scene's stable key of it
+    first, inverse = _unique_rows(key, level, ia, ib)
     m = len(first)
     area_s = np.bincount(inverse, weights=area, minlength=m)
-    t_s, l_s, ia_s, ib_s = tri[first], level[first], ia[first], ib[first]
+    t_s, l_s, ia_s, ib_s = key[first], level[first], ia[first], ib[first]
     cell_s = cell[first]
     phase = 2.0 * math.pi * cell_hash(seed, t_s, l_s, ia_s, ib_s, 2)
     n_s, e1_s, e2_s, d_s = nc[first], e1[first], e2[first], offset[first]
-    facets = _facets(scene, t_s) if on_facets else None
+    facets = _facets(scene, tri[first]) if on_facets else None
     if facets is None:  # a scene without triangle vertices: the first candidate, checked against the rays below
         ju, jv = cell_hash(seed, t_s, l_s, ia_s, ib_s, 0), cell_hash(seed, t_s, l_s, ia_s, ib_s, 1)
         pos = d_s[:, None] * n_s + ((ia_s + ju) * cell_s)[:, None] * e1_s + ((ib_s + jv) * cell_s)[:, None] * e2_s
@@ -217,6 +219,16 @@ def scatterers_of_hits(scene, hits, tx_world: np.ndarray, dirs_world: np.ndarray
     on_foot &= good
     normal_s = normal_view[first]
     return Scatterers(pos, normal_s, area_s, phase, mat[first], obj[first], t_s, on_foot, n_s, d_s, cell_s)
+
+
+def _facet_keys(scene, triangle: np.ndarray) -> np.ndarray:
+    """The hash key of each of the scene's triangles ``triangle``: the scene's ``triangle_key`` where it gives one
+    (a scene of streamed tiles, whose triangle indices change as tiles come and go), else the index itself."""
+    for s in (scene, getattr(scene, "scene", None)):  # the scene itself, or the one a ray counter wraps
+        key = getattr(s, "triangle_key", None)
+        if key is not None:
+            return np.asarray(key, dtype=np.int64)[triangle]
+    return triangle
 
 
 #: Candidates drawn per cell until one lies on the cell's facet.

@@ -1,9 +1,10 @@
 """A run over streamed tiles: the tiles follow the aircraft during the run, its truths are the untiled
-generator's, rocks and city blocks stream with the ground, and the paper's 30-minute Mars cruise runs in bounded
-memory (slow)."""
+generator's, rocks and city blocks stream with the ground, a frame's paths over the same ground are the same
+whichever way its tiles were loaded, and the paper's 30-minute Mars cruise runs in bounded memory (slow)."""
 
 from __future__ import annotations
 
+import itertools
 import json
 import resource
 import subprocess
@@ -15,7 +16,9 @@ import pytest
 from flightsim.record.telemetry import read_telemetry
 from flightsim.runner import Simulation
 from flightsim.scenario import scenario_from_dict
-from flightsim.scene_builder import tile_stream
+from flightsim.scene_builder import footprint_points, tile_stream
+from radar.frames import NED_TO_ENU
+from radar.propagation import Pose, propagate
 from terrain.scene import Scene
 
 from .test_runner import hover_data
@@ -75,6 +78,45 @@ def test_rocks_and_city_blocks_stream_with_the_ground():
     v = mesh.vertices[:42]  # the first rock's icosphere
     assert v[:, 2].min() < ground < v[:, 2].max()
     assert r[2] == pytest.approx(ground, abs=1e-9)
+
+
+def _paths_at(sim, track):
+    """The paths of one frame at the track's last point after the scene followed the track."""
+    for p, q in itertools.pairwise(track):
+        sim.scene.follow(footprint_points([*p, 0.0], [*(q - p), 0.0]))
+    s = sim.setup
+    mode = s.modes[0]
+    x, y = track[-1] + [0.37, 0.61]  # off the grid's nodes and edges: a ray there could land on either triangle
+    pose = Pose(np.array([x, y, 12.0]), NED_TO_ENU @ s.r_mount, np.array([3.0, 0.0, -0.5]), np.zeros(3), 0.4)
+    return propagate(sim.caster, mode.materials, mode.front, pose, sim.cfg.simulation.seed, s.settings)
+
+
+def test_a_frames_paths_over_the_same_ground_are_the_same_whichever_way_the_tiles_were_loaded():
+    east = np.column_stack([np.arange(0.0, 131.0, 10.0), np.zeros(14)])
+    west = np.column_stack([np.arange(400.0, 129.0, -10.0), np.zeros(28)])
+    a, b = Simulation(_rocky_city()), Simulation(_rocky_city())
+    pa = _paths_at(a, east)
+    pb = _paths_at(b, west)
+    # the tiles loaded differ (ahead of the aircraft each way: x from 80 to 200 m flying east, to 160 m flying
+    # west), so the scenes' triangle indices do
+    assert set(a.scene.streams["fractal_0"].tiles) != set(b.scene.streams["fractal_0"].tiles)
+    assert a.scene.n_triangles != b.scene.n_triangles
+    # the paths from the ground both hold (grazing rays reach past it, to the tiles only one has)
+    sa, sb = (_common(p) for p in (pa, pb))
+    assert sa.sum() > 1000 and np.any(pa.object_id[sa] == a.scene.object_id("rocks_1"))
+    np.testing.assert_allclose(pa.delay_s[sa], pb.delay_s[sb], rtol=1e-12, atol=0)
+    # complex amplitudes: the speckle's phases too
+    np.testing.assert_allclose(pa.amplitude[sa], pb.amplitude[sb], rtol=1e-9, atol=0)
+    # with the triangle indices as the scatterers' keys the speckle would not be the same
+    b.scene.caster.triangle_key = None
+    pc = _paths_at(b, west[-1:])
+    sc = _common(pc)
+    assert sc.sum() != sa.sum() or not np.allclose(pc.amplitude[sc], pa.amplitude[sa], rtol=0.1)
+
+
+def _common(paths):
+    x, y = paths.point[:, 0], paths.point[:, 1]
+    return (x >= 80.0) & (x < 160.0) & (y >= -40.0) & (y < 40.0)
 
 
 @pytest.mark.slow
