@@ -26,6 +26,7 @@ from flightsim.record.plots2d import heat_colours, heat_image, line_plot
 ENTITY_PATHS = {
     "terrain": "world/terrain",
     "buildings": "world/buildings",
+    "terrain_tiles": "world/terrain/tiles",  # a streamed ground's tiles, <i>_<j>, each logged when made
     "aircraft": "world/aircraft",
     "aircraft_body": "world/aircraft/body",
     "rx_array": "world/aircraft/rx_array",
@@ -232,6 +233,20 @@ class RerunRecorder:
             ),
             static=True,
         )
+
+    def log_tile(self, path: str, frame: int, sim_time_s: float, vertices: np.ndarray | None = None,
+                 faces: np.ndarray | None = None, color=(140, 120, 100)) -> None:
+        """Log a streamed tile's mesh under ``path`` from the frame on (``world/terrain/tiles/<i>_<j>``); without
+        ``vertices``, clear it from the frame on (the tile was dropped)."""
+        rr = self._rr
+        self.rec.set_time("frame", sequence=int(frame))
+        self.rec.set_time("sim_time", duration=float(sim_time_s))
+        if vertices is None:
+            self.rec.log(path, rr.Clear(recursive=False))
+            return
+        self.rec.log(path, rr.Mesh3D(vertex_positions=np.asarray(vertices, dtype=np.float32),
+                                     triangle_indices=np.asarray(faces, dtype=np.uint32),
+                                     albedo_factor=[c / 255 for c in color] + [1.0]))
 
     def log_array(self, element_positions_body_m: np.ndarray) -> None:
         """Log the receive elements (body frame) under ``world/aircraft/rx_array``, static, in the array's

@@ -1,8 +1,9 @@
 """The recording sink: the run as a Rerun ``recording.rrd`` (and, on request, a live viewer): the scene and the
-aircraft's body once, then each frame's pose, rays, hits, obstacles, terrain map, beam footprint, beat spectrum
-(with the estimates marked), DOA spectrum (with the estimated directions marked) and range-time row, every
-declared plot, and the run's events: its start, each radar mode switch, each new obstacle track, the touchdown or
-crash, its end (flightsim.record.rerun_log has the entity paths).
+aircraft's body once (a streamed layer's tiles as they are loaded and dropped, an entity per tile, at the frames
+that find them so: :meth:`RerunSink.tile_paths`), then each frame's pose, rays, hits, obstacles, terrain map, beam
+footprint, beat spectrum (with the estimates marked), DOA spectrum (with the estimated directions marked) and
+range-time row, every declared plot, and the run's events: its start, each radar mode switch, each new obstacle
+track, the touchdown or crash, its end (flightsim.record.rerun_log has the entity paths).
 
 Closing survives what the disk and the user did: a recording cut short mid-message (a full disk) is cut back
 to its last complete message, so it reads back (flightsim.record.rrd_file); a recording whose directory was
@@ -20,7 +21,7 @@ import numpy as np
 
 from flightsim.record import rrd_file
 from flightsim.record.aircraft_mesh import body_mesh
-from flightsim.record.rerun_log import FrameLog, RerunRecorder
+from flightsim.record.rerun_log import ENTITY_PATHS, FrameLog, RerunRecorder
 from flightsim.sinks.base import RunContext, RunEnd, Sink
 from radar.array import ULA, azel_from_direction, direction_from_azel
 from radar.imaging import beam_profiles
@@ -49,7 +50,7 @@ class RerunSink(Sink):
         super().__init__(ctx)
         sim = ctx.sim
         cfg = sim.cfg
-        objs = sim.scene.objects
+        objs = [o for o in sim.scene.objects if len(o.mesh.faces)]  # a stream of objects may hold none yet
         bounds = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]])
         if objs:
             b = np.stack([np.asarray(o.mesh.bounds, float) for o in objs])
@@ -65,12 +66,13 @@ class RerunSink(Sink):
         self._logged: list[str] = []  # the events' texts
         self.path = ctx.out_dir / RRD_NAME
         self._real = os.path.realpath(self.path)
+        self._tiles = {name: set() for name in sim.scene.streams}  # streamed object -> the tiles logged and shown
         self._log_static()
 
     def _log_static(self) -> None:
         sim = self.ctx.sim
         names = sim.building_names
-        objs = sim.scene.objects
+        objs = [o for o in sim.scene.objects if o.name not in sim.scene.streams]  # streamed: a tile at a time
         for kind, sel in (("terrain", [o for o in objs if o.name not in names]),
                           ("buildings", [o for o in objs if o.name in names])):
             if not sel:
@@ -89,8 +91,38 @@ class RerunSink(Sink):
         self.rec.log_event(frame, t, level, text)
         self._logged.append(text)
 
+    def tile_paths(self) -> dict[str, str]:
+        """Streamed object -> the entity path under which its tiles are logged, each as ``<path>/<i>_<j>``: the
+        first streamed ground's ``world/terrain/tiles``, any other's ``world/terrain/<name>`` (rocks) or
+        ``world/buildings/<name>`` (city blocks)."""
+        out, ground = {}, True
+        for name, stream in self.ctx.sim.scene.streams.items():
+            if name in self.ctx.sim.building_names:
+                out[name] = f"{ENTITY_PATHS['buildings']}/{name}"
+            elif ground and not stream.objects:
+                out[name], ground = ENTITY_PATHS["terrain_tiles"], False
+            else:
+                out[name] = f"{ENTITY_PATHS['terrain']}/{name}"
+        return out
+
+    def _log_tiles(self, frame: int, t: float) -> None:
+        """Each streamed tile's mesh when it is first seen loaded, and a clear when it has been dropped."""
+        paths = self.tile_paths()
+        for name, stream in self.ctx.sim.scene.streams.items():
+            shown = self._tiles[name]
+            loaded = dict(stream.loaded())
+            color = (170, 170, 190) if name in self.ctx.sim.building_names else (140, 120, 100)
+            for key in sorted(shown - set(loaded)):
+                self.rec.log_tile(f"{paths[name]}/{key[0]}_{key[1]}", frame, t)
+            for key in sorted(set(loaded) - shown):
+                m = loaded[key]
+                self.rec.log_tile(f"{paths[name]}/{key[0]}_{key[1]}", frame, t, m.vertices, m.faces, color)
+            self._tiles[name] = set(loaded)
+
     def write(self, frame) -> None:
         log = self.frame_log(frame)
+        if self._tiles:
+            self._log_tiles(log.frame, log.sim_time_s)
         if self.frames == 0:
             cfg = self.ctx.sim.cfg
             self._event(log.frame, log.sim_time_s, "INFO", f"start: {cfg.simulation.name} on {cfg.simulation.planet}, "

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from flightsim.record.rerun_log import ENTITY_PATHS, FrameLog, RerunRecorder, read_rrd
+from flightsim.record.telemetry import read_telemetry
 
 SCALAR_SERIES = {"plots/agl/true": "agl_true_m", "plots/vz/true": "vz_true_mps", "plots/snr_db": "snr_db"}
 
@@ -49,14 +50,15 @@ def test_recording_reads_back_with_contract_paths_and_frame_count(tmp_path):
 # ------------------------------------------------------------------------------------ what each view can show
 #: The archetypes each kind of view of the blueprint shows (Rerun 0.41's view classes).
 VIEW_ARCHETYPES = {
-    "3D": {"Mesh3D", "Points3D", "LineStrips3D", "Transform3D", "ViewCoordinates", "Boxes3D", "Arrows3D", "Asset3D"},
+    "3D": {"Mesh3D", "Points3D", "LineStrips3D", "Transform3D", "ViewCoordinates", "Boxes3D", "Arrows3D", "Asset3D",
+           "Clear"},
     "2D": {"Image", "Points2D", "LineStrips2D", "Boxes2D", "Arrows2D", "DepthImage", "SegmentationImage"},
     "TimeSeries": {"Scalars", "SeriesLines", "SeriesPoints"},
     "TextLog": {"TextLog"},
     "BarChart": {"BarChart"},
     "Tensor": {"Tensor"},
 }
-STYLE_ONLY = {"SeriesLines", "SeriesPoints", "ViewCoordinates", "Transform3D"}  # no data of their own
+STYLE_ONLY = {"SeriesLines", "SeriesPoints", "ViewCoordinates", "Transform3D", "Clear"}  # no data of their own
 
 
 def _under(entity: str, origin: str) -> bool:
@@ -216,3 +218,62 @@ def test_a_ula_recording_draws_its_doa_spectrum_as_a_line_with_marks(tmp_path):
     assert view_problems(s) == []
     assert s.archetypes["radar/doa_spectrum"] == ("LineStrips2D",)
     assert "LineStrips2D" in s.archetypes["radar/doa_spectrum/estimates"]
+
+
+def _entity_frames(path: Path) -> dict[str, list[tuple[int, str]]]:
+    """Entity -> (frame, archetype) of each of its rows on the frame timeline, read back with RrdReader."""
+    from rerun.chunk import RrdReader
+
+    out: dict[str, list[tuple[int, str]]] = {}
+    for c in RrdReader(str(path)).stream().to_chunks():
+        batch = c.to_record_batch()
+        if c.is_static or "frame" not in batch.schema.names:
+            continue
+        archs = {(f.metadata or {}).get(b"rerun:archetype", b"").decode().rsplit(".", 1)[-1] for f in batch.schema}
+        arch = "Clear" if "Clear" in archs else "Mesh3D" if "Mesh3D" in archs else "other"
+        entity = str(c.entity_path).lstrip("/")
+        out.setdefault(entity, []).extend((int(k), arch) for k in batch.column("frame").to_pylist())
+    return out
+
+
+def test_a_streamed_recording_logs_each_tile_when_it_is_made_and_clears_it_when_dropped(tmp_path):
+    """A cruise over streamed ground: an entity per tile, ``world/terrain/tiles/<i>_<j>`` (and the streamed
+    rocks' under ``world/terrain/<name>``), its mesh logged at the frame it is first loaded and cleared at the
+    frame it has been dropped; the static terrain mesh is not logged."""
+    from flightsim import Simulation
+    from flightsim.scenario import scenario_from_dict
+
+    from .test_runner import hover_data
+
+    d = hover_data(duration_s=2.0)
+    d["terrain"]["layers"] = [{"type": "fractal", "tile_m": 8.0, "pixel_m": 2.0, "rms_height_m": 0.3,
+                               "material": "ground"},
+                              {"type": "rocks", "tile_m": 8.0, "density_per_km2": 20000.0, "name": "rocks"}]
+    d["aircraft"]["plan"] = [{"type": "translate", "target_enu_m": [200.0, 0.0, 20.0], "speed_m_s": 10.0}]
+    d["processing"]["n_rays"] = 512
+    sim = Simulation(scenario_from_dict(d))
+    sim.run(tmp_path)
+    s = read_rrd(tmp_path / "recording.rrd")
+    assert "world/terrain" not in s.entity_paths  # the streamed ground is logged tile by tile
+    frames = _entity_frames(tmp_path / "recording.rrd")
+    tiles = {e: v for e, v in frames.items() if e.startswith("world/terrain/tiles/")}
+    assert len(tiles) <= sim.scene.streams["fractal_0"].made  # a tile made and dropped between frames is not seen
+    for e, rows in tiles.items():
+        kinds = [a for _, a in rows]
+        # logged when seen loaded, cleared when dropped (and logged again if the aircraft comes back to it)
+        assert kinds == ["Mesh3D", "Clear"] * (len(kinds) // 2) + ["Mesh3D"] * (len(kinds) % 2), e
+    cleared = {e for e, rows in tiles.items() if rows[-1][1] == "Clear"}
+    first = {e: rows[0][0] for e, rows in tiles.items()}
+    assert cleared and min(first.values()) == 0 and max(first.values()) > 5  # made along the way, dropped behind
+    # at every frame the tile under the aircraft is shown: logged by then and not cleared yet
+    east = read_telemetry(tmp_path).column("east_m").to_numpy()
+    assert east[-1] - east[0] > 4.0
+    for k, x in enumerate(east):
+        rows = tiles[f"world/terrain/tiles/{int(np.floor(x / 8.0))}_0"]
+        assert [a for f, a in rows if f <= k][-1] == "Mesh3D", (k, x, rows)
+    # and the tiles shown at the end are those around the aircraft and ahead of it (5 s at under 10 m/s)
+    ahead = np.array([(int(e.rsplit("/", 1)[1].split("_")[0]) + 0.5) * 8.0 - east[-1] for e in tiles
+                      if e not in cleared])
+    assert np.all((ahead > -8.0) & (ahead < 5 * 10.0 + 8.0)) and len(ahead) < len(tiles)
+    assert any(e.startswith("world/terrain/rocks/") for e in frames)
+    assert not view_problems(s)
