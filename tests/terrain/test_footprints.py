@@ -27,6 +27,8 @@ def _lonlat(xy):
 
 BOX = [(-40.0, -30.0), (-10.0, -30.0), (-10.0, -5.0), (-40.0, -5.0)]
 ELL = [(10.0, 10.0), (50.0, 10.0), (50.0, 20.0), (20.0, 20.0), (20.0, 45.0), (10.0, 45.0)]  # concave
+YARD = [(-60.0, 10.0), (-20.0, 10.0), (-20.0, 50.0), (-60.0, 50.0)]  # with two courtyards
+COURTS = [[(-50.0, 20.0), (-40.0, 20.0), (-40.0, 40.0), (-50.0, 40.0)], [(-35.0, 30.0), (-25.0, 25.0), (-25.0, 45.0)]]
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +44,9 @@ def city(tmp_path_factory):
              {"type": "Feature", "properties": {},
               "geometry": {"type": "MultiPolygon", "coordinates": [[_lonlat(ELL).tolist()]]}},
              {"type": "Feature", "properties": {"name": "a path"},
-              "geometry": {"type": "LineString", "coordinates": [[15.2, 45.0], [15.21, 45.0]]}}]
+              "geometry": {"type": "LineString", "coordinates": [[15.2, 45.0], [15.21, 45.0]]}},
+             {"type": "Feature", "properties": {"height": 20.0},
+              "geometry": {"type": "Polygon", "coordinates": [_lonlat(r).tolist() for r in [YARD, *COURTS]]}}]
     (d / "buildings.geojson").write_text(json.dumps({"type": "FeatureCollection", "features": feats}))
     return d
 
@@ -81,6 +85,40 @@ def test_buildings_stand_on_the_dem_at_their_place_with_their_heights(city):
     # the L's notch is open ground, not roof
     notch = np.array([[40.0, 35.0]])
     assert scene.terrain_height(notch)[0] == pytest.approx(dem.terrain_height(notch)[0], abs=1e-9)
+
+
+def test_courtyards_are_cut_out_of_their_building(city):
+    scene, _ = build_scene(_scenario(city).config, np.random.default_rng(0), city)
+    obj = next(o for o in scene.objects if o.name == "buildings")
+    assert obj.mesh.is_watertight and obj.mesh.is_winding_consistent
+    dem = scene.__class__(seed=0)
+    dem.add("g", next(o for o in scene.objects if o.name == "ground").mesh, "medium_dry_ground")
+    lowest = float(np.min(dem.terrain_height(np.asarray(YARD))))
+    # open ground in each courtyard, roof around them
+    courts = np.array([[-45.0, 30.0], [-28.0, 35.0]])
+    np.testing.assert_allclose(scene.terrain_height(courts), dem.terrain_height(courts), rtol=0, atol=1e-9)
+    roof = np.array([[-55.0, 30.0], [-37.5, 30.0], [-30.0, 15.0], [-22.0, 48.0]])
+    np.testing.assert_allclose(scene.terrain_height(roof), lowest + 20.0, rtol=0, atol=0.01)
+    # seen from inside a courtyard, a wall faces it: a ray from its middle towards the roof's edge meets a wall
+    mid = np.array([[-45.0, 30.0, lowest + 10.0]])
+    hit = scene.caster.cast(mid, np.array([[-1.0, 0.0, 0.0]]))
+    assert hit.distance[0] == pytest.approx(5.0, abs=0.01)
+    # the prism's volume is the footprint's area less the courtyards' times its height over the sunk base
+    import trimesh
+
+    c = obj.mesh.triangles_center
+    yard = trimesh.Trimesh(obj.mesh.vertices, obj.mesh.faces[(c[:, 0] < -15.0) & (c[:, 1] > 5.0)])
+    assert yard.is_watertight
+    assert yard.volume == pytest.approx((40 * 40 - 10 * 20 - 0.5 * 10 * 20) * 20.1, rel=1e-6, abs=0)
+
+
+def test_an_inner_ring_outside_its_outer_ring_names_the_feature(city, tmp_path):
+    bad = json.loads((city / "buildings.geojson").read_text())
+    bad["features"][3]["geometry"]["coordinates"][1] = _lonlat([(-70.0, 20.0), (-40.0, 20.0), (-40.0, 40.0)]).tolist()
+    (tmp_path / "buildings.geojson").write_text(json.dumps(bad))
+    (tmp_path / "dem.tif").write_bytes((city / "dem.tif").read_bytes())
+    with pytest.raises(UserError, match=r"features.3.geometry: an inner ring leaves its outer ring"):
+        build_scene(_scenario(tmp_path).config, np.random.default_rng(0), tmp_path)
 
 
 def test_footprints_on_mars_need_their_crs(city):
