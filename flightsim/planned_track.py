@@ -116,15 +116,56 @@ def in_rectangles(rects):
     return inside
 
 
-def track_leaves_terrain(cfg, scene=None) -> tuple[float, float, float] | None:
+def dem_cover(layer, cfg, base_dir, index: int = 0):
+    """The ``on_terrain`` test of a dem layer from its raster's bounds alone (its metadata, no pixel read): a point
+    is on it where it lies between the raster's outer pixel centres (the mesh's vertices), and, for a layer read
+    in one window (no ``tile_px``), inside that window (flightsim.scene_builder.dem_window). No-data holes inside
+    are not seen. A raster that cannot be read is a UserError naming the layer."""
+    from pathlib import Path
+
+    from flightsim.errors import UserError
+    from flightsim.scene_builder import dem_window, scene_frame_of
+    from terrain.dem import DemSource
+    from terrain.errors import TerrainError
+
+    frame = scene_frame_of(cfg)
+    try:
+        src = DemSource(Path(base_dir) / layer.path, cfg.simulation.planet, frame.ecef_to_enu, frame.enu_to_ecef,
+                        layer.vertical_datum, layer.datum_height_m, layer.z_scale, layer.band)
+    except TerrainError as err:
+        raise UserError(f"terrain.layers.{index} ({layer.name or 'dem'}): {err}") from None
+    window = None if layer.tile_px is not None else dem_window(layer, cfg)
+
+    def inside(xy: np.ndarray) -> np.ndarray:
+        cr = src.pixel_of(xy)
+        ok = (cr[:, 0] >= 0.5) & (cr[:, 0] <= src.width - 0.5) & (cr[:, 1] >= 0.5) & (cr[:, 1] <= src.height - 0.5)
+        if window is not None:
+            ok &= in_rectangles([window])(xy)
+        return ok
+
+    return inside
+
+
+def track_leaves_terrain(cfg, scene=None, base_dir=None) -> tuple[float, float, float] | None:
     """Where the planned track first leaves the terrain, (time s, east m, north m), or None (it stays on it, or
     the scene's extent is not known without building it and ``scene`` is None). With ``scene`` (a built
-    terrain.scene.Scene) a point is on the terrain where the scene has a surface under it."""
+    terrain.scene.Scene) a point is on the terrain where the scene has a surface under it. Without it, the ground
+    layers' rectangles, and with ``base_dir`` (the scenario's folder) the dem layers' raster bounds (:func:`dem_cover`);
+    a point is on the terrain where one of them covers it."""
     track = planned_track(cfg)
     if scene is not None and scene.streams:
         return None  # streamed tiles: the scene has no edge
     if scene is not None:
         return first_off_terrain(track, lambda xy: np.isfinite(scene.terrain_height(xy)))
+    dems = [(i, layer) for i, layer in enumerate(cfg.terrain.layers) if layer.type == "dem"]
+    if dems and base_dir is not None and len(track):
+        rest = cfg.model_copy(update={"terrain": cfg.terrain.model_copy(update={"layers": [
+            layer for layer in cfg.terrain.layers if layer.type != "dem"]})})
+        rects = ground_rectangles(rest)
+        if rects is None:
+            return None
+        tests = [dem_cover(layer, cfg, base_dir, i) for i, layer in dems] + [in_rectangles(rects)]
+        return first_off_terrain(track, lambda xy: np.any([t(xy) for t in tests], axis=0))
     rects = ground_rectangles(cfg)
     if rects is None:
         return None

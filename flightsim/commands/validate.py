@@ -32,7 +32,7 @@ def run(args) -> int:
             from flightsim.runner import Simulation
 
             scene = Simulation(sc).scene
-        off = track_leaves_terrain(sc.config, scene)
+        off = track_leaves_terrain(sc.config, scene, sc.base_dir)
         if off is not None:
             t, e, n = off
             print(f"{path}: warning: the planned track leaves the terrain at t = {t:.0f} s, ({e:.0f}, {n:.0f}) m "

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from flightsim.errors import UserError
 from flightsim.flying import terrain_height_fn
 from flightsim.run_state import END_REASONS, LEFT_TERRAIN_S
 from flightsim.runner import Simulation
@@ -76,3 +77,51 @@ def test_the_planned_track_of_a_translation_and_a_hover():
     assert track[10].tolist() == pytest.approx([10.0, 100.0, 0.0], abs=1e-9)
     assert track[12].tolist() == pytest.approx([12.0, 100.0, 50.0], abs=1e-9)
     assert track[30].tolist() == pytest.approx([30.0, 100.0, 50.0], abs=1e-9)
+
+
+def test_validate_sees_a_dem_layers_edge_from_the_rasters_bounds(utm_dem):
+    """A translation east over the 600 m x 500 m UTM tile (pixel centres from about -295 to 295 m east): without
+    building the scene the track leaves the raster where the built scene's surface ends, for a layer read in one
+    window and for a streamed one (which a built scene cannot tell), and a window narrower than the raster ends
+    it at the window's edge."""
+    from flightsim.planned_track import track_leaves_terrain
+    from flightsim.scene_builder import build_scene
+
+    from ..terrain.test_dem import EARTH_ORIGIN
+    from ..terrain.test_dem import _scenario as dem_scenario
+
+    def _scenario(*args, **kw):  # flown for 80 s
+        return dem_scenario(*args, **kw).with_overrides(["simulation.duration_s=80.0"])
+
+    plan = [{"type": "translate", "target_enu_m": [600.0, 20.0, 80.0], "speed_m_s": 10.0}]
+    windowed = _scenario(utm_dem, "earth", EARTH_ORIGIN, plan=plan)
+    t, e, n = track_leaves_terrain(windowed.config, None, windowed.base_dir)
+    assert 28.0 <= t <= 31.0 and 290.0 <= e <= 310.0 and n == pytest.approx(t * 20.0 / 600.0 * 10.0, abs=1.0)
+    scene = build_scene(windowed.config, np.random.default_rng(0), windowed.base_dir)[0]
+    assert track_leaves_terrain(windowed.config, scene) == (t, e, n)
+    streamed = _scenario(utm_dem, "earth", EARTH_ORIGIN, plan=plan, tile_px=16)
+    assert track_leaves_terrain(streamed.config, None, streamed.base_dir) == (t, e, n)
+    narrow = _scenario(utm_dem, "earth", EARTH_ORIGIN, plan=plan, window_m=200.0)
+    t, e, _ = track_leaves_terrain(narrow.config, None, narrow.base_dir)
+    assert 100.0 < e <= 110.0
+    # the track over the raster alone: no warning
+    short = _scenario(utm_dem, "earth", EARTH_ORIGIN, plan=[{"type": "translate", "target_enu_m": [200.0, 0.0, 80.0],
+                                                             "speed_m_s": 10.0}])
+    assert track_leaves_terrain(short.config, None, short.base_dir) is None
+    # a raster on another planet: one line naming the layer
+    mars = _scenario(utm_dem, "mars", (18.4, 77.5), plan=plan)
+    with pytest.raises(UserError, match=r"^terrain.layers.0 \(tile\): .*utm.tif: the raster's CRS .* is on Earth"):
+        track_leaves_terrain(mars.config, None, mars.base_dir)
+
+
+@pytest.fixture
+def utm_dem(tmp_path):
+    from pyproj import Transformer
+
+    from ..terrain.test_dem import EARTH_ORIGIN, PIXEL_M, _heights, _write
+
+    e0, n0 = Transformer.from_crs("EPSG:4326", "EPSG:32633", always_xy=True).transform(EARTH_ORIGIN[1],
+                                                                                        EARTH_ORIGIN[0])
+    path = tmp_path / "utm.tif"
+    _write(path, _heights(50, 60), "EPSG:32633", round(e0) - 300.0, round(n0) + 250.0, PIXEL_M)
+    return path
