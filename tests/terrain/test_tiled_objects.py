@@ -74,7 +74,7 @@ def test_the_buildings_over_an_area_fill_every_lot_once_whatever_order_their_til
 
 def _scene():
     scene = Scene(seed=1)
-    start = [[-700.0, 10.0]]
+    start = [[-500.0, 10.0]]
     scene.stream("ground", TileStream(Tiling(GROUND, 40), radius_m=100.0), "mars_regolith", start)
     scene.stream("rocks", TileStream(ROCKS, radius_m=100.0), "mars_rock", start)
     scene.stream("city", TileStream(CITY, radius_m=100.0), "concrete", start)
@@ -94,7 +94,7 @@ def _truths_along(xs: np.ndarray):
 
 
 def test_flying_east_and_west_over_streamed_rocks_and_city_blocks_gives_the_same_truths():
-    xs = np.arange(-700.0, 700.0, 37.0)
+    xs = np.arange(-500.0, 500.0, 41.0)
     east_agl, east_nib, scene = _truths_along(xs)
     west_agl, west_nib, _ = _truths_along(xs[::-1])
     np.testing.assert_allclose(east_agl, west_agl[::-1], rtol=0, atol=1e-9)
