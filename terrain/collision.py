@@ -147,7 +147,11 @@ class CollisionWorld:
         return bvh_object(self._mesh.vertices, self._mesh.faces)
 
     def _object_name(self, triangle: int) -> str:
-        return self._names[int(self._tri_object[triangle])] if 0 <= triangle < len(self._tri_object) else ""
+        if not 0 <= triangle < len(self._tri_object):
+            return ""
+        if getattr(self._source, "streams", None):  # a streamed rock or building by its tile and index
+            return self._source.triangle_name(triangle)
+        return self._names[int(self._tri_object[triangle])]
 
     @staticmethod
     def _pose(position, rotation):

@@ -263,6 +263,19 @@ class Scene:
             keys.append(tile_face_keys(k, 0, 1).view(np.uint64) ^ local.view(np.uint64))
         return np.concatenate(keys).view(np.int64)
 
+    def triangle_name(self, triangle: int) -> str:
+        """The name of what triangle ``triangle`` belongs to: its object's, and for a streamed rock or building
+        also the one it is in its tile, ``"object/a_b/k"`` (terrain.tiles.TileStream.part_of_face)."""
+        k = int(self.triangle_object[triangle])
+        name = self.objects[k].name
+        stream = self.streams.get(name)
+        if stream is not None:
+            first = int(np.searchsorted(self.triangle_object, k))
+            part = stream.part_of_face(int(triangle) - first)
+            if part is not None:
+                return f"{name}/{part}"
+        return name
+
     @property
     def n_triangles(self) -> int:
         return int(len(self.mesh.faces))

@@ -30,6 +30,7 @@ from terrain.tiles import tiles_near
 
 #: Objects a tile may hold (a rock is 80 triangles, a building 12).
 MAX_TILE_OBJECTS = 100_000
+_ROCK_FACES = 80  # the faces of a rock: an icosphere of one subdivision
 
 
 def ground_patch(ground, x0: float, x1: float, y0: float, y1: float) -> HeightField | None:
@@ -96,6 +97,10 @@ class RockTiling(_ObjectTiling):
         pz = np.zeros(n) if hf is None else hf.sample(np.column_stack([px, py]))
         return np.column_stack([px, py, pz, diam, shape])
 
+    def part(self, a: int, b: int, face: int) -> str:
+        """The name of the rock that face ``face`` of tile (a, b)'s mesh belongs to: ``"a_b/k"``."""
+        return f"{a}_{b}/{face // _ROCK_FACES}"
+
     def tile_mesh(self, a: int, b: int) -> trimesh.Trimesh | None:
         r = self.rocks(a, b)
         return rock_mesh(r[:, 3], r[:, 4:], r[:, 0], r[:, 1], r[:, 2]) if len(r) else None
@@ -149,6 +154,10 @@ class CityTiling(_ObjectTiling):
         """The names of tile (a, b)'s buildings, ``"a_b/k"``, k in the order of their boxes in the tile's mesh."""
         built = self.buildings(a, b)
         return [] if built is None else [f"{a}_{b}/{k}" for k in range(len(built[0]))]
+
+    def part(self, a: int, b: int, face: int) -> str:
+        """The name of the building that face ``face`` of tile (a, b)'s mesh belongs to (:meth:`names`)."""
+        return f"{a}_{b}/{face // 12}"
 
     def tile_mesh(self, a: int, b: int) -> trimesh.Trimesh | None:
         built = self.buildings(a, b)

@@ -249,6 +249,18 @@ class TileStream:
         parts = [tile_face_keys(a, b, len(m.faces)) for (a, b), m in self.loaded()]
         return np.concatenate(parts) if parts else np.zeros(0, np.int64)
 
+    def part_of_face(self, face: int) -> str | None:
+        """The name of the object that face ``face`` of :meth:`mesh` belongs to, from its tile and its index in the
+        tile (``"a_b/k"``, the tiling's ``part``), None for a tiling without parts (a ground)."""
+        part = getattr(self.tiling, "part", None)
+        if part is None or face < 0:
+            return None
+        for (a, b), m in self.loaded():
+            if face < len(m.faces):
+                return part(a, b, face)
+            face -= len(m.faces)
+        return None
+
     def mesh(self) -> trimesh.Trimesh:
         """The loaded tiles as one mesh, in tile order (shared edge nodes appear once per tile); None when no
         loaded tile has terrain (an empty mesh for a stream of :attr:`objects`)."""

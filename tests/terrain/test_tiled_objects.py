@@ -115,3 +115,27 @@ def test_a_stream_of_objects_may_hold_none_around_the_aircraft():
     scene.follow([[100.0, 0.0]])
     assert scene.agl_true_m(np.array([[100.0, 0.0, 50.0]]))[0] == pytest.approx(
         50.0 - GROUND.heightfield(25, 26, 0, 1).z[0, 0], abs=1e-9)
+
+
+def test_a_streamed_building_is_named_by_its_tile_and_index_whichever_way_it_was_reached():
+    from terrain.collision import Airframe, CollisionWorld
+
+    a, b = 1, 0
+    centres, _, base, heights = CITY.buildings(a, b)
+    k = int(np.argmax(heights))
+    inside = np.array([*centres[k], base[k] + heights[k]])  # the airframe through its roof
+    names = []
+    loaded = []
+    for start, ahead in (([[-400.0, 10.0]], 200.0), ([[900.0, 10.0]], -200.0)):  # flying east, then west
+        scene = Scene(seed=1)
+        scene.stream("ground", TileStream(Tiling(GROUND, 40), radius_m=100.0), "mars_regolith", start)
+        scene.stream("city", TileStream(CITY, radius_m=100.0), "concrete", start)
+        scene.follow([inside[:2], inside[:2] + [ahead, 0.0]])
+        loaded.append(set(scene.streams["city"].tiles))
+        world = CollisionWorld(scene)
+        contact = world.contact(Airframe(box_m=(1.0, 1.0, 1.0)), inside, np.eye(3))
+        assert contact.kind == "crash"
+        names.append(contact.objects)
+    assert loaded[0] != loaded[1]  # other tiles beside it: other triangle indices
+    assert names[0] == names[1] == (f"city/{CITY.names(a, b)[k]}",)
+    assert CITY.names(a, b)[k] == f"1_0/{k}"
