@@ -19,7 +19,9 @@ area.
 
 :class:`TileStream` keeps the tiles within ``radius_m`` of the points it is given (the aircraft's predicted
 footprint) and drops the others: the memory is that of the tiles around the aircraft, whatever the flight's
-length.
+length. It streams the rocks and buildings of terrain.tiled_objects alike, and keys each face of its mesh by its
+tile and its index in the tile (:func:`tile_face_keys`), a key that does not change as tiles come and go (the
+scatterers' hashes, terrain.scene.Scene.triangle_key).
 """
 
 from __future__ import annotations
