@@ -116,15 +116,37 @@ def in_rectangles(rects):
     return inside
 
 
+def scene_frame_of(cfg):
+    """The scenario's ENU patch on its planet (flightsim.fdm.SceneFrame)."""
+    from flightsim.fdm import EARTH, MARS, SceneFrame
+
+    s = cfg.simulation
+    return SceneFrame(MARS if s.planet == "mars" else EARTH, math.radians(s.origin_lat_deg),
+                      math.radians(s.origin_lon_deg), s.origin_alt_m)
+
+
+def dem_window(layer, cfg) -> tuple[float, float, float, float]:
+    """The scene rectangle (x0, x1, y0, y1) a dem layer reads: ``window_m`` about ``center_m``, or the planned
+    track's extent (:func:`planned_track`) plus ``margin_m``."""
+    if layer.window_m is not None:
+        sx, sy = np.broadcast_to(np.asarray(layer.window_m, float), (2,))
+        cx, cy = layer.center_m
+        return cx - sx / 2, cx + sx / 2, cy - sy / 2, cy + sy / 2
+    track = planned_track(cfg)
+    xy = track[:, 1:] if len(track) else np.zeros((1, 2))
+    m = layer.margin_m
+    return (float(xy[:, 0].min() - m), float(xy[:, 0].max() + m), float(xy[:, 1].min() - m),
+            float(xy[:, 1].max() + m))
+
+
 def dem_cover(layer, cfg, base_dir, index: int = 0):
     """The ``on_terrain`` test of a dem layer from its raster's bounds alone (its metadata, no pixel read): a point
     is on it where it lies between the raster's outer pixel centres (the mesh's vertices), and, for a layer read
-    in one window (no ``tile_px``), inside that window (flightsim.scene_builder.dem_window). No-data holes inside
+    in one window (no ``tile_px``), inside that window (:func:`dem_window`). No-data holes inside
     are not seen. A raster that cannot be read is a UserError naming the layer."""
     from pathlib import Path
 
     from flightsim.errors import UserError
-    from flightsim.scene_builder import dem_window, scene_frame_of
     from terrain.dem import DemSource
     from terrain.errors import TerrainError
 

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from flightsim.errors import UserError
+from flightsim.planned_track import dem_window, scene_frame_of
 from flightsim.scenario.schema import BUILDING_LAYERS, ScenarioConfig
 from radar.errors import ConfigError
 from terrain import generators as gen
@@ -101,31 +102,6 @@ def _boxes(layer, ctx):
 
 def _wall(layer, ctx):
     return gen.vertical_wall(layer.start_m, layer.end_m, layer.height_m, layer.base_m, layer.thickness_m)
-
-
-def scene_frame_of(cfg: ScenarioConfig):
-    """The scenario's ENU patch on its planet (flightsim.fdm.SceneFrame)."""
-    from flightsim.fdm import EARTH, MARS, SceneFrame
-
-    s = cfg.simulation
-    return SceneFrame(MARS if s.planet == "mars" else EARTH, math.radians(s.origin_lat_deg),
-                      math.radians(s.origin_lon_deg), s.origin_alt_m)
-
-
-def dem_window(layer, cfg: ScenarioConfig) -> tuple[float, float, float, float]:
-    """The scene rectangle (x0, x1, y0, y1) a dem layer reads: ``window_m`` about ``center_m``, or the planned
-    track's extent (flightsim.planned_track) plus ``margin_m``."""
-    from flightsim.planned_track import planned_track
-
-    if layer.window_m is not None:
-        sx, sy = np.broadcast_to(np.asarray(layer.window_m, float), (2,))
-        cx, cy = layer.center_m
-        return cx - sx / 2, cx + sx / 2, cy - sy / 2, cy + sy / 2
-    track = planned_track(cfg)
-    xy = track[:, 1:] if len(track) else np.zeros((1, 2))
-    m = layer.margin_m
-    return (float(xy[:, 0].min() - m), float(xy[:, 0].max() + m), float(xy[:, 1].min() - m),
-            float(xy[:, 1].max() + m))
 
 
 def _dem(layer, ctx):
