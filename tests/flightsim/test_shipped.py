@@ -71,7 +71,9 @@ def test_shipped_scenario_passes_check_and_baseline_fails(name, tmp_path, capsys
         must.add(ENTITY_PATHS["events"])
     if any(table.column("agl_array_valid").to_pylist()):
         must |= {ENTITY_PATHS[k] for k in ("rx_array", "doa_spectrum", "range_time")}
-    assert must <= set(rrd.entity_paths), f"{name}: missing {sorted(must - set(rrd.entity_paths))}"
+    # an entity or its children (a streamed ground's tiles, world/terrain/tiles/<i>_<j>)
+    missing = {m for m in must if not any(p == m or p.startswith(m + "/") for p in rrd.entity_paths)}
+    assert not missing, f"{name}: missing {sorted(missing)}"
     assert view_problems(rrd) == [], name  # every view shows what it holds, and has data at the last frame
     if summary["touchdown"]:
         assert sum(t.startswith("touchdown") for t in rrd.texts["events"]) == 1, name
