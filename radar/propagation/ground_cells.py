@@ -36,7 +36,7 @@ import math
 import numpy as np
 
 from radar.propagation._vec import _dot, _unit
-from radar.propagation.scatterers import Scatterers, _canonical_normals, _empty_scatterers, cell_hash
+from radar.propagation.scatterers import Scatterers, _canonical_normals, _empty_scatterers, _facet_keys, cell_hash
 
 #: Hash streams: position (0, 1), phase (2, as the ray-mapped scatterers), the roulette.
 _S_U, _S_V, _S_PHASE, _S_KEEP = 0, 1, 2, 6
@@ -49,8 +49,9 @@ _MAX_DEPTH = 28
 
 
 def facet_keys(scene, triangle: np.ndarray) -> np.ndarray:
-    """The key (uint64) of each facet ``triangle`` that the hashes take: the triangle index."""
-    return np.asarray(triangle, dtype=np.int64).view(np.uint64)
+    """The key (uint64) of each facet ``triangle`` that the hashes take: the triangle index, or in a streamed
+    scene its stable key from its tile (the cells the ray-mapped scatterers use, radar.propagation.scatterers)."""
+    return np.asarray(_facet_keys(scene, np.asarray(triangle)), dtype=np.int64).view(np.uint64)
 
 
 def triangles_of(scene):
