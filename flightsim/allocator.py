@@ -8,12 +8,20 @@ an array operation on fresh memory took 5-15 times as long as the same operation
 :func:`keep_freed_memory` raises both thresholds (mmap for blocks above 32 MB only, trimming above
 1 GB), so freed blocks stay in the heap and are reused; the process keeps its peak heap instead of
 returning it between frames. It changes no result, only where memory comes from.
+
+:func:`frame_settings` is what every entry point that runs frames applies (the runner's frame loop,
+``flightsim reprocess``, the benchmark's ray, scaling and peer stages): freed memory kept, and one BLAS
+thread while the frames run (restored after). The frames' matrices are small; an idle OpenBLAS thread
+spins on the core another stage needs, and a product above OpenBLAS's size threshold that starts its
+threads on a loaded machine made the ray stage grow faster than its rays (docs/performance.md).
 """
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import sys
+from collections.abc import Iterator
 
 _M_TRIM_THRESHOLD = -1
 _M_TOP_PAD = -2
@@ -36,3 +44,18 @@ def keep_freed_memory() -> bool:
             mallopt.argtypes, mallopt.restype = (ctypes.c_int, ctypes.c_int), ctypes.c_int
             _applied = all(mallopt(param, value) == 1 for param, value in _SETTINGS)
     return _applied
+
+
+@contextlib.contextmanager
+def frame_settings() -> Iterator[None]:
+    """Freed memory kept (:func:`keep_freed_memory`) and numpy's BLAS at one thread inside the block, its
+    earlier limit restored after (the module docstring). Changes no result."""
+    import numpy  # noqa: F401 - threadpoolctl limits only the libraries already loaded
+    from threadpoolctl import threadpool_limits
+
+    keep_freed_memory()
+    blas = threadpool_limits(limits=1, user_api="blas")
+    try:
+        yield
+    finally:
+        blas.restore_original_limits()

@@ -164,35 +164,31 @@ class Simulation:
         fill the frame to within an FDM step, as the next frame falls due; the last frame, when the flight or
         the duration ends first): the collision world watches every FDM step, and a crash during a frame's
         ramps ends the run without that frame (its echoes would come from inside the ground)."""
-        from threadpoolctl import threadpool_limits
-
         from flightsim import raystage
-        from flightsim.allocator import keep_freed_memory
+        from flightsim.allocator import frame_settings
         from radar.synthesis import set_threads
 
-        keep_freed_memory()  # the frames' numpy temporaries reuse freed memory instead of faulting in pages
-        # one BLAS thread while the frames run (restored when they end): the frames' matrices are small, and an
-        # idle OpenBLAS thread spins on the core the synthesis's second transform thread needs
-        blas = threadpool_limits(limits=1, user_api="blas")
-        duration = self.cfg.simulation.duration_s if duration_s is None else duration_s
-        run = _FrameLoop(self)
-        pipelined = self._pipelined()
-        # pipelined: a frame's ray stage starts in a worker (flightsim.raystage: a forked process, or a thread)
-        # as the frame falls due, and the frame is processed once the next frame has fallen due and its ray
-        # stage is under way beside it. The FDM flies no differently (nothing the frames compute feeds back
-        # into it), and every end is decided in the serial order: a frame flown before an end is processed
-        # before it.
-        pool = raystage.start(run.ray_stage) if pipelined else None
-        self.ray_stage_worker = pool.kind if pool is not None else None
-        threads_before = set_threads(1) if pipelined else None  # the second core runs the ray stage
-        try:
-            yield from run.frames(duration, pool)
-        finally:
-            if pool is not None:
-                pool.close()
-                set_threads(threads_before)
-            blas.restore_original_limits()
-            self._mode_index = 0  # the Simulation's radar is mode 0 again between runs
+        # freed memory kept for the frames' numpy temporaries, one BLAS thread while the frames run (restored
+        # when they end): flightsim.allocator
+        with frame_settings():
+            duration = self.cfg.simulation.duration_s if duration_s is None else duration_s
+            run = _FrameLoop(self)
+            pipelined = self._pipelined()
+            # pipelined: a frame's ray stage starts in a worker (flightsim.raystage: a forked process, or a thread)
+            # as the frame falls due, and the frame is processed once the next frame has fallen due and its ray
+            # stage is under way beside it. The FDM flies no differently (nothing the frames compute feeds back
+            # into it), and every end is decided in the serial order: a frame flown before an end is processed
+            # before it.
+            pool = raystage.start(run.ray_stage) if pipelined else None
+            self.ray_stage_worker = pool.kind if pool is not None else None
+            threads_before = set_threads(1) if pipelined else None  # the second core runs the ray stage
+            try:
+                yield from run.frames(duration, pool)
+            finally:
+                if pool is not None:
+                    pool.close()
+                    set_threads(threads_before)
+                self._mode_index = 0  # the Simulation's radar is mode 0 again between runs
 
     def _pipelined(self) -> bool:
         """Whether the frame loop runs the next frame's ray stage beside this frame's processing: with two

@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from flightsim.allocator import frame_settings
 from radar.constants import SPEED_OF_LIGHT_M_S
 
 CARRIER_HZ = 4.3e9
@@ -226,6 +227,7 @@ def sionna_version() -> str | None:
     return str(getattr(sionna.rt, "__version__", "unknown"))
 
 
+@frame_settings()  # our solves as a run's frames: freed memory kept, one BLAS thread
 def peer_stage(quick: bool) -> dict:
     """The bench's peer stage: ``sionna_ratio`` (Sionna's median solve time / ours), both times, ray and
     path counts, the ground-delay agreement and the peer's versions; ``sionna_ratio: None`` and

@@ -3,9 +3,11 @@
 
 from __future__ import annotations
 
+from flightsim.allocator import frame_settings
 from flightsim.bench.timing import median_time
 
 
+@frame_settings()  # as a run's frames: freed memory kept, one BLAS thread
 def scaling_tables(quick: bool = False) -> dict[str, list[dict]]:
     """A frame's cost against beam ray count, element count and samples per ramp (median times).
 

@@ -11,9 +11,11 @@ from pathlib import Path
 
 import numpy as np
 
+from flightsim.allocator import frame_settings
 from flightsim.bench.timing import median_time
 
 
+@frame_settings()  # as a run's frames: freed memory kept, one BLAS thread
 def rays(quick: bool) -> dict:
     """Raw Embree first-hit rays/s and the propagation stage's rays/s (beam, occlusion and multipath rays)
     on the same reference city scene, in one run: ``ray_efficiency`` = stage / raw."""

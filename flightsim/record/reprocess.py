@@ -48,6 +48,7 @@ def load_run_scenario(run_dir: Path, overrides: list[str], scenario_dir: Path | 
 def reprocess(run_dir: Path, out_dir: Path, overrides: list[str] | None = None, scenario_dir: Path | None = None):
     """Run the estimators again on ``run_dir``'s saved frames; telemetry.parquet and the resolved scenario to
     ``out_dir``. Returns the telemetry table."""
+    from flightsim.allocator import frame_settings
     from flightsim.record.telemetry import TelemetryWriter, telemetry_columns
     from flightsim.runner import Simulation
 
@@ -64,23 +65,24 @@ def reprocess(run_dir: Path, out_dir: Path, overrides: list[str] | None = None, 
     out.mkdir(parents=True, exist_ok=True)
     (out / RESOLVED_NAME).write_text(scenario.to_toml())
     writer = TelemetryWriter(out, telemetry_columns(o.column() for o in outputs))
-    try:
-        for k in range(raw.n_frames):
-            row = {name: (int(cols[name][k]) if name == "frame" else cols[name][k]) for name in frame_cols}
-            state = SimpleNamespace(time_s=row["sim_time_s"], position_enu_m=cols["position_enu_m"][k],
-                                    velocity_enu_m_s=cols["velocity_enu_m_s"][k], roll_rad=row["roll_rad"],
-                                    pitch_rad=row["pitch_rad"], yaw_rad=row["yaw_rad"])
-            r_body = body_to_scene(state.roll_rad, state.pitch_rad, state.yaw_rad)
-            att = cols["attitude_estimate_rad"][k]
-            antenna = np.array([row["east_m"], row["north_m"], row["up_m"]])
-            x = raw.if_samples(k)
-            cube = range_cube(x, mode.fmcw, p.window, p.sidelobe_db, p.oversample)
-            truth = Truth(row["agl_true_m"], row["nearest_in_beam_m"], row["vz_true_mps"])
-            inputs = FrameInputs(row["frame"], state, mode, att, r_body, r_body @ setup.r_mount,
-                                 body_to_scene(*att) @ setup.r_mount, antenna, state.velocity_enu_m_s,
-                                 raw.paths(k), x, cube, truth, delta_v_up_m_s=float(cols["delta_v_up_m_s"][k]))
-            pipe.estimate(inputs, row)
-            writer.write(row)
-    finally:
-        table = writer.close()
+    with frame_settings():  # as a run's frames: freed memory kept, one BLAS thread
+        try:
+            for k in range(raw.n_frames):
+                row = {name: (int(cols[name][k]) if name == "frame" else cols[name][k]) for name in frame_cols}
+                state = SimpleNamespace(time_s=row["sim_time_s"], position_enu_m=cols["position_enu_m"][k],
+                                        velocity_enu_m_s=cols["velocity_enu_m_s"][k], roll_rad=row["roll_rad"],
+                                        pitch_rad=row["pitch_rad"], yaw_rad=row["yaw_rad"])
+                r_body = body_to_scene(state.roll_rad, state.pitch_rad, state.yaw_rad)
+                att = cols["attitude_estimate_rad"][k]
+                antenna = np.array([row["east_m"], row["north_m"], row["up_m"]])
+                x = raw.if_samples(k)
+                cube = range_cube(x, mode.fmcw, p.window, p.sidelobe_db, p.oversample)
+                truth = Truth(row["agl_true_m"], row["nearest_in_beam_m"], row["vz_true_mps"])
+                inputs = FrameInputs(row["frame"], state, mode, att, r_body, r_body @ setup.r_mount,
+                                     body_to_scene(*att) @ setup.r_mount, antenna, state.velocity_enu_m_s,
+                                     raw.paths(k), x, cube, truth, delta_v_up_m_s=float(cols["delta_v_up_m_s"][k]))
+                pipe.estimate(inputs, row)
+                writer.write(row)
+        finally:
+            table = writer.close()
     return table

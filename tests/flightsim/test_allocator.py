@@ -34,3 +34,36 @@ def test_large_temporaries_come_back_from_the_heap():
         addresses.add(a.ctypes.data)
         del a
     assert len(addresses) == 1
+
+
+def test_frame_settings_limit_blas_to_one_thread_and_restore_it():
+    from threadpoolctl import threadpool_info
+
+    from flightsim.allocator import frame_settings
+
+    def blas_threads():
+        return [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+
+    before = blas_threads()
+    with frame_settings():
+        assert all(n == 1 for n in blas_threads())
+
+    @frame_settings()
+    def inside():
+        return blas_threads()
+
+    assert all(n == 1 for n in inside())
+    assert blas_threads() == before
+
+
+def test_every_entry_point_that_runs_frames_applies_the_frame_settings():
+    # the runner's frame loop, reprocess and the benchmark's ray, scaling and peer stages
+    import inspect
+
+    from flightsim import runner
+    from flightsim.bench import peer, scaling, stages
+    from flightsim.record import reprocess
+
+    for func in (runner.Simulation.frames, reprocess.reprocess, stages.rays, scaling.scaling_tables, peer.peer_stage):
+        src = inspect.getsource(func)
+        assert "frame_settings()" in src, func.__qualname__
