@@ -32,6 +32,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from radar.errors import ConfigError
+from radar.numeric import matmul_rows
 
 _FOUR_LN2 = 4.0 * math.log(2.0)
 NADIR_BODY = (0.0, 0.0, 1.0)
@@ -87,7 +88,7 @@ class _Pattern:
         pattern that is not circular) gets its directions rotated."""
         rot = np.asarray(body_to_scene, dtype=float)
         if type(self).gain_direction is not _Pattern.gain_direction:
-            return self.gain_direction(np.asarray(directions, dtype=float) @ rot)
+            return self.gain_direction(matmul_rows(directions, rot))
         return self.gain(off_boresight_rad(directions, rot @ self.boresight))
 
     def gain_db(self, off_boresight):

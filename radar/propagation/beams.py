@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from radar.errors import ConfigError
+from radar.numeric import matmul_rows
 
 _GOLDEN_ANGLE = math.pi * (3.0 - math.sqrt(5.0))
 
@@ -73,7 +74,7 @@ def _beam_rays(tx_pattern, rx_pattern, n_rays, uniform_fraction, support_level, 
     az = (np.arange(n_azimuth) + 0.5) * 2.0 * math.pi / n_azimuth
     local = np.stack([np.sin(psi)[:, None] * np.cos(az)[None, :], np.sin(psi)[:, None] * np.sin(az)[None, :],
                       np.broadcast_to(np.cos(psi)[:, None], (n_grid, n_azimuth))], axis=-1)
-    dirs = local.reshape(-1, 3) @ frame
+    dirs = matmul_rows(local.reshape(-1, 3), frame)
     g2 = (tx_pattern.gain_direction(dirs) * rx_pattern.gain_direction(dirs)).reshape(n_grid, n_azimuth).mean(axis=1)
     if not np.all(np.isfinite(g2)) or g2.max() <= 0:
         raise ConfigError("tx_pattern/rx_pattern: two-way gain must be finite and positive somewhere in front")
@@ -93,4 +94,4 @@ def _beam_rays(tx_pattern, rx_pattern, n_rays, uniform_fraction, support_level, 
     phi_i = np.arange(n_rays) * _GOLDEN_ANGLE
     loc = np.column_stack([np.sin(psi_i) * np.cos(phi_i), np.sin(psi_i) * np.sin(phi_i), np.cos(psi_i)])
     weights = 1.0 / (n_rays * q_i)
-    return BeamRays(loc @ frame, weights)
+    return BeamRays(np.ascontiguousarray(matmul_rows(loc, frame)), weights)

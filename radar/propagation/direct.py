@@ -23,6 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 from radar.constants import SPEED_OF_LIGHT_M_S
+from radar.numeric import matmul_rows
 from radar.propagation._vec import _dot, _rows, _unit
 from radar.propagation.frontend import FOUR_PI_CUBED, SceneRadar, _gain, _rx_gain
 from radar.propagation.materials import RadioMaterial, _class_of, _sigma0
@@ -110,7 +111,7 @@ def direct_paths(scene, materials: Mapping[int, RadioMaterial], radar: SceneRada
     obj_k = sc.object[s_idx]
     phasor = scatterer_phasors(materials, sc, seed, time_s)  # each scatterer's, shared by all its paths
     paths = dict(element=e_idx, delay_s=(rt_k + rr) / c, delay_rate=rate,
-                 amplitude=np.sqrt(power) * phasor[s_idx], direction=vr @ rot,
+                 amplitude=np.sqrt(power) * phasor[s_idx], direction=matmul_rows(vr, rot),
                  bounces=np.ones(len(s_idx), np.int64), target_class=cls[s_idx], object_id=obj_k,
                  point=_rows(sc.position, s_idx),
                  is_los=(obj_k == below_obj) & (rt_k - below_h <= settings.los_range_m))

@@ -22,6 +22,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from radar.constants import SPEED_OF_LIGHT_M_S
+from radar.numeric import matmul_rows
 from radar.propagation._vec import _dot, _rows, _unit
 from radar.propagation.direct import DirectPaths
 from radar.propagation.frontend import FOUR_PI_CUBED, SceneRadar, _gain, _rx_gain
@@ -88,7 +89,9 @@ def double_bounces(scene, materials: Mapping[int, RadioMaterial], radar: SceneRa
     c = SPEED_OF_LIGHT_M_S
     n_e = front.n_elements
     big_n, big_d = refl.normal, refl.offset
-    s_sp = sc.position @ big_n.T - big_d[None, :]  # (m, p) signed distance of scatterers to the planes
+    # (m, p) signed distance of scatterers to the planes; a BLAS product kept, as the beam's directions are
+    # (radar.propagation.pipeline)
+    s_sp = sc.position @ big_n.T - big_d[None, :]
     off_plane = np.abs(s_sp) > 1e-6 * (1.0 + rt[:, None])  # not on the reflector plane itself
     s_tp = big_n @ tx - big_d  # (p,)
     centre = rx.mean(axis=0)
@@ -141,7 +144,7 @@ def double_bounces(scene, materials: Mapping[int, RadioMaterial], radar: SceneRa
             rate = (rate_in[gk] - vr_vrx[col]) / c
             out.append(dict(element=ee[live], delay_s=((r_img + r_er) / c)[live], delay_rate=rate[live],
                             amplitude=np.sqrt(power[live]) * (unit_gam[gk[live]] * phasor[ss[live]]),
-                            direction=_rows(u_er, live) @ rot, bounces=np.full(len(live), 2, np.int64),
+                            direction=matmul_rows(_rows(u_er, live), rot), bounces=np.full(len(live), 2, np.int64),
                             target_class=_class_of(materials, sc.material[ss][live]),
                             object_id=sc.object[ss][live], point=_rows(sc.position, ss[live]),
                             is_los=np.zeros(len(live), bool)))
@@ -212,7 +215,7 @@ def double_bounces(scene, materials: Mapping[int, RadioMaterial], radar: SceneRa
             unit_gam = _unit_phase(gam[live], abs_gam[live])
             out.append(dict(element=ee[live], delay_s=((rt[ss] + r_img) / c)[live], delay_rate=rate[live],
                             amplitude=np.sqrt(power[live]) * (unit_gam * phasor[ss[live]]),
-                            direction=_rows(u_eq, live) @ rot, bounces=np.full(len(live), 2, np.int64),
+                            direction=matmul_rows(_rows(u_eq, live), rot), bounces=np.full(len(live), 2, np.int64),
                             target_class=_class_of(materials, refl.material[jj][live]),
                             object_id=refl.object[jj][live], point=_rows(q, live),
                             is_los=np.zeros(len(live), bool)))

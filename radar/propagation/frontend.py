@@ -14,6 +14,7 @@ import numpy as np
 from radar.constants import SPEED_OF_LIGHT_M_S
 from radar.errors import ConfigError
 from radar.frames import NED_TO_ENU
+from radar.numeric import matmul_rows
 from radar.propagation._vec import _rows
 
 #: (4 pi)^3 of the radar equation for an extended target, (4 pi)^2 of a reflection by the image method.
@@ -154,7 +155,7 @@ def _gain(pattern, vec_scene, rot):
     rotated = getattr(pattern, "gain_rotated", None)
     if rotated is not None:
         return np.asarray(rotated(vec_scene, rot), dtype=float)
-    return np.asarray(pattern.gain_direction(vec_scene @ rot), dtype=float)
+    return np.asarray(pattern.gain_direction(matmul_rows(vec_scene, rot)), dtype=float)
 
 
 def _pattern_groups(front: RadarFrontEnd) -> tuple[tuple, np.ndarray]:

@@ -49,6 +49,8 @@ def propagate(scene, materials: Mapping[int, RadioMaterial], front: RadarFrontEn
     radar = scene_radar(front, pose)  # the antennas' positions and velocities in the scene frame
     beam = beam_rays(front.tx_pattern, front.rx_patterns[0], int(settings.n_rays), settings.uniform_fraction,
                      settings.support_level)
+    # a BLAS product kept (one thread in every frame, flightsim.allocator): its fused multiply-adds round the
+    # rays' directions as the recorded telemetry has them, which a column-by-column product does not
     dirs = beam.directions @ radar.rot.T
     hits = cast_beam(scene, radar.tx, dirs)
     sc = scatterers_of_hits(scene, hits, radar.tx, dirs, beam.solid_angle_sr, int(seed), settings.base_cell_m,

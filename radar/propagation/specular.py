@@ -16,7 +16,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from radar.constants import SPEED_OF_LIGHT_M_S
-from radar.numeric import cis
+from radar.numeric import cis, matmul_rows
 from radar.propagation._parts import _empty_parts
 from radar.propagation._vec import _dot, _unit
 from radar.propagation.frontend import FOUR_PI_SQUARED, SceneRadar, _gain, _rx_gain
@@ -77,7 +77,7 @@ def specular_paths(scene, materials: Mapping[int, RadioMaterial], radar: SceneRa
     rate = (_dot(u_img, t_img_v) - _dot(u_img, v_rx[ee])) / SPEED_OF_LIGHT_M_S
     los = (refl.object[jj] == below_obj) & (r_tq - below_h <= settings.los_range_m)
     return dict(element=ee[good], delay_s=length[good] / SPEED_OF_LIGHT_M_S, delay_rate=rate[good],
-                amplitude=np.sqrt(power[good]) * cis(np.angle(gam[good])), direction=u_eq[good] @ rot,
+                amplitude=np.sqrt(power[good]) * cis(np.angle(gam[good])), direction=matmul_rows(u_eq[good], rot),
                 bounces=np.ones(good.sum(), np.int64), target_class=_class_of(materials, refl.material[jj][good]),
                 object_id=refl.object[jj][good], point=q[good], is_los=los[good])
 
@@ -162,7 +162,7 @@ def double_specular(scene, materials: Mapping[int, RadioMaterial], radar: SceneR
     rate = (-_dot(u_l, v_tx[None, :]) + _dot(u_l, v_img)) / c
     live = power > 0
     return dict(element=ee[idx][live], delay_s=(length / c)[live], delay_rate=rate[live],
-                amplitude=(np.sqrt(power) * cis(np.angle(coef)))[live], direction=(u_e2 @ rot)[live],
+                amplitude=(np.sqrt(power) * cis(np.angle(coef)))[live], direction=matmul_rows(u_e2, rot)[live],
                 bounces=np.full(int(live.sum()), 2, np.int64),
                 target_class=_class_of(materials, refl.material[jb[idx]][live]),
                 object_id=refl.object[jb[idx]][live], point=q2[idx][live], is_los=np.zeros(int(live.sum()), bool))
