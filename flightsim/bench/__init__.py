@@ -7,7 +7,9 @@ checked at the end and printed as pass or fall-short lines. Modules: :mod:`~flig
 :mod:`~flightsim.bench.stages` (the stages), :mod:`~flightsim.bench.frame` (the whole frame),
 :mod:`~flightsim.bench.scaling` (cost against size), :mod:`~flightsim.bench.kernels`,
 :mod:`~flightsim.bench.rays`, :mod:`~flightsim.bench.doa`, :mod:`~flightsim.bench.fdm`,
-:mod:`~flightsim.bench.sweep` (each library's own benchmark), :mod:`~flightsim.bench.peer` (Sionna RT).
+:mod:`~flightsim.bench.sweep` (each library's own benchmark), :mod:`~flightsim.bench.peer` (Sionna RT, and our
+solve's growth with the rays), :mod:`~flightsim.bench.landing` (urban landings per hour through ``flightsim
+sweep``).
 """
 
 from __future__ import annotations
@@ -29,7 +31,8 @@ StageFunc = Callable[[bool], dict]
 STAGES: tuple[tuple[str, StageFunc], ...] = (
     ("rays", stages.rays), ("synthesis", stages.synthesis), ("telemetry", stages.telemetry),
     ("rerun", stages.rerun), ("doa", stages.doa), ("detection", stages.detection), ("fdm", stages.fdm),
-    ("sweep", stages.sweep), ("frame", frame), ("peer", stages.peer),
+    ("sweep", stages.sweep), ("frame", frame), ("peer", stages.peer), ("ray_scaling", stages.ray_scaling),
+    ("landing", stages.landing),
 )
 
 
@@ -55,6 +58,7 @@ GOALS = (
     Goal("fdm_steps_per_s", ">=", 10_000.0, "FDM steps per second with the state read-out"),
     Goal("sweep_scaling", ">=", 1.6, "sweep throughput with 2 workers over 1"),
     Goal("sionna_ratio", ">=", 1.0, "ours at least as fast as Sionna RT's per-element path solve (peer scene)"),
+    Goal("ray_scaling_4k_64k", "<=", 1.1, "our solve at 64 k beam rays at most 1.1 x 16 solves at 4 k (peer scene)"),
 )
 
 
@@ -96,6 +100,8 @@ def format_report(result: dict) -> str:
     for key, value in result.items():
         if key in skip:
             continue
+        if value is None:
+            value = "not measured"
         lines.append(f"  {key:32s} {value:.4g}" if isinstance(value, float) else f"  {key:32s} {value}")
     for name, s in result["stages"].items():
         if s["status"] != "ok":

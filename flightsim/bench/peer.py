@@ -47,6 +47,8 @@ MAX_DEPTH = 2
 #: Sionna's scattering coefficient S (diffusely scattered energy S^2 = -10 dB, as our sigma0 of -10 dB)
 SCATTERING_COEFFICIENT = 10.0 ** (-10.0 / 20.0)
 CHILD_TIMEOUT_S = 900.0
+#: The beam ray counts the peer is compared at (the goal's ``sionna_ratio`` at 4 096; the quick run's 1 024).
+PEER_RAYS = (1024, 4096, 16384, 65536)
 
 
 def peer_scene():
@@ -234,11 +236,21 @@ def peer_stage(quick: bool) -> dict:
     ``sionna: "not installed"`` without Sionna RT."""
     version = sionna_version()
     if version is None:
-        return {"sionna_ratio": None, "sionna": "not installed"}
+        return {"sionna_ratio": None, "sionna": "not installed"}  # the goal's line: not measured
     from flightsim.bench.timing import median_time
 
     n_rays = 1024 if quick else 4096
     repeats = 3 if quick else 9
+    # the solves at each ray count of the table (the quick run: its first two), each against its own
+    out: dict = {}
+    for n in PEER_RAYS:
+        if quick and n > 4096:
+            out[f"sionna_ratio_{_k(n)}"] = None
+            continue
+        theirs_n = run_sionna(n, repeats)
+        ours_n = median_time(our_solver(n)[0], repeats)
+        out |= {f"sionna_ratio_{_k(n)}": theirs_n["median_s"] / ours_n, f"peer_ours_{_k(n)}_s": ours_n,
+                f"peer_sionna_{_k(n)}_s": theirs_n["median_s"], f"peer_sionna_{_k(n)}_paths": theirs_n["paths"]}
     theirs = run_sionna(n_rays, repeats)
     solve, ours_pos, scene = our_solver(n_rays)
     ours_s = median_time(solve, repeats)
@@ -267,7 +279,36 @@ def peer_stage(quick: bool) -> dict:
         "peer_ground_delay_diff_s": float(np.max(np.abs(ours_delay - their_delay))),
         "peer_expected_ground_delay_s": 2.0 * HEIGHT_M / SPEED_OF_LIGHT_M_S,
         "peer_versions": theirs["versions"],
-    }
+    } | out
+
+
+def _k(n: int) -> str:
+    """A ray count's key: 1024 -> "1k" (a count below 1 024 or not a multiple of it as it is)."""
+    return f"{n // 1024}k" if n >= 1024 and n % 1024 == 0 else str(n)
+
+
+def ray_scaling(quick: bool) -> dict:
+    """Our solve's growth with the beam rays on the peer scene (Sionna not needed): the time of one solve at
+    65 536 beam rays over that of 16 solves at 4 096, timed alternately so both see the same machine load
+    (the median of ``repeats`` pairs), ``ray_scaling_4k_64k``: 1 when the time grows as the rays do. Beside
+    it the two medians, the rays and paths of each solve."""
+
+    small, large = 4096, 65536
+    times: dict[int, list[float]] = {small: [], large: []}
+    solves = {n: our_solver(n)[0] for n in times}
+    stats = {n: solve()[1] for n, solve in solves.items()}  # warm-up: the beam rays, the BVH
+    for _ in range(2 if quick else 5):
+        for n, solve in solves.items():
+            t0 = time.perf_counter()
+            for _ in range(large // n):
+                solve()
+            times[n].append(time.perf_counter() - t0)
+    ratios = [b / a for a, b in zip(times[small], times[large])]
+    return {"ray_scaling_4k_64k": statistics.median(ratios),
+            "ray_scaling_4k_s": statistics.median(times[small]) / (large // small),
+            "ray_scaling_64k_s": statistics.median(times[large]),
+            "ray_scaling_4k_rays": int(stats[small]["rays"]), "ray_scaling_64k_rays": int(stats[large]["rays"]),
+            "ray_scaling_4k_paths": int(stats[small]["paths"]), "ray_scaling_64k_paths": int(stats[large]["paths"])}
 
 
 if __name__ == "__main__":

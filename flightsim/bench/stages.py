@@ -170,3 +170,18 @@ def peer(quick: bool) -> dict:
     from flightsim.bench.peer import peer_stage
 
     return peer_stage(quick)
+
+
+@frame_settings()  # as a run's frames: freed memory kept, one BLAS thread
+def ray_scaling(quick: bool) -> dict:
+    """Our solve at 64 k against 4 k beam rays on the peer scene (:func:`flightsim.bench.peer.ray_scaling`)."""
+    from flightsim.bench.peer import ray_scaling as scaling
+
+    return scaling(quick)
+
+
+def landing(quick: bool) -> dict:
+    """Urban landings per hour through ``flightsim sweep`` (:mod:`flightsim.bench.landing`)."""
+    from flightsim.bench.landing import landing_throughput
+
+    return landing_throughput(quick)

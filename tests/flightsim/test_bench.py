@@ -19,7 +19,8 @@ def test_bench_quick_json_keys_are_finite(capsys):
                 "frame_s", "frame_ray_s", "frame_truth_ray_s", "frame_over_rays", "realtime_factor",
                 "frame_ray_stage_s", "frame_over_ray_stage", "frame_cpu_s", "frame_cores_used", "frame_cpu_over_rays",
                 "frame_transforms_s", "frame_transforms_over_rays",
-                "fft_detection_s", "range_cube_s", "beam_sweep_s", "mapping_s"):
+                "fft_detection_s", "range_cube_s", "beam_sweep_s", "mapping_s", "ray_scaling_4k_64k",
+                "landing_throughput"):
         assert math.isfinite(result[key]) and result[key] > 0, key
     # the frame's ray casting holds the truth rays (nearest_in_beam_m's 1 089 and more) beside propagation's
     assert result["frame_truth_ray_s"] < result["frame_ray_s"] < result["frame_s"]
