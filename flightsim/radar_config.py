@@ -47,7 +47,7 @@ _REQUIRED_WITHOUT_PRESET = ("carrier_hz", "sweep_bandwidth_hz", "modulation_hz",
 #: ignores them.
 SCENARIO_ONLY_KEYS = ("array", "mount", "frame_rate_hz", "ramps_per_frame", "coupling_power_dbm", "modes",
                       "receiver", "beyond_range", "antialias_hz", "antialias_order", "dust_storm", "dust_zenith_db",
-                      "dust_top_m", "scatterers_on_facets")
+                      "dust_top_m", "scatterers_on_facets", "occlusion")
 
 
 class RadarConfig(BaseModel):

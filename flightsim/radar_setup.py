@@ -121,7 +121,8 @@ def build_radar_setup(cfg, scene, caster, where: str) -> RadarSetup:
     settings = PropagationSettings(n_rays=p.n_rays, max_bounces=p.max_bounces, max_reflectors=p.max_reflectors,
                                    polarization=cfg.radar.polarization,
                                    polarization_angle_rad=math.radians(cfg.radar.polarization_angle_deg),
-                                   scatterers_on_facets=cfg.radar.scatterers_on_facets)
+                                   scatterers_on_facets=cfg.radar.scatterers_on_facets,
+                                   occlusion=cfg.radar.occlusion)
     ramps = cfg.radar.ramps_per_frame
     if fmcw.shape == "triangle" and ramps % 2:
         raise UserError(f"{where}.ramps_per_frame: a triangle needs an even number of ramps, got {ramps}")

@@ -500,6 +500,9 @@ class ScenarioRadarConfig(RadarConfig):
                               "the ground, m")
     scatterers_on_facets: bool = Field(False, description="every cell's scatterer drawn on its facet, never at a "
                                        "ray's hit (radar.propagation.scatterers)")
+    occlusion: Literal["per_element", "array_hull"] = Field("per_element", description="the direct paths' "
+                                                            "occlusion rays: every element's, or the array's "
+                                                            "corners' (radar.propagation.occlusion)")
 
 
 # ----------------------------------------------------------------------------------------- processing

@@ -1,8 +1,9 @@
 """Direct paths: tx -> scatterer -> element, one diffuse bounce.
 
-Per scatterer and element: an occlusion ray from the scatterer to the element; the path length R_t + R_r;
-delay (R_t + R_r)/c; delay rate from the velocities of the antennas (aircraft velocity plus omega x r); and
-the power of the bistatic radar equation for an extended target (e.g. Ulaby, Moore & Fung, Microwave
+Per scatterer and element: an occlusion ray from the scatterer to the element (or, with ``settings.occlusion
+= "array_hull"``, to the array's corner elements, :mod:`radar.propagation.occlusion`); the path length R_t +
+R_r; delay (R_t + R_r)/c; delay rate from the velocities of the antennas (aircraft velocity plus omega x r);
+and the power of the bistatic radar equation for an extended target (e.g. Ulaby, Moore & Fung, Microwave
 Remote Sensing, vol. II, eq. 7.41, or the Mars paper's eq. 9 with sigma = sigma0 dA):
 
     |a|^2 = P_t lambda^2 G_t(tx -> s) G_r(rx -> s) sigma0(theta) dA / ((4 pi)^3 R_t^2 R_r^2 L)
@@ -27,6 +28,7 @@ from radar.numeric import matmul_rows
 from radar.propagation._vec import _dot, _rows, _unit
 from radar.propagation.frontend import FOUR_PI_CUBED, SceneRadar, _gain, _rx_gain
 from radar.propagation.materials import RadioMaterial, _class_of, _sigma0
+from radar.propagation.occlusion import hull_elements, visible_pairs
 from radar.propagation.scatterers import Scatterers, _hits_object
 from radar.propagation.settings import PropagationSettings
 from radar.propagation.texture import scatterer_phasors
@@ -87,11 +89,8 @@ def direct_paths(scene, materials: Mapping[int, RadioMaterial], radar: SceneRada
     nrm_c = np.ascontiguousarray(sc.normal.T)[:, None, :]
     v3 = vr_c.reshape(3, n_e, m)
     facing = nrm_c[0] * v3[0] + nrm_c[1] * v3[1] + nrm_c[2] * v3[2]  # (n_e, m)
-    front_side = np.flatnonzero((facing < 0).T)
-    vis = np.zeros(m * n_e, dtype=bool)
-    if len(front_side):
-        s_f, e_f = np.divmod(front_side, n_e)
-        vis[front_side] = ~np.asarray(scene.occluded(_rows(sc.position, s_f), _rows(rx, e_f)))
+    hull = hull_elements(front.rx_positions_m) if settings.occlusion != "per_element" else None
+    vis = visible_pairs(scene, sc.position, rx, (facing < 0).T, settings.occlusion, hull).reshape(-1)
     pair = np.flatnonzero(vis)
     s_idx, e_idx = np.divmod(pair, n_e)
     col = e_idx * m + s_idx

@@ -46,6 +46,10 @@ class PropagationSettings:
         Draw every cell's scatterer inside the part of its cell on its facet (rejection sampling on the
         cell's hash streams, :mod:`radar.propagation.scatterers`), never at a ray's hit; default False, the
         first hashed position with the ray-hit fallback.
+    occlusion : {"per_element", "array_hull"}
+        The direct paths' occlusion rays: one per scatterer and element (default), or to the array's corner
+        elements only, the others inferred where the corners agree (:mod:`radar.propagation.occlusion`:
+        exact for occluders larger than the array's parallax).
     """
 
     n_rays: int = DEFAULT_RAYS
@@ -58,6 +62,7 @@ class PropagationSettings:
     los_range_m: float = 0.75
     base_cell_m: float = 1.0
     scatterers_on_facets: bool = False
+    occlusion: str = "per_element"
 
     def __post_init__(self) -> None:
         if not (isinstance(self.n_rays, int | np.integer) and 16 <= self.n_rays <= 10_000_000):
@@ -72,5 +77,7 @@ class PropagationSettings:
             raise ConfigError(f"polarization: must be 'linear', 'circular', 'te' or 'tm', got {self.polarization!r}")
         if not np.isfinite(self.polarization_angle_rad):
             raise ConfigError(f"polarization_angle_rad: must be finite, got {self.polarization_angle_rad!r}")
+        if self.occlusion not in ("per_element", "array_hull"):
+            raise ConfigError(f"occlusion: must be 'per_element' or 'array_hull', got {self.occlusion!r}")
         if not self.los_range_m >= 0 or not self.base_cell_m > 0 or self.max_reflectors < 0:
             raise ConfigError("los_range_m/base_cell_m/max_reflectors: need >= 0, > 0, >= 0")
