@@ -19,8 +19,9 @@ One frame, :func:`propagate` (:mod:`radar.propagation.pipeline`), one module per
    (:mod:`radar.propagation.double`), and two reflector planes (:mod:`radar.propagation.specular`).
 
 Beside them: :mod:`radar.propagation.materials` (permittivity, Fresnel, :class:`RadioMaterial`),
-:mod:`radar.propagation.frontend` (:class:`RadarFrontEnd`, :class:`Pose`, the antenna gains) and
-:mod:`radar.propagation.settings` (:class:`PropagationSettings`).
+:mod:`radar.propagation.frontend` (:class:`RadarFrontEnd`, :class:`Pose`, the antenna gains),
+:mod:`radar.propagation.occlusion` (which elements see each scatterer: every element's rays, or the array's
+corners') and :mod:`radar.propagation.settings` (:class:`PropagationSettings`).
 
 Conventions are those of :mod:`radar.paths`: |a|^2 in W at the receiver input, ``delay_rate`` d(tau)/dt,
 ``direction`` in the body frame from the element towards the last scattering point.
