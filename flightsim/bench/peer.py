@@ -243,15 +243,16 @@ def peer_stage(quick: bool) -> dict:
     repeats = 3 if quick else 9
     # the solves at each ray count of the table (the quick run: its first two), each against its own
     out: dict = {}
+    by_rays: dict = {}
     for n in PEER_RAYS:
         if quick and n > 4096:
             out[f"sionna_ratio_{_k(n)}"] = None
             continue
-        theirs_n = run_sionna(n, repeats)
+        by_rays[n] = theirs_n = run_sionna(n, repeats)
         ours_n = median_time(our_solver(n)[0], repeats)
         out |= {f"sionna_ratio_{_k(n)}": theirs_n["median_s"] / ours_n, f"peer_ours_{_k(n)}_s": ours_n,
                 f"peer_sionna_{_k(n)}_s": theirs_n["median_s"], f"peer_sionna_{_k(n)}_paths": theirs_n["paths"]}
-    theirs = run_sionna(n_rays, repeats)
+    theirs = by_rays.get(n_rays) or run_sionna(n_rays, repeats)
     solve, ours_pos, scene = our_solver(n_rays)
     ours_s = median_time(solve, repeats)
     paths, stats = solve()
