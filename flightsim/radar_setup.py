@@ -143,7 +143,8 @@ def build_radar_setup(cfg, scene, caster, where: str, base_dir=None) -> RadarSet
                                    polarization=cfg.radar.polarization,
                                    polarization_angle_rad=math.radians(cfg.radar.polarization_angle_deg),
                                    scatterers_on_facets=cfg.radar.scatterers_on_facets,
-                                   corner_law=cfg.radar.corner_law)
+                                   corner_law=cfg.radar.corner_law,
+                                   occlusion=cfg.radar.occlusion)
     ramps = cfg.radar.ramps_per_frame
     if fmcw.shape == "triangle" and ramps % 2:
         raise UserError(f"{where}.ramps_per_frame: a triangle needs an even number of ramps, got {ramps}")

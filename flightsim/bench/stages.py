@@ -11,9 +11,11 @@ from pathlib import Path
 
 import numpy as np
 
+from flightsim.allocator import frame_settings
 from flightsim.bench.timing import median_time
 
 
+@frame_settings()  # as a run's frames: freed memory kept, one BLAS thread
 def rays(quick: bool) -> dict:
     """Raw Embree first-hit rays/s and the propagation stage's rays/s (beam, occlusion and multipath rays)
     on the same reference city scene, in one run: ``ray_efficiency`` = stage / raw."""
@@ -168,3 +170,18 @@ def peer(quick: bool) -> dict:
     from flightsim.bench.peer import peer_stage
 
     return peer_stage(quick)
+
+
+@frame_settings()  # as a run's frames: freed memory kept, one BLAS thread
+def ray_scaling(quick: bool) -> dict:
+    """Our solve at 64 k against 4 k beam rays on the peer scene (:func:`flightsim.bench.peer.ray_scaling`)."""
+    from flightsim.bench.peer import ray_scaling as scaling
+
+    return scaling(quick)
+
+
+def landing(quick: bool) -> dict:
+    """Urban landings per hour through ``flightsim sweep`` (:mod:`flightsim.bench.landing`)."""
+    from flightsim.bench.landing import landing_throughput
+
+    return landing_throughput(quick)

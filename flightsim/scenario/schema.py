@@ -509,6 +509,9 @@ class ScenarioRadarConfig(RadarConfig):
                                                               "diffuse sigma0 (radar.propagation.bistatic)")
     antenna_pattern_file: str | None = Field(None, description="a CSV of off_boresight_deg, gain_db rows, relative "
                                              "to the scenario file: the antenna's pattern (radar.apertures)")
+    occlusion: Literal["per_element", "array_hull"] = Field("per_element", description="the direct paths' "
+                                                            "occlusion rays: every element's, or the array's "
+                                                            "corners' (radar.propagation.occlusion)")
 
 
 # ----------------------------------------------------------------------------------------- processing

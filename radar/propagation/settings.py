@@ -51,6 +51,10 @@ class PropagationSettings:
         The diffuse leg's bistatic sigma0 in the double bounces (:mod:`radar.propagation.bistatic`): the
         geometric mean of the two monostatic values (default), or the monostatic law at the bisector (the
         forward-specular lobe of the ground-wall corner).
+    occlusion : {"per_element", "array_hull"}
+        The direct paths' occlusion rays: one per scatterer and element (default), or to the array's corner
+        elements only, the others inferred where the corners agree (:mod:`radar.propagation.occlusion`:
+        exact for occluders larger than the array's parallax).
     """
 
     n_rays: int = DEFAULT_RAYS
@@ -64,6 +68,7 @@ class PropagationSettings:
     base_cell_m: float = 1.0
     scatterers_on_facets: bool = False
     corner_law: str = "geometric_mean"
+    occlusion: str = "per_element"
 
     def __post_init__(self) -> None:
         if not (isinstance(self.n_rays, int | np.integer) and 16 <= self.n_rays <= 10_000_000):
@@ -80,5 +85,7 @@ class PropagationSettings:
             raise ConfigError(f"polarization_angle_rad: must be finite, got {self.polarization_angle_rad!r}")
         if self.corner_law not in ("geometric_mean", "bisector"):
             raise ConfigError(f"corner_law: must be 'geometric_mean' or 'bisector', got {self.corner_law!r}")
+        if self.occlusion not in ("per_element", "array_hull"):
+            raise ConfigError(f"occlusion: must be 'per_element' or 'array_hull', got {self.occlusion!r}")
         if not self.los_range_m >= 0 or not self.base_cell_m > 0 or self.max_reflectors < 0:
             raise ConfigError("los_range_m/base_cell_m/max_reflectors: need >= 0, > 0, >= 0")
