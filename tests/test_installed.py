@@ -16,6 +16,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.flightsim.test_bench import check_quick_bench
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -79,7 +81,9 @@ def test_the_installed_package_benches_and_flies_the_default_scenario_from_outsi
     bench = subprocess.run([exe, "bench", "--quick", "--json"], cwd=bench_dir, env=env, capture_output=True,
                            text=True, timeout=900)
     assert bench.returncode == 0, bench.stderr[-3000:]
-    _bench_ok(json.loads(bench.stdout))
+    result = json.loads(bench.stdout)
+    _bench_ok(result)
+    check_quick_bench(result)  # the figures the checkout's own bench test asserts, which defers to this one
     assert sorted(bench_dir.iterdir()) == []  # nothing written in the working folder
     run = subprocess.run([exe, "run", str(default), "--out", "urban", "--duration", "2", "--quiet"], cwd=run_dir,
                          env=env, capture_output=True, text=True, timeout=600)
