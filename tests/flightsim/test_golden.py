@@ -38,6 +38,7 @@ SHORT = {
     "mars_gust_doppler.toml": ["simulation.duration_s=4.0"],
     "earth_approach_hills.toml": ["simulation.duration_s=2.0", "radar.frame_rate_hz=4.0", "processing.n_rays=2048"],
     "two_uav_altimeters.toml": ["simulation.duration_s=1.0", "processing.n_rays=2048"],
+    "earth_approach_5g.toml": ["simulation.duration_s=2.0", "radar.frame_rate_hz=4.0"],
 }
 
 

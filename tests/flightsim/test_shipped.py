@@ -31,6 +31,7 @@ SHORT = {
     "mars_gust_doppler.toml": ["simulation.duration_s=30.0"],
     "earth_approach_hills.toml": ["simulation.duration_s=16.0", "radar.frame_rate_hz=4.0", "processing.n_rays=2048"],
     "two_uav_altimeters.toml": ["simulation.duration_s=4.0", "processing.n_rays=2048"],
+    "earth_approach_5g.toml": ["radar.frame_rate_hz=4.0"],
 }
 
 
