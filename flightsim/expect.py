@@ -214,6 +214,23 @@ def estimator_rmse(table: pa.Table, outputs) -> dict:
     return out
 
 
+def invalid_fraction(table: pa.Table, outputs) -> dict:
+    """Each scored estimate's share of frames without a value (NaN: no detection, the altimeter's NCD rate),
+    keyed by the column; a list column's frame is invalid when none of its items is finite. None without
+    frames. ``outputs`` are the run's columns (flightsim.estimators.Output)."""
+    out = {}
+    for o in outputs:
+        if o.truth is None:
+            continue
+        if table.num_rows == 0:
+            out[o.name] = None
+            continue
+        e = _col(table, o.name)
+        ok = np.any(np.isfinite(e), axis=1) if e.ndim == 2 else np.isfinite(e)
+        out[o.name] = float(1.0 - np.mean(ok))
+    return out
+
+
 def false_estimates(table: pa.Table, tolerance_m: float, fmcw=None) -> dict:
     """The single antenna's false estimates: a frame whose agl_single_m is invalid (NaN) or farther than
     ``tolerance_m`` from nearest_in_beam_m, over the frames whose truth is finite (one measurement per

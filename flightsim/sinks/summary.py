@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flightsim.expect import estimator_rmse, evaluate_expect, false_estimates
+from flightsim.expect import estimator_rmse, evaluate_expect, false_estimates, invalid_fraction
 from flightsim.run_state import finite_or_none
 from flightsim.scenario.schema import SCHEMA_VERSION
 from flightsim.sinks.base import RunContext, RunEnd, Sink
@@ -71,6 +71,7 @@ def build_summary(ctx: RunContext, end: RunEnd, table) -> dict:
         "nearest_in_beam_half_angle_deg": math.degrees(sim.setup.modes[0].half_angle_rad),
         "initial_atmosphere": _atmosphere(st.initial_atmosphere),
         "rmse": estimator_rmse(table, ctx.outputs),
+        "invalid_fraction": invalid_fraction(table, ctx.outputs),
         "expect": evaluate_expect(cfg.expect, table, st, ctx.outputs),
         "false_estimates": (None if cfg.expect.false_estimate_tolerance_m is None else
                             false_estimates(table, cfg.expect.false_estimate_tolerance_m,

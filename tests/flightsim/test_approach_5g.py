@@ -16,7 +16,7 @@ SHORT = ["radar.frame_rate_hz=4.0", "output.rerun=false"]
 
 def _fly(tmp_path, name, sets):
     sim = Simulation(load_scenario(scenario("earth_approach_5g.toml"), SHORT + sets))
-    table, _ = sim.run(tmp_path / name)
+    table, summary = sim.run(tmp_path / name)
 
     def col(n):
         return np.asarray(table.column(n).to_numpy(zero_copy_only=False), float)
@@ -25,6 +25,9 @@ def _fly(tmp_path, name, sets):
     ok = np.isfinite(arr)
     rmse = float(np.sqrt(np.mean((arr[ok] - col("agl_true_m")[ok]) ** 2)))
     i_over_n = col("i_over_n_db") if "i_over_n_db" in table.column_names else np.full(arr.shape, np.nan)
+    # summary.json's invalid_fraction (the sweep's metric) is the telemetry's share of frames without a value
+    assert summary["invalid_fraction"]["agl_single_m"] == pytest.approx(np.mean(~np.isfinite(single)), rel=0, abs=1e-12)
+    assert summary["rmse"]["agl_array_m"]["rmse"] == pytest.approx(rmse, rel=1e-9, abs=0)
     return {"rmse_array": rmse, "invalid_array": float(np.mean(~ok)),
             "invalid_single": float(np.mean(~np.isfinite(single))), "i_over_n": i_over_n, "frames": arr.size}
 
