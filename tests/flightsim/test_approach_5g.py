@@ -5,11 +5,16 @@ invalid fraction) rises with the station in view."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from flightsim import Simulation, load_scenario
+from flightsim.config import toml_literal
 from flightsim.shipped import scenario
+from flightsim.sweep.plan import expand_runs
+from flightsim.sweep.spec import load_sweep
 
 SHORT = ["radar.frame_rate_hz=4.0", "output.rerun=false"]
 
@@ -51,3 +56,18 @@ def test_nulling_keeps_the_array_within_20_percent_and_the_single_antenna_loses_
     # the single antenna: no frame lost without the source, a tenth or more with it
     assert clean["invalid_single"] == 0.0
     assert nulled["invalid_single"] >= 0.1
+
+
+def test_the_tolerance_sweep_loads_and_resolves_its_grid():
+    # load_sweep loads the scenario with each grid value, so a level or beam the scenario refuses fails here
+    sweep = load_sweep(Path(scenario("earth_approach_5g.toml")).parent / "sweeps" / "interference_tolerance.toml")
+    assert sweep.task == "scenario" and Path(sweep.base).name == "earth_approach_5g.toml"
+    runs = expand_runs(sweep)
+    assert len(runs) == 16
+    levels = sorted({r.overrides["interference.sources.0.eirp_dbm_per_channel"] for r in runs})
+    assert levels[0] == 60.0 and levels[-1] == 90.0 and 85.0 in levels  # the FCC's rural limit inside the range
+    assert {r.overrides["processing.array_beamformer"] for r in runs} == {"lcmv", "conventional"}
+    assert {r.overrides["simulation.seed"] for r in runs} == {21}  # common random numbers across the levels
+    one = load_scenario(sweep.base, [f"{k}={toml_literal(v)}" for k, v in runs[-1].overrides.items()])
+    assert one.config.processing.array_beamformer == "conventional"
+    assert one.config.interference.sources[0].eirp_dbm_per_channel == 90.0
