@@ -1,7 +1,9 @@
 """scenarios/earth_approach_5g.toml flown three ways (at 4 Hz instead of 10 to keep it short): as shipped, the
 3 x 3 array with the LCMV beam; with the conventional beam; without the 5G station. The array with nulling keeps
 its altitude RMSE within 20 % of the interference-free run's, and the single antenna's no-detection rate (its
-invalid fraction) rises with the station in view."""
+invalid fraction) rises with the station in view. Measured so (41 frames each): the array's RMSE 0.389 m with the
+LCMV beam, 0.391 m without the station, the conventional beam 7 % of its frames invalid; the single antenna 29 %
+invalid with the station, none without."""
 
 from __future__ import annotations
 
@@ -44,7 +46,7 @@ def test_nulling_keeps_the_array_within_20_percent_and_the_single_antenna_loses_
     print({k: {q: v for q, v in r.items() if q != "i_over_n"} for k, r in
            (("lcmv", nulled), ("conventional", conventional), ("clean", clean))})
     assert nulled["frames"] == clean["frames"] == 41
-    # the station is in view: 25-40 dB of interference over the thermal noise at element 0
+    # the station is in view: 17-38 dB of interference over the thermal noise at element 0 (measured)
     assert np.nanmin(nulled["i_over_n"]) > 15.0 and np.nanmax(nulled["i_over_n"]) > 35.0
     assert np.all(np.isnan(clean["i_over_n"]))
     # the array with nulling: every frame valid and its RMSE within 20 % of the interference-free run's
