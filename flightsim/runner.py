@@ -246,8 +246,8 @@ class Simulation:
                     opened.append(cls(ctx))
             for f in frames:
                 n += 1
-                if bar is not None:
-                    bar.update(f.estimates["sim_time_s"] - last_t)
+                if bar is not None:  # the last frame may end a rounding past the duration: the bar stops at it
+                    bar.update(min(f.estimates["sim_time_s"], duration) - min(last_t, duration))
                 last_t = f.estimates["sim_time_s"]
                 for sink in opened:
                     sink.write(f)

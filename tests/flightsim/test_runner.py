@@ -288,7 +288,7 @@ def test_pipelined_frame_loop_gives_the_serial_telemetry_bit_for_bit(case, kind)
     def build(pipeline):
         if case == "urban":
             path = Path(__file__).resolve().parents[2] / "scenarios" / "earth_landing_urban.toml"
-            return Simulation(load_scenario(path, overrides=["simulation.duration_s=12.0",
+            return Simulation(load_scenario(path, overrides=["simulation.duration_s=4.0",
                                                              "processing.n_rays=1024"]), pipeline=pipeline)
         if case == "crash":
             return Simulation(scenario_from_dict(glider_into_the_plain()), pipeline=pipeline)

@@ -39,7 +39,8 @@ def _relative_bias(d: dict) -> float:
     return float(np.mean((d["agl"][ok] - d["h"][ok]) / d["h"][ok]))
 
 
-@pytest.mark.parametrize("slope_deg, measured", [(30.0, 0.0062), (15.0, 0.0044)])
+# the 30 deg plane is the bound's case; 15 deg, a minute more, with the slow runs
+@pytest.mark.parametrize("slope_deg, measured", [(30.0, 0.0062), pytest.param(15.0, 0.0044, marks=pytest.mark.slow)])
 def test_descent_over_a_sloping_plane_reads_the_vertical_within_1_percent(slope_deg, measured):
     """Measured on this run: +0.62 % at 30 deg (+0.67 % before the real IF's noise bandwidth became f_s and
     Muhleman's constants the published ones; then +0.86 % of the mean height), +0.44 % at 15 deg (+0.43 %); over
