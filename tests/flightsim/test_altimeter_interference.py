@@ -16,8 +16,12 @@ import pytest
 from flightsim import Simulation, load_scenario
 from flightsim.shipped import scenario
 
+#: the source as the scenario shipped it at first (its waveform and place set here, whatever the file says now),
+#: at 60 dBm; no excision unless a run asks for it
 SHORT = ["simulation.duration_s=2.0", "processing.n_rays=1024", "output.rerun=false",
-         "interference.sources.0.eirp_dbm=60.0"]
+         "interference.sources.0.position_m=[12.0,0.0,20.0]", "interference.sources.0.modulation_hz=500.0",
+         "interference.sources.0.sweep_bandwidth_hz=150e6", "interference.sources.0.eirp_dbm=60.0",
+         "processing.burst_excision=off"]
 #: without the source its i_over_n_db bound has nothing to read: the RMSE bound alone
 NO_SOURCE = ["interference.sources=[]",
              'expect.bounds=[{metric = "rmse", estimate = "agl_array_m", truth = "agl_true_m", max = 0.6}]']
