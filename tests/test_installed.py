@@ -64,17 +64,19 @@ def _environment_install(cwd: Path, env: dict) -> dict:
     return json.loads(out.stdout)
 
 
+@pytest.mark.slow  # CI runs it as a step of its own (.ci/run), after the default suite
 def test_the_installed_package_benches_and_flies_the_default_scenario_from_outside_the_checkout(tmp_path):
     exe = shutil.which("flightsim", path=str(Path(sys.executable).parent))
     if exe is None:
         pytest.skip("the flightsim command is not installed beside this Python")
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
     where = _environment_install(tmp_path, env)
-    if where["editable"] or Path(where["module"]).resolve().is_relative_to(ROOT):
+    # the checkout's own packages (a virtual environment inside the checkout, as CI's, is an install)
+    if where["editable"] or Path(where["module"]).resolve().is_relative_to(ROOT / "flightsim"):
         pytest.skip("flightsim is an editable install here (its code is a source tree's): "
                     "test_installed_bench_quick_measures_every_goal_from_outside_the_checkout (-m slow) installs one")
     default = Path(where["default"])
-    assert not default.resolve().is_relative_to(ROOT)  # the package's own copy of the shipped scenarios
+    assert not default.resolve().is_relative_to(ROOT / "scenarios")  # the package's own copy of the scenarios
     bench_dir, run_dir = tmp_path / "bench", tmp_path / "run"
     bench_dir.mkdir()
     run_dir.mkdir()

@@ -1,36 +1,19 @@
 """``flightsim bench --quick --json`` runs every stage and reports finite figures (no speed is asserted).
 
-Where this environment holds a non-editable install (CI), tests/test_installed.py runs the installed command's
-``bench --quick --json`` from outside the checkout through :func:`check_quick_bench`, and the run here, the same
-code, is left to it."""
+A minute of work: with the slow runs. CI runs the installed command's ``bench --quick --json`` from outside the
+checkout (tests/test_installed.py, a step of its own in .ci/run) through :func:`check_quick_bench`."""
 
 import json
 import math
 import os
-import shutil
-import sys
-from pathlib import Path
 
 import pytest
 
 from flightsim.cli import main
 
 
-def installed_command_benches(tmp_path: Path) -> bool:
-    """True where tests/test_installed.py benches this environment's installed, non-editable flightsim."""
-    from tests.test_installed import ROOT, _environment_install
-
-    if shutil.which("flightsim", path=str(Path(sys.executable).parent)) is None:
-        return False
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
-    where = _environment_install(tmp_path, env)
-    return not (where["editable"] or Path(where["module"]).resolve().is_relative_to(ROOT))
-
-
-def test_bench_quick_json_keys_are_finite(capsys, tmp_path):
-    if installed_command_benches(tmp_path):
-        pytest.skip("the installed package's bench --quick is checked from outside the checkout "
-                    "(tests/test_installed.py)")
+@pytest.mark.slow
+def test_bench_quick_json_keys_are_finite(capsys):
     assert main(["bench", "--quick", "--json"]) == 0
     check_quick_bench(json.loads(capsys.readouterr().out))
 

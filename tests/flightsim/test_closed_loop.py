@@ -229,6 +229,7 @@ def test_multirotor_descends_on_the_single_antenna_and_touches_down_softly(sourc
     assert on_disk["time_s"] == single["time_s"] and on_disk["planned_position_en_m"] == [0.0, 0.0]
 
 
+@pytest.mark.slow  # a baseline, not the altimeter: with the slow runs
 def test_a_barometer_biased_2_m_touches_down_hard_or_stops_short():
     """Unbiased, the barometer lands as the truth does (0.35 m/s at 7.6 s). Reading 2 m high, the flare is still at
     the descent rate at contact: 2.5 m/s, hard for the quad's 1.5 m/s. Reading 2 m low, the flare ends 2 m above
