@@ -42,6 +42,7 @@ import pyarrow.ipc as ipc
 import pyarrow.parquet as pq
 
 from flightsim.errors import UserError
+from flightsim.record.telemetry import stream_batches
 
 IF_NAME = "if.zarr"
 PATHS_NAME = "paths.parquet"
@@ -173,21 +174,6 @@ class RawWriter:
                                  "dtype": str(self.arrays["if"].dtype) if "if" in self.arrays else None})
 
 
-def _stream_batches(path: Path) -> list:
-    """The complete record batches of an Arrow IPC stream (empty ones too), however it was cut short."""
-    batches = []
-    with pa.OSFile(str(path), "rb") as src:
-        try:
-            reader = ipc.open_stream(src)
-        except (pa.ArrowInvalid, OSError):  # nothing, or a schema cut short
-            return batches
-        while True:
-            try:
-                batches.append(reader.read_next_batch())
-            except (StopIteration, pa.ArrowInvalid, OSError):  # the end, or a batch cut short by a kill
-                return batches
-
-
 def _compact_paths(run_dir: Path) -> None:
     """Rewrite ``paths.arrows`` as ``paths.parquet``, a row group a frame (under a temporary name, renamed)."""
     stream, part = run_dir / PATHS_STREAM, run_dir / (PATHS_NAME + ".part")
@@ -238,7 +224,7 @@ class RawRun:
         if parquet.is_file():
             self._paths, self._frames = pq.ParquetFile(str(parquet)), None
         else:
-            self._paths, self._frames = None, _stream_batches(stream)  # a batch a frame, in order
+            self._paths, self._frames = None, stream_batches(stream)[0]  # a batch a frame, in order
             self.n_frames = min(self.n_frames, len(self._frames))
 
     @property

@@ -233,24 +233,30 @@ class StreamRead:
     complete: bool
 
 
-def read_stream(path: Path) -> StreamRead:
-    """Every complete batch of an Arrow IPC stream, however it was cut short."""
+def stream_batches(path: Path) -> tuple[list, pa.Schema | None, bool]:
+    """Every complete record batch of an Arrow IPC stream (empty ones too), however it was cut short: the
+    batches, the schema (None when the file does not even hold one) and whether the stream ended properly."""
     batches = []
     with pa.OSFile(str(path), "rb") as src:
         try:
             reader = ipc.open_stream(src)
         except (pa.ArrowInvalid, OSError):  # nothing, or a schema cut short
-            return StreamRead(None, False)
-        complete = False
+            return batches, None, False
         while True:
             try:
                 batches.append(reader.read_next_batch())
             except StopIteration:
-                complete = True
-                break
+                return batches, reader.schema, True
             except (pa.ArrowInvalid, OSError):  # a batch cut short by a kill or a full disk
-                break
-    return StreamRead(pa.Table.from_batches(batches, schema=reader.schema), complete)
+                return batches, reader.schema, False
+
+
+def read_stream(path: Path) -> StreamRead:
+    """Every complete batch of an Arrow IPC stream, however it was cut short."""
+    batches, schema, complete = stream_batches(path)
+    if schema is None:
+        return StreamRead(None, False)
+    return StreamRead(pa.Table.from_batches(batches, schema=schema), complete)
 
 
 def compact(out_dir: Path) -> pa.Table:
